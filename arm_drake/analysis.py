@@ -1,0 +1,151 @@
+"""Structural analysis of a linear model: controllability, observability, stability.
+
+Ranks come from the singular values with a stated relative tolerance (the
+report's MATLAB ``rank`` does the same with a default tolerance).  Stability is
+classified with a stated tolerance on the real parts and, for eigenvalues on
+the imaginary axis, a check of the Jordan structure: a repeated imaginary-axis
+eigenvalue whose geometric multiplicity is below its algebraic one (a Jordan
+block) grows like t and is unstable (seed-review E4).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import control
+import numpy as np
+
+#: Relative tolerance of the numerical rank: sigma > RANK_RTOL * sigma_max.
+RANK_RTOL = 1e-9
+#: An eigenvalue with |Re| <= STABILITY_TOL * max(1, ||A||) counts as on the axis.
+STABILITY_TOL = 1e-8
+
+ASYMPTOTICALLY_STABLE = "asymptotically stable"
+MARGINALLY_STABLE = "marginally stable"
+UNSTABLE = "unstable"
+
+
+def numerical_rank(M: np.ndarray, rtol: float = RANK_RTOL) -> int:
+    """Rank of ``M``: the number of singular values above ``rtol * sigma_max``."""
+    s = np.linalg.svd(np.asarray(M, dtype=float), compute_uv=False)
+    if s.size == 0 or s[0] == 0.0:
+        return 0
+    return int(np.sum(s > rtol * s[0]))
+
+
+def controllability_matrix(A, B) -> np.ndarray:
+    """P = [B, AB, ..., A^(n-1) B] (Eq16), via python-control's ``ctrb``."""
+    return np.asarray(control.ctrb(A, B))
+
+
+def observability_matrix(A, C) -> np.ndarray:
+    """Q = [C; CA; ...; C A^(n-1)] (Eq17), via python-control's ``obsv``."""
+    return np.asarray(control.obsv(A, C))
+
+
+def sorted_eigenvalues(A) -> np.ndarray:
+    """Eigenvalues sorted by (real, imaginary) part, for stable comparisons."""
+    ev = np.linalg.eigvals(np.asarray(A, dtype=float))
+    # Round the sort key only, so rounding noise in real parts does not shuffle
+    # conjugate pairs; the values themselves are returned unrounded.
+    return ev[np.lexsort((np.round(ev.imag, 9), np.round(ev.real, 9)))]
+
+
+@dataclass(frozen=True)
+class StabilityResult:
+    """Stability class with the evidence behind it.
+
+    Attributes
+    ----------
+    classification : str
+        ``asymptotically stable``, ``marginally stable`` or ``unstable``.
+    reason : str
+        Why, in words.
+    tolerance : float
+        Absolute tolerance used on real parts.
+    """
+
+    classification: str
+    reason: str
+    tolerance: float
+
+
+def classify_stability(A, tol: float = STABILITY_TOL) -> StabilityResult:
+    """Classify the stability of xdot = A x.
+
+    Parameters
+    ----------
+    A : array_like, shape (n, n)
+    tol : float
+        Relative tolerance; an eigenvalue with ``|Re| <= tol * max(1, ||A||_2)``
+        is taken as on the imaginary axis.
+
+    Returns
+    -------
+    StabilityResult
+    """
+    A = np.asarray(A, dtype=float)
+    n = A.shape[0]
+    scale = max(1.0, float(np.linalg.norm(A, 2)))
+    atol = tol * scale
+    ev = np.linalg.eigvals(A)
+    if np.any(ev.real > atol):
+        worst = ev[np.argmax(ev.real)]
+        return StabilityResult(UNSTABLE, f"eigenvalue {worst:.6g} has real part > {atol:.2g}", atol)
+    on_axis = ev[np.abs(ev.real) <= atol]
+    if on_axis.size == 0:
+        return StabilityResult(ASYMPTOTICALLY_STABLE, f"all real parts < -{atol:.2g}", atol)
+    # Group imaginary-axis eigenvalues that coincide within a cluster tolerance
+    # (repeated eigenvalues split by rounding into a ring of radius ~ sqrt(eps)).
+    cluster_tol = max(1e-6 * scale, np.sqrt(np.finfo(float).eps) * scale)
+    remaining = list(on_axis)
+    while remaining:
+        lam = remaining.pop(0)
+        group = [lam] + [mu for mu in remaining if abs(mu - lam) <= cluster_tol]
+        remaining = [mu for mu in remaining if abs(mu - lam) > cluster_tol]
+        alg = len(group)
+        if alg == 1:
+            continue
+        centre = complex(0.0, float(np.mean([g.imag for g in group])))
+        s = np.linalg.svd(A - centre * np.eye(n), compute_uv=False)
+        geo = int(np.sum(s <= cluster_tol))
+        if geo < alg:
+            return StabilityResult(
+                UNSTABLE,
+                f"eigenvalue {centre:.6g} on the imaginary axis has algebraic multiplicity {alg} "
+                f"but geometric multiplicity {geo} (a Jordan block: grows like t)",
+                atol,
+            )
+    return StabilityResult(
+        MARGINALLY_STABLE,
+        f"{on_axis.size} eigenvalue(s) on the imaginary axis (|Re| <= {atol:.2g}), all semisimple",
+        atol,
+    )
+
+
+@dataclass(frozen=True)
+class Analysis:
+    """Results of :func:`analyze`."""
+
+    eigenvalues: np.ndarray
+    controllability: np.ndarray
+    observability: np.ndarray
+    controllability_rank: int
+    observability_rank: int
+    stability: StabilityResult
+    rank_rtol: float = RANK_RTOL
+
+
+def analyze(A, B, C, rank_rtol: float = RANK_RTOL, stability_tol: float = STABILITY_TOL) -> Analysis:
+    """Controllability and observability (matrices and ranks), eigenvalues, stability."""
+    P = controllability_matrix(A, B)
+    Q = observability_matrix(A, C)
+    return Analysis(
+        sorted_eigenvalues(A),
+        P,
+        Q,
+        numerical_rank(P, rank_rtol),
+        numerical_rank(Q, rank_rtol),
+        classify_stability(A, stability_tol),
+        rank_rtol,
+    )

@@ -1,0 +1,226 @@
+"""Linear models of the arm at an operating point, from four sources.
+
+``drake``
+    The URDF's ``MultibodyPlant``, linearized alone in its own context with
+    explicit port indices.  At the report's point (tau = tau0 from the
+    configuration, 0 in the report) the point is not an equilibrium
+    (seed-review E3), so ``FirstOrderTaylorApproximation`` is used and the
+    drift ``f0 = f(x0, u0)`` is returned; at ``equilibrium`` the input is
+    ``u0 = g(q0)`` and Drake's ``Linearize`` runs with its equilibrium check on.
+``symbolic``
+    The sympy derivation with the corrected Jacobian.
+``symbolic-as-printed``
+    The sympy derivation with the report's J_PM(:,:,3) (E1); reproduces Eq15.
+``eq15``
+    The report's printed matrices (only at the report's point).
+
+Every model is expressed as ``xdot = f0 + A (x - x0) + B (u - u0)``,
+``y = C x + D u`` with x = [q; qdot], u = tau, C = [I 0].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.systems.framework import OutputPortSelection
+from pydrake.systems.primitives import FirstOrderTaylorApproximation, Linearize
+
+from . import report_data
+from .errors import ModelError
+from .model import MakeArmPlant, arm_indexing
+from .parameters import ArmParameters, Config
+from .symbolic import derive, param_vector
+
+SOURCES = ("eq15", "symbolic-as-printed", "symbolic", "drake")
+POINTS = ("report", "equilibrium")
+#: Tolerance of Drake's equilibrium check, |f(x0, u0)| [rad/s^2].
+EQUILIBRIUM_TOLERANCE = 1e-6
+
+
+@dataclass(frozen=True)
+class LinearModel:
+    """A linearization ``xdot = f0 + A (x - x0) + B (u - u0)``, ``y = C x + D u``.
+
+    Attributes
+    ----------
+    A, B, C, D : ndarray
+        Shapes (6, 6), (6, 3), (3, 6), (3, 3).
+    q0, v0, u0 : ndarray
+        Operating point: joint angles [rad], rates [rad/s], torques [N m].
+    f0 : ndarray
+        Drift at the point [rad/s, rad/s^2]; zero at an equilibrium.
+    source, at : str
+        Which model and which point produced it.
+    note : str
+        Provenance in words.
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    q0: np.ndarray
+    v0: np.ndarray
+    u0: np.ndarray
+    f0: np.ndarray
+    source: str
+    at: str
+    note: str = ""
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def x0(self) -> np.ndarray:
+        return np.concatenate([self.q0, self.v0])
+
+    def is_equilibrium(self, tol: float = EQUILIBRIUM_TOLERANCE) -> bool:
+        return bool(np.max(np.abs(self.f0)) <= tol)
+
+
+def output_matrix() -> np.ndarray:
+    """C = [I 0] (Eq13): the joint angles are measured."""
+    return np.hstack([np.eye(3), np.zeros((3, 3))])
+
+
+def _check(source: str, at: str) -> None:
+    if source not in SOURCES:
+        raise ModelError(f"source: expected one of {', '.join(SOURCES)}, got {source!r}")
+    if at not in POINTS:
+        raise ModelError(f"at: expected one of {', '.join(POINTS)}, got {at!r}")
+
+
+def gravity_torque(arm: ArmParameters, q0) -> np.ndarray:
+    """u0 = g(q0) [N m] from the Drake plant (holds the arm still at q0)."""
+    plant = MakeArmPlant(arm)
+    ctx = plant.CreateDefaultContext()
+    idx = arm_indexing(plant)
+    plant.SetPositions(ctx, idx.to_plant_state(np.concatenate([q0, np.zeros(3)]))[:3])
+    return -plant.CalcGravityGeneralizedForces(ctx)[idx.velocity_perm()]
+
+
+def linearize_drake(arm: ArmParameters, q0, tau0=None, at: str = "report") -> LinearModel:
+    """Linearize the URDF's ``MultibodyPlant`` alone, in its own context.
+
+    Parameters
+    ----------
+    arm : ArmParameters
+    q0 : array_like, shape (3,)
+        Joint angles of the point [rad]; qdot0 = 0.
+    tau0 : array_like, shape (3,), optional
+        Torques at the report's point [N m] (default 0); ignored at ``equilibrium``.
+    at : {"report", "equilibrium"}
+    """
+    _check("drake", at)
+    q0 = np.asarray(q0, dtype=float)
+    plant = MakeArmPlant(arm)
+    ctx = plant.CreateDefaultContext()
+    idx = arm_indexing(plant)
+    x0 = np.concatenate([q0, np.zeros(3)])
+    plant.SetPositionsAndVelocities(ctx, idx.to_plant_state(x0))
+    if at == "equilibrium":
+        u0 = -plant.CalcGravityGeneralizedForces(ctx)[idx.velocity_perm()]
+    else:
+        u0 = np.zeros(3) if tau0 is None else np.asarray(tau0, dtype=float)
+    port = plant.get_actuation_input_port()
+    port.FixValue(ctx, idx.to_plant_actuation(u0))
+    if at == "equilibrium":
+        sys = Linearize(
+            plant,
+            ctx,
+            input_port_index=port.get_index(),
+            output_port_index=OutputPortSelection.kNoOutput,
+            equilibrium_check_tolerance=EQUILIBRIUM_TOLERANCE,
+        )
+        f0_plant = np.zeros(6)
+        note = "Drake Linearize at u0 = g(q0), equilibrium check on"
+    else:
+        sys = FirstOrderTaylorApproximation(
+            plant,
+            ctx,
+            input_port_index=port.get_index(),
+            output_port_index=OutputPortSelection.kNoOutput,
+        )
+        # Drake's affine form is xdot = A x + B u + f0 in absolute coordinates,
+        # so its f0 is f(x0, u0) - A x0 - B u0; recover the drift f(x0, u0).
+        x0_plant = idx.to_plant_state(x0)
+        f0_plant = np.asarray(sys.f0()) + sys.A() @ x0_plant + sys.B() @ idx.to_plant_actuation(u0)
+        note = "Drake FirstOrderTaylorApproximation at the configured point (not an equilibrium when f0 != 0)"
+    P = idx.state_matrix()
+    S = idx.actuation_matrix()
+    A = P @ sys.A() @ P.T
+    B = P @ sys.B() @ S.T
+    return LinearModel(
+        A, B, output_matrix(), np.zeros((3, 3)), q0, np.zeros(3), u0, P @ f0_plant, "drake", at, note
+    )
+
+
+def linearize_symbolic(arm: ArmParameters, q0, tau0=None, at: str = "report", variant: str = "corrected") -> LinearModel:
+    """Linearize the sympy derivation (exact derivatives) at (q0, 0, tau0)."""
+    _check("symbolic", at)
+    q0 = np.asarray(q0, dtype=float)
+    model = derive(variant, arm.rotor_model)
+    p = param_vector(arm)
+    if at == "equilibrium":
+        u0 = model.g(q0, p)
+    else:
+        u0 = np.zeros(3) if tau0 is None else np.asarray(tau0, dtype=float)
+    A, B, f0 = model.linearize(q0, u0, p)
+    source = "symbolic" if variant == "corrected" else "symbolic-as-printed"
+    note = f"sympy derivation, Jacobian {variant}, rotor model {arm.rotor_model}"
+    return LinearModel(A, B, output_matrix(), np.zeros((3, 3)), q0, np.zeros(3), u0, f0, source, at, note)
+
+
+def eq15_model(config: Config | None = None) -> LinearModel:
+    """The report's printed Eq15, at the report's point q0 = (-pi/2, pi/2, 0), tau = 0.
+
+    The report prints no drift; ``f0`` is that of the as-printed derivation at
+    the same point (with ``config``'s arm, the default when None), which is
+    what the printed A and B were linearized from.
+    """
+    from .parameters import default_config
+
+    config = config or default_config()
+    q0 = np.array([-np.pi / 2, np.pi / 2, 0.0])
+    f0 = linearize_symbolic(config.arm, q0, np.zeros(3), "report", "as_printed").f0
+    return LinearModel(
+        report_data.EQ15_A.copy(),
+        report_data.EQ15_B.copy(),
+        output_matrix(),
+        np.zeros((3, 3)),
+        q0,
+        np.zeros(3),
+        np.zeros(3),
+        f0,
+        "eq15",
+        "report",
+        report_data.PROVENANCE["EQ15_A"] + "; f0 from symbolic-as-printed (the report prints none)",
+    )
+
+
+def linear_model(config: Config, source: str = "drake", at: str = "report") -> LinearModel:
+    """The linear model of ``config``'s arm from ``source`` at ``at``.
+
+    Parameters
+    ----------
+    config : Config
+    source : {"eq15", "symbolic-as-printed", "symbolic", "drake"}
+    at : {"report", "equilibrium"}
+        ``report``: the configured operating point with its torques (the
+        report's tau = 0 by default); ``equilibrium``: the same q0 with
+        u0 = g(q0).
+
+    Raises
+    ------
+    ModelError
+        For an unknown source or point, or ``eq15`` away from the report's point.
+    """
+    _check(source, at)
+    op = config.operating_point
+    if source == "eq15":
+        if at != "report":
+            raise ModelError("at: the report prints Eq15 only at its own point; expected at='report' with source eq15")
+        return eq15_model(config)
+    if source == "drake":
+        return linearize_drake(config.arm, op.q, op.tau, at)
+    variant = "as_printed" if source == "symbolic-as-printed" else "corrected"
+    return linearize_symbolic(config.arm, op.q, op.tau, at, variant)

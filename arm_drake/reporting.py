@@ -1,0 +1,171 @@
+"""Readable tables, JSON payloads and atomically written output files."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+from typing import Any, Iterable, Sequence
+
+import numpy as np
+
+from .analysis import Analysis, analyze
+from .linearize import LinearModel
+
+
+def format_matrix(M, name: str = "", fmt: str = "{:>11.6g}") -> str:
+    """A matrix as aligned text rows, with an optional title line."""
+    M = np.atleast_2d(np.asarray(M, dtype=float))
+    rows = ["  ".join(fmt.format(0.0 if v == 0 else v) for v in row) for row in M]
+    head = [f"{name} ({M.shape[0]}x{M.shape[1]})"] if name else []
+    return "\n".join(head + ["  " + r for r in rows])
+
+
+def format_table(headers: Sequence[str], rows: Iterable[Sequence[Any]], markdown: bool = False) -> str:
+    """A plain-text (aligned) or Markdown table."""
+    rows = [[_cell(c) for c in r] for r in rows]
+    headers = list(headers)
+    if markdown:
+        out = ["| " + " | ".join(headers) + " |", "|" + "|".join("---" for _ in headers) + "|"]
+        out += ["| " + " | ".join(r) + " |" for r in rows]
+        return "\n".join(out)
+    widths = [max(len(h), *(len(r[i]) for r in rows)) if rows else len(h) for i, h in enumerate(headers)]
+    line = "  ".join(h.ljust(w) for h, w in zip(headers, widths))
+    out = [line, "  ".join("-" * w for w in widths)]
+    out += ["  ".join(c.ljust(w) for c, w in zip(r, widths)) for r in rows]
+    return "\n".join(out)
+
+
+def _cell(c: Any) -> str:
+    if isinstance(c, float):
+        return f"{c:.6g}"
+    if isinstance(c, complex):
+        return f"{c.real:+.4f}{c.imag:+.4f}j"
+    return str(c)
+
+
+def complex_pairs(values) -> list[list[float]]:
+    """Complex numbers as ``[re, im]`` lists (JSON has no complex type)."""
+    return [[float(np.real(v)), float(np.imag(v))] for v in values]
+
+
+def _clean(x: Any) -> Any:
+    if isinstance(x, np.ndarray):
+        return _clean(x.tolist())
+    if isinstance(x, (list, tuple)):
+        return [_clean(v) for v in x]
+    if isinstance(x, dict):
+        return {k: _clean(v) for k, v in x.items()}
+    if isinstance(x, (np.floating, float)):
+        v = float(x)
+        if not math.isfinite(v):
+            raise ValueError(f"refusing to write a non-finite number ({v}) to JSON")
+        return v
+    if isinstance(x, np.integer):
+        return int(x)
+    if isinstance(x, np.bool_):
+        return bool(x)
+    return x
+
+
+def to_json(payload: Any) -> str:
+    """JSON text of ``payload`` (numpy converted; NaN or inf rejected, never written)."""
+    return json.dumps(_clean(payload), indent=2, allow_nan=False)
+
+
+def write_text_atomic(path: str | Path, text: str) -> Path:
+    """Write ``text`` to ``path`` whole or not at all (temporary file + rename)."""
+    return write_bytes_atomic(path, text.encode("utf-8"))
+
+
+def write_bytes_atomic(path: str | Path, data: bytes) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix="." + path.name, suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def model_payload(model: LinearModel, analysis: Analysis | None = None) -> dict:
+    """The ``arm-drake model --json`` object."""
+    analysis = analysis or analyze(model.A, model.B, model.C)
+    return {
+        "A": model.A,
+        "B": model.B,
+        "C": model.C,
+        "D": model.D,
+        "q0": model.q0,
+        "v0": model.v0,
+        "u0": model.u0,
+        "f0": model.f0,
+        "eigenvalues": complex_pairs(analysis.eigenvalues),
+        "controllability_rank": analysis.controllability_rank,
+        "observability_rank": analysis.observability_rank,
+        "stability": analysis.stability.classification,
+        "source": model.source,
+        "at": model.at,
+    }
+
+
+def model_text(model: LinearModel, analysis: Analysis | None = None) -> str:
+    """Human-readable report of a linear model and its analysis."""
+    analysis = analysis or analyze(model.A, model.B, model.C)
+    parts = [
+        f"source: {model.source}   at: {model.at}",
+        f"  {model.note}",
+        "",
+        format_table(
+            ["", "joint 1", "joint 2", "joint 3"],
+            [["q0 [rad]", *model.q0], ["v0 [rad/s]", *model.v0], ["u0 [N m]", *model.u0],
+             ["f0 accel [rad/s^2]", *model.f0[3:]]],
+        ),
+        "",
+        format_matrix(model.A, "A"),
+        format_matrix(model.B, "B"),
+        format_matrix(model.C, "C", "{:>4.0f}"),
+        format_matrix(model.D, "D", "{:>4.0f}"),
+        "",
+        format_table(["#", "eigenvalue"], [[i + 1, complex(e)] for i, e in enumerate(analysis.eigenvalues)]),
+        "",
+        format_table(
+            ["property", "value"],
+            [
+                ["controllability rank", f"{analysis.controllability_rank} of 6 (SVD, rtol {analysis.rank_rtol:g})"],
+                ["observability rank", f"{analysis.observability_rank} of 6 (SVD, rtol {analysis.rank_rtol:g})"],
+                ["stability", analysis.stability.classification],
+                ["  because", analysis.stability.reason],
+                ["equilibrium", "yes" if model.is_equilibrium() else f"no, |f0| = {np.max(np.abs(model.f0)):.4g}"],
+            ],
+        ),
+    ]
+    return "\n".join(parts)
+
+
+def versus_rows(a: LinearModel, b: LinearModel) -> list[list[Any]]:
+    """Rows comparing the dynamic blocks of two models (A21, B2, eigenvalues, f0)."""
+    ea, eb = analyze(a.A, a.B, a.C).eigenvalues, analyze(b.A, b.B, b.C).eigenvalues
+    rows = []
+    for i in range(3):
+        for j in range(3):
+            x, y = a.A[3 + i, j], b.A[3 + i, j]
+            rows.append([f"A[{4 + i},{1 + j}]", x, y, y - x])
+    for i in range(3):
+        for j in range(3):
+            x, y = a.B[3 + i, j], b.B[3 + i, j]
+            rows.append([f"B[{4 + i},{1 + j}]", x, y, y - x])
+    ia = np.sort(np.abs(ea.imag))[::2][::-1]
+    ib = np.sort(np.abs(eb.imag))[::2][::-1]
+    for k in range(3):
+        rows.append([f"|Im eig| {k + 1}", float(ia[k]), float(ib[k]), float(ib[k] - ia[k])])
+    for i in range(3):
+        rows.append([f"f0 accel {i + 1}", a.f0[3 + i], b.f0[3 + i], b.f0[3 + i] - a.f0[3 + i]])
+    return rows

@@ -1,0 +1,105 @@
+import dataclasses
+
+import pytest
+
+from arm_drake.errors import ConfigError
+from arm_drake.parameters import ArmParameters, config_from_mapping, default_config, load_config
+
+
+def test_default_is_eq14(cfg):
+    arm = cfg.arm
+    assert arm.link_lengths == (0.5, 0.5, 0.5)
+    assert arm.com_distances == tuple(a / 2 for a in arm.link_lengths)
+    assert arm.link_inertias == pytest.approx([0.5 * 0.5**2 / 12] * 3, rel=1e-15)
+    assert arm.rotor_inertias == pytest.approx([0.5 * 0.01**2] * 3, rel=1e-15)
+    assert arm.gear_ratios == (100.0, 100.0, 100.0)
+    assert arm.rotor_model == "full"
+    assert cfg.operating_point.q == pytest.approx([-1.5707963267948966, 1.5707963267948966, 0.0], abs=0)
+
+
+def test_frozen(cfg):
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        cfg.arm.gravity = 1.0
+
+
+def test_user_file_merges_over_default(tmp_path):
+    f = tmp_path / "c.yaml"
+    f.write_text("arm:\n  link_masses: [1, 2, 3]\noperating_point:\n  q: [0, 0, 0]\n")
+    c = load_config(f)
+    assert c.arm.link_masses == (1.0, 2.0, 3.0)
+    assert c.arm.link_lengths == (0.5, 0.5, 0.5)
+    assert c.operating_point.q == (0.0, 0.0, 0.0)
+    assert c.source == str(f)
+    assert c.digest() != default_config().digest()
+
+
+@pytest.mark.parametrize(
+    "section, values, match",
+    [
+        ("arm", {"link_masses": [0.5, 0.0, 0.5]}, r"arm\.link_masses\[1\]: expected a mass > 0 kg"),
+        ("arm", {"link_masses": [0.5, -1, 0.5]}, r"arm\.link_masses\[1\]: expected a mass > 0 kg"),
+        ("arm", {"motor_masses": [0.5, 0.5, -0.1]}, r"arm\.motor_masses\[2\]: expected a mass > 0 kg"),
+        ("arm", {"link_lengths": [0.0, 0.5, 0.5]}, r"arm\.link_lengths\[0\]: expected a length > 0 m"),
+        ("arm", {"com_distances": [0.6, 0.25, 0.25]}, r"arm\.com_distances\[0\]: centre of mass outside its link"),
+        ("arm", {"com_distances": [-0.1, 0.25, 0.25]}, r"arm\.com_distances\[0\]: centre of mass outside"),
+        ("arm", {"gear_ratios": [100, 0, 100]}, r"arm\.gear_ratios\[1\]: expected a gear ratio > 0"),
+        ("arm", {"link_inertias": [-1e-3, 0.01, 0.01]}, r"arm\.link_inertias\[0\]: non-physical inertia"),
+        ("arm", {"rotor_inertias": [5e-5, -5e-5, 5e-5]}, r"arm\.rotor_inertias\[1\]: non-physical inertia"),
+        # full rotor model moves (1 - k) I_m onto link 1: too large a rotor makes it negative
+        ("arm", {"rotor_inertias": [5e-5, 1e-3, 5e-5]}, r"arm\.link_inertias\[0\]: with rotor_model full.*non-physical"),
+        ("arm", {"gravity": -9.81}, r"arm\.gravity: expected a magnitude >= 0"),
+        ("arm", {"gravity": "9.81"}, r"arm\.gravity: expected a number, got str"),
+        ("arm", {"gravity": True}, r"arm\.gravity: expected a number, got bool"),
+        ("arm", {"gravity": float("nan")}, r"arm\.gravity: expected a finite number"),
+        ("arm", {"rotor_model": "ideal"}, r"arm\.rotor_model: expected one of full, reflected"),
+        ("arm", {"link_masses": [0.5, 0.5]}, r"arm\.link_masses: expected a list of 3 numbers \(one per joint\), got 2"),
+        ("arm", {"link_masses": 0.5}, r"arm\.link_masses: expected a list of 3 numbers, got float"),
+        ("arm", {"link_masses": [0.5, "x", 0.5]}, r"arm\.link_masses\[1\]: expected a number, got str"),
+        ("arm", {"link_mass": [0.5, 0.5, 0.5]}, r"arm\.link_mass: unknown key; expected one of"),
+        ("operating_point", {"q": [0, 0]}, r"operating_point\.q: expected a list of 3 numbers \(one per joint\), got 2"),
+        ("operating_point", {"q": [0, 0, 0, 0]}, r"operating_point\.q: expected a list of 3 numbers \(one per joint\), got 4"),
+        ("operating_point", {"tau": [0, 0]}, r"operating_point\.tau: expected a list of 3"),
+        ("operating_point", {"qdot": [0, 0, 0]}, r"operating_point\.qdot: unknown key"),
+        ("arm", [1, 2], r"arm: expected a mapping, got list"),
+    ],
+)
+def test_rejections(section, values, match):
+    with pytest.raises(ConfigError, match=match):
+        config_from_mapping({section: values})
+
+
+def test_unknown_section():
+    with pytest.raises(ConfigError, match=r"^armm: unknown key; expected one of arm, operating_point"):
+        config_from_mapping({"armm": {}})
+
+
+def test_bad_yaml(tmp_path):
+    f = tmp_path / "bad.yaml"
+    f.write_text("arm: [unclosed\n")
+    with pytest.raises(ConfigError, match=r"bad\.yaml: not valid YAML"):
+        load_config(f)
+
+
+def test_top_level_not_mapping(tmp_path):
+    f = tmp_path / "list.yaml"
+    f.write_text("- 1\n- 2\n")
+    with pytest.raises(ConfigError, match=r"expected a mapping at the top level, got list"):
+        load_config(f)
+
+
+def test_missing_file(tmp_path):
+    with pytest.raises(ConfigError, match=r"cannot read configuration"):
+        load_config(tmp_path / "nope.yaml")
+
+
+def test_config_error_is_value_error():
+    with pytest.raises(ValueError):
+        ArmParameters((1, 1, 1), (2, 0.5, 0.5), (1, 1, 1), (0, 0, 0), (1, 1, 1), (0, 0, 0), (1, 1, 1))
+
+
+def test_link_izz_full_derivation(cfg):
+    # E5: link i carries +k_i I_m,i of its own rotor and (1 - k_{i+1}) I_m,{i+1} of the next.
+    arm = cfg.arm
+    im, k = arm.rotor_inertias[0], arm.gear_ratios[0]
+    il = arm.link_inertias[0]
+    assert arm.link_izz_full() == pytest.approx([il + k * im + (1 - k) * im, il + k * im + (1 - k) * im, il + k * im])
