@@ -17,3 +17,13 @@ def rel_err(x, y):
     """Largest elementwise difference relative to the largest magnitude of y."""
     x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
     return float(np.max(np.abs(x - y)) / max(np.max(np.abs(y)), 1e-300))
+
+
+def sig_round(x, digits):
+    """Round to ``digits`` significant figures (as MATLAB's vpa(x, digits) prints)."""
+    x = np.asarray(x, dtype=float)
+    out = np.zeros_like(x)
+    nz = x != 0
+    mag = np.floor(np.log10(np.abs(x[nz])))
+    out[nz] = np.round(x[nz] / 10**mag, digits - 1) * 10**mag
+    return out

@@ -15,16 +15,20 @@ from arm_drake.analysis import (
 )
 from arm_drake.linearize import linear_model
 
+from conftest import sig_round
 
-def test_eq15_ranks_and_printed_controllability_matrix():
+
+def test_eq15_ranks_and_printed_controllability_matrix(cfg):
     A, B = report_data.EQ15_A, report_data.EQ15_B
     an = analyze(A, B, report_data.eq15_C())
     assert an.controllability_rank == 6 and an.observability_rank == 6
-    P = controllability_matrix(A, B)
-    # Eq16 as printed by the code (vpa 6): third block column A^2 B
-    assert P[3:, 6:9] == pytest.approx(
+    # Eq16 as printed by the code (vpa 6) was computed from the unrounded
+    # matrices: compare the as-printed derivation's third block column A^2 B.
+    m = linear_model(cfg, "symbolic-as-printed", "report")
+    P = controllability_matrix(m.A, m.B)
+    assert sig_round(P[3:, 6:9], 6) == pytest.approx(
         np.array([[-5.08464, -0.384203, 0.238877], [0.907679, -0.672066, -0.0212948], [1.045, -0.263638, -0.813094]]),
-        rel=1e-5,
+        rel=1e-12,
     )
     Q = observability_matrix(A, report_data.eq15_C())
     assert np.array_equal(Q[:6], np.eye(6))

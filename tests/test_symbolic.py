@@ -8,16 +8,7 @@ from arm_drake import report_data
 from arm_drake import symbolic as S
 from arm_drake.errors import ModelError
 
-from conftest import rel_err
-
-
-def _sig_round(x, digits):
-    x = np.asarray(x, dtype=float)
-    out = np.zeros_like(x)
-    nz = x != 0
-    mag = np.floor(np.log10(np.abs(x[nz])))
-    out[nz] = np.round(x[nz] / 10**mag, digits - 1) * 10**mag
-    return out
+from conftest import rel_err, sig_round
 
 
 @pytest.fixture(scope="module")
@@ -28,8 +19,8 @@ def as_printed(cfg):
 def test_as_printed_reproduces_eq15_to_printed_digits(as_printed):
     A, B, _ = as_printed
     # Rounded to 6 significant figures (MATLAB's vpa(., 6)) our numbers are the printed ones.
-    assert np.allclose(_sig_round(A, 6), report_data.EQ15_A, rtol=1e-12, atol=0)
-    assert np.allclose(_sig_round(B, 6), report_data.EQ15_B, rtol=1e-12, atol=0)
+    assert np.allclose(sig_round(A, 6), report_data.EQ15_A, rtol=1e-12, atol=0)
+    assert np.allclose(sig_round(B, 6), report_data.EQ15_B, rtol=1e-12, atol=0)
 
 
 def test_as_printed_reproduces_eq18_to_4_decimals(as_printed):
@@ -44,7 +35,7 @@ def test_corrected_does_not_reproduce_eq15(cfg):
     A, B, _ = S.derive("corrected", "full").linearize(cfg.operating_point.q, np.zeros(3), S.param_vector(cfg.arm))
     assert rel_err(A, report_data.EQ15_A) > 0.1
     # ... while B(q0), and so the input matrix, agrees at this pose by coincidence.
-    assert np.allclose(_sig_round(B, 6), report_data.EQ15_B, rtol=1e-12)
+    assert np.allclose(sig_round(B, 6), report_data.EQ15_B, rtol=1e-12)
 
 
 def test_e1_same_B_because_a1_equals_a2_but_not_g(cfg):

@@ -1,0 +1,77 @@
+"""Benchmark of the model stage: symbolic derivation (cold and cached) and a Drake linearization.
+
+Prints each figure and its ratio to the cold derivation measured in the same
+process (the baseline), so numbers from different machines compare by ratio.
+
+    python benchmarks/model.py [--repeat N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import tempfile
+import time
+
+
+def _time(fn, repeat):
+    ts = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t0)
+    return statistics.median(ts)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=3)
+    args = ap.parse_args(argv)
+
+    import os
+
+    import sympy
+
+    from arm_drake import symbolic as S
+    from arm_drake.linearize import linear_model
+    from arm_drake.parameters import default_config
+
+    cfg = default_config()
+    with tempfile.TemporaryDirectory() as cache:
+        os.environ["ARM_DRAKE_CACHE_DIR"] = cache
+
+        def cold():
+            sympy.core.cache.clear_cache()
+            S._derive_cached.cache_clear()
+            for f in os.listdir(cache):
+                os.unlink(os.path.join(cache, f))
+            S.derive("corrected", "full")
+
+        def disk():
+            S._derive_cached.cache_clear()
+            S.derive("corrected", "full")
+
+        t_cold = _time(cold, args.repeat)
+        cold()  # leave a cache file for the next measurement
+        t_disk = _time(disk, args.repeat)
+        t_mem = _time(lambda: S.derive("corrected", "full"), args.repeat * 100)
+        t_sym_lin = _time(lambda: linear_model(cfg, "symbolic", "report"), args.repeat * 10)
+        t_drake = _time(lambda: linear_model(cfg, "drake", "report"), args.repeat * 10)
+        t_drake_eq = _time(lambda: linear_model(cfg, "drake", "equilibrium"), args.repeat * 10)
+
+    rows = [
+        ("symbolic derivation, cold (baseline)", t_cold),
+        ("symbolic derivation, from disk cache", t_disk),
+        ("symbolic derivation, in-process cache", t_mem),
+        ("symbolic linearization (cached derivation)", t_sym_lin),
+        ("Drake FirstOrderTaylorApproximation (incl. plant build)", t_drake),
+        ("Drake Linearize at equilibrium (incl. plant build)", t_drake_eq),
+    ]
+    print(f"{'measurement':58s} {'seconds':>10s} {'ratio to cold':>14s}")
+    for name, t in rows:
+        print(f"{name:58s} {t:10.4f} {t / t_cold:14.4f}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
