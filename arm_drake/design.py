@@ -1,0 +1,289 @@
+"""Controller and observer design: state feedback K, prescaler G, observer gain L.
+
+Pole placement is not unique for a multi-input system (seed-review E6):
+MATLAB's ``place`` uses Kautsky-Nichols-Van Dooren, python-control's
+``place`` calls scipy's ``place_poles`` with the robust Tits-Yang method.  The
+same poles give a different K, hence different cross-coupling responses, so
+every result records :data:`PLACEMENT` beside it.
+
+All checks run before any numerics: a bad pole set or model gets a
+:class:`~arm_drake.errors.DesignError` naming what is wrong.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import control
+import numpy as np
+
+from .analysis import controllability_matrix, numerical_rank, observability_matrix
+from .errors import DesignError
+
+#: The placement algorithm behind every K and L of this package.
+PLACEMENT = "python-control place -> scipy.signal.place_poles, method 'YT' (Tits-Yang)"
+#: Reciprocal condition number below which a DC gain counts as singular.
+DC_GAIN_RCOND = 1e-10
+#: Poles closer than this are one repeated pole (for the multiplicity check).
+POLE_MERGE_TOL = 1e-9
+
+
+def pole_imaginary_parts(A, tol: float = 1e-9) -> np.ndarray:
+    """Imaginary parts of the report's pole pattern, from the open-loop eigenvalues.
+
+    One value per conjugate pair, largest first: for Eq15 (2.7000, 0.8395, 0.6045).
+    A real eigenvalue pair (e.g. a repeated zero) contributes 0.
+    """
+    ev = np.linalg.eigvals(np.asarray(A, dtype=float))
+    w = np.sort(np.abs(ev.imag))[::-1]
+    w[w < tol] = 0.0
+    return w[::2].copy()
+
+
+def report_poles(alpha: Sequence[float], imag: Sequence[float]) -> np.ndarray:
+    """The report's pattern: ``-alpha_k +- j imag_k`` (Eq19), k = 1..3."""
+    alpha = np.asarray(alpha, dtype=float)
+    imag = np.asarray(imag, dtype=float)
+    if alpha.shape != imag.shape:
+        raise DesignError(f"alpha: expected {imag.size} values (one per mode), got {alpha.size}")
+    poles = []
+    for a, w in zip(alpha, imag):
+        poles += [complex(-a, w), complex(-a, -w)]
+    return np.array(poles)
+
+
+def check_poles(poles, n_states: int, n_inputs: int, allow_unstable: bool = False, what: str = "poles") -> np.ndarray:
+    """Validate a pole set for placement.
+
+    Raises
+    ------
+    DesignError
+        Wrong count, non-finite values, a non-conjugate set, a pole with
+        positive real part (unless ``allow_unstable``), or a pole repeated
+        more often than there are inputs.
+    """
+    p = np.asarray(poles, dtype=complex).ravel()
+    if p.size != n_states:
+        raise DesignError(f"{what}: expected {n_states} poles (one per state), got {p.size}")
+    if not np.all(np.isfinite(p)):
+        raise DesignError(f"{what}: expected finite poles, got {p.tolist()}")
+    if not np.allclose(np.sort_complex(p), np.sort_complex(p.conj()), atol=1e-12):
+        raise DesignError(f"{what}: complex poles must come in conjugate pairs, got {p.tolist()}")
+    if not allow_unstable and np.any(p.real > 0):
+        bad = p[p.real > 0][0]
+        raise DesignError(
+            f"{what}: pole {bad:.6g} has positive real part; expected Re < 0 "
+            "(pass allow_unstable=True to place it anyway)"
+        )
+    for z in p:
+        mult = int(np.sum(np.abs(p - z) <= POLE_MERGE_TOL * max(1.0, abs(z))))
+        if mult > n_inputs:
+            raise DesignError(
+                f"{what}: pole {z:.6g} is repeated {mult} times; expected at most {n_inputs} "
+                f"(the number of inputs) for placement"
+            )
+    return p
+
+
+def check_controllable(A, B) -> None:
+    n = np.asarray(A).shape[0]
+    r = numerical_rank(controllability_matrix(A, B))
+    if r < n:
+        raise DesignError(f"model: (A, B) is not controllable (controllability rank {r} of {n}); poles cannot be placed")
+
+
+def check_observable(A, C) -> None:
+    n = np.asarray(A).shape[0]
+    r = numerical_rank(observability_matrix(A, C))
+    if r < n:
+        raise DesignError(f"model: (A, C) is not observable (observability rank {r} of {n}); no observer can be placed")
+
+
+def place_gain(A, B, poles, allow_unstable: bool = False, what: str = "poles") -> np.ndarray:
+    """K with eig(A - B K) = poles (python-control ``place``, Tits-Yang).
+
+    Raises
+    ------
+    DesignError
+        See :func:`check_poles` and :func:`check_controllable`.
+    """
+    A = np.asarray(A, dtype=float)
+    B = np.asarray(B, dtype=float)
+    p = check_poles(poles, A.shape[0], numerical_rank(B), allow_unstable, what)
+    check_controllable(A, B)
+    try:
+        K = np.asarray(control.place(A, B, p))
+    except ValueError as exc:  # scipy's own refusal, reworded with the field name
+        raise DesignError(f"{what}: placement failed ({exc})") from None
+    return K
+
+
+def dc_gain(A, B, C, D=None) -> np.ndarray:
+    """Steady-state gain ``D - C A^-1 B`` of a stable system.
+
+    Raises
+    ------
+    DesignError
+        If A is singular (a pole at the origin) or the gain is singular.
+    """
+    A = np.asarray(A, dtype=float)
+    n = A.shape[0]
+    if np.linalg.cond(A) > 1.0 / DC_GAIN_RCOND:
+        raise DesignError("closed loop: A is singular (a pole at 0); the DC gain is undefined")
+    D = np.zeros((np.asarray(C).shape[0], np.asarray(B).shape[1])) if D is None else np.asarray(D)
+    return D - np.asarray(C) @ np.linalg.solve(A, np.asarray(B))
+
+
+def prescaler(A_cl, B, C) -> np.ndarray:
+    """G = inv(DC gain of (A_cl, B, C)) so that y tracks r in steady state.
+
+    Raises
+    ------
+    DesignError
+        If the DC gain is singular or not square.
+    """
+    dc = dc_gain(A_cl, B, C)
+    if dc.shape[0] != dc.shape[1]:
+        raise DesignError(f"closed loop: DC gain is {dc.shape[0]}x{dc.shape[1]}; a prescaler needs a square one")
+    if dc.size == 0 or 1.0 / np.linalg.cond(dc) < DC_GAIN_RCOND:
+        raise DesignError(
+            f"closed loop: DC gain is singular (reciprocal condition {1.0 / np.linalg.cond(dc):.2g}); "
+            "no prescaler G = inv(dcgain) exists"
+        )
+    return np.linalg.inv(dc)
+
+
+@dataclass(frozen=True)
+class StateFeedbackDesign:
+    """u = -K x + G r with poles ``poles`` (deviation coordinates about x0, u0).
+
+    Attributes
+    ----------
+    K : ndarray (3, 6)
+    G : ndarray (3, 3)
+    poles : ndarray of complex
+    alpha : tuple of float or None
+        The report's alphas, when the poles follow its pattern.
+    placement : str
+        The algorithm (E6).
+    """
+
+    K: np.ndarray
+    G: np.ndarray
+    poles: np.ndarray
+    alpha: tuple | None = None
+    placement: str = PLACEMENT
+
+    def closed_loop(self, A, B):
+        """(A - B K, B G): the reference-to-state closed loop."""
+        return np.asarray(A) - np.asarray(B) @ self.K, np.asarray(B) @ self.G
+
+
+def design_state_feedback(A, B, C, poles, allow_unstable: bool = False, alpha=None) -> StateFeedbackDesign:
+    """Place K and compute G = inv(dcgain(A - BK, B, C)).
+
+    Parameters
+    ----------
+    A, B, C : array_like
+    poles : array_like of complex
+    allow_unstable : bool
+        Allow poles with positive real part (no prescaler then if unstable).
+    alpha : sequence of float, optional
+        Recorded for provenance.
+    """
+    K = place_gain(A, B, poles, allow_unstable, "poles")
+    G = prescaler(np.asarray(A) - np.asarray(B) @ K, B, C)
+    return StateFeedbackDesign(K, G, np.asarray(poles, dtype=complex), None if alpha is None else tuple(float(a) for a in alpha))
+
+
+def design_observer(A, C, poles, allow_unstable: bool = False) -> np.ndarray:
+    """L = place(A^T, C^T, poles)^T: eig(A - L C) = poles.
+
+    Raises
+    ------
+    DesignError
+        If (A, C) is unobservable or the poles cannot be placed.
+    """
+    A = np.asarray(A, dtype=float)
+    C = np.asarray(C, dtype=float)
+    check_observable(A, C)
+    return place_gain(A.T, C.T, poles, allow_unstable, "observer poles").T
+
+
+@dataclass(frozen=True)
+class DesignConfig:
+    """The ``design`` section of the configuration.
+
+    Attributes
+    ----------
+    alpha : tuple of float
+        Real-part magnitudes alpha_1..3 of the controller poles [1/s]
+        (the report's best, Eq19: 5, 7.5, 7.3).
+    observer_factor : float
+        Observer poles = factor x controller poles (the report's 5); > 0.
+    allow_unstable : bool
+        Allow poles with positive real part.
+    estimation_error : tuple of float
+        Initial estimation error x_hat(0) - x(0) for the Fig5 variant [rad, rad/s].
+    """
+
+    alpha: tuple = (5.0, 7.5, 7.3)
+    observer_factor: float = 5.0
+    allow_unstable: bool = False
+    estimation_error: tuple = (0.05, 0.05, 0.05, 0.0, 0.0, 0.0)
+    FIELDS = ("alpha", "observer_factor", "allow_unstable", "estimation_error")
+
+    @classmethod
+    def from_mapping(cls, data) -> "DesignConfig":
+        from .parameters import _check_keys, _number
+
+        data = dict(_check_keys(data or {}, cls.FIELDS, "design"))
+        kw = {}
+        if "alpha" in data:
+            a = data["alpha"]
+            if not isinstance(a, (list, tuple)) or len(a) != 3:
+                raise DesignError(f"design.alpha: expected a list of 3 numbers, got {a!r}")
+            kw["alpha"] = tuple(_number(v, f"design.alpha[{i}]") for i, v in enumerate(a))
+        if "observer_factor" in data:
+            f = _number(data["observer_factor"], "design.observer_factor")
+            if f <= 0:
+                raise DesignError(f"design.observer_factor: expected a factor > 0, got {f}")
+            kw["observer_factor"] = f
+        if "allow_unstable" in data:
+            if not isinstance(data["allow_unstable"], bool):
+                raise DesignError(f"design.allow_unstable: expected true or false, got {data['allow_unstable']!r}")
+            kw["allow_unstable"] = data["allow_unstable"]
+        if "estimation_error" in data:
+            e = data["estimation_error"]
+            if not isinstance(e, (list, tuple)) or len(e) != 6:
+                raise DesignError(f"design.estimation_error: expected a list of 6 numbers (x_hat(0) - x(0)), got {e!r}")
+            kw["estimation_error"] = tuple(_number(v, f"design.estimation_error[{i}]") for i, v in enumerate(e))
+        return cls(**kw)
+
+
+@dataclass(frozen=True)
+class Compensator:
+    """State feedback plus observer: the full output-feedback design."""
+
+    sf: StateFeedbackDesign
+    L: np.ndarray
+    observer_poles: np.ndarray
+    extra: dict = field(default_factory=dict)
+
+
+def design_report_controller(model, alpha, observer_factor: float = 5.0, allow_unstable: bool = False) -> Compensator:
+    """The report's design on ``model``: poles -alpha_k +- j w_k, observer at factor x poles.
+
+    Parameters
+    ----------
+    model : LinearModel
+    alpha : sequence of 3 floats
+    observer_factor : float
+    """
+    w = pole_imaginary_parts(model.A)
+    poles = report_poles(alpha, w)
+    sf = design_state_feedback(model.A, model.B, model.C, poles, allow_unstable, alpha)
+    obs_poles = observer_factor * poles
+    L = design_observer(model.A, model.C, obs_poles, allow_unstable)
+    return Compensator(sf, L, obs_poles)

@@ -1,0 +1,261 @@
+"""Step-response metrics, MATLAB-compatible, from samples or from an exact response.
+
+Definitions (MATLAB R2021a ``stepinfo(y, t)``, seed-review E7), for a response
+``y`` starting at 0 with final value ``yfinal``:
+
+* settling time: the time after which ``|y - yfinal|`` stays within 2 % of the
+  peak of ``|y - yfinal|``;
+* overshoot: ``100 (max y - yfinal) / |yfinal|``, clipped at 0.  For a channel
+  whose final value is zero (an off-diagonal pair) it is undefined; MATLAB's
+  printed output (the report's Fig2) shows 0 there, and so do we, with the
+  peak ``|y|`` reported separately;
+* rise time: 10 % to 90 % of ``yfinal`` (undefined, ``None``, for a zero final).
+
+Written by hand because python-control's ``step_info`` divides the settling
+band by the final value, which is meaningless for zero-final channels (E7),
+and because the settling time here is interpolated between samples (from logs)
+or refined to the root of the band crossing (exact response) rather than
+quantized to a time grid.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from scipy.linalg import expm
+from scipy.optimize import brentq, minimize_scalar
+
+SETTLING_THRESHOLD = 0.02
+#: |yfinal| below this fraction of the peak |y| makes a channel zero-final.
+ZERO_FINAL_RTOL = 1e-6
+
+
+@dataclass(frozen=True)
+class StepMetrics:
+    """Metrics of one input-output step response.
+
+    Attributes
+    ----------
+    overshoot_pct : float
+        [%]
+    settling_time_s : float
+        [s]; ``inf`` when the response has not settled inside the data.
+    rise_time_s : float or None
+        [s]; None for a zero-final channel.
+    peak : float
+        max |y|.
+    peak_time_s : float
+        [s]
+    final_value : float
+    steady_state_error : float
+        |final_value - target|.
+    settled : bool
+        False when the last sample is still outside the band.
+    """
+
+    overshoot_pct: float
+    settling_time_s: float
+    rise_time_s: float | None
+    peak: float
+    peak_time_s: float
+    final_value: float
+    steady_state_error: float
+    settled: bool
+
+    def as_dict(self) -> dict:
+        d = asdict(self)
+        if not np.isfinite(d["settling_time_s"]):
+            d["settling_time_s"] = None  # JSON has no inf: null means "did not settle"
+        return d
+
+
+def _crossing(t0, t1, e0, e1, level):
+    if e0 == e1:
+        return t1
+    return t0 + (e0 - level) / (e0 - e1) * (t1 - t0)
+
+
+def step_metrics(t, y, target: float | None = None, yfinal: float | None = None,
+                 threshold: float = SETTLING_THRESHOLD) -> StepMetrics:
+    """Metrics of a sampled step response (a log), interpolating between samples.
+
+    Parameters
+    ----------
+    t, y : array_like
+        Times [s] (increasing) and response samples; the step is at t[0].
+    target : float, optional
+        The commanded final value (for the steady-state error); defaults to yfinal.
+    yfinal : float, optional
+        Final value; defaults to the last sample, as ``stepinfo(y, t)`` does.
+    threshold : float
+        Settling band as a fraction of the peak error (0.02).
+    """
+    t = np.asarray(t, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if t.ndim != 1 or t.shape != y.shape or t.size < 2:
+        raise ValueError(f"t, y: expected two 1-D arrays of the same length >= 2, got {t.shape} and {y.shape}")
+    if not (np.all(np.isfinite(y)) and np.all(np.isfinite(t))):
+        raise ValueError("y: the response holds non-finite values (the simulation diverged)")
+    yf = float(y[-1]) if yfinal is None else float(yfinal)
+    target = yf if target is None else float(target)
+    e = np.abs(y - yf)
+    emax = float(e.max())
+    ipk = int(np.argmax(np.abs(y)))
+    peak, tpk = float(abs(y[ipk])), float(t[ipk])
+    zero_final = abs(yf) <= ZERO_FINAL_RTOL * max(peak, 1e-300)
+    if emax == 0.0:
+        ts, settled = float(t[0]), True
+    else:
+        level = threshold * emax
+        outside = np.nonzero(e > level)[0]
+        k = int(outside[-1])
+        if k == t.size - 1:
+            ts, settled = float("inf"), False
+        else:
+            ts, settled = float(_crossing(t[k], t[k + 1], e[k], e[k + 1], level)), True
+    if zero_final:
+        os_pct, tr = 0.0, None
+    else:
+        os_pct = max(0.0, 100.0 * (float(np.max(np.sign(yf) * y)) - abs(yf)) / abs(yf))
+        tr = _rise_time(t, np.sign(yf) * y, abs(yf))
+    return StepMetrics(os_pct, ts, tr, peak, tpk, yf, abs(yf - target), settled)
+
+
+def _rise_time(t, y, yf):
+    lo, hi = 0.1 * yf, 0.9 * yf
+    i_lo = np.nonzero(y >= lo)[0]
+    i_hi = np.nonzero(y >= hi)[0]
+    if i_lo.size == 0 or i_hi.size == 0:
+        return None
+
+    def cross(i, level):
+        if i == 0:
+            return float(t[0])
+        return float(_crossing(t[i - 1], t[i], y[i - 1], y[i], level))
+
+    return cross(int(i_hi[0]), hi) - cross(int(i_lo[0]), lo)
+
+
+class ExactStepResponse:
+    """The exact step response of ``xdot = A x + B r``, ``y = C x``, x(0) = 0.
+
+    ``y(t) = C A^-1 (e^{A t} - I) B``, evaluated through the modal
+    decomposition ``A = V diag(lam) V^-1`` when A is diagonalizable (well
+    conditioned V), otherwise through ``expm`` on an augmented matrix.
+    """
+
+    def __init__(self, A, B, C):
+        self.A = np.asarray(A, dtype=float)
+        self.B = np.asarray(B, dtype=float)
+        self.C = np.asarray(C, dtype=float)
+        lam, V = np.linalg.eig(self.A)
+        self.lam = lam
+        self.modal = np.linalg.cond(V) < 1e8 and np.all(np.abs(lam) > 1e-12)
+        if self.modal:
+            Vi = np.linalg.inv(V)
+            self._CV = self.C @ V  # (p, n)
+            self._ViB = Vi @ self.B  # (n, m)
+        self.final = -self.C @ np.linalg.solve(self.A, self.B) if np.all(np.abs(lam) > 1e-12) else None
+
+    def __call__(self, t) -> np.ndarray:
+        """y at times t: array of shape (len(t), p, m)."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        if self.modal:
+            # (e^{lam t} - 1) / lam per mode, then C V diag(.) V^-1 B
+            f = np.expm1(np.outer(t, self.lam)) / self.lam  # (T, n)
+            y = np.einsum("pn,tn,nm->tpm", self._CV, f, self._ViB)
+            return y.real
+        n, m = self.A.shape[0], self.B.shape[1]
+        M = np.zeros((n + m, n + m))
+        M[:n, :n] = self.A
+        M[:n, n:] = self.B
+        out = np.empty((t.size, self.C.shape[0], m))
+        for i, ti in enumerate(t):
+            out[i] = self.C @ expm(M * ti)[:n, n:]
+        return out
+
+    def decay_rate(self) -> float:
+        """Slowest decay rate, min(-Re lam) [1/s]; <= 0 means it never settles."""
+        return float(np.min(-self.lam.real))
+
+    def horizon(self, factor: float = 16.0) -> float:
+        """A time by which every mode has decayed by e^-factor (~1e-7)."""
+        s = self.decay_rate()
+        if s <= 0:
+            raise ValueError("closed loop is not asymptotically stable: the step response does not settle")
+        return factor / s
+
+
+def exact_step_metrics(A, B, C, targets=None, n_grid: int = 4000, threshold: float = SETTLING_THRESHOLD):
+    """Metrics of every input-output pair of the exact step response.
+
+    The settling time is the root (brentq) of ``|y - yfinal| = band`` after the
+    last grid sample outside the band, the peak is refined by a bounded scalar
+    search, and the horizon is chosen from the slowest mode so the window can
+    never be what decides the settling time.
+
+    Returns
+    -------
+    dict
+        ``(input, output)`` numbered from 1 -> :class:`StepMetrics`.
+    """
+    resp = ExactStepResponse(A, B, C)
+    T = resp.horizon()
+    t = np.linspace(0.0, T, n_grid)
+    Y = resp(t)
+    yfin = resp.final
+    p, m = Y.shape[1], Y.shape[2]
+    out = {}
+    for j in range(m):
+        for i in range(p):
+            yf = float(yfin[i, j])
+            target = None if targets is None else float(targets[i, j])
+
+            def y_of(s, i=i, j=j):
+                return float(resp(s)[0, i, j])
+
+            out[(j + 1, i + 1)] = _refine(t, Y[:, i, j], yf, target, y_of, threshold)
+    return out
+
+
+def _refine(t, y, yf, target, y_of, threshold):
+    e = np.abs(y - yf)
+    # the peak error, refined around its grid maximum
+    k = int(np.argmax(e))
+    emax = float(e[k])
+    if 0 < k < t.size - 1:
+        r = minimize_scalar(lambda s: -abs(y_of(s) - yf), bounds=(t[k - 1], t[k + 1]), method="bounded",
+                            options={"xatol": 1e-12})
+        emax = max(emax, -float(r.fun))
+    ipk = int(np.argmax(np.abs(y)))
+    peak, tpk = float(abs(y[ipk])), float(t[ipk])
+    if 0 < ipk < t.size - 1:
+        r = minimize_scalar(lambda s: -abs(y_of(s)), bounds=(t[ipk - 1], t[ipk + 1]), method="bounded",
+                            options={"xatol": 1e-12})
+        if -r.fun > peak:
+            peak, tpk = float(-r.fun), float(r.x)
+    level = threshold * emax
+    outside = np.nonzero(e > level)[0]
+    if outside.size == 0:
+        ts = 0.0
+    else:
+        kk = int(outside[-1])
+        if kk == t.size - 1:
+            raise ValueError("horizon too short for the settling time")  # cannot happen: horizon from decay
+        ts = float(brentq(lambda s: abs(y_of(s) - yf) - level, t[kk], t[kk + 1], xtol=1e-13))
+    zero_final = abs(yf) <= ZERO_FINAL_RTOL * max(peak, 1e-300)
+    if zero_final:
+        os_pct, tr = 0.0, None
+    else:
+        sgn = np.sign(yf)
+        ymax = float(np.max(sgn * y))
+        kmax = int(np.argmax(sgn * y))
+        if 0 < kmax < t.size - 1:
+            r = minimize_scalar(lambda s: -sgn * y_of(s), bounds=(t[kmax - 1], t[kmax + 1]), method="bounded",
+                                options={"xatol": 1e-12})
+            ymax = max(ymax, -float(r.fun))
+        os_pct = max(0.0, 100.0 * (ymax - abs(yf)) / abs(yf))
+        tr = _rise_time(t, sgn * y, abs(yf))
+    tgt = yf if target is None else target
+    return StepMetrics(os_pct, ts, tr, peak, tpk, yf, abs(yf - tgt), True)
