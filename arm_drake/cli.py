@@ -42,6 +42,87 @@ def cmd_model(args) -> int:
     return 0
 
 
+def _controller(args, cfg):
+    from .design import design_report_controller
+    from .reproduce import section_configs
+
+    dcfg, scfg, simcfg = section_configs(cfg)
+    alpha = tuple(args.alpha) if getattr(args, "alpha", None) else dcfg.alpha
+    return dcfg, scfg, simcfg, alpha, design_report_controller
+
+
+def cmd_search(args) -> int:
+    from .reporting import format_table
+    from .reproduce import section_configs
+    from .search import run_search
+
+    cfg = load_config(args.config)
+    _, scfg, _ = section_configs(cfg)
+    model = linear_model(cfg, args.source, args.at)
+    res = run_search(model, scfg, args.csv, progress=not args.no_progress)
+    if args.json:
+        print(to_json(res.payload()))
+        return 0
+    print(res.message)
+    print(f"placement: {res.placement}")
+    print(format_table(["pair", "overshoot %", "settling s"],
+                       [[f"{p['input']}-{p['output']}", p["overshoot_pct"], p["settling_time_s"]]
+                        for p in res.payload()["pairs"]]))
+    if args.csv:
+        print(f"table: {args.csv}")
+    return 0
+
+
+def cmd_simulate(args) -> int:
+    from .simulate import simulate_all
+    from .systems import MakeObserverCompensatorDiagram, MakeStateFeedbackDiagram, export_graphviz
+
+    cfg = load_config(args.config)
+    dcfg, _, simcfg, alpha, design = _controller(args, cfg)
+    at = args.at or ("equilibrium" if args.plant == "nonlinear" else "report")
+    model = linear_model(cfg, args.source, at)
+    comp = design(model, alpha, dcfg.observer_factor, dcfg.allow_unstable)
+    if args.diagram == "sf":
+        cd = MakeStateFeedbackDiagram(model, comp.sf, args.plant, cfg.arm, simcfg.log_period)
+    else:
+        cd = MakeObserverCompensatorDiagram(model, comp.sf, comp.L, args.plant, cfg.arm, simcfg.log_period)
+    amp = simcfg.nonlinear_step if args.plant == "nonlinear" else 1.0
+    res = simulate_all(cd, amp, simcfg.t_final, accuracy=simcfg.accuracy)
+    payload = {"diagram": cd.name, "source": args.source, "at": at, "alpha": list(alpha), "step_rad": amp,
+               "placement": comp.sf.placement, **res.payload()}
+    if args.out:
+        info = export_graphviz(cd.diagram, Path(args.out) / cd.name)
+        payload["graphviz"] = {k: (str(v) if v else None) for k, v in info.items()}
+    if args.json:
+        print(to_json(payload))
+        return 0
+    print(f"{cd.name}: source {args.source} at {at}, alpha {alpha}, step {amp} rad")
+    print(format_table(["pair", "overshoot %", "settling s", "rise s", "ss error", "peak |u| N m/rad"],
+                       [[f"{p['input']}-{p['output']}", p["overshoot_pct"], p["settling_time_s"],
+                         p["rise_time_s"] if p["rise_time_s"] is not None else "-", p["steady_state_error"],
+                         p["peak_abs_u_Nm"]] for p in payload["pairs"]]))
+    return 0
+
+
+def cmd_compare(args) -> int:
+    from .compare import compare
+
+    cfg = load_config(args.config)
+    dcfg, _, simcfg, alpha, design = _controller(args, cfg)
+    model = linear_model(cfg, args.source, args.at)
+    comp = design(model, alpha, dcfg.observer_factor, dcfg.allow_unstable)
+    res = compare(model, comp, dcfg.estimation_error, max(simcfg.t_final, 8.0), simcfg.log_period)
+    payload = res.payload()
+    if args.json:
+        print(to_json(payload))
+        return 0
+    print(format_table(["pair", "SF s", "OBC Eq20 s", "OBC Eq20 + error s", "report code s"],
+                       [[f"{p['input']}-{p['output']}", p["sf_settling_time_s"], p["obc_settling_time_s"],
+                         p["obc_estimation_error_settling_time_s"], p["obc_report_code_settling_time_s"]]
+                        for p in payload["pairs"]]))
+    return 0
+
+
 def cmd_reproduce(args) -> int:
     from .reproduce import reproduce
 
@@ -66,6 +147,35 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--versus", choices=SOURCES, help="compare the dynamic blocks with another source")
     p.add_argument("--markdown", action="store_true", help="with --versus: a Markdown table")
     p.set_defaults(func=cmd_model)
+
+    p = sub.add_parser("search", help="the report's alpha search over the pole pattern")
+    _common(p)
+    _source(p, "eq15")
+    p.add_argument("--at", choices=POINTS, default="report")
+    p.add_argument("--csv", metavar="FILE", help="write the full table here")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_search)
+
+    p = sub.add_parser("simulate", help="simulate one controller diagram (3 step runs) and print its metrics")
+    _common(p)
+    _source(p)
+    p.add_argument("--at", choices=POINTS, default=None,
+                   help="default: report for the linear plant, equilibrium for the nonlinear one")
+    p.add_argument("--diagram", choices=("sf", "obc"), default="sf", help="state feedback or observer-based")
+    p.add_argument("--plant", choices=("linear", "nonlinear"), default="linear")
+    p.add_argument("--alpha", type=float, nargs=3, metavar="A", help="override design.alpha")
+    p.add_argument("--out", metavar="DIR", help="also export the diagram's graphviz here")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser("compare", help="state feedback vs observer-based compensator (Fig5), 4 variants")
+    _common(p)
+    _source(p, "eq15")
+    p.add_argument("--at", choices=POINTS, default="report")
+    p.add_argument("--alpha", type=float, nargs=3, metavar="A", help="override design.alpha")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_compare)
 
     p = sub.add_parser("reproduce", help="reproduce the report into a folder (report.md, results.json)")
     _common(p)

@@ -103,7 +103,9 @@ def step_metrics(t, y, target: float | None = None, yfinal: float | None = None,
     emax = float(e.max())
     ipk = int(np.argmax(np.abs(y)))
     peak, tpk = float(abs(y[ipk])), float(t[ipk])
-    zero_final = abs(yf) <= ZERO_FINAL_RTOL * max(peak, 1e-300)
+    # A channel commanded to 0 (an off-diagonal pair) is zero-final even when a
+    # nonlinear plant leaves a small residue: overshoot relative to it is undefined.
+    zero_final = target == 0.0 or abs(yf) <= ZERO_FINAL_RTOL * max(peak, 1e-300)
     if emax == 0.0:
         ts, settled = float(t[0]), True
     else:
@@ -244,7 +246,7 @@ def _refine(t, y, yf, target, y_of, threshold):
         if kk == t.size - 1:
             raise ValueError("horizon too short for the settling time")  # cannot happen: horizon from decay
         ts = float(brentq(lambda s: abs(y_of(s) - yf) - level, t[kk], t[kk + 1], xtol=1e-13))
-    zero_final = abs(yf) <= ZERO_FINAL_RTOL * max(peak, 1e-300)
+    zero_final = target == 0.0 or abs(yf) <= ZERO_FINAL_RTOL * max(peak, 1e-300)
     if zero_final:
         os_pct, tr = 0.0, None
     else:

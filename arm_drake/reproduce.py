@@ -89,24 +89,220 @@ def model_section(cfg, progress) -> tuple[list[str], dict]:
     return lines, {"models": results}
 
 
-def reproduce(config_path, out: Path, progress: bool = True) -> dict:
-    """Run every section and write ``report.md`` and ``results.json`` into ``out``."""
+def section_configs(cfg):
+    """(DesignConfig, SearchConfig, SimulationConfig) from ``cfg``'s extra sections."""
+    from .design import DesignConfig
+    from .search import SearchConfig
+    from .simulate import SimulationConfig
+
+    return (
+        DesignConfig.from_mapping(cfg.extra.get("design")),
+        SearchConfig.from_mapping(cfg.extra.get("search")),
+        SimulationConfig.from_mapping(cfg.extra.get("simulation")),
+    )
+
+
+def _pair_rows(metrics):
+    from .search import PAIRS
+
+    return [[f"{i}-{j}", metrics[(i, j)].overshoot_pct, metrics[(i, j)].settling_time_s] for (i, j) in PAIRS]
+
+
+def control_section(cfg, progress, out: Path) -> tuple[list[str], dict]:
+    """Search, Fig2, Fig5, the nonlinear arm, figures and graphviz."""
+    from . import plotting
+    from .compare import compare, report_code_matrices
+    from .design import PLACEMENT, design_report_controller
+    from .metrics import exact_step_metrics
+    from .search import PAIRS, run_search
+    from .simulate import simulate_all
+    from .systems import MakeObserverCompensatorDiagram, MakeStateFeedbackDiagram, export_graphviz
+
+    dcfg, scfg, simcfg = section_configs(cfg)
+    results: dict = {}
+    lines: list[str] = []
+    eq15 = linear_model(cfg, "eq15", "report")
+    drake_rep = linear_model(cfg, "drake", "report")
+    drake_eq = linear_model(cfg, "drake", "equilibrium")
+
+    # --- search -----------------------------------------------------------------
+    searches = {}
+    for label, model in (("eq15", eq15), ("drake", drake_rep)):
+        progress(f"alpha search on {label} ({scfg.alpha1}, {scfg.alpha2}, {scfg.alpha3})")
+        searches[label] = run_search(model, scfg, out / f"search_{label}.csv", progress=progress.enabled)
+        results[f"search_{label}"] = searches[label].payload()
+    s15 = searches["eq15"]
+    lines += [
+        "## 2. The alpha search (Eq19)",
+        "",
+        f"Placement: {PLACEMENT}. The report used MATLAB's `place` (Kautsky-Nichols-Van Dooren): the same "
+        "poles give a different K, so cross-coupling responses and the best alphas cannot match digit for "
+        "digit (seed-review E6). Settling times are MATLAB R2021a `stepinfo` definitions (E7) on the exact "
+        "closed-loop response.",
+        "",
+        format_table(
+            ["model", "best alpha (ours)", "printed (Eq19)", "pairs meeting", "score", "on boundary", "table"],
+            [[k, str(tuple(r.best.alpha)), str(report_data.EQ19_ALPHA), r.best.count, f"{r.best.score:.4f}",
+              "; ".join(r.on_boundary) or "no", f"`search_{k}.csv`"] for k, r in searches.items()],
+            markdown=True,
+        ),
+        "",
+        f"{s15.message}.",
+        "",
+    ]
+
+    # --- Fig2 at the printed best ---------------------------------------------------
+    progress("Fig2: step metrics at the printed best alpha (5, 7.5, 7.3) on eq15")
+    comp = design_report_controller(eq15, report_data.EQ19_ALPHA, dcfg.observer_factor, dcfg.allow_unstable)
+    Acl, Br = comp.sf.closed_loop(eq15.A, eq15.B)
+    fig2 = exact_step_metrics(Acl, Br, eq15.C, np.eye(3))
+    rows = []
+    for (i, j) in PAIRS:
+        po, pt = report_data.FIG2[(i, j)]
+        rows.append([f"{i}-{j}", fig2[(i, j)].overshoot_pct, po, fig2[(i, j)].settling_time_s, pt,
+                     f"{100 * (fig2[(i, j)].settling_time_s - pt) / pt:+.1f} %"])
+    results["fig2"] = [{"input": i, "output": j, **fig2[(i, j)].as_dict()} for (i, j) in PAIRS]
+    lines += [
+        "## 3. Fig2: the closed loop at the printed best poles (Eq15, alpha = 5, 7.5, 7.3)",
+        "",
+        format_table(["pair", "overshoot % (ours)", "printed", "settling s (ours)", "printed", "difference"],
+                     rows, markdown=True),
+        "",
+        "Diagonal pairs agree within a few percent: they are set mostly by the poles. Off-diagonal pairs "
+        "depend on the eigenvectors, which Tits-Yang and KNV choose differently (E6).",
+        "",
+        "![Fig2](fig2_step_grid.png)",
+        "",
+    ]
+
+    # --- Fig5 --------------------------------------------------------------------------
+    progress("Fig5: state feedback vs observer-based compensator (4 variants, Drake Simulator)")
+    cmp = compare(eq15, comp, dcfg.estimation_error, t_final=max(simcfg.t_final, 8.0), log_period=simcfg.log_period)
+    results["compare"] = cmp.payload()
+    rows = []
+    for (i, j) in PAIRS:
+        ps, po = report_data.FIG5[(i, j)]
+        rows.append([f"{i}-{j}", cmp.sf.metrics[(i, j)].settling_time_s, ps, cmp.obc.metrics[(i, j)].settling_time_s,
+                     cmp.obc_error.metrics[(i, j)].settling_time_s, cmp.report_code[(i, j)].settling_time_s, po])
+    sf_diag = np.array([cmp.sf.metrics[(k, k)].settling_time_s for k in (1, 2, 3)])
+    code_diag = np.array([cmp.report_code[(k, k)].settling_time_s for k in (1, 2, 3)])
+    lines += [
+        "## 4. Fig5: state feedback (SF) vs observer-based compensator (OBC)",
+        "",
+        "Settling times [s]. `OBC Eq20` is Drake's LuenbergerObserver in the diagram with x_hat(0) = x(0); "
+        f"`OBC Eq20 + error` starts with x_hat(0) - x(0) = {list(dcfg.estimation_error)}; `report code` is the "
+        "code's A_aug (E2) as plain linear algebra.",
+        "",
+        format_table(["pair", "SF (ours)", "SF printed", "OBC Eq20", "OBC Eq20 + error", "report code", "OBC printed"],
+                     rows, markdown=True),
+        "",
+        f"* OBC Eq20 equals SF: largest settling-time difference "
+        f"{max(abs(cmp.obc.metrics[p].settling_time_s - cmp.sf.metrics[p].settling_time_s) for p in PAIRS):.2g} s "
+        "(separation principle: the estimation error is never excited).",
+        f"* The report's code matrix is slower on the diagonal by {np.round(code_diag / sf_diag, 2).tolist()}x: "
+        "that, not the observer, is the printed 1.5x slowdown. Its eigenvalues are not the controller's "
+        "and observer's poles together (tested).",
+        "",
+        "![Fig5](fig5_sf_vs_obc.png)",
+        "",
+    ]
+
+    # --- the nonlinear arm ------------------------------------------------------------
+    progress("nonlinear arm: SF and OBC on the MultibodyPlant at the gravity-compensated equilibrium")
+    comp_eq = design_report_controller(drake_eq, dcfg.alpha, dcfg.observer_factor, dcfg.allow_unstable)
+    nl = {}
+    diagrams = {
+        "state_feedback_linear": MakeStateFeedbackDiagram(eq15, comp.sf, "linear"),
+        "observer_compensator_linear": MakeObserverCompensatorDiagram(eq15, comp.sf, comp.L, "linear"),
+        "state_feedback_nonlinear": MakeStateFeedbackDiagram(drake_eq, comp_eq.sf, "nonlinear", cfg.arm),
+        "observer_compensator_nonlinear": MakeObserverCompensatorDiagram(drake_eq, comp_eq.sf, comp_eq.L,
+                                                                         "nonlinear", cfg.arm),
+    }
+    for key in ("state_feedback_nonlinear", "observer_compensator_nonlinear"):
+        nl[key] = simulate_all(diagrams[key], simcfg.nonlinear_step, simcfg.t_final, accuracy=simcfg.accuracy)
+        results[key] = nl[key].payload()
+    lin_eq = exact_step_metrics(*comp_eq.sf.closed_loop(drake_eq.A, drake_eq.B), drake_eq.C, np.eye(3))
+    rows = []
+    for (i, j) in PAIRS:
+        a, b = nl["state_feedback_nonlinear"].metrics[(i, j)], nl["observer_compensator_nonlinear"].metrics[(i, j)]
+        rows.append([f"{i}-{j}", lin_eq[(i, j)].settling_time_s, a.settling_time_s, b.settling_time_s,
+                     f"{100 * a.steady_state_error:.3f} %", f"{100 * b.steady_state_error:.3f} %"])
+    lines += [
+        "## 5. Beyond the report: the nonlinear arm",
+        "",
+        f"Designed at the equilibrium u0 = g(q0) (alpha = {dcfg.alpha}, imaginary parts from that model's "
+        f"open-loop eigenvalues {np.round(pole_imag(drake_eq), 4).tolist()}), commanding u = u0 - K (x - x0) + G r "
+        f"on the MultibodyPlant; a {simcfg.nonlinear_step} rad step on each joint in turn. Settling times [s] and "
+        "steady-state error relative to the step:",
+        "",
+        format_table(["pair", "linear model", "SF nonlinear", "OBC nonlinear", "SF ss error", "OBC ss error"], rows,
+                     markdown=True),
+        "",
+    ]
+
+    # --- figures and graphviz ------------------------------------------------------------
+    progress("figures and graphviz")
+    t_end = 4.0
+    plotting.step_grid({"SF (exact, eq15)": plotting.exact_series(Acl, Br, eq15.C, t_end)}, out / "fig2_step_grid",
+                       "Fig2: closed loop at alpha = (5, 7.5, 7.3), Eq15", scfg.max_settling_time_s,
+                       scfg.max_overshoot_pct, fig2)
+    A_aug, B_aug, C_aug = report_code_matrices(eq15.A, eq15.B, eq15.C, comp.sf.K, comp.L)
+    plotting.step_grid(
+        {"SF": plotting.runs_series(cmp.sf.runs), "OBC Eq20": plotting.runs_series(cmp.obc.runs),
+         "OBC Eq20 + estimation error": plotting.runs_series(cmp.obc_error.runs),
+         "report code A_aug": plotting.exact_series(A_aug, B_aug, C_aug, float(cmp.sf.runs[0].t[-1]))},
+        out / "fig5_sf_vs_obc", "Fig5: SF vs OBC", scfg.max_settling_time_s, scfg.max_overshoot_pct)
+    plotting.landscape(s15, out / "search_landscape")
+    plotting.pole_map({"open loop (eq15)": np.linalg.eigvals(eq15.A), "closed loop": comp.sf.poles,
+                       "observer": comp.observer_poles, "report code A_aug": cmp.report_code_eigenvalues},
+                      out / "pole_map", "poles at alpha = (5, 7.5, 7.3)")
+    notes = []
+    for key, cd in diagrams.items():
+        info = export_graphviz(cd.diagram, out / "diagrams" / key)
+        if info["note"] and info["note"] not in notes:
+            notes.append(info["note"])
+    results["graphviz_note"] = "; ".join(notes)
+    lines += [
+        "## 6. Figures and diagrams",
+        "",
+        "`fig2_step_grid`, `fig5_sf_vs_obc`, `search_landscape`, `pole_map` (.png, .svg); "
+        "`diagrams/*.dot` (and .svg when graphviz is installed). " + ("; ".join(notes)),
+        "",
+        "![landscape](search_landscape.png) ![poles](pole_map.png)",
+        "",
+    ]
+    return lines, results
+
+
+def pole_imag(model):
+    from .design import pole_imaginary_parts
+
+    return pole_imaginary_parts(model.A)
+
+
+def reproduce(config_path, out: Path, progress: bool = True, sections=("model", "control")) -> dict:
+    """Run every section and write ``report.md``, ``results.json`` and the figures into ``out``."""
     say = _Progress(progress)
     cfg = load_config(config_path)
+    section_configs(cfg)  # reject a bad design/search/simulation section before any work
     say(f"configuration: {cfg.source}")
-    sections = [model_section]
+    out = Path(out)
     lines = [
         "# arm_drake: the report reproduced",
         "",
-        "Generated by `arm-drake reproduce`; every number below is computed by this run.",
+        f"Generated by `arm-drake reproduce` (configuration `{cfg.source}`); every number below is computed "
+        "by this run, beside the report's printed one where it prints one.",
         "",
     ]
     results: dict = {"config": cfg.source}
-    for section in sections:
-        text, data = section(cfg, say)
+    if "model" in sections:
+        text, data = model_section(cfg, say)
         lines += text
         results.update(data)
-    out = Path(out)
+    if "control" in sections:
+        text, data = control_section(cfg, say, out)
+        lines += text
+        results.update(data)
     write_text_atomic(out / "results.json", to_json(results) + "\n")
     write_text_atomic(out / "report.md", "\n".join(lines) + "\n")
     say(f"wrote {out / 'report.md'} and {out / 'results.json'}")

@@ -1,0 +1,92 @@
+"""State feedback vs the observer-based compensator (the report's Fig5), honestly labelled.
+
+Four responses per input-output pair:
+
+``sf``
+    State feedback, Drake diagram.
+``obc``
+    Eq20: Drake's ``LuenbergerObserver`` in the diagram, x_hat(0) = x(0).  By
+    the separation principle the estimation error is never excited and the
+    response equals ``sf`` exactly.
+``obc_estimation_error``
+    Eq20 with an initial estimation error (``design.estimation_error``): the
+    error decays at the observer poles and shows the observer's real cost.
+``obc_report_code``
+    The report's code matrix ``A_aug = [[A - BK, -BK], [LC, A - LC]]``,
+    ``B_aug = [B; 0] inv(dcgain)`` as plain linear algebra (seed-review E2):
+    neither Eq20 nor its (x, e) form, and the source of the printed 1.5x
+    slowdown.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .design import Compensator, prescaler
+from .linearize import LinearModel
+from .metrics import exact_step_metrics
+from .search import PAIRS
+from .simulate import DiagramMetrics, simulate_all
+from .systems import MakeObserverCompensatorDiagram, MakeStateFeedbackDiagram
+
+
+def report_code_matrices(A, B, C, K, L):
+    """The report's (erroneous) augmented system and its prescaled input matrix.
+
+    Returns
+    -------
+    A_aug, B_aug_scaled, C_aug : ndarray
+    """
+    A, B, C, K, L = (np.asarray(v, dtype=float) for v in (A, B, C, K, L))
+    n, m = B.shape
+    A_aug = np.block([[A - B @ K, -B @ K], [L @ C, A - L @ C]])
+    B_aug = np.vstack([B, np.zeros((n, m))])
+    C_aug = np.hstack([C, np.zeros_like(C)])
+    G_aug = prescaler(A_aug, B_aug, C_aug)
+    return A_aug, B_aug @ G_aug, C_aug
+
+
+def eq20_matrices(A, B, C, K, L, G):
+    """Eq20: [[A, -BK], [LC, A - BK - LC]], input [BG; BG], output [C 0]."""
+    A, B, C, K, L, G = (np.asarray(v, dtype=float) for v in (A, B, C, K, L, G))
+    A20 = np.block([[A, -B @ K], [L @ C, A - B @ K - L @ C]])
+    B20 = np.vstack([B @ G, B @ G])
+    return A20, B20, np.hstack([C, np.zeros_like(C)])
+
+
+@dataclass
+class Comparison:
+    sf: DiagramMetrics
+    obc: DiagramMetrics
+    obc_error: DiagramMetrics
+    report_code: dict
+    report_code_eigenvalues: np.ndarray
+    estimation_error: tuple
+
+    def payload(self) -> dict:
+        rows = []
+        for (i, j) in PAIRS:
+            rows.append({
+                "input": i,
+                "output": j,
+                "sf_settling_time_s": self.sf.metrics[(i, j)].settling_time_s,
+                "obc_settling_time_s": self.obc.metrics[(i, j)].settling_time_s,
+                "obc_estimation_error_settling_time_s": self.obc_error.metrics[(i, j)].settling_time_s,
+                "obc_report_code_settling_time_s": self.report_code[(i, j)].settling_time_s,
+            })
+        return {"pairs": rows, "estimation_error": list(self.estimation_error)}
+
+
+def compare(model: LinearModel, comp: Compensator, estimation_error, t_final: float = 8.0,
+            log_period: float = 1e-3) -> Comparison:
+    """Run the four variants on the linear ``model`` (see the module docstring)."""
+    sf_d = MakeStateFeedbackDiagram(model, comp.sf, "linear", log_period=log_period)
+    obc_d = MakeObserverCompensatorDiagram(model, comp.sf, comp.L, "linear", log_period=log_period)
+    sf = simulate_all(sf_d, 1.0, t_final)
+    obc = simulate_all(obc_d, 1.0, t_final)
+    obc_err = simulate_all(obc_d, 1.0, t_final, estimation_error=estimation_error)
+    A_aug, B_aug, C_aug = report_code_matrices(model.A, model.B, model.C, comp.sf.K, comp.L)
+    code = exact_step_metrics(A_aug, B_aug, C_aug, np.eye(3))
+    return Comparison(sf, obc, obc_err, code, np.linalg.eigvals(A_aug), tuple(estimation_error))

@@ -1,0 +1,130 @@
+"""Figures (matplotlib, Agg): step grids with the spec band, SF vs OBC, search landscape, pole maps.
+
+Each figure is written as PNG and SVG, each file whole or not at all.
+"""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .metrics import ExactStepResponse  # noqa: E402
+from .reporting import write_bytes_atomic  # noqa: E402
+
+
+def save_figure(fig, stem: str | Path) -> list[Path]:
+    """Write ``<stem>.png`` and ``<stem>.svg``; returns the paths."""
+    stem = Path(stem)
+    out = []
+    for ext in ("png", "svg"):
+        buf = io.BytesIO()
+        fig.savefig(buf, format=ext, dpi=110, bbox_inches="tight")
+        out.append(write_bytes_atomic(stem.with_suffix("." + ext), buf.getvalue()))
+    plt.close(fig)
+    return out
+
+
+def _band(ax, target, settle_max, os_max, t_end):
+    if target != 0:
+        ax.axhspan(target * 0.98, target * 1.02, color="tab:green", alpha=0.15, lw=0)
+        ax.axhline(target * (1 + os_max / 100.0), color="tab:red", lw=0.8, ls=":")
+    ax.axvline(settle_max, color="tab:red", lw=0.8, ls=":")
+    ax.set_xlim(0, t_end)
+
+
+def step_grid(series: dict, stem, title: str, settle_max: float = 3.0, os_max: float = 5.0, metrics=None):
+    """A 3x3 grid: row = output, column = input.
+
+    Parameters
+    ----------
+    series : dict
+        label -> (t, Y) with Y of shape (T, 3 outputs, 3 inputs).
+    metrics : dict, optional
+        (input, output) -> StepMetrics of the first series, annotated per panel.
+    """
+    fig, axes = plt.subplots(3, 3, figsize=(11, 8), sharex=True)
+    styles = ["-", "--", "-.", ":"]
+    t_end = 0
+    for k, (label, (t, Y)) in enumerate(series.items()):
+        t_end = max(t_end, float(t[-1]))
+        for i in range(3):
+            for j in range(3):
+                axes[j, i].plot(t, Y[:, j, i], styles[k % 4], lw=1.6, label=label)
+    for i in range(3):
+        for j in range(3):
+            ax = axes[j, i]
+            _band(ax, 1.0 if i == j else 0.0, settle_max, os_max, t_end)
+            ax.set_title(f"input {i + 1} -> output {j + 1}", fontsize=9)
+            ax.grid(alpha=0.3)
+            if metrics is not None:
+                m = metrics[(i + 1, j + 1)]
+                ax.text(0.98, 0.05, f"OS {m.overshoot_pct:.3g}%\nTs {m.settling_time_s:.3f}s",
+                        transform=ax.transAxes, ha="right", va="bottom", fontsize=8)
+            if j == 2:
+                ax.set_xlabel("t [s]")
+            if i == 0:
+                ax.set_ylabel("theta [rad]")
+    axes[0, 0].legend(fontsize=8, loc="center right")
+    fig.suptitle(title + f"  (band: 2 % settling, {os_max:g} % overshoot, {settle_max:g} s)")
+    return save_figure(fig, stem)
+
+
+def exact_series(A, B, C, t_end: float = 4.0, n: int = 800):
+    t = np.linspace(0, t_end, n)
+    return t, ExactStepResponse(A, B, C)(t)
+
+
+def runs_series(runs):
+    """(t, Y) from three StepRun logs (unit amplitude per input)."""
+    t = runs[0].t
+    Y = np.stack([r.y / r.amplitude for r in runs], axis=2).transpose(1, 0, 2)
+    return t, Y
+
+
+def landscape(result, stem):
+    """Score over (alpha2, alpha3) at the best alpha1, with the count meeting the spec."""
+    a1 = result.best.alpha[0]
+    pts = [(a[1], a[2], v[0], v[1]) for a, v in result.landscape.items() if np.isclose(a[0], a1)]
+    a2 = np.unique([p[0] for p in pts])
+    a3 = np.unique([p[1] for p in pts])
+    S = np.full((a3.size, a2.size), np.nan)
+    N = np.full((a3.size, a2.size), np.nan)
+    for x, y, c, s in pts:
+        S[np.searchsorted(a3, y), np.searchsorted(a2, x)] = s
+        N[np.searchsorted(a3, y), np.searchsorted(a2, x)] = c
+    fig, ax = plt.subplots(figsize=(7, 5.5))
+    ext = [a2[0], a2[-1], a3[0], a3[-1]]
+    im = ax.imshow(S, origin="lower", extent=ext, aspect="auto", cmap="viridis")
+    fig.colorbar(im, ax=ax, label="mean overshoot [%] + mean settling time [s]")
+    if a2.size > 1 and a3.size > 1:
+        cs = ax.contour(a2, a3, N, levels=np.arange(0.5, 9.5, 1.0), colors="w", linewidths=0.7)
+        ax.clabel(cs, fmt=lambda v: f"{v + 0.5:.0f} meet", fontsize=7)
+    ax.plot(result.best.alpha[1], result.best.alpha[2], "r*", ms=14, label=f"best {result.best.alpha}")
+    ax.set_xlabel("alpha2 [1/s]")
+    ax.set_ylabel("alpha3 [1/s]")
+    ax.set_title(f"search landscape at alpha1 = {a1:g}")
+    ax.legend(loc="upper right", fontsize=8)
+    return save_figure(fig, stem)
+
+
+def pole_map(sets: dict, stem, title: str = "poles"):
+    """Scatter of pole sets in the complex plane: label -> array of complex."""
+    fig, ax = plt.subplots(figsize=(7, 5))
+    markers = ["x", "o", "s", "^"]
+    for k, (label, p) in enumerate(sets.items()):
+        p = np.asarray(p)
+        ax.plot(p.real, p.imag, markers[k % 4], ms=8, mfc="none", label=label)
+    ax.axvline(0, color="k", lw=0.8)
+    ax.axhline(0, color="k", lw=0.5)
+    ax.set_xlabel("Re [1/s]")
+    ax.set_ylabel("Im [rad/s]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(title)
+    return save_figure(fig, stem)
