@@ -51,6 +51,12 @@ def sorted_eigenvalues(A) -> np.ndarray:
     return ev[np.lexsort((np.round(ev.imag, 9), np.round(ev.real, 9)))]
 
 
+def sort_poles(p) -> np.ndarray:
+    """A set of complex numbers sorted as :func:`sorted_eigenvalues` sorts eigenvalues."""
+    p = np.asarray(p, dtype=complex).ravel()
+    return p[np.lexsort((np.round(p.imag, 9), np.round(p.real, 9)))]
+
+
 @dataclass(frozen=True)
 class StabilityResult:
     """Stability class with the evidence behind it.

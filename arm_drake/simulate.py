@@ -154,3 +154,59 @@ def simulate_all(cd: ControlDiagram, amplitude: float = 1.0, t_final: float = 6.
             metrics[(i, j)] = step_metrics(run.t, run.y[j - 1] / amplitude, target=target)
         peak_u[i] = float(np.max(np.abs(run.u - cd.u0[:, None])) / amplitude)
     return DiagramMetrics(metrics, peak_u, runs)
+
+
+def build_for(cfg, diagram: str, plant: str, source: str = "drake", alpha=None):
+    """Design the report's controller for ``cfg`` and build the chosen diagram.
+
+    The linear plant uses ``source`` at the report's point; the nonlinear plant
+    is designed at the gravity-compensated equilibrium (seed-review E3).
+
+    Returns
+    -------
+    ControlDiagram
+    """
+    from .design import design_report_controller
+    from .linearize import linear_model
+    from .reproduce import section_configs
+    from .systems import MakeObserverCompensatorDiagram, MakeStateFeedbackDiagram
+
+    if diagram not in ("sf", "obc"):
+        raise ValueError(f"diagram: expected 'sf' or 'obc', got {diagram!r}")
+    dcfg, _, simcfg = section_configs(cfg)
+    model = linear_model(cfg, source, "equilibrium" if plant == "nonlinear" else "report")
+    comp = design_report_controller(model, alpha or dcfg.alpha, dcfg.observer_factor, dcfg.allow_unstable)
+    if diagram == "sf":
+        return MakeStateFeedbackDiagram(model, comp.sf, plant, cfg.arm, simcfg.log_period)
+    return MakeObserverCompensatorDiagram(model, comp.sf, comp.L, plant, cfg.arm, simcfg.log_period)
+
+
+def diagram_script(diagram: str, plant: str, argv=None, doc: str = "") -> int:
+    """Shared ``main()`` of the scripts in ``diagrams/``: build, simulate, export graphviz and a plot."""
+    import argparse
+    from pathlib import Path
+
+    from . import plotting
+    from .parameters import load_config
+    from .reproduce import section_configs
+    from .systems import export_graphviz
+
+    ap = argparse.ArgumentParser(description=doc.strip().splitlines()[0] if doc else None)
+    ap.add_argument("--out", default="out", help="output folder (default ./out)")
+    ap.add_argument("--config", help="YAML configuration merged over the default")
+    ap.add_argument("--source", default="drake", help="linear model source for the linear plant (default drake)")
+    args = ap.parse_args(argv)
+    cfg = load_config(args.config)
+    _, scfg, simcfg = section_configs(cfg)
+    cd = build_for(cfg, diagram, plant, args.source)
+    out = Path(args.out)
+    info = export_graphviz(cd.diagram, out / cd.name)
+    amp = simcfg.nonlinear_step if plant == "nonlinear" else 1.0
+    res = simulate_all(cd, amp, simcfg.t_final, accuracy=simcfg.accuracy)
+    paths = plotting.step_grid({cd.name: plotting.runs_series(res.runs)}, out / f"{cd.name}_steps",
+                               f"{cd.name}: step responses (step {amp} rad, normalized)",
+                               scfg.max_settling_time_s, scfg.max_overshoot_pct, res.metrics)
+    print(f"wrote {info['dot']}" + (f", {info['svg']}" if info["svg"] else "") + ", " + ", ".join(map(str, paths)))
+    if info["note"]:
+        print(info["note"])
+    return 0

@@ -61,11 +61,82 @@ def test_console_script_runs_outside_checkout(tmp_path):
     assert json.loads(r.stdout)["source"] == "drake"
 
 
-def test_reproduce_writes_report(tmp_path):
+def test_reproduce_writes_report(tmp_path, small_cfg):
     out = tmp_path / "rep"
-    assert main(["reproduce", "--out", str(out), "--quiet"]) == 0
+    assert main(["reproduce", "--config", small_cfg, "--out", str(out), "--quiet"]) == 0
     res = json.loads((out / "results.json").read_text())
     assert res["models"]["eq15"]["stability"] == "marginally stable"
     assert res["models"]["drake@equilibrium"]["stability"] == "unstable"
     text = (out / "report.md").read_text()
     assert "reproduces Eq15" in text
+
+
+SMALL = """
+search:
+  alpha1: [4.8, 5.0, 0.2]
+  alpha2: [7.3, 7.5, 0.2]
+  alpha3: [7.1, 7.3, 0.2]
+simulation:
+  t_final: 5.0
+"""
+
+
+@pytest.fixture
+def small_cfg(tmp_path):
+    f = tmp_path / "small.yaml"
+    f.write_text(SMALL)
+    return str(f)
+
+
+def test_search_json(small_cfg, tmp_path, capsys):
+    assert main(["search", "--config", small_cfg, "--json", "--no-progress", "--csv", str(tmp_path / "t.csv")]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert {"best_alpha", "poles", "K", "G", "count_meeting", "score", "on_boundary", "placement", "pairs"} <= set(out)
+    assert len(out["poles"]) == 6 and np.array(out["K"]).shape == (3, 6) and np.array(out["G"]).shape == (3, 3)
+    assert [(p["input"], p["output"]) for p in out["pairs"]] == [(i, j) for i in (1, 2, 3) for j in (1, 2, 3)]
+    assert (tmp_path / "t.csv").is_file()
+
+
+@pytest.mark.parametrize("diagram, plant", [("sf", "linear"), ("obc", "nonlinear")])
+def test_simulate_json(small_cfg, tmp_path, capsys, diagram, plant):
+    assert main(["simulate", "--config", small_cfg, "--diagram", diagram, "--plant", plant, "--json",
+                 "--out", str(tmp_path)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert len(out["pairs"]) == 9
+    assert {"overshoot_pct", "settling_time_s", "rise_time_s", "peak", "steady_state_error", "peak_abs_u_Nm"} <= set(out["pairs"][0])
+    assert (tmp_path / f"{out['diagram']}.dot").is_file()
+    assert out["at"] == ("equilibrium" if plant == "nonlinear" else "report")
+
+
+def test_compare_json(small_cfg, capsys):
+    assert main(["compare", "--config", small_cfg, "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert len(out["pairs"]) == 9 and "obc_report_code_settling_time_s" in out["pairs"][0]
+
+
+def test_bad_search_section_is_a_clear_error(tmp_path, capsys):
+    f = tmp_path / "bad.yaml"
+    f.write_text("search:\n  alpha1: [5, 3, 0.1]\n")
+    assert main(["search", "--config", str(f), "--no-progress"]) == 2
+    assert "search.alpha1: empty search range" in capsys.readouterr().err
+
+
+def test_positive_pole_refused_from_cli(tmp_path, capsys):
+    f = tmp_path / "bad.yaml"
+    f.write_text("design:\n  alpha: [-1, 7.5, 7.3]\n")
+    assert main(["simulate", "--config", str(f)]) == 2
+    assert "positive real part" in capsys.readouterr().err
+
+
+def test_reproduce_full_report(small_cfg, tmp_path):
+    out = tmp_path / "rep"
+    assert main(["reproduce", "--config", small_cfg, "--out", str(out), "--quiet"]) == 0
+    res = json.loads((out / "results.json").read_text())
+    assert {"models", "search_eq15", "search_drake", "fig2", "compare", "state_feedback_nonlinear",
+            "observer_compensator_nonlinear"} <= set(res)
+    text = (out / "report.md").read_text()
+    for heading in ("## 2. The alpha search", "## 3. Fig2", "## 4. Fig5", "## 5. Beyond the report"):
+        assert heading in text
+    for f in ("fig2_step_grid.png", "fig5_sf_vs_obc.svg", "search_landscape.png", "pole_map.png",
+              "search_eq15.csv", "diagrams/state_feedback_nonlinear.dot"):
+        assert (out / f).is_file(), f

@@ -1,0 +1,125 @@
+import numpy as np
+import pytest
+
+from arm_drake import design as D
+from arm_drake import report_data
+from arm_drake.analysis import sort_poles, sorted_eigenvalues
+from arm_drake.errors import DesignError
+from arm_drake.linearize import linear_model
+from arm_drake.metrics import exact_step_metrics
+
+A, B, C = report_data.EQ15_A, report_data.EQ15_B, report_data.eq15_C()
+
+
+def test_pole_pattern_from_open_loop_eigenvalues(cfg):
+    w = D.pole_imaginary_parts(A)
+    assert np.round(w, 4).tolist() == [2.7000, 0.8395, 0.6045]
+    p = D.report_poles((5, 7.5, 7.3), w)
+    assert np.allclose(sort_poles(p), sort_poles(
+        [-5 + 1j * w[0], -5 - 1j * w[0], -7.5 + 1j * w[1], -7.5 - 1j * w[1], -7.3 + 1j * w[2], -7.3 - 1j * w[2]]))
+    # the corrected model brings its own imaginary parts, not the report's
+    w2 = D.pole_imaginary_parts(linear_model(cfg, "drake").A)
+    assert np.round(w2, 4).tolist() == [2.6111, 1.2191, 0.5378]
+    # the equilibrium model: one oscillatory pair and a fourfold zero
+    w3 = D.pole_imaginary_parts(linear_model(cfg, "drake", "equilibrium").A)
+    assert w3[0] > 1 and w3[1] == 0 and w3[2] == 0
+
+
+def test_state_feedback_places_poles_and_prescaler_gives_unit_dc_gain():
+    p = D.report_poles((5, 7.5, 7.3), D.pole_imaginary_parts(A))
+    sf = D.design_state_feedback(A, B, C, p)
+    Acl, Br = sf.closed_loop(A, B)
+    assert np.allclose(sorted_eigenvalues(Acl), sort_poles(p), atol=1e-9)
+    assert np.allclose(D.dc_gain(Acl, Br, C), np.eye(3), atol=1e-12)
+    assert "Tits-Yang" in sf.placement
+
+
+def test_observer_gain_places_scaled_poles():
+    comp = D.design_report_controller(linear_model_eq15(), (5, 7.5, 7.3), 5.0)
+    assert np.allclose(sorted_eigenvalues(A - comp.L @ C), sort_poles(comp.observer_poles), atol=1e-8)
+    assert np.allclose(comp.observer_poles, 5 * comp.sf.poles)
+
+
+def linear_model_eq15():
+    from arm_drake.linearize import eq15_model
+
+    return eq15_model()
+
+
+def test_printed_best_meets_spec_and_diagonal_settling_matches_print():
+    comp = D.design_report_controller(linear_model_eq15(), report_data.EQ19_ALPHA)
+    m = exact_step_metrics(*comp.sf.closed_loop(A, B), C, np.eye(3))
+    assert all(v.overshoot_pct <= 5 and v.settling_time_s <= 3 for v in m.values())
+    for k in (1, 2, 3):
+        printed = report_data.FIG2[(k, k)][1]
+        assert abs(m[(k, k)].settling_time_s - printed) / printed < 0.05
+
+
+def test_positive_real_part_refused_unless_allowed():
+    p = np.array([1.0, -2, -3, -4, -5, -6])
+    with pytest.raises(DesignError, match=r"poles: pole 1\+0j has positive real part; expected Re < 0"):
+        D.place_gain(A, B, p)
+    K = D.place_gain(A, B, p, allow_unstable=True)
+    assert np.allclose(sorted_eigenvalues(A - B @ K), sort_poles(p), atol=1e-8)
+
+
+def test_too_many_repeats_refused():
+    with pytest.raises(DesignError, match=r"repeated 4 times; expected at most 3 \(the number of inputs\)"):
+        D.place_gain(A, B, [-2, -2, -2, -2, -3, -4])
+    D.place_gain(A, B, [-2, -2, -2, -3, -3, -4])  # 3 repeats: fine
+
+
+def test_wrong_count_and_conjugates():
+    with pytest.raises(DesignError, match=r"expected 6 poles \(one per state\), got 5"):
+        D.place_gain(A, B, [-1, -2, -3, -4, -5])
+    with pytest.raises(DesignError, match=r"conjugate pairs"):
+        D.place_gain(A, B, [-1 + 1j, -1 + 1j, -3, -4, -5, -6])
+
+
+def test_checks_run_before_numerics(monkeypatch):
+    import control
+
+    def boom(*a, **k):
+        raise AssertionError("placement must not run")
+
+    monkeypatch.setattr(control, "place", boom)
+    with pytest.raises(DesignError, match="positive real part"):
+        D.place_gain(A, B, [1, -2, -3, -4, -5, -6])
+    Bu = B.copy()
+    Bu[3:, 2] = 0.0
+    Bu[3:, 1] = 0.0  # one input only: repeated poles beyond 1 refused before placement
+    with pytest.raises(DesignError, match="repeated 2 times"):
+        D.place_gain(A, Bu, [-1, -1, -3, -4, -5, -6])
+
+
+def test_uncontrollable_and_unobservable():
+    Au = np.diag([-1.0, -2.0, -3.0, -4.0, -5.0, -6.0])
+    Bu = np.zeros((6, 3))
+    Bu[0, 0] = Bu[1, 1] = Bu[2, 2] = 1.0
+    with pytest.raises(DesignError, match=r"model: \(A, B\) is not controllable \(controllability rank 3 of 6\)"):
+        D.place_gain(Au, Bu, [-1, -2, -3, -4, -5, -7])
+    with pytest.raises(DesignError, match=r"model: \(A, C\) is not observable \(observability rank 3 of 6\)"):
+        D.design_observer(Au, C, [-10, -11, -12, -13, -14, -15])
+
+
+def test_singular_dc_gain():
+    p = D.report_poles((5, 7.5, 7.3), D.pole_imaginary_parts(A))
+    C_bad = np.array([[1.0, 0, 0, 0, 0, 0], [1.0, 0, 0, 0, 0, 0], [0, 0, 1.0, 0, 0, 0]])
+    with pytest.raises(DesignError, match=r"closed loop: DC gain is singular"):
+        D.design_state_feedback(A, B, C_bad, p)
+    with pytest.raises(DesignError, match=r"A is singular \(a pole at 0\)"):
+        D.dc_gain(np.zeros((2, 2)), np.eye(2), np.eye(2))
+
+
+def test_design_config_rejections():
+    assert D.DesignConfig.from_mapping(None).alpha == (5.0, 7.5, 7.3)
+    with pytest.raises(DesignError, match=r"design\.alpha: expected a list of 3 numbers"):
+        D.DesignConfig.from_mapping({"alpha": [1, 2]})
+    with pytest.raises(DesignError, match=r"design\.observer_factor: expected a factor > 0"):
+        D.DesignConfig.from_mapping({"observer_factor": 0})
+    with pytest.raises(DesignError, match=r"design\.allow_unstable: expected true or false"):
+        D.DesignConfig.from_mapping({"allow_unstable": "yes"})
+    with pytest.raises(DesignError, match=r"design\.estimation_error: expected a list of 6 numbers"):
+        D.DesignConfig.from_mapping({"estimation_error": [0.1]})
+    with pytest.raises(ValueError, match=r"design\.gain: unknown key"):
+        D.DesignConfig.from_mapping({"gain": 1})

@@ -1,0 +1,136 @@
+import shutil
+
+import numpy as np
+import pytest
+from scipy.linalg import expm
+
+from arm_drake import report_data
+from arm_drake.design import design_report_controller
+from arm_drake.errors import ModelError
+from arm_drake.linearize import eq15_model, linear_model
+from arm_drake.metrics import exact_step_metrics
+from arm_drake.search import PAIRS
+from arm_drake.simulate import run_step, simulate_all
+from arm_drake.systems import MakeObserverCompensatorDiagram, MakeStateFeedbackDiagram, export_graphviz
+
+#: Metrics from 1 ms logs (linear interpolation) vs the exact response.
+SETTLING_TOL_S = 2e-3
+OVERSHOOT_TOL_PP = 1e-3
+
+
+@pytest.fixture(scope="module")
+def eq15():
+    m = eq15_model()
+    return m, design_report_controller(m, report_data.EQ19_ALPHA)
+
+
+@pytest.fixture(scope="module")
+def equilibrium(cfg):
+    m = linear_model(cfg, "drake", "equilibrium")
+    return m, design_report_controller(m, report_data.EQ19_ALPHA)
+
+
+def _names(diagram):
+    return [s.get_name() for s in diagram.GetSystems()]
+
+
+def test_every_system_is_named(eq15, equilibrium, cfg):
+    m, c = eq15
+    me, ce = equilibrium
+    for cd in (MakeStateFeedbackDiagram(m, c.sf), MakeObserverCompensatorDiagram(m, c.sf, c.L),
+               MakeStateFeedbackDiagram(me, ce.sf, "nonlinear", cfg.arm),
+               MakeObserverCompensatorDiagram(me, ce.sf, ce.L, "nonlinear", cfg.arm)):
+        names = _names(cd.diagram)
+        assert all("@" not in n and not n.startswith("drake/") for n in names), names
+        assert len(set(names)) == len(names)
+        assert cd.diagram.HasInputPort("torque_disturbance")
+        assert {"prescaler_G", "feedback_minus_K", "reference", "log_y", "log_u", "log_r"} <= set(names)
+
+
+def test_state_feedback_logs_match_exact_response(eq15):
+    m, c = eq15
+    cd = MakeStateFeedbackDiagram(m, c.sf)
+    sim = simulate_all(cd, 1.0, 6.0)
+    ex = exact_step_metrics(*c.sf.closed_loop(m.A, m.B), m.C, np.eye(3))
+    for p in PAIRS:
+        assert abs(sim.metrics[p].settling_time_s - ex[p].settling_time_s) < SETTLING_TOL_S, p
+        assert abs(sim.metrics[p].overshoot_pct - ex[p].overshoot_pct) < OVERSHOOT_TOL_PP, p
+    # on the printed matrices with the printed best poles all 9 pairs meet the spec
+    assert all(v.overshoot_pct <= 5 and v.settling_time_s <= 3 for v in sim.metrics.values())
+    for k in (1, 2, 3):
+        assert abs(sim.metrics[(k, k)].settling_time_s - report_data.FIG2[(k, k)][1]) / report_data.FIG2[(k, k)][1] < 0.05
+    assert all(v > 0 for v in sim.peak_u.values())
+
+
+def test_observer_with_exact_initial_estimate_equals_state_feedback(eq15):
+    m, c = eq15
+    sf, obc = MakeStateFeedbackDiagram(m, c.sf), MakeObserverCompensatorDiagram(m, c.sf, c.L)
+    for i in (1, 2, 3):
+        a, b = run_step(sf, i, 1.0, 4.0), run_step(obc, i, 1.0, 4.0)
+        assert np.max(np.abs(a.y - b.y)) < 1e-6
+        assert np.max(np.abs(a.u - b.u)) < 1e-6
+        assert np.max(np.abs(b.x_hat - b.x)) < 1e-6
+
+
+def test_estimation_error_decays_at_observer_poles(eq15):
+    m, c = eq15
+    obc = MakeObserverCompensatorDiagram(m, c.sf, c.L)
+    e0 = np.array([0.05, -0.03, 0.02, 0.1, 0.0, -0.1])
+    run = run_step(obc, 1, 1.0, 1.0, estimation_error=e0)
+    e = run.x_hat - run.x
+    ALC = m.A - c.L @ m.C
+    pred = np.stack([expm(ALC * t) @ e0 for t in run.t[::50]], axis=1)
+    assert np.max(np.abs(e[:, ::50] - pred)) < 1e-6
+    # the slowest observer pole is -25 1/s: after 1 s the error is down by ~e^-25
+    assert np.max(np.abs(e[:, -1])) < 1e-9
+
+
+def test_nonlinear_zero_reference_holds_equilibrium(equilibrium, cfg):
+    m, c = equilibrium
+    for cd in (MakeStateFeedbackDiagram(m, c.sf, "nonlinear", cfg.arm),
+               MakeObserverCompensatorDiagram(m, c.sf, c.L, "nonlinear", cfg.arm)):
+        run = run_step(cd, 1, 0.0, 2.0)
+        assert np.max(np.abs(run.x - cd.x0[:, None])) < 1e-9
+        assert np.allclose(run.u, cd.u0[:, None], atol=1e-8)
+
+
+def test_nonlinear_steps_settle(equilibrium, cfg):
+    m, c = equilibrium
+    ex = exact_step_metrics(*c.sf.closed_loop(m.A, m.B), m.C, np.eye(3))
+    for cd in (MakeStateFeedbackDiagram(m, c.sf, "nonlinear", cfg.arm),
+               MakeObserverCompensatorDiagram(m, c.sf, c.L, "nonlinear", cfg.arm)):
+        sim = simulate_all(cd, 0.05, 5.0)
+        for k in (1, 2, 3):
+            assert sim.metrics[(k, k)].steady_state_error < 0.01, (cd.name, k)
+            assert sim.metrics[(k, k)].settled
+            # small steps: the nonlinear arm behaves like its linearization
+            assert abs(sim.metrics[(k, k)].settling_time_s - ex[(k, k)].settling_time_s) < 0.05
+
+
+def test_nonlinear_plant_needs_equilibrium_design(eq15, cfg):
+    m, c = eq15
+    with pytest.raises(ModelError, match=r"model: the nonlinear plant needs a controller designed at an equilibrium"):
+        MakeStateFeedbackDiagram(m, c.sf, "nonlinear", cfg.arm)
+    with pytest.raises(ModelError, match=r"plant: expected one of linear, nonlinear"):
+        MakeStateFeedbackDiagram(m, c.sf, "rigid")
+
+
+def test_torque_disturbance_input_acts(eq15):
+    m, c = eq15
+    cd = MakeStateFeedbackDiagram(m, c.sf)
+    run = run_step(cd, 1, 0.0, 3.0, disturbance=[0.5, 0.0, 0.0])
+    # a constant torque on a proportional loop leaves a steady offset
+    assert np.max(np.abs(run.y[:, -1])) > 1e-4
+
+
+def test_graphviz_export(eq15, tmp_path, monkeypatch):
+    m, c = eq15
+    cd = MakeObserverCompensatorDiagram(m, c.sf, c.L)
+    info = export_graphviz(cd.diagram, tmp_path / "obc")
+    text = (tmp_path / "obc.dot").read_text()
+    assert "luenberger_observer" in text and "prescaler_G" in text
+    if shutil.which("dot"):
+        assert info["svg"].read_text().lstrip().startswith(("<?xml", "<svg"))
+    monkeypatch.setattr(shutil, "which", lambda name: None)
+    info = export_graphviz(cd.diagram, tmp_path / "nodot")
+    assert info["svg"] is None and "graphviz 'dot' not on PATH" in info["note"]
