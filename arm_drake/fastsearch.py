@@ -1,0 +1,513 @@
+"""The alpha search, vectorized over pole sets: the same algorithm and results, ~100x faster.
+
+Two pieces, each batched over a block of combinations with numpy:
+
+1. :func:`place_yt_batch` is scipy's ``place_poles(method="YT")`` (Tits-Yang,
+   as called by python-control's ``place``) for pole sets made only of
+   complex-conjugate pairs, step for step: the same QR of B, the same kernel
+   bases and initial transfer matrix, the same update order, the same
+   convergence test (rtol 1e-3, at most 30 sweeps, per combination).  Two
+   algebraic shortcuts replace per-update factorizations and change nothing but
+   rounding: the orthogonal complement of the other columns of the transfer
+   matrix is spanned by two rows of its inverse (scipy takes it from a full
+   QR), and the 3x3 Hermitian matrix whose leading eigenvectors YT needs,
+   ``M = a a^H - b b^H``, has them in span(a, b), so a closed-form 2x2
+   eigenproblem replaces ``eig``.  It is written by hand because no library
+   offers a batched robust pole placement.
+
+2. :func:`exact_metrics_batch`: the closed-loop step response from its modal
+   solution ``y(t) = yf + sum_k c_k e^{lam_k t}``, sampled on a grid only to
+   bracket events; the peak is refined by Newton on y' = 0 and the last
+   exit from the 2 % band by a bracketed Newton/bisection root search, so
+   settling times are exact, not quantized.  The horizon comes from the
+   slowest mode and is doubled until every pair's last exit lies inside it.
+
+:func:`run_fast_search` streams blocks through a process pool (both cores),
+writes the CSV as blocks arrive, in grid order, and keeps only count and score
+per combination; the result does not depend on the number of workers.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import multiprocessing as mp
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import scipy.linalg
+
+from .design import PLACEMENT, check_controllable, design_state_feedback, pole_imaginary_parts, report_poles
+from .metrics import SETTLING_THRESHOLD, StepMetrics
+from .search import CSV_HEADER, PAIRS, Evaluation, SearchConfig, SearchResult, _finish, evaluate_exact
+
+YT_RTOL = 1e-3
+YT_MAXITER = 30
+EPS_SQRT = np.sqrt(np.spacing(1.0))
+BLOCK = 768
+GRID_POINTS = 128
+HORIZON_FACTOR = 10.0
+
+
+# --- 1. batched Tits-Yang placement ---------------------------------------------
+def place_yt_batch(A, B, poles_neg):
+    """Gains K (N, m, n) with eig(A - B K) = the pole sets, as scipy's YT would give.
+
+    Parameters
+    ----------
+    A : (n, n), B : (n, m) real arrays, B of full column rank m < n.
+    poles_neg : (N, n/2) complex
+        One pole of each conjugate pair per combination (any sign of the
+        imaginary part; none may be real).
+
+    Returns
+    -------
+    K : (N, m, n) ndarray
+    converged : (N,) bool
+        Whether the YT iteration met its tolerance (scipy warns otherwise).
+    """
+    A = np.asarray(A, dtype=float)
+    B = np.asarray(B, dtype=float)
+    n, m = B.shape
+    p = np.asarray(poles_neg, dtype=complex)
+    p = np.where(p.imag > 0, p.conj(), p)
+    if np.any(p.imag == 0):
+        raise ValueError("place_yt_batch handles complex-conjugate pairs only")
+    P = p.shape[1]
+    if 2 * P != n:
+        raise ValueError(f"expected {n // 2} pole pairs, got {P}")
+    N = p.shape[0]
+    # scipy's _order_complex_poles: sort the negative-imaginary ones (lexicographic)
+    p = np.sort(p, axis=1)
+    u, z = scipy.linalg.qr(B)
+    u0, u1, z = u[:, :m], u[:, m:], z[:m, :]
+    # kernel bases per pair: Q[:, n-m:] of the full QR of (u1^T (A - p I))^T
+    ker = np.empty((N, P, n, m), dtype=complex)
+    T = np.empty((N, n, n))
+    AT_u1 = A.T @ u1  # (n, n-m)
+    for k in range(P):
+        ps = AT_u1[None, :, :] - p[:, k, None, None] * u1[None, :, :]
+        Q, _ = np.linalg.qr(ps, mode="complete")
+        kk = Q[:, :, n - m:]
+        ker[:, k] = kk
+        t0 = kk.sum(axis=2)
+        t0 = t0 / np.linalg.norm(t0, axis=1, keepdims=True)
+        T[:, :, 2 * k] = t0.real
+        T[:, :, 2 * k + 1] = t0.imag
+    active = np.ones(N, dtype=bool)
+    converged = np.zeros(N, dtype=bool)
+    nb = 0
+    while nb < YT_MAXITER and active.any():
+        idx = np.nonzero(active)[0]
+        Ta = T[idx]
+        det_b = np.abs(np.linalg.det(Ta))
+        ka = ker[idx]
+        for _rep in range(5):
+            for k in range(P):
+                _yt_complex_update(Ta, ka[:, k], 2 * k, 2 * k + 1)
+        det_a = np.maximum(EPS_SQRT, np.abs(np.linalg.det(Ta)))
+        cur = np.abs((det_a - det_b) / det_a)
+        stop = (cur < YT_RTOL) & (det_a > EPS_SQRT)
+        T[idx] = Ta
+        converged[idx[stop]] = True
+        active[idx[stop]] = False
+        nb += 1
+    # complex transfer matrix: columns (re - j im, re + j im) for (p, conj p)
+    X = np.empty((N, n, n), dtype=complex)
+    poles = np.empty((N, n), dtype=complex)
+    for k in range(P):
+        re, im = T[:, :, 2 * k], T[:, :, 2 * k + 1]
+        X[:, :, 2 * k] = re - 1j * im
+        X[:, :, 2 * k + 1] = re + 1j * im
+        poles[:, 2 * k] = p[:, k]
+        poles[:, 2 * k + 1] = p[:, k].conj()
+    XT = np.swapaxes(X, 1, 2)
+    Mx = np.swapaxes(np.linalg.solve(XT, poles[:, :, None] * XT), 1, 2)
+    Zi = np.linalg.solve(z, u0.T)  # (m, n)
+    gain = Zi[None] @ (Mx - A[None])
+    return -gain.real, converged
+
+
+def _yt_complex_update(T, K, i, j):
+    """One YT section 6.2 update of columns (i, j) for all rows of the batch, in place.
+
+    Rows i and j of T^-1 span the orthogonal complement of T's other columns
+    (scipy takes that plane from a full QR; only the plane matters).
+    """
+    N, n, _ = T.shape
+    E = np.zeros((n, 2))
+    E[i, 0] = E[j, 1] = 1.0
+    R = np.linalg.solve(np.swapaxes(T, 1, 2), np.broadcast_to(E, (N, n, 2)))  # columns = rows i, j of T^-1
+    v1, v2 = R[:, :, 0], R[:, :, 1]
+    qr_ = v1 / np.linalg.norm(v1, axis=1, keepdims=True)
+    w = v2 - np.sum(qr_ * v2, axis=1, keepdims=True) * qr_
+    qi = w / np.linalg.norm(w, axis=1, keepdims=True)
+    u = np.sqrt(2.0) * (qr_ + 1j * qi)  # (N, n)
+    KH = np.conj(np.swapaxes(K, 1, 2))  # (N, m, n)
+    a = np.einsum("nmk,nk->nm", KH, u)
+    b = np.einsum("nmk,nk->nm", KH, u.conj())
+    aa = np.sum(np.abs(a) ** 2, axis=1)
+    bb = np.sum(np.abs(b) ** 2, axis=1)
+    ab = np.sum(a.conj() * b, axis=1)
+    tr = aa - bb
+    disc = np.sqrt(np.maximum((aa + bb) ** 2 - 4.0 * np.abs(ab) ** 2, 0.0))
+    l1, l2 = 0.5 * (tr + disc), 0.5 * (tr - disc)
+    top_is_1 = np.abs(l1) >= np.abs(l2)
+    lt = np.where(top_is_1, l1, l2)
+    e_top, e_2nd = np.abs(lt), np.where(top_is_1, np.abs(l2), np.abs(l1))
+    close = np.abs(e_top - e_2nd) <= 1e-8 + 1e-5 * e_2nd  # np.allclose as scipy applies it
+    # eigenvector of W = [[aa, ab], [-conj(ab), -bb]] for lt, from the better-conditioned row
+    al1, be1 = ab, lt - aa
+    al2, be2 = bb + lt, -np.conj(ab)
+    use1 = (np.abs(al1) ** 2 + np.abs(be1) ** 2) >= (np.abs(al2) ** 2 + np.abs(be2) ** 2)
+    al = np.where(use1, al1, al2)
+    be = np.where(use1, be1, be2)
+    mu = al[:, None] * a + be[:, None] * b
+    mu = mu / np.linalg.norm(mu, axis=1, keepdims=True)
+    tc = T[:, :, i] + 1j * T[:, :, j]
+    c = np.einsum("nmk,nk->nm", KH, tc)  # K^H tc
+    proj1 = mu * np.sum(mu.conj() * c, axis=1, keepdims=True)
+    if close.any():
+        e1 = a / np.linalg.norm(a, axis=1, keepdims=True)
+        w2 = b - np.sum(e1.conj() * b, axis=1, keepdims=True) * e1
+        e2 = w2 / np.maximum(np.linalg.norm(w2, axis=1, keepdims=True), 1e-300)
+        proj2 = e1 * np.sum(e1.conj() * c, axis=1, keepdims=True) + e2 * np.sum(e2.conj() * c, axis=1, keepdims=True)
+        proj1 = np.where(close[:, None], proj2, proj1)
+    tij = np.einsum("nkm,nm->nk", K, proj1)
+    zero = np.all(np.abs(tij) <= 1e-8, axis=1)
+    nrm = np.linalg.norm(tij, axis=1, keepdims=True)
+    tij = tij / np.where(nrm > 0, nrm, 1.0)
+    if zero.any():
+        kmu = np.einsum("nkm,nm->nk", K, mu)
+        tij = np.where(zero[:, None], kmu, tij)
+    T[:, :, i] = tij.real
+    T[:, :, j] = tij.imag
+
+
+# --- 2. exact metrics from the modal solution -------------------------------------
+@dataclass
+class BatchMetrics:
+    overshoot: np.ndarray  # (N, 3 in, 3 out) [%]
+    settling: np.ndarray  # (N, 3 in, 3 out) [s]; inf where it did not settle
+    settled: np.ndarray  # (N,) bool: every pair settled inside the (extended) horizon
+    ok: np.ndarray  # (N,) bool: modal path valid (else use the slow path)
+
+
+def _modal(A, B, C, K):
+    """Closed loop with prescaler: one eigenvalue per conjugate pair and its modal coefficients.
+
+    For a real response the coefficients of conjugate modes are conjugate, so
+    ``y - yf = 2 Re sum_{Im lam > 0} c_k e^{lam_k t}``.
+
+    Returns
+    -------
+    lam : (N, P) eigenvalues with positive imaginary part
+    coef : (N, in, out, P) 2 c_k
+    yf : (N, in, out) final values
+    ok : (N,) modal path usable (well-conditioned, stable, conjugate pairs)
+    """
+    N = K.shape[0]
+    Acl = A[None] - B[None] @ K
+    dc = -C[None] @ np.linalg.solve(Acl, np.broadcast_to(B, (N,) + B.shape))
+    G = np.linalg.inv(dc)
+    lam, V = np.linalg.eig(Acl)
+    condV = np.linalg.cond(V)
+    Vi = np.linalg.inv(V)
+    CV = C[None] @ V  # (N, p, n)
+    ViBG = Vi @ (B[None] @ G)  # (N, n, m)
+    coef = CV[:, :, :, None] * ViBG[:, None, :, :] / lam[:, None, :, None]  # (N, out, mode, in)
+    coef = np.transpose(coef, (0, 3, 1, 2))  # (N, in, out, mode)
+    yf = -np.sum(coef, axis=3).real
+    P = lam.shape[1] // 2
+    order = np.argsort(-lam.imag, axis=1)[:, :P]  # the P modes with positive imaginary part
+    up = np.take_along_axis(lam, order, 1)
+    sigma = np.min(-lam.real, axis=1)
+    ok = (condV < 1e8) & (sigma > 0) & np.all(up.imag > 0, axis=1)
+    coef_up = 2.0 * np.take_along_axis(coef, order[:, None, None, :], 3)
+    return up, coef_up, yf, ok, sigma
+
+
+def _eval(coef, lam, t, deriv=0):
+    """d^k/dt^k of (y - yf) at per-curve times t (shape coef.shape[:-1])."""
+    e = np.exp(lam * t[..., None])
+    if deriv:
+        e = e * lam**deriv
+    return np.einsum("...k,...k->...", coef, e).real
+
+
+def exact_metrics_batch(A, B, C, K, threshold=SETTLING_THRESHOLD, grid_points=GRID_POINTS,
+                        horizon_factor=HORIZON_FACTOR, max_doublings=6):
+    """Overshoot and exact settling time of all 9 pairs for a batch of gains K (N, m, n).
+
+    The horizon starts at ``horizon_factor / slowest decay rate`` and doubles for
+    any combination whose last band exit is not inside it (at most
+    ``max_doublings`` times; then ``settled`` is False and the slow path decides).
+    """
+    lam, coef, yf, ok, sigma = _modal(A, B, C, K)
+    N = K.shape[0]
+    T = np.where(sigma > 0, horizon_factor / np.maximum(sigma, 1e-300), 1.0)
+    s = np.linspace(0.0, 1.0, grid_points)
+    overshoot = np.zeros((N, 3, 3))
+    settling = np.full((N, 3, 3), np.inf)
+    settled = np.zeros(N, dtype=bool)
+    todo = ok.copy()
+    for _ in range(max_doublings + 1):
+        idx = np.nonzero(todo)[0]
+        if idx.size == 0:
+            break
+        os_, ts, inside = _metrics_on_grid(coef[idx], lam[idx], yf[idx], T[idx], s, threshold)
+        overshoot[idx] = os_
+        settling[idx] = ts
+        settled[idx] = inside
+        todo[idx[inside]] = False
+        T = np.where(todo, 2.0 * T, T)
+    return BatchMetrics(overshoot, settling, settled, ok)
+
+
+def _metrics_on_grid(coef, lam, yf, T, s, threshold):
+    N, M = coef.shape[0], s.size
+    t = T[:, None] * s[None, :]  # (N, M)
+    # e^{lam t_k} on the uniform grid as powers of e^{lam dt} (a running product)
+    step = np.exp(lam * (T / (M - 1))[:, None])  # (N, P)
+    E = np.empty(lam.shape + (M,), dtype=complex)
+    E[..., 0] = 1.0
+    E[..., 1:] = step[..., None]
+    np.cumprod(E, axis=2, out=E)
+    Pm = lam.shape[1]
+    # real form: Re(c e) = Re c Re e - Im c Im e, one real contraction
+    cr = np.concatenate([coef.real, -coef.imag], axis=3).reshape(N, 9, 2 * Pm)
+    er = np.concatenate([E.real, E.imag], axis=1)
+    d = np.einsum("nik,nkm->nim", cr, er, optimize=True).reshape(N, 3, 3, M)  # y - yf on the grid
+    lam4 = lam[:, None, None, :]
+    dt = (T / (M - 1))[:, None, None]
+    Tb = T[:, None, None]
+    # peak of |y - yf|, refined by Newton on d' = 0 around an interior grid maximum
+    e = np.abs(d)
+    kmax = np.argmax(e, axis=3)
+    emax = np.take_along_axis(e, kmax[..., None], 3)[..., 0]
+    sk = np.sign(np.take_along_axis(d, kmax[..., None], 3)[..., 0])
+    emax = np.maximum(emax, _refine_extremum(coef, lam4, Tb * s[kmax], kmax, dt, sk, M))
+    level = threshold * emax
+    outside = e > level[..., None]
+    last = M - 1 - np.argmax(outside[..., ::-1], axis=3)  # last grid index outside the band
+    any_out = outside.any(axis=3)
+    inside_horizon = ~(any_out & (last == M - 1))
+    settled = np.all(inside_horizon, axis=(1, 2))
+    kl = np.minimum(last, M - 2)
+    tl = Tb * s[kl]
+    sgn = np.sign(np.take_along_axis(d, kl[..., None], 3)[..., 0])
+    root = _band_exit(coef, lam4, tl, tl + dt, level, sgn)
+    ts = np.where(any_out, root, 0.0)
+    ts = np.where(inside_horizon, ts, np.inf)
+    # overshoot of diagonal pairs: the maximum of sign(yf) y, refined
+    sy = np.sign(yf)[..., None] * (d + yf[..., None])
+    kpk = np.argmax(sy, axis=3)
+    ymax = np.take_along_axis(sy, kpk[..., None], 3)[..., 0]
+    ref = _refine_extremum(coef, lam4, Tb * s[kpk], kpk, dt, np.sign(yf), M, offset=yf)
+    ymax = np.maximum(ymax, ref)
+    # a maximum on the last sample may still be growing: extend the horizon
+    diag3 = np.broadcast_to(np.eye(3, dtype=bool)[None], kpk.shape)
+    late = ((kpk == M - 1) & diag3) | (kmax == M - 1)
+    # beyond T, |y - yf| <= env: it must not reach the band again, nor a higher
+    # overshoot peak (to 1e-9 of the final value); otherwise extend the horizon
+    env = np.sum(np.abs(coef) * np.exp(lam.real[:, None, None, :] * T[:, None, None, None]), axis=3)
+    late |= env > level
+    late |= diag3 & (env > 1e-9 * np.abs(yf)) & (ymax - np.abs(yf) < env)
+    settled = settled & ~np.any(late, axis=(1, 2))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        os_ = np.maximum(0.0, 100.0 * (ymax - np.abs(yf)) / np.abs(yf))
+    diag = np.eye(3, dtype=bool)[None]
+    os_ = np.where(diag, os_, 0.0)  # off-diagonal pairs are zero-final: no overshoot (E7)
+    return os_, ts, settled
+
+
+def _refine_extremum(coef, lam4, tk, k, dt, sign, s_len, offset=None, iters=4):
+    """Newton on f'(t) = 0 from grid time tk (interior grid maxima only); returns sign * f there."""
+    lo, hi = tk - dt, tk + dt
+    interior = (k > 0) & (k < s_len - 1)
+    x = tk
+    for _ in range(iters):
+        f1 = _eval(coef, lam4, x, 1)
+        f2 = _eval(coef, lam4, x, 2)
+        x = np.clip(x - f1 / np.where(f2 == 0, 1.0, f2), lo, hi)
+    val = _eval(coef, lam4, x)
+    if offset is not None:
+        val = val + offset
+    return np.where(interior, sign * val, -np.inf)
+
+
+def _band_exit(coef, lam4, a, b, level, sgn, iters=8):
+    """Root of sgn (y - yf) = level in [a, b] (a sign change is guaranteed): Newton kept inside the bracket."""
+    fa = sgn * _eval(coef, lam4, a) - level
+    x = 0.5 * (a + b)
+    for _ in range(iters):
+        f = sgn * _eval(coef, lam4, x) - level
+        left = np.sign(f) == np.sign(fa)
+        a = np.where(left, x, a)
+        fa = np.where(left, f, fa)
+        b = np.where(left, b, x)
+        fp = sgn * _eval(coef, lam4, x, 1)
+        xn = x - f / np.where(fp == 0, 1.0, fp)
+        # inclusive bounds: a converged iterate sits on a bracket end and must stay
+        x = np.where((xn >= a) & (xn <= b), xn, 0.5 * (a + b))
+    return x
+
+
+# --- 3. the search driver --------------------------------------------------------
+_W = {}
+
+
+def _init(A, B, C, imag, max_os, max_ts, want_csv):
+    _W.update(A=A, B=B, C=C, imag=imag, max_os=max_os, max_ts=max_ts, csv=want_csv)
+
+
+def _block(alphas):
+    """Evaluate one block of combinations; rows in CSV_HEADER order plus flags."""
+    A, B, C, imag = _W["A"], _W["B"], _W["C"], _W["imag"]
+    alphas = np.asarray(alphas, dtype=float)
+    poles_neg = -alphas - 1j * imag[None, :]
+    K, conv = place_yt_batch(A, B, poles_neg)
+    bm = exact_metrics_batch(A, B, C, K)
+    os_ = bm.overshoot.reshape(-1, 9)  # (N, pairs in (input, output) order)
+    ts = bm.settling.reshape(-1, 9)
+    ok = bm.ok & bm.settled
+    text = _csv_text(alphas, os_, ts, _W["max_os"], _W["max_ts"]) if _W.get("csv") and ok.all() else None
+    return alphas, os_, ts, ok, conv, text
+
+
+def _csv_text(alphas, os_, ts, max_os, max_ts):
+    """CSV rows of a block (formatted in the worker, so both cores share it)."""
+    count, score, mo, ms = _score_rows(alphas, os_, ts, max_os, max_ts)
+    inter = np.empty((alphas.shape[0], 18))
+    inter[:, 0::2] = os_
+    inter[:, 1::2] = ts
+    buf = io.StringIO()
+    w = csv.writer(buf)
+    for k in range(alphas.shape[0]):
+        w.writerow([repr(float(alphas[k, 0])), repr(float(alphas[k, 1])), repr(float(alphas[k, 2])), int(count[k]),
+                    repr(float(score[k])), repr(float(mo[k])), repr(float(ms[k]))] + [repr(float(v)) for v in inter[k]])
+    return buf.getvalue()
+
+
+def _score_rows(alphas, os_, ts, max_os, max_ts):
+    meet = (os_ <= max_os) & (ts <= max_ts)
+    count = meet.sum(axis=1)
+    mo, ms = os_.mean(axis=1), ts.mean(axis=1)
+    return count, mo + ms, mo, ms
+
+
+def run_fast_search(model, spec: SearchConfig | None = None, csv_path=None, progress: bool = False,
+                    workers: int | None = None, block: int = BLOCK) -> SearchResult:
+    """The report's search with the batched placement and exact metrics (same results as :func:`run_search`).
+
+    Combinations the fast path cannot take (real poles in the pattern, an
+    ill-conditioned modal basis, a response that never settles) are evaluated
+    by the straightforward exact path and counted in ``result.message``.
+
+    Parameters
+    ----------
+    model : LinearModel
+    spec : SearchConfig, optional
+    csv_path : path, optional
+        Full table, streamed block by block (written whole or not at all).
+    progress : bool
+    workers : int, optional
+        Processes (default: the number of cores, at most 2 blocks in flight each).
+    block : int
+        Combinations per block.
+    """
+    from .search import run_search
+
+    spec = spec or SearchConfig()
+    g1, g2, g3 = spec.grids()
+    imag = pole_imaginary_parts(model.A)
+    check_controllable(model.A, model.B)
+    n = g1.size * g2.size * g3.size
+    if np.any(imag == 0) or model.A.shape[0] != 2 * imag.size:
+        # the batched placement covers complex pairs only; take the exact loop
+        res = run_search(model, spec, csv_path, progress)
+        res.message += " (real poles in the pattern: evaluated by the straightforward exact path)"
+        return res
+    A, B, C = (np.asarray(x, dtype=float) for x in (model.A, model.B, model.C))
+    grid = np.stack(np.meshgrid(g1, g2, g3, indexing="ij"), axis=-1).reshape(-1, 3)
+    blocks = [grid[i:i + block] for i in range(0, n, block)]
+    workers = workers or min(len(blocks), os.cpu_count() or 1)
+    best_key, best_row = None, None
+    land_count = np.empty(n, dtype=np.int16)
+    land_score = np.empty(n)
+    fallback = 0
+    fh = tmp = None
+    if csv_path is not None:
+        csv_path = Path(csv_path)
+        csv_path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=csv_path.parent, prefix="." + csv_path.name, suffix=".tmp")
+        fh = os.fdopen(fd, "w", newline="")
+        csv.writer(fh).writerow(CSV_HEADER)
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=n, desc="alpha search (fast)", unit="comb", mininterval=0.5)
+    initargs = (A, B, C, imag, spec.max_overshoot_pct, spec.max_settling_time_s, csv_path is not None)
+    pool = None
+    try:
+        if workers > 1:
+            pool = mp.get_context("fork").Pool(workers, _init, initargs)
+            results = pool.imap(_block, blocks)
+        else:
+            _init(*initargs)
+            results = map(_block, blocks)
+        start = 0
+        for alphas, os_, ts, ok, conv, text in results:
+            bad = np.nonzero(~ok)[0]
+            for r in bad:  # rare: exact slow path, identical definitions
+                met = evaluate_exact(A, B, C, tuple(alphas[r]), imag)
+                os_[r] = [met[p].overshoot_pct for p in PAIRS]
+                ts[r] = [met[p].settling_time_s for p in PAIRS]
+            fallback += bad.size
+            count, score, mo, ms = _score_rows(alphas, os_, ts, spec.max_overshoot_pct, spec.max_settling_time_s)
+            sl = slice(start, start + alphas.shape[0])
+            land_count[sl] = count
+            land_score[sl] = score
+            if fh is not None:
+                if text is None:  # a block with slow-path rows is formatted here
+                    text = _csv_text(alphas, os_, ts, spec.max_overshoot_pct, spec.max_settling_time_s)
+                fh.write(text)
+            # best: most pairs meeting, then smallest score, then first in grid order
+            order = np.lexsort((np.arange(count.size), score, -count))
+            r0 = order[0]
+            key = (-int(count[r0]), float(score[r0]), start + r0)
+            if best_key is None or key < best_key:
+                best_key = key
+                best_row = (tuple(float(x) for x in alphas[r0]), os_[r0].copy(), ts[r0].copy(), int(count[r0]),
+                            float(score[r0]), float(mo[r0]), float(ms[r0]))
+            start += alphas.shape[0]
+            if bar is not None:
+                bar.update(alphas.shape[0])
+        if fh is not None:
+            fh.close()
+            fh = None
+            os.replace(tmp, csv_path)
+            tmp = None
+    finally:
+        if pool is not None:
+            pool.terminate()
+        if bar is not None:
+            bar.close()
+        if fh is not None:
+            fh.close()
+        if tmp is not None and os.path.exists(tmp):
+            os.unlink(tmp)
+    alpha, os_b, ts_b, count, score, mo, ms = best_row
+    metrics = {p: StepMetrics(float(os_b[k]), float(ts_b[k]), None, float("nan"), float("nan"),
+                              1.0 if p[0] == p[1] else 0.0, 0.0, bool(np.isfinite(ts_b[k])))
+               for k, p in enumerate(PAIRS)}
+    best = Evaluation(alpha, metrics, count, score, mo, ms)
+    landscape = {tuple(float(x) for x in grid[k]): (int(land_count[k]), float(land_score[k])) for k in range(n)}
+    res = _finish(model, spec, best, n, imag, csv_path, landscape)
+    if fallback:
+        res.message += f" ({fallback} combination(s) evaluated by the straightforward exact path)"
+    return res
