@@ -54,12 +54,12 @@ def _controller(args, cfg):
 def cmd_search(args) -> int:
     from .reporting import format_table
     from .reproduce import section_configs
-    from .search import run_search
+    from .search import search
 
     cfg = load_config(args.config)
     _, scfg, _ = section_configs(cfg)
     model = linear_model(cfg, args.source, args.at)
-    res = run_search(model, scfg, args.csv, progress=not args.no_progress)
+    res = search(model, scfg, args.csv, progress=not args.no_progress, fast=not args.slow, workers=args.workers)
     if args.json:
         print(to_json(res.payload()))
         return 0
@@ -154,6 +154,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--at", choices=POINTS, default="report")
     p.add_argument("--csv", metavar="FILE", help="write the full table here")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--slow", action="store_true", help="the straightforward per-combination loop (reference)")
+    p.add_argument("--workers", type=int, default=None, help="processes for the fast search (default: all cores)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_search)
 

@@ -41,15 +41,15 @@ import numpy as np
 import scipy.linalg
 
 from .design import PLACEMENT, check_controllable, design_state_feedback, pole_imaginary_parts, report_poles
-from .metrics import SETTLING_THRESHOLD, StepMetrics
+from .metrics import SETTLING_THRESHOLD
 from .search import CSV_HEADER, PAIRS, Evaluation, SearchConfig, SearchResult, _finish, evaluate_exact
 
 YT_RTOL = 1e-3
 YT_MAXITER = 30
 EPS_SQRT = np.sqrt(np.spacing(1.0))
-BLOCK = 768
-GRID_POINTS = 128
-HORIZON_FACTOR = 10.0
+BLOCK = 1024
+GRID_POINTS = 100
+HORIZON_FACTOR = 12.0
 
 
 # --- 1. batched Tits-Yang placement ---------------------------------------------
@@ -135,7 +135,7 @@ def _yt_complex_update(T, K, i, j):
     """One YT section 6.2 update of columns (i, j) for all rows of the batch, in place.
 
     Rows i and j of T^-1 span the orthogonal complement of T's other columns
-    (scipy takes that plane from a full QR; only the plane matters).
+    (scipy takes that plane from a full QR; only the plane matters to YT).
     """
     N, n, _ = T.shape
     E = np.zeros((n, 2))
@@ -214,8 +214,9 @@ def _modal(A, B, C, K):
     dc = -C[None] @ np.linalg.solve(Acl, np.broadcast_to(B, (N,) + B.shape))
     G = np.linalg.inv(dc)
     lam, V = np.linalg.eig(Acl)
-    condV = np.linalg.cond(V)
     Vi = np.linalg.inv(V)
+    # Frobenius-norm condition number: an upper bound of the 2-norm one, no SVD
+    condV = np.linalg.norm(V, axis=(1, 2)) * np.linalg.norm(Vi, axis=(1, 2))
     CV = C[None] @ V  # (N, p, n)
     ViBG = Vi @ (B[None] @ G)  # (N, n, m)
     coef = CV[:, :, :, None] * ViBG[:, None, :, :] / lam[:, None, :, None]  # (N, out, mode, in)
@@ -236,6 +237,16 @@ def _eval(coef, lam, t, deriv=0):
     if deriv:
         e = e * lam**deriv
     return np.einsum("...k,...k->...", coef, e).real
+
+
+def _eval_derivs(coef, lam, t, upto):
+    """(y - yf) and its derivatives up to ``upto`` at t, from one set of exponentials."""
+    ce = coef * np.exp(lam * t[..., None])
+    out = [ce.sum(axis=-1).real]
+    for _ in range(upto):
+        ce = ce * lam
+        out.append(ce.sum(axis=-1).real)
+    return out
 
 
 def exact_metrics_batch(A, B, C, K, threshold=SETTLING_THRESHOLD, grid_points=GRID_POINTS,
@@ -276,20 +287,31 @@ def _metrics_on_grid(coef, lam, yf, T, s, threshold):
     E[..., 0] = 1.0
     E[..., 1:] = step[..., None]
     np.cumprod(E, axis=2, out=E)
-    Pm = lam.shape[1]
-    # real form: Re(c e) = Re c Re e - Im c Im e, one real contraction
-    cr = np.concatenate([coef.real, -coef.imag], axis=3).reshape(N, 9, 2 * Pm)
-    er = np.concatenate([E.real, E.imag], axis=1)
-    d = np.einsum("nik,nkm->nim", cr, er, optimize=True).reshape(N, 3, 3, M)  # y - yf on the grid
+    # y - yf on the grid: Re c Re e - Im c Im e as one real batched matmul of
+    # contiguous blocks (fastest for blocks of ~1000 combinations)
+    c9 = coef.reshape(N, 9, -1)
+    C6 = np.concatenate([c9.real, -c9.imag], axis=2)
+    E6 = np.concatenate([E.real, E.imag], axis=1)
+    d = (C6 @ E6).reshape(N, 3, 3, M)
     lam4 = lam[:, None, None, :]
     dt = (T / (M - 1))[:, None, None]
     Tb = T[:, None, None]
-    # peak of |y - yf|, refined by Newton on d' = 0 around an interior grid maximum
+    # peak of |y - yf|: the two largest sampled local maxima, each refined by
+    # Newton on d' = 0 (a sampled peak can be lower than its neighbour's true one)
     e = np.abs(d)
     kmax = np.argmax(e, axis=3)
     emax = np.take_along_axis(e, kmax[..., None], 3)[..., 0]
     sk = np.sign(np.take_along_axis(d, kmax[..., None], 3)[..., 0])
     emax = np.maximum(emax, _refine_extremum(coef, lam4, Tb * s[kmax], kmax, dt, sk, M))
+    ar = np.arange(M)
+    # mask the first peak's neighbourhood in place (no copy of the big array), then restore
+    nb = np.clip(kmax[..., None] + np.arange(-2, 3), 0, M - 1)
+    saved = np.take_along_axis(e, nb, 3)
+    np.put_along_axis(e, nb, -1.0, axis=3)
+    k2 = np.argmax(e, axis=3)
+    np.put_along_axis(e, nb, saved, axis=3)
+    s2 = np.sign(np.take_along_axis(d, k2[..., None], 3)[..., 0])
+    emax = np.maximum(emax, _refine_extremum(coef, lam4, Tb * s[k2], k2, dt, s2, M))
     level = threshold * emax
     outside = e > level[..., None]
     last = M - 1 - np.argmax(outside[..., ::-1], axis=3)  # last grid index outside the band
@@ -300,27 +322,53 @@ def _metrics_on_grid(coef, lam, yf, T, s, threshold):
     tl = Tb * s[kl]
     sgn = np.sign(np.take_along_axis(d, kl[..., None], 3)[..., 0])
     root = _band_exit(coef, lam4, tl, tl + dt, level, sgn)
+    # grazes: a later local maximum sampled just inside the band may peak outside
+    # it between samples; refine such candidates, latest first
+    lm = np.zeros_like(outside)
+    lm[..., 1:-1] = (e[..., 1:-1] >= e[..., :-2]) & (e[..., 1:-1] > e[..., 2:])
+    cand = lm & (e > 0.8 * level[..., None]) & (ar > last[..., None])
+    for _ in range(3):
+        has = cand.any(axis=3)
+        if not has.any():
+            break
+        kc = M - 1 - np.argmax(cand[..., ::-1], axis=3)
+        kc = np.where(has, kc, 1)
+        sc = np.sign(np.take_along_axis(d, kc[..., None], 3)[..., 0])
+        tpk = _argextremum(coef, lam4, Tb * s[kc], dt, sc)
+        vpk = sc * _eval(coef, lam4, tpk)
+        hit = has & (vpk > level)
+        if hit.any():
+            r2 = _band_exit(coef, lam4, tpk, Tb * s[np.minimum(kc + 1, M - 1)], level, sc)
+            root = np.where(hit, r2, root)
+            any_out = any_out | hit
+            cand &= ~hit[..., None]  # settled for this curve: later candidates were tried first
+        cand &= ar != kc[..., None]
+        cand &= ~hit[..., None]
     ts = np.where(any_out, root, 0.0)
     ts = np.where(inside_horizon, ts, np.inf)
-    # overshoot of diagonal pairs: the maximum of sign(yf) y, refined
-    sy = np.sign(yf)[..., None] * (d + yf[..., None])
-    kpk = np.argmax(sy, axis=3)
-    ymax = np.take_along_axis(sy, kpk[..., None], 3)[..., 0]
-    ref = _refine_extremum(coef, lam4, Tb * s[kpk], kpk, dt, np.sign(yf), M, offset=yf)
+    # overshoot of the diagonal pairs (off-diagonal ones are zero-final, E7):
+    # the maximum of sign(yf) y, refined
+    di = np.arange(3)
+    yfd = yf[:, di, di]  # (N, 3)
+    sy = np.sign(yfd)[..., None] * (d[:, di, di, :] + yfd[..., None])
+    kpk = np.argmax(sy, axis=2)
+    ymax = np.take_along_axis(sy, kpk[..., None], 2)[..., 0]
+    coef_d = coef[:, di, di, :]
+    ref = _refine_extremum(coef_d, lam[:, None, :], T[:, None] * s[kpk], kpk, dt[:, :, 0], np.sign(yfd), M,
+                           offset=yfd)
     ymax = np.maximum(ymax, ref)
     # a maximum on the last sample may still be growing: extend the horizon
-    diag3 = np.broadcast_to(np.eye(3, dtype=bool)[None], kpk.shape)
-    late = ((kpk == M - 1) & diag3) | (kmax == M - 1)
+    late = np.any(kpk == M - 1, axis=1) | np.any(kmax == M - 1, axis=(1, 2))
     # beyond T, |y - yf| <= env: it must not reach the band again, nor a higher
     # overshoot peak (to 1e-9 of the final value); otherwise extend the horizon
     env = np.sum(np.abs(coef) * np.exp(lam.real[:, None, None, :] * T[:, None, None, None]), axis=3)
-    late |= env > level
-    late |= diag3 & (env > 1e-9 * np.abs(yf)) & (ymax - np.abs(yf) < env)
-    settled = settled & ~np.any(late, axis=(1, 2))
+    late |= np.any(env > level, axis=(1, 2))
+    envd = env[:, di, di]
+    late |= np.any((envd > 1e-9 * np.abs(yfd)) & (ymax - np.abs(yfd) < envd), axis=1)
+    settled = settled & ~late
+    os_ = np.zeros((N, 3, 3))
     with np.errstate(divide="ignore", invalid="ignore"):
-        os_ = np.maximum(0.0, 100.0 * (ymax - np.abs(yf)) / np.abs(yf))
-    diag = np.eye(3, dtype=bool)[None]
-    os_ = np.where(diag, os_, 0.0)  # off-diagonal pairs are zero-final: no overshoot (E7)
+        os_[:, di, di] = np.maximum(0.0, 100.0 * (ymax - np.abs(yfd)) / np.abs(yfd))
     return os_, ts, settled
 
 
@@ -330,8 +378,7 @@ def _refine_extremum(coef, lam4, tk, k, dt, sign, s_len, offset=None, iters=4):
     interior = (k > 0) & (k < s_len - 1)
     x = tk
     for _ in range(iters):
-        f1 = _eval(coef, lam4, x, 1)
-        f2 = _eval(coef, lam4, x, 2)
+        _, f1, f2 = _eval_derivs(coef, lam4, x, 2)
         x = np.clip(x - f1 / np.where(f2 == 0, 1.0, f2), lo, hi)
     val = _eval(coef, lam4, x)
     if offset is not None:
@@ -339,17 +386,28 @@ def _refine_extremum(coef, lam4, tk, k, dt, sign, s_len, offset=None, iters=4):
     return np.where(interior, sign * val, -np.inf)
 
 
-def _band_exit(coef, lam4, a, b, level, sgn, iters=8):
+def _argextremum(coef, lam4, tk, dt, sign, iters=5):
+    """Time of the extremum of sign * (y - yf) near tk (Newton on the derivative, kept within one step)."""
+    lo, hi = tk - dt, tk + dt
+    x = tk
+    for _ in range(iters):
+        _, f1, f2 = _eval_derivs(coef, lam4, x, 2)
+        x = np.clip(x - f1 / np.where(f2 == 0, 1.0, f2), lo, hi)
+    return x
+
+
+def _band_exit(coef, lam4, a, b, level, sgn, iters=7):
     """Root of sgn (y - yf) = level in [a, b] (a sign change is guaranteed): Newton kept inside the bracket."""
     fa = sgn * _eval(coef, lam4, a) - level
     x = 0.5 * (a + b)
     for _ in range(iters):
-        f = sgn * _eval(coef, lam4, x) - level
+        y0, y1 = _eval_derivs(coef, lam4, x, 1)
+        f = sgn * y0 - level
         left = np.sign(f) == np.sign(fa)
         a = np.where(left, x, a)
         fa = np.where(left, f, fa)
         b = np.where(left, b, x)
-        fp = sgn * _eval(coef, lam4, x, 1)
+        fp = sgn * y1
         xn = x - f / np.where(fp == 0, 1.0, fp)
         # inclusive bounds: a converged iterate sits on a bracket end and must stay
         x = np.where((xn >= a) & (xn <= b), xn, 0.5 * (a + b))
@@ -433,8 +491,13 @@ def run_fast_search(model, spec: SearchConfig | None = None, csv_path=None, prog
         return res
     A, B, C = (np.asarray(x, dtype=float) for x in (model.A, model.B, model.C))
     grid = np.stack(np.meshgrid(g1, g2, g3, indexing="ij"), axis=-1).reshape(-1, 3)
-    blocks = [grid[i:i + block] for i in range(0, n, block)]
-    workers = workers or min(len(blocks), os.cpu_count() or 1)
+    workers = max(1, workers or (os.cpu_count() or 1))
+    # equal blocks, a multiple of the worker count, so no core waits for another
+    nblocks = max(1, -(-n // block))
+    nblocks = -(-nblocks // workers) * workers
+    size = -(-n // nblocks)
+    blocks = [grid[i:i + size] for i in range(0, n, size)]
+    workers = min(workers, len(blocks))
     best_key, best_row = None, None
     land_count = np.empty(n, dtype=np.int16)
     land_score = np.empty(n)
@@ -502,9 +565,8 @@ def run_fast_search(model, spec: SearchConfig | None = None, csv_path=None, prog
         if tmp is not None and os.path.exists(tmp):
             os.unlink(tmp)
     alpha, os_b, ts_b, count, score, mo, ms = best_row
-    metrics = {p: StepMetrics(float(os_b[k]), float(ts_b[k]), None, float("nan"), float("nan"),
-                              1.0 if p[0] == p[1] else 0.0, 0.0, bool(np.isfinite(ts_b[k])))
-               for k, p in enumerate(PAIRS)}
+    # full metrics (rise time, peak, ...) of the winner from the exact single-combination path
+    metrics = evaluate_exact(A, B, C, alpha, imag)
     best = Evaluation(alpha, metrics, count, score, mo, ms)
     landscape = {tuple(float(x) for x in grid[k]): (int(land_count[k]), float(land_score[k])) for k in range(n)}
     res = _finish(model, spec, best, n, imag, csv_path, landscape)

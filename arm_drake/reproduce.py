@@ -114,7 +114,7 @@ def control_section(cfg, progress, out: Path) -> tuple[list[str], dict]:
     from .compare import compare, report_code_matrices
     from .design import PLACEMENT, design_report_controller
     from .metrics import exact_step_metrics
-    from .search import PAIRS, run_search
+    from .search import PAIRS, search
     from .simulate import simulate_all
     from .systems import MakeObserverCompensatorDiagram, MakeStateFeedbackDiagram, export_graphviz
 
@@ -129,7 +129,7 @@ def control_section(cfg, progress, out: Path) -> tuple[list[str], dict]:
     searches = {}
     for label, model in (("eq15", eq15), ("drake", drake_rep)):
         progress(f"alpha search on {label} ({scfg.alpha1}, {scfg.alpha2}, {scfg.alpha3})")
-        searches[label] = run_search(model, scfg, out / f"search_{label}.csv", progress=progress.enabled)
+        searches[label] = search(model, scfg, out / f"search_{label}.csv", progress=progress.enabled)
         results[f"search_{label}"] = searches[label].payload()
     s15 = searches["eq15"]
     lines += [

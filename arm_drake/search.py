@@ -114,6 +114,35 @@ def score_metrics(metrics: dict, spec: SearchConfig) -> tuple[int, float, float,
     return count, float(os_.mean() + ts.mean()), float(os_.mean()), float(ts.mean())
 
 
+def evaluate_straightforward(A, B, C, alpha, imag, dt: float = 1e-3, horizon: float | None = None) -> dict:
+    """The straightforward loop body: ``control.place``, the closed loop, ``step_response``, metrics.
+
+    The reference the fast path is measured against.  The response is sampled
+    every ``dt`` up to ``horizon`` (default: 16 / slowest decay rate, where
+    every mode is down by e^-16), the final value is the closed loop's DC gain,
+    and the metrics interpolate between samples (:func:`metrics.step_metrics`).
+    """
+    import control
+
+    from .metrics import step_metrics
+
+    poles = report_poles(alpha, imag)
+    K = np.asarray(control.place(A, B, poles))
+    Acl = A - B @ K
+    G = np.linalg.inv(np.asarray(control.dcgain(control.ss(Acl, B, C, 0))))
+    sys = control.ss(Acl, B @ G, C, 0)
+    yf = np.asarray(control.dcgain(sys))
+    if horizon is None:
+        horizon = 16.0 / float(np.min(-np.linalg.eigvals(Acl).real))
+    t = np.arange(0.0, horizon + dt / 2, dt)
+    resp = control.step_response(sys, T=t)
+    Y = np.asarray(resp.outputs)  # (out, in, T)
+    out = {}
+    for (i, j) in PAIRS:
+        out[(i, j)] = step_metrics(t, Y[j - 1, i - 1], target=1.0 if i == j else 0.0, yfinal=float(yf[j - 1, i - 1]))
+    return out
+
+
 def evaluate_exact(A, B, C, alpha, imag) -> dict:
     """Metrics of one combination from the exact closed-loop response."""
     sf = design_state_feedback(A, B, C, report_poles(alpha, imag), alpha=alpha)
@@ -192,6 +221,20 @@ def combinations(spec: SearchConfig) -> Iterator[tuple]:
         for a2 in g2:
             for a3 in g3:
                 yield (float(a1), float(a2), float(a3))
+
+
+def search(model, spec: SearchConfig | None = None, csv_path: str | Path | None = None, progress: bool = False,
+           fast: bool = True, workers: int | None = None) -> SearchResult:
+    """The report's alpha search: the batched fast path by default, the plain loop with ``fast=False``.
+
+    Both use the same placement (scipy's Tits-Yang) and the same metric
+    definitions; tests and ``benchmarks/search.py`` show they agree.
+    """
+    if fast:
+        from .fastsearch import run_fast_search
+
+        return run_fast_search(model, spec, csv_path, progress, workers)
+    return run_search(model, spec, csv_path, progress)
 
 
 def run_search(model, spec: SearchConfig | None = None, csv_path: str | Path | None = None,
