@@ -48,7 +48,7 @@ YT_RTOL = 1e-3
 YT_MAXITER = 30
 EPS_SQRT = np.sqrt(np.spacing(1.0))
 BLOCK = 1024
-GRID_POINTS = 100
+GRID_POINTS = 80
 HORIZON_FACTOR = 12.0
 
 
@@ -231,24 +231,6 @@ def _modal(A, B, C, K):
     return up, coef_up, yf, ok, sigma
 
 
-def _eval(coef, lam, t, deriv=0):
-    """d^k/dt^k of (y - yf) at per-curve times t (shape coef.shape[:-1])."""
-    e = np.exp(lam * t[..., None])
-    if deriv:
-        e = e * lam**deriv
-    return np.einsum("...k,...k->...", coef, e).real
-
-
-def _eval_derivs(coef, lam, t, upto):
-    """(y - yf) and its derivatives up to ``upto`` at t, from one set of exponentials."""
-    ce = coef * np.exp(lam * t[..., None])
-    out = [ce.sum(axis=-1).real]
-    for _ in range(upto):
-        ce = ce * lam
-        out.append(ce.sum(axis=-1).real)
-    return out
-
-
 def exact_metrics_batch(A, B, C, K, threshold=SETTLING_THRESHOLD, grid_points=GRID_POINTS,
                         horizon_factor=HORIZON_FACTOR, max_doublings=6):
     """Overshoot and exact settling time of all 9 pairs for a batch of gains K (N, m, n).
@@ -278,9 +260,55 @@ def exact_metrics_batch(A, B, C, K, threshold=SETTLING_THRESHOLD, grid_points=GR
     return BatchMetrics(overshoot, settling, settled, ok)
 
 
+def _ev(c, lam, t, upto=0):
+    """(y - yf) and derivatives up to ``upto`` for curves c (K, P) at times t (K,)."""
+    ce = c * np.exp(lam * t[:, None])
+    out = [ce.sum(axis=1).real]
+    for _ in range(upto):
+        ce = ce * lam
+        out.append(ce.sum(axis=1).real)
+    return out
+
+
+def _newton_extremum(c, lam, t0, dt, iters=4):
+    """Stationary point of y - yf near t0 (Newton on the derivative, kept within one grid step)."""
+    x = t0
+    for _ in range(iters):
+        _, f1, f2 = _ev(c, lam, x, 2)
+        x = np.clip(x - f1 / np.where(f2 == 0, 1.0, f2), t0 - dt, t0 + dt)
+    return x
+
+
+def _root(c, lam, a, b, level, sgn, iters=8):
+    """Root of sgn (y - yf) = level in [a, b], where a sign change is guaranteed.
+
+    Newton steps kept inside the shrinking bracket; a step that leaves it is
+    replaced by the bracket's secant (regula falsi) point, which lands next to
+    a root sitting at either end, where bisection would crawl.
+    """
+    fa = sgn * _ev(c, lam, a)[0] - level
+    fb = sgn * _ev(c, lam, b)[0] - level
+    x = np.clip(a - fa * (b - a) / np.where(fb == fa, 1.0, fb - fa), a, b)
+    for _ in range(iters):
+        y0, y1 = _ev(c, lam, x, 1)
+        f = sgn * y0 - level
+        left = np.sign(f) == np.sign(fa)
+        a = np.where(left, x, a)
+        fa = np.where(left, f, fa)
+        b = np.where(left, b, x)
+        fb = np.where(left, fb, f)
+        fp = sgn * y1
+        xn = x - f / np.where(fp == 0, 1.0, fp)
+        xs = np.clip(a - fa * (b - a) / np.where(fb == fa, 1.0, fb - fa), a, b)
+        # inclusive bounds: a converged iterate sits on a bracket end and must stay
+        x = np.where((xn >= a) & (xn <= b), xn, xs)
+    return x
+
+
 def _metrics_on_grid(coef, lam, yf, T, s, threshold):
+    """Metrics of a block; curves are flattened to (N * 9,) and refined only where needed."""
     N, M = coef.shape[0], s.size
-    t = T[:, None] * s[None, :]  # (N, M)
+    P = lam.shape[1]
     # e^{lam t_k} on the uniform grid as powers of e^{lam dt} (a running product)
     step = np.exp(lam * (T / (M - 1))[:, None])  # (N, P)
     E = np.empty(lam.shape + (M,), dtype=complex)
@@ -289,129 +317,95 @@ def _metrics_on_grid(coef, lam, yf, T, s, threshold):
     np.cumprod(E, axis=2, out=E)
     # y - yf on the grid: Re c Re e - Im c Im e as one real batched matmul of
     # contiguous blocks (fastest for blocks of ~1000 combinations)
-    c9 = coef.reshape(N, 9, -1)
+    c9 = coef.reshape(N, 9, P)
     C6 = np.concatenate([c9.real, -c9.imag], axis=2)
     E6 = np.concatenate([E.real, E.imag], axis=1)
-    d = (C6 @ E6).reshape(N, 3, 3, M)
-    lam4 = lam[:, None, None, :]
-    dt = (T / (M - 1))[:, None, None]
-    Tb = T[:, None, None]
-    # peak of |y - yf|: the two largest sampled local maxima, each refined by
-    # Newton on d' = 0 (a sampled peak can be lower than its neighbour's true one)
-    e = np.abs(d)
-    kmax = np.argmax(e, axis=3)
-    emax = np.take_along_axis(e, kmax[..., None], 3)[..., 0]
-    sk = np.sign(np.take_along_axis(d, kmax[..., None], 3)[..., 0])
-    emax = np.maximum(emax, _refine_extremum(coef, lam4, Tb * s[kmax], kmax, dt, sk, M))
+    D = (C6 @ E6).reshape(N * 9, M)  # one row per (combination, input, output)
+    cf = c9.reshape(N * 9, P)
+    lf = np.repeat(lam, 9, axis=0)
+    Tf = np.repeat(T, 9)
+    dtf = Tf / (M - 1)
+    rows = np.arange(N * 9)
     ar = np.arange(M)
-    # mask the first peak's neighbourhood in place (no copy of the big array), then restore
-    nb = np.clip(kmax[..., None] + np.arange(-2, 3), 0, M - 1)
-    saved = np.take_along_axis(e, nb, 3)
-    np.put_along_axis(e, nb, -1.0, axis=3)
-    k2 = np.argmax(e, axis=3)
-    np.put_along_axis(e, nb, saved, axis=3)
-    s2 = np.sign(np.take_along_axis(d, k2[..., None], 3)[..., 0])
-    emax = np.maximum(emax, _refine_extremum(coef, lam4, Tb * s[k2], k2, dt, s2, M))
+    e = np.abs(D)
+    # peak of |y - yf|: the two largest sampled local maxima, refined where
+    # interior (a sampled peak can be lower than its neighbour's true one)
+    kmax = np.argmax(e, axis=1)
+    emax = e[rows, kmax]
+    inner = np.nonzero((kmax > 0) & (kmax < M - 1))[0]
+    if inner.size:
+        x = _newton_extremum(cf[inner], lf[inner], Tf[inner] * s[kmax[inner]], dtf[inner])
+        emax[inner] = np.maximum(emax[inner], np.abs(_ev(cf[inner], lf[inner], x)[0]))
+    nb = np.clip(kmax[:, None] + np.arange(-2, 3), 0, M - 1)
+    saved = np.take_along_axis(e, nb, 1)
+    np.put_along_axis(e, nb, -1.0, axis=1)
+    k2 = np.argmax(e, axis=1)
+    np.put_along_axis(e, nb, saved, axis=1)
+    sec = np.nonzero((k2 > 0) & (k2 < M - 1) & (e[rows, k2] > 0.9 * emax))[0]
+    if sec.size:
+        x = _newton_extremum(cf[sec], lf[sec], Tf[sec] * s[k2[sec]], dtf[sec])
+        emax[sec] = np.maximum(emax[sec], np.abs(_ev(cf[sec], lf[sec], x)[0]))
     level = threshold * emax
-    outside = e > level[..., None]
-    last = M - 1 - np.argmax(outside[..., ::-1], axis=3)  # last grid index outside the band
-    any_out = outside.any(axis=3)
-    inside_horizon = ~(any_out & (last == M - 1))
-    settled = np.all(inside_horizon, axis=(1, 2))
-    kl = np.minimum(last, M - 2)
-    tl = Tb * s[kl]
-    sgn = np.sign(np.take_along_axis(d, kl[..., None], 3)[..., 0])
-    root = _band_exit(coef, lam4, tl, tl + dt, level, sgn)
-    # grazes: a later local maximum sampled just inside the band may peak outside
-    # it between samples; refine such candidates, latest first
+    outside = e > level[:, None]
+    last = M - 1 - np.argmax(outside[:, ::-1], axis=1)  # last grid index outside the band
+    any_out = outside.any(axis=1)
+    inside_h = ~(any_out & (last == M - 1))
+    root = np.zeros(N * 9)
+    L = np.nonzero(any_out & inside_h)[0]
+    if L.size:
+        a = Tf[L] * s[last[L]]
+        root[L] = _root(cf[L], lf[L], a, a + dtf[L], level[L], np.sign(D[L, last[L]]))
+    # grazes: a later local maximum sampled just inside the band may peak
+    # outside it between samples; refine such candidates, latest first
     lm = np.zeros_like(outside)
-    lm[..., 1:-1] = (e[..., 1:-1] >= e[..., :-2]) & (e[..., 1:-1] > e[..., 2:])
-    cand = lm & (e > 0.8 * level[..., None]) & (ar > last[..., None])
+    lm[:, 1:-1] = (e[:, 1:-1] >= e[:, :-2]) & (e[:, 1:-1] > e[:, 2:])
+    cand = lm & (e > 0.5 * level[:, None]) & (ar > last[:, None]) & inside_h[:, None]
+    G = np.nonzero(cand.any(axis=1))[0]
+    cg = cand[G]
     for _ in range(3):
-        has = cand.any(axis=3)
-        if not has.any():
+        live = np.nonzero(cg.any(axis=1))[0]
+        if live.size == 0:
             break
-        kc = M - 1 - np.argmax(cand[..., ::-1], axis=3)
-        kc = np.where(has, kc, 1)
-        sc = np.sign(np.take_along_axis(d, kc[..., None], 3)[..., 0])
-        tpk = _argextremum(coef, lam4, Tb * s[kc], dt, sc)
-        vpk = sc * _eval(coef, lam4, tpk)
-        hit = has & (vpk > level)
+        g = G[live]
+        kc = M - 1 - np.argmax(cg[live, ::-1], axis=1)
+        sc = np.sign(D[g, kc])
+        tpk = _newton_extremum(cf[g], lf[g], Tf[g] * s[kc], dtf[g])
+        hit = sc * _ev(cf[g], lf[g], tpk)[0] > level[g]
         if hit.any():
-            r2 = _band_exit(coef, lam4, tpk, Tb * s[np.minimum(kc + 1, M - 1)], level, sc)
-            root = np.where(hit, r2, root)
-            any_out = any_out | hit
-            cand &= ~hit[..., None]  # settled for this curve: later candidates were tried first
-        cand &= ar != kc[..., None]
-        cand &= ~hit[..., None]
-    ts = np.where(any_out, root, 0.0)
-    ts = np.where(inside_horizon, ts, np.inf)
+            h = g[hit]
+            root[h] = _root(cf[h], lf[h], tpk[hit], Tf[h] * s[np.minimum(kc[hit] + 1, M - 1)], level[h], sc[hit])
+            any_out[h] = True
+            cg[live[hit]] = False  # the latest hit decides this curve
+        cg[live, kc] = False
+    ts = np.where(inside_h, np.where(any_out, root, 0.0), np.inf).reshape(N, 3, 3)
+    settled = np.all(inside_h.reshape(N, 9), axis=1)
     # overshoot of the diagonal pairs (off-diagonal ones are zero-final, E7):
-    # the maximum of sign(yf) y, refined
+    # the maximum of sign(yf) y, refined where interior
     di = np.arange(3)
-    yfd = yf[:, di, di]  # (N, 3)
-    sy = np.sign(yfd)[..., None] * (d[:, di, di, :] + yfd[..., None])
-    kpk = np.argmax(sy, axis=2)
-    ymax = np.take_along_axis(sy, kpk[..., None], 2)[..., 0]
-    coef_d = coef[:, di, di, :]
-    ref = _refine_extremum(coef_d, lam[:, None, :], T[:, None] * s[kpk], kpk, dt[:, :, 0], np.sign(yfd), M,
-                           offset=yfd)
-    ymax = np.maximum(ymax, ref)
-    # a maximum on the last sample may still be growing: extend the horizon
-    late = np.any(kpk == M - 1, axis=1) | np.any(kmax == M - 1, axis=(1, 2))
-    # beyond T, |y - yf| <= env: it must not reach the band again, nor a higher
-    # overshoot peak (to 1e-9 of the final value); otherwise extend the horizon
-    env = np.sum(np.abs(coef) * np.exp(lam.real[:, None, None, :] * T[:, None, None, None]), axis=3)
-    late |= np.any(env > level, axis=(1, 2))
-    envd = env[:, di, di]
-    late |= np.any((envd > 1e-9 * np.abs(yfd)) & (ymax - np.abs(yfd) < envd), axis=1)
-    settled = settled & ~late
+    drow = (np.arange(N)[:, None] * 9 + np.array([0, 4, 8])[None, :]).ravel()
+    yfd = yf[:, di, di].ravel()
+    sgd = np.sign(yfd)
+    sy = sgd[:, None] * (D[drow] + yfd[:, None])
+    kpk = np.argmax(sy, axis=1)
+    ymax = sy[np.arange(drow.size), kpk]
+    inner = np.nonzero((kpk > 0) & (kpk < M - 1))[0]
+    if inner.size:
+        r_ = drow[inner]
+        x = _newton_extremum(cf[r_], lf[r_], Tf[r_] * s[kpk[inner]], dtf[r_])
+        ymax[inner] = np.maximum(ymax[inner], sgd[inner] * (_ev(cf[r_], lf[r_], x)[0] + yfd[inner]))
+    # a maximum on the last sample may still be growing; and beyond T,
+    # |y - yf| <= env must neither reach the band again nor a higher overshoot
+    # peak (to 1e-9 of the final value): otherwise extend the horizon
+    late = np.any((kpk == M - 1).reshape(N, 3), axis=1) | np.any((kmax == M - 1).reshape(N, 9), axis=1)
+    env = np.sum(np.abs(cf) * np.exp(lf.real * Tf[:, None]), axis=1)
+    late |= np.any((env > level).reshape(N, 9), axis=1)
+    envd = env[drow]
+    late |= np.any(((envd > 1e-9 * np.abs(yfd)) & (ymax - np.abs(yfd) < envd)).reshape(N, 3), axis=1)
+    settled &= ~late
     os_ = np.zeros((N, 3, 3))
     with np.errstate(divide="ignore", invalid="ignore"):
-        os_[:, di, di] = np.maximum(0.0, 100.0 * (ymax - np.abs(yfd)) / np.abs(yfd))
+        os_[:, di, di] = np.maximum(0.0, 100.0 * (ymax - np.abs(yfd)) / np.abs(yfd)).reshape(N, 3)
     return os_, ts, settled
-
-
-def _refine_extremum(coef, lam4, tk, k, dt, sign, s_len, offset=None, iters=4):
-    """Newton on f'(t) = 0 from grid time tk (interior grid maxima only); returns sign * f there."""
-    lo, hi = tk - dt, tk + dt
-    interior = (k > 0) & (k < s_len - 1)
-    x = tk
-    for _ in range(iters):
-        _, f1, f2 = _eval_derivs(coef, lam4, x, 2)
-        x = np.clip(x - f1 / np.where(f2 == 0, 1.0, f2), lo, hi)
-    val = _eval(coef, lam4, x)
-    if offset is not None:
-        val = val + offset
-    return np.where(interior, sign * val, -np.inf)
-
-
-def _argextremum(coef, lam4, tk, dt, sign, iters=5):
-    """Time of the extremum of sign * (y - yf) near tk (Newton on the derivative, kept within one step)."""
-    lo, hi = tk - dt, tk + dt
-    x = tk
-    for _ in range(iters):
-        _, f1, f2 = _eval_derivs(coef, lam4, x, 2)
-        x = np.clip(x - f1 / np.where(f2 == 0, 1.0, f2), lo, hi)
-    return x
-
-
-def _band_exit(coef, lam4, a, b, level, sgn, iters=7):
-    """Root of sgn (y - yf) = level in [a, b] (a sign change is guaranteed): Newton kept inside the bracket."""
-    fa = sgn * _eval(coef, lam4, a) - level
-    x = 0.5 * (a + b)
-    for _ in range(iters):
-        y0, y1 = _eval_derivs(coef, lam4, x, 1)
-        f = sgn * y0 - level
-        left = np.sign(f) == np.sign(fa)
-        a = np.where(left, x, a)
-        fa = np.where(left, f, fa)
-        b = np.where(left, b, x)
-        fp = sgn * y1
-        xn = x - f / np.where(fp == 0, 1.0, fp)
-        # inclusive bounds: a converged iterate sits on a bracket end and must stay
-        x = np.where((xn >= a) & (xn <= b), xn, 0.5 * (a + b))
-    return x
 
 
 # --- 3. the search driver --------------------------------------------------------
@@ -442,12 +436,10 @@ def _csv_text(alphas, os_, ts, max_os, max_ts):
     inter = np.empty((alphas.shape[0], 18))
     inter[:, 0::2] = os_
     inter[:, 1::2] = ts
-    buf = io.StringIO()
-    w = csv.writer(buf)
-    for k in range(alphas.shape[0]):
-        w.writerow([repr(float(alphas[k, 0])), repr(float(alphas[k, 1])), repr(float(alphas[k, 2])), int(count[k]),
-                    repr(float(score[k])), repr(float(mo[k])), repr(float(ms[k]))] + [repr(float(v)) for v in inter[k]])
-    return buf.getvalue()
+    rows = np.column_stack([alphas, count, score, mo, ms, inter]).tolist()
+    # repr round-trips every float; the count column is an integer
+    fmt = ",".join(["%r"] * 3 + ["%d"] + ["%r"] * (len(rows[0]) - 4)) + "\n" if rows else ""
+    return "".join(fmt % tuple(r) for r in rows)
 
 
 def _score_rows(alphas, os_, ts, max_os, max_ts):
