@@ -145,7 +145,10 @@ def _yt_complex_update(T, K, i, j):
     qr_ = v1 / np.linalg.norm(v1, axis=1, keepdims=True)
     w = v2 - np.sum(qr_ * v2, axis=1, keepdims=True) * qr_
     qi = w / np.linalg.norm(w, axis=1, keepdims=True)
-    u = np.sqrt(2.0) * (qr_ + 1j * qi)  # (N, n)
+    u = np.empty(qr_.shape, dtype=complex)  # sqrt(2) (q_r + j q_i), built in place
+    u.real = qr_
+    u.imag = qi
+    u *= np.sqrt(2.0)
     KH = np.conj(np.swapaxes(K, 1, 2))  # (N, m, n)
     a = np.einsum("nmk,nk->nm", KH, u)
     b = np.einsum("nmk,nk->nm", KH, u.conj())
@@ -279,7 +282,7 @@ def _newton_extremum(c, lam, t0, dt, iters=4):
     return x
 
 
-def _root(c, lam, a, b, level, sgn, iters=8):
+def _root(c, lam, a, b, level, sgn, iters=12, xtol=1e-13):
     """Root of sgn (y - yf) = level in [a, b], where a sign change is guaranteed.
 
     Newton steps kept inside the shrinking bracket; a step that leaves it is
@@ -289,6 +292,7 @@ def _root(c, lam, a, b, level, sgn, iters=8):
     fa = sgn * _ev(c, lam, a)[0] - level
     fb = sgn * _ev(c, lam, b)[0] - level
     x = np.clip(a - fa * (b - a) / np.where(fb == fa, 1.0, fb - fa), a, b)
+    live = np.ones(x.shape, dtype=bool)
     for _ in range(iters):
         y0, y1 = _ev(c, lam, x, 1)
         f = sgn * y0 - level
@@ -301,7 +305,14 @@ def _root(c, lam, a, b, level, sgn, iters=8):
         xn = x - f / np.where(fp == 0, 1.0, fp)
         xs = np.clip(a - fa * (b - a) / np.where(fb == fa, 1.0, fb - fa), a, b)
         # inclusive bounds: a converged iterate sits on a bracket end and must stay
-        x = np.where((xn >= a) & (xn <= b), xn, xs)
+        x_new = np.where((xn >= a) & (xn <= b), xn, xs)
+        # freeze each curve once its own step is below xtol, so a result never
+        # depends on which other curves share its block
+        moving = live & (np.abs(x_new - x) >= xtol)
+        x = np.where(live, x_new, x)
+        live = moving
+        if not live.any():
+            break
     return x
 
 

@@ -114,13 +114,15 @@ def score_metrics(metrics: dict, spec: SearchConfig) -> tuple[int, float, float,
     return count, float(os_.mean() + ts.mean()), float(os_.mean()), float(ts.mean())
 
 
-def evaluate_straightforward(A, B, C, alpha, imag, dt: float = 1e-3, horizon: float | None = None) -> dict:
+def evaluate_straightforward(A, B, C, alpha, imag, dt: float | None = 1e-3, horizon: float | None = None) -> dict:
     """The straightforward loop body: ``control.place``, the closed loop, ``step_response``, metrics.
 
     The reference the fast path is measured against.  The response is sampled
     every ``dt`` up to ``horizon`` (default: 16 / slowest decay rate, where
     every mode is down by e^-16), the final value is the closed loop's DC gain,
     and the metrics interpolate between samples (:func:`metrics.step_metrics`).
+    ``dt=None`` takes python-control's own time vector instead (as MATLAB's
+    ``step`` picks one): faster, and less accurate.
     """
     import control
 
@@ -132,10 +134,14 @@ def evaluate_straightforward(A, B, C, alpha, imag, dt: float = 1e-3, horizon: fl
     G = np.linalg.inv(np.asarray(control.dcgain(control.ss(Acl, B, C, 0))))
     sys = control.ss(Acl, B @ G, C, 0)
     yf = np.asarray(control.dcgain(sys))
-    if horizon is None:
-        horizon = 16.0 / float(np.min(-np.linalg.eigvals(Acl).real))
-    t = np.arange(0.0, horizon + dt / 2, dt)
-    resp = control.step_response(sys, T=t)
+    if dt is None:
+        resp = control.step_response(sys)
+        t = np.asarray(resp.time)
+    else:
+        if horizon is None:
+            horizon = 16.0 / float(np.min(-np.linalg.eigvals(Acl).real))
+        t = np.arange(0.0, horizon + dt / 2, dt)
+        resp = control.step_response(sys, T=t)
     Y = np.asarray(resp.outputs)  # (out, in, T)
     out = {}
     for (i, j) in PAIRS:

@@ -23,14 +23,14 @@ import time
 import numpy as np
 
 
-def _loop(model, alphas, imag):
+def _loop(model, alphas, imag, dt=1e-3):
     from arm_drake.search import PAIRS, evaluate_straightforward
 
     A, B, C = model.A, model.B, model.C
     t0 = time.perf_counter()
     rows = {}
     for a in alphas:
-        m = evaluate_straightforward(A, B, C, tuple(a), imag)
+        m = evaluate_straightforward(A, B, C, tuple(a), imag, dt=dt)
         rows[tuple(a)] = ([m[p].overshoot_pct for p in PAIRS], [m[p].settling_time_s for p in PAIRS])
     return time.perf_counter() - t0, rows
 
@@ -48,7 +48,7 @@ def _read_table(path):
     return out
 
 
-def run(label, step, subset, workers, seed=0):
+def run(label, step, subset, workers, repeat, seed=0):
     from arm_drake.design import pole_imaginary_parts
     from arm_drake.fastsearch import run_fast_search
     from arm_drake.linearize import eq15_model
@@ -64,12 +64,17 @@ def run(label, step, subset, workers, seed=0):
     pick = grid[rng.choice(n, size=min(subset, n), replace=False)]
     t_loop, loop_rows = _loop(model, pick, imag)
     t_loop_full = t_loop / pick.shape[0] * n
+    t_plain, _ = _loop(model, pick, imag, dt=None)
+    t_plain_full = t_plain / pick.shape[0] * n
+    times = []
     with tempfile.TemporaryDirectory() as d:
         path = os.path.join(d, "table.csv")
-        t0 = time.perf_counter()
-        res = run_fast_search(model, spec, path, workers=workers)
-        t_fast = time.perf_counter() - t0
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            res = run_fast_search(model, spec, path, workers=workers)
+            times.append(time.perf_counter() - t0)
         table = _read_table(path)
+    t_fast = float(np.median(times))
     d_ts = d_os = 0.0
     for a, (los, lts) in loop_rows.items():
         fos, fts = table[tuple(round(float(x), 9) for x in a)]
@@ -79,9 +84,12 @@ def run(label, step, subset, workers, seed=0):
         "grid": label,
         "combinations": n,
         "loop_s": t_loop_full,
+        "plain_loop_s": t_plain_full,
         "loop_measured_on": pick.shape[0],
         "fast_s": t_fast,
+        "fast_min_s": float(np.min(times)),
         "ratio": t_loop_full / t_fast,
+        "plain_ratio": t_plain_full / t_fast,
         "max_settling_diff_s": d_ts,
         "max_overshoot_diff_pp": d_os,
         "best_alpha": res.best.alpha,
@@ -93,17 +101,21 @@ def main(argv=None) -> int:
     ap.add_argument("--subset", type=int, default=200, help="combinations the loop is timed on (>= 200)")
     ap.add_argument("--workers", type=int, default=None, help="processes for the fast path (default: all cores)")
     ap.add_argument("--skip-dense", action="store_true", help="only the report's grid")
+    ap.add_argument("--repeat", type=int, default=3, help="fast-path runs per grid (the median is printed)")
     args = ap.parse_args(argv)
     runs = [("report 0.1", 0.1)] + ([] if args.skip_dense else [("dense 0.05", 0.05)])
-    rows = [run(label, step, max(args.subset, 200), args.workers) for label, step in runs]
-    head = (f"{'grid':11s} {'combos':>7s} {'loop s (scaled)':>16s} {'fast s':>8s} {'ratio':>7s} "
-            f"{'max dTs s':>10s} {'max dOS pp':>11s}  best alpha")
+    rows = [run(label, step, max(args.subset, 200), args.workers, args.repeat) for label, step in runs]
+    head = (f"{'grid':11s} {'combos':>7s} {'loop s':>8s} {'plain s':>8s} {'fast s':>7s} {'(min)':>6s} "
+            f"{'ratio':>6s} {'plain':>6s} {'max dTs s':>10s} {'max dOS pp':>11s}  best alpha")
     print(head)
     for r in rows:
-        print(f"{r['grid']:11s} {r['combinations']:7d} {r['loop_s']:16.1f} {r['fast_s']:8.3f} {r['ratio']:7.0f} "
+        print(f"{r['grid']:11s} {r['combinations']:7d} {r['loop_s']:8.1f} {r['plain_loop_s']:8.1f} "
+              f"{r['fast_s']:7.3f} {r['fast_min_s']:6.3f} {r['ratio']:6.0f} {r['plain_ratio']:6.0f} "
               f"{r['max_settling_diff_s']:10.2e} {r['max_overshoot_diff_pp']:11.2e}  {r['best_alpha']}")
-    print(f"(loop timed on {rows[0]['loop_measured_on']} random combinations per grid and scaled; "
-          f"fast path on the whole grid, CSV included, {os.cpu_count()} cores)")
+    print(f"loop: control.place + step_response sampled every 1 ms + metrics, the accuracy reference; "
+          f"plain: the same with python-control's own time vector. Both timed on {rows[0]['loop_measured_on']} "
+          f"random combinations per grid and scaled to the grid. fast: whole grid, CSV included, median of "
+          f"{args.repeat} runs, {os.cpu_count()} cores. max dTs / dOS: fast vs loop on the timed combinations.")
     return 0
 
 

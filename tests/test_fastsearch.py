@@ -1,0 +1,127 @@
+import control
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from arm_drake import report_data
+from arm_drake.design import pole_imaginary_parts, report_poles
+from arm_drake.fastsearch import exact_metrics_batch, place_yt_batch, run_fast_search
+from arm_drake.linearize import eq15_model, linear_model
+from arm_drake.search import PAIRS, SearchConfig, evaluate_exact, evaluate_straightforward, run_search
+
+SETTLING_TOL_S = 1e-4
+OVERSHOOT_TOL_PP = 1e-4
+
+MODEL = eq15_model()
+A, B, C = MODEL.A, MODEL.B, MODEL.C
+W = pole_imaginary_parts(A)
+
+
+def _fast(alphas, **kw):
+    alphas = np.atleast_2d(np.asarray(alphas, dtype=float))
+    K, conv = place_yt_batch(A, B, -alphas - 1j * W)
+    return K, conv, exact_metrics_batch(A, B, C, K, **kw)
+
+
+def test_batched_placement_is_scipys_tits_yang():
+    rng = np.random.default_rng(5)
+    alphas = np.vstack([report_data.EQ19_ALPHA, [3.0, 6.0, 6.0], [5.0, 8.0, 8.0], [4.0, 7.0, 7.0],
+                        np.column_stack([rng.uniform(3, 5, 20), rng.uniform(6, 8, 20), rng.uniform(6, 8, 20)])])
+    K, conv, _ = _fast(alphas)
+    assert conv.all()
+    for a, k in zip(alphas, K):
+        ref = np.asarray(control.place(A, B, report_poles(a, W)))
+        assert np.max(np.abs(k - ref)) / np.max(np.abs(ref)) < 1e-6, a
+
+
+def _compare(alpha):
+    _, _, bm = _fast([alpha])
+    loop = evaluate_straightforward(A, B, C, tuple(alpha), W)
+    for (i, j) in PAIRS:
+        assert abs(bm.settling[0, i - 1, j - 1] - loop[(i, j)].settling_time_s) < SETTLING_TOL_S, (alpha, i, j)
+        assert abs(bm.overshoot[0, i - 1, j - 1] - loop[(i, j)].overshoot_pct) < OVERSHOOT_TOL_PP, (alpha, i, j)
+    return bm, loop
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_fast_path_agrees_with_the_straightforward_loop(seed):
+    rng = np.random.default_rng(seed)
+    grid = SearchConfig().grids()
+    for _ in range(6):
+        _compare([float(rng.choice(g)) for g in grid])
+
+
+@pytest.mark.parametrize("alpha", [(3.8, 7.0, 8.0), (4.5, 7.6, 6.1)])
+def test_grazing_band_exits(alpha):
+    # combinations whose last exit from the 2 % band lies between grid samples
+    # (found by benchmarks/search.py before graze detection existed)
+    _compare(alpha)
+
+
+def test_near_the_spec_boundary():
+    # alpha1 such that the slowest pair settles in exactly 3 s: the spec decision
+    # there must be the loop's.
+    def worst(a1):
+        m = evaluate_exact(A, B, C, (a1, 7.0, 7.0), W)
+        return max(v.settling_time_s for v in m.values()) - 3.0
+
+    a1 = brentq(worst, 1.0, 4.0, xtol=1e-10)
+    for a in (a1 - 1e-4, a1 + 1e-4):
+        bm, loop = _compare((a, 7.0, 7.0))
+        fast_meets = bool(np.all(bm.settling[0] <= 3.0))
+        loop_meets = all(v.settling_time_s <= 3.0 for v in loop.values())
+        assert fast_meets == loop_meets
+    assert not np.all(_fast([(a1 - 1e-4, 7.0, 7.0)])[2].settling[0] <= 3.0)
+    assert np.all(_fast([(a1 + 1e-4, 7.0, 7.0)])[2].settling[0] <= 3.0)
+
+
+def test_slow_pair_beyond_a_fixed_window_is_not_an_artefact():
+    alpha = (0.3, 7.0, 7.0)  # a mode decaying at 0.3 1/s: settles after ~13 s
+    fixed = evaluate_straightforward(A, B, C, alpha, W, horizon=10.0)
+    assert any(not v.settled for v in fixed.values())  # a 10 s window cannot say
+    long = evaluate_straightforward(A, B, C, alpha, W)  # horizon from the slowest mode
+    _, _, bm = _fast([alpha])
+    assert bm.settled.all()
+    for (i, j) in PAIRS:
+        assert abs(bm.settling[0, i - 1, j - 1] - long[(i, j)].settling_time_s) < SETTLING_TOL_S
+    assert np.max(bm.settling) > 10.0
+
+
+def test_too_short_a_horizon_is_extended():
+    alphas = [(3.0, 6.0, 6.0), report_data.EQ19_ALPHA]
+    _, _, ref = _fast(alphas)
+    _, _, short = _fast(alphas, horizon_factor=0.3)
+    assert short.settled.all()
+    assert np.allclose(short.settling, ref.settling, atol=1e-9)
+    assert np.allclose(short.overshoot, ref.overshoot, atol=1e-9)
+    # with no room to extend, it says so instead of reporting a window artefact
+    _, _, none = _fast(alphas, horizon_factor=0.3, max_doublings=0)
+    assert not none.settled.all()
+
+
+def test_result_does_not_depend_on_workers(tmp_path):
+    spec = SearchConfig(alpha1=(4.0, 5.0, 0.25), alpha2=(6.0, 8.0, 0.5), alpha3=(6.0, 8.0, 0.5))
+    r1 = run_fast_search(MODEL, spec, tmp_path / "w1.csv", workers=1, block=7)
+    r2 = run_fast_search(MODEL, spec, tmp_path / "w2.csv", workers=2, block=16)
+    assert (tmp_path / "w1.csv").read_bytes() == (tmp_path / "w2.csv").read_bytes()
+    assert r1.best.alpha == r2.best.alpha and r1.best.score == r2.best.score
+
+
+def test_fast_search_equals_loop_search():
+    spec = SearchConfig(alpha1=(4.6, 5.0, 0.2), alpha2=(7.1, 7.5, 0.2), alpha3=(7.1, 7.5, 0.2))
+    fast = run_fast_search(MODEL, spec, workers=1)
+    slow = run_search(MODEL, spec)
+    assert fast.best.alpha == slow.best.alpha and fast.best.count == slow.best.count
+    assert fast.best.score == pytest.approx(slow.best.score, abs=1e-6)
+    assert fast.on_boundary == slow.on_boundary
+    for a, (count, score) in slow.landscape.items():
+        assert fast.landscape[a][0] == count
+        assert fast.landscape[a][1] == pytest.approx(score, abs=1e-6)
+
+
+def test_real_poles_fall_back_to_the_exact_loop(cfg):
+    eq = linear_model(cfg, "drake", "equilibrium")  # imaginary parts (w, 0, 0): real poles
+    spec = SearchConfig(alpha1=(5, 5, 0.1), alpha2=(7, 7.2, 0.2), alpha3=(7.5, 7.5, 0.1))
+    res = run_fast_search(eq, spec)
+    assert "straightforward exact path" in res.message
+    assert res.n_combinations == 2
