@@ -140,3 +140,14 @@ def test_reproduce_full_report(small_cfg, tmp_path):
     for f in ("fig2_step_grid.png", "fig5_sf_vs_obc.svg", "search_landscape.png", "pole_map.png",
               "search_eq15.csv", "diagrams/state_feedback_nonlinear.dot"):
         assert (out / f).is_file(), f
+
+
+def test_search_slow_and_fast_agree(small_cfg, capsys):
+    assert main(["search", "--config", small_cfg, "--json", "--no-progress", "--slow"]) == 0
+    slow = json.loads(capsys.readouterr().out)
+    assert main(["search", "--config", small_cfg, "--json", "--no-progress", "--workers", "1"]) == 0
+    fast = json.loads(capsys.readouterr().out)
+    assert slow["best_alpha"] == fast["best_alpha"] and slow["count_meeting"] == fast["count_meeting"]
+    for a, b in zip(slow["pairs"], fast["pairs"]):
+        assert abs(a["settling_time_s"] - b["settling_time_s"]) < 1e-4
+        assert abs(a["overshoot_pct"] - b["overshoot_pct"]) < 1e-4
