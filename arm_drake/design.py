@@ -128,7 +128,6 @@ def dc_gain(A, B, C, D=None) -> np.ndarray:
         If A is singular (a pole at the origin) or the gain is singular.
     """
     A = np.asarray(A, dtype=float)
-    n = A.shape[0]
     if np.linalg.cond(A) > 1.0 / DC_GAIN_RCOND:
         raise DesignError("closed loop: A is singular (a pole at 0); the DC gain is undefined")
     D = np.zeros((np.asarray(C).shape[0], np.asarray(B).shape[1])) if D is None else np.asarray(D)

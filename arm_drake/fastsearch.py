@@ -30,17 +30,17 @@ per combination; the result does not depend on the number of workers.
 from __future__ import annotations
 
 import csv
-import io
 import multiprocessing as mp
 import os
-import tempfile
+from contextlib import ExitStack
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import scipy.linalg
 
-from .design import PLACEMENT, check_controllable, design_state_feedback, pole_imaginary_parts, report_poles
+from .design import check_controllable, pole_imaginary_parts
+from .fileio import atomic_open
 from .metrics import SETTLING_THRESHOLD
 from .search import CSV_HEADER, PAIRS, Evaluation, SearchConfig, SearchResult, _finish, evaluate_exact
 
@@ -505,23 +505,23 @@ def run_fast_search(model, spec: SearchConfig | None = None, csv_path=None, prog
     land_count = np.empty(n, dtype=np.int16)
     land_score = np.empty(n)
     fallback = 0
-    fh = tmp = None
-    if csv_path is not None:
-        csv_path = Path(csv_path)
-        csv_path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=csv_path.parent, prefix="." + csv_path.name, suffix=".tmp")
-        fh = os.fdopen(fd, "w", newline="")
-        csv.writer(fh).writerow(CSV_HEADER)
     bar = None
     if progress:
         from tqdm import tqdm
 
         bar = tqdm(total=n, desc="alpha search (fast)", unit="comb", mininterval=0.5)
     initargs = (A, B, C, imag, spec.max_overshoot_pct, spec.max_settling_time_s, csv_path is not None)
-    pool = None
-    try:
+    with ExitStack() as stack:
+        fh = None
+        if csv_path is not None:
+            csv_path = Path(csv_path)
+            fh = stack.enter_context(atomic_open(csv_path, "w", newline=""))
+            csv.writer(fh).writerow(CSV_HEADER)
+        if bar is not None:
+            stack.callback(bar.close)
         if workers > 1:
             pool = mp.get_context("fork").Pool(workers, _init, initargs)
+            stack.callback(pool.terminate)
             results = pool.imap(_block, blocks)
         else:
             _init(*initargs)
@@ -553,20 +553,6 @@ def run_fast_search(model, spec: SearchConfig | None = None, csv_path=None, prog
             start += alphas.shape[0]
             if bar is not None:
                 bar.update(alphas.shape[0])
-        if fh is not None:
-            fh.close()
-            fh = None
-            os.replace(tmp, csv_path)
-            tmp = None
-    finally:
-        if pool is not None:
-            pool.terminate()
-        if bar is not None:
-            bar.close()
-        if fh is not None:
-            fh.close()
-        if tmp is not None and os.path.exists(tmp):
-            os.unlink(tmp)
     alpha, os_b, ts_b, count, score, mo, ms = best_row
     # full metrics (rise time, peak, ...) of the winner from the exact single-combination path
     metrics = evaluate_exact(A, B, C, alpha, imag)

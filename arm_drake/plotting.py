@@ -15,7 +15,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .metrics import ExactStepResponse  # noqa: E402
-from .reporting import write_bytes_atomic  # noqa: E402
+from .fileio import write_bytes_atomic  # noqa: E402
 
 
 def save_figure(fig, stem: str | Path) -> list[Path]:

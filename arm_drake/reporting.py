@@ -4,9 +4,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
-from pathlib import Path
 from typing import Any, Iterable, Sequence
 
 import numpy as np
@@ -73,26 +70,6 @@ def _clean(x: Any) -> Any:
 def to_json(payload: Any) -> str:
     """JSON text of ``payload`` (numpy converted; NaN or inf rejected, never written)."""
     return json.dumps(_clean(payload), indent=2, allow_nan=False)
-
-
-def write_text_atomic(path: str | Path, text: str) -> Path:
-    """Write ``text`` to ``path`` whole or not at all (temporary file + rename)."""
-    return write_bytes_atomic(path, text.encode("utf-8"))
-
-
-def write_bytes_atomic(path: str | Path, data: bytes) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix="." + path.name, suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
 
 
 def model_payload(model: LinearModel, analysis: Analysis | None = None) -> dict:

@@ -17,7 +17,8 @@ from . import report_data
 from .analysis import analyze
 from .linearize import linear_model
 from .parameters import load_config
-from .reporting import format_table, model_payload, to_json, versus_rows, write_text_atomic
+from .fileio import write_text_atomic
+from .reporting import format_table, model_payload, to_json, versus_rows
 
 
 class _Progress:

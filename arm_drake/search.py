@@ -12,19 +12,18 @@ section of the configuration and default to the report's.
 from __future__ import annotations
 
 import csv
-import io
 import math
-import os
-import tempfile
+from contextlib import ExitStack
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Iterator, Sequence
+from typing import Callable, Iterator
 
 import numpy as np
 
 from .design import PLACEMENT, design_state_feedback, pole_imaginary_parts, report_poles
 from .errors import DesignError
-from .metrics import StepMetrics, exact_step_metrics
+from .fileio import atomic_open
+from .metrics import exact_step_metrics
 
 PAIRS = [(i, j) for i in range(1, 4) for j in range(1, 4)]  # (input, output)
 
@@ -275,24 +274,20 @@ def run_search(model, spec: SearchConfig | None = None, csv_path: str | Path | N
     check_controllable(model.A, model.B)
     best: Evaluation | None = None
     landscape = {}
-    tmp = None
-    writer = None
-    fh = None
-    if csv_path is not None:
-        csv_path = Path(csv_path)
-        csv_path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=csv_path.parent, prefix="." + csv_path.name, suffix=".tmp")
-        fh = os.fdopen(fd, "w", newline="")
-        writer = csv.writer(fh)
-        writer.writerow(CSV_HEADER)
-    it = combinations(spec)
     bar = None
     if progress:
         from tqdm import tqdm
 
         bar = tqdm(total=n, desc="alpha search", unit="comb", mininterval=0.5)
-    try:
-        for alpha in it:
+    with ExitStack() as stack:
+        writer = None
+        if csv_path is not None:
+            csv_path = Path(csv_path)
+            writer = csv.writer(stack.enter_context(atomic_open(csv_path, "w", newline="")))
+            writer.writerow(CSV_HEADER)
+        if bar is not None:
+            stack.callback(bar.close)
+        for alpha in combinations(spec):
             metrics = evaluate(model.A, model.B, model.C, alpha, imag)
             count, score, mo, ms = score_metrics(metrics, spec)
             ev = Evaluation(alpha, metrics, count, score, mo, ms)
@@ -303,18 +298,6 @@ def run_search(model, spec: SearchConfig | None = None, csv_path: str | Path | N
                 best = ev
             if bar is not None:
                 bar.update(1)
-        if fh is not None:
-            fh.close()
-            fh = None
-            os.replace(tmp, csv_path)
-            tmp = None
-    finally:
-        if bar is not None:
-            bar.close()
-        if fh is not None:
-            fh.close()
-        if tmp is not None and os.path.exists(tmp):
-            os.unlink(tmp)
     return _finish(model, spec, best, n, imag, csv_path, landscape)
 
 

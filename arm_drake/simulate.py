@@ -8,7 +8,7 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 
 from .errors import ConfigError
-from .metrics import StepMetrics, step_metrics
+from .metrics import step_metrics
 from .search import PAIRS
 from .systems import ControlDiagram
 

@@ -27,7 +27,6 @@ from __future__ import annotations
 import hashlib
 import os
 import pickle
-import tempfile
 import time
 from dataclasses import dataclass
 from functools import lru_cache
@@ -39,6 +38,7 @@ import sympy as sp
 from sympy.simplify.fu import TR8
 
 from .errors import ModelError
+from .fileio import write_bytes_atomic
 from .parameters import ArmParameters, ROTOR_MODELS
 
 VARIANTS = ("corrected", "as_printed")
@@ -334,19 +334,6 @@ def cache_key(variant: str, rotor_model: str) -> str:
     return h.hexdigest()[:20]
 
 
-def _write_atomic(path: Path, data: bytes) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 @lru_cache(maxsize=None)
 def _derive_cached(variant: str, rotor_model: str, use_disk: bool) -> SymbolicModel:
     t0 = time.perf_counter()
@@ -363,7 +350,7 @@ def _derive_cached(variant: str, rotor_model: str, use_disk: bool) -> SymbolicMo
         exprs = _build_exprs(variant, rotor_model)
         if use_disk:
             try:
-                _write_atomic(path, pickle.dumps(exprs))
+                write_bytes_atomic(path, pickle.dumps(exprs))
             except OSError:
                 pass  # a read-only cache location costs time, not correctness
     funcs = _lambdify(exprs)

@@ -34,7 +34,6 @@ from pydrake.systems.primitives import (
     LinearSystem,
     LogVectorOutput,
     MatrixGain,
-    VectorLogSink,
 )
 
 from .design import StateFeedbackDesign
@@ -42,7 +41,7 @@ from .errors import ModelError
 from .linearize import LinearModel
 from .model import AddArmPlant, arm_indexing
 from .parameters import ArmParameters
-from .reporting import write_bytes_atomic, write_text_atomic
+from .fileio import write_bytes_atomic, write_text_atomic
 
 PLANTS = ("linear", "nonlinear")
 #: Sample period of the loggers [s]; metrics interpolate between samples.

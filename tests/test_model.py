@@ -3,7 +3,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from pydrake.multibody.tree import SpatialInertia
 
 from arm_drake import symbolic as S
 from arm_drake.errors import ConfigError

@@ -1,5 +1,3 @@
-import numpy as np
-
 from arm_drake import plotting, report_data
 from arm_drake.design import design_report_controller
 from arm_drake.linearize import eq15_model

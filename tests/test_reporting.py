@@ -3,7 +3,7 @@ import json
 import numpy as np
 import pytest
 
-from arm_drake.reporting import complex_pairs, format_table, to_json, write_text_atomic
+from arm_drake.reporting import complex_pairs, format_table, to_json
 
 
 def test_json_rejects_nan():
@@ -15,21 +15,6 @@ def test_json_converts_numpy():
     out = json.loads(to_json({"a": np.eye(2), "n": np.int64(3), "b": np.bool_(True)}))
     assert out == {"a": [[1.0, 0.0], [0.0, 1.0]], "n": 3, "b": True}
     assert complex_pairs([1 + 2j]) == [[1.0, 2.0]]
-
-
-def test_atomic_write_leaves_no_partial_file(tmp_path, monkeypatch):
-    target = tmp_path / "out" / "r.md"
-    write_text_atomic(target, "old")
-    import arm_drake.reporting as R
-
-    def boom(*a, **k):
-        raise OSError("disk full")
-
-    monkeypatch.setattr(R.os, "replace", boom)
-    with pytest.raises(OSError):
-        write_text_atomic(target, "new")
-    assert target.read_text() == "old"
-    assert [p.name for p in target.parent.iterdir()] == ["r.md"]
 
 
 def test_markdown_table():
