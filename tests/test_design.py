@@ -123,3 +123,20 @@ def test_design_config_rejections():
         D.DesignConfig.from_mapping({"estimation_error": [0.1]})
     with pytest.raises(ValueError, match=r"design\.gain: unknown key"):
         D.DesignConfig.from_mapping({"gain": 1})
+
+
+def test_e6_placement_is_not_unique():
+    # Same poles, two algorithms (scipy's Tits-Yang and KNV0; MATLAB's place is
+    # KNV): different K, same eigenvalues, different cross-coupling responses.
+    from scipy.signal import place_poles
+
+    p = np.array([-5.0, -5.5, -7.0, -7.3, -7.5, -8.0])
+    K_yt = place_poles(A, B, p, method="YT").gain_matrix
+    K_knv = place_poles(A, B, p, method="KNV0").gain_matrix
+    assert np.max(np.abs(K_yt - K_knv)) > 1e-3
+    for K in (K_yt, K_knv):
+        assert np.allclose(np.sort(np.linalg.eigvals(A - B @ K).real), np.sort(p), atol=1e-8)
+    m_yt = exact_step_metrics(A - B @ K_yt, B @ D.prescaler(A - B @ K_yt, B, C), C, np.eye(3))
+    m_knv = exact_step_metrics(A - B @ K_knv, B @ D.prescaler(A - B @ K_knv, B, C), C, np.eye(3))
+    off = [(1, 2), (1, 3), (2, 1), (2, 3), (3, 1), (3, 2)]
+    assert max(abs(m_yt[q].settling_time_s - m_knv[q].settling_time_s) for q in off) > 1e-3
