@@ -26,6 +26,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from importlib import resources
+from pathlib import Path
 from xml.sax.saxutils import escape
 
 import numpy as np
@@ -157,8 +158,16 @@ def make_urdf(arm: ArmParameters) -> str:
 
 
 def packaged_urdf_text() -> str:
-    """The default-configuration URDF as shipped with the package (``urdf/arm3dof.urdf``)."""
-    return resources.files("arm_drake.urdf").joinpath("arm3dof.urdf").read_text(encoding="utf-8")
+    """The default-configuration URDF as shipped with the package (``urdf/arm3dof.urdf``).
+
+    An installed package carries it as ``arm_drake.urdf``; a source checkout
+    imported without installing has it beside the package folder.
+    """
+    try:
+        return resources.files("arm_drake.urdf").joinpath("arm3dof.urdf").read_text(encoding="utf-8")
+    except ModuleNotFoundError:
+        src = Path(__file__).resolve().parent.parent / "urdf" / "arm3dof.urdf"
+        return src.read_text(encoding="utf-8")
 
 
 @dataclass(frozen=True)
