@@ -99,7 +99,10 @@ def landscape(result, stem):
         S[np.searchsorted(a3, y), np.searchsorted(a2, x)] = s
         N[np.searchsorted(a3, y), np.searchsorted(a2, x)] = c
     fig, ax = plt.subplots(figsize=(7, 5.5))
-    ext = [a2[0], a2[-1], a3[0], a3[-1]]
+    # pixel edges half a step outside the grid values, so each cell is centred on its alpha
+    h2 = (a2[1] - a2[0]) / 2 if a2.size > 1 else 0.05
+    h3 = (a3[1] - a3[0]) / 2 if a3.size > 1 else 0.05
+    ext = [a2[0] - h2, a2[-1] + h2, a3[0] - h3, a3[-1] + h3]
     im = ax.imshow(S, origin="lower", extent=ext, aspect="auto", cmap="viridis")
     fig.colorbar(im, ax=ax, label="mean overshoot [%] + mean settling time [s]")
     if a2.size > 1 and a3.size > 1:
