@@ -314,12 +314,28 @@ def config_from_mapping(user: Mapping[str, Any], source: str = "mapping") -> Con
         base = merged.setdefault(section, {})
         base.update(copy.deepcopy(dict(values)))
     extra = {k: v for k, v in merged.items() if k not in ("arm", "operating_point")}
+    _validate_sections(extra)
     return Config(
         arm=ArmParameters.from_mapping(merged.get("arm", {})),
         operating_point=OperatingPoint.from_mapping(merged.get("operating_point", {})),
         extra=extra,
         source=source,
     )
+
+
+def _validate_sections(extra: Mapping[str, Any]) -> None:
+    """Reject a bad ``design``, ``search`` or ``simulation`` section at load time.
+
+    Their dataclasses live with the stages that use them (imported here, not at
+    module level, because those stages import this module).
+    """
+    from .design import DesignConfig
+    from .search import SearchConfig
+    from .simulate import SimulationConfig
+
+    DesignConfig.from_mapping(extra.get("design"))
+    SearchConfig.from_mapping(extra.get("search"))
+    SimulationConfig.from_mapping(extra.get("simulation"))
 
 
 def load_config(path: str | Path | None = None) -> Config:

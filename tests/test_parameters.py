@@ -103,3 +103,14 @@ def test_link_izz_full_derivation(cfg):
     im, k = arm.rotor_inertias[0], arm.gear_ratios[0]
     il = arm.link_inertias[0]
     assert arm.link_izz_full() == pytest.approx([il + k * im + (1 - k) * im, il + k * im + (1 - k) * im, il + k * im])
+
+
+def test_later_sections_validated_at_load(tmp_path):
+    from arm_drake.errors import DesignError
+
+    with pytest.raises(DesignError, match=r"design\.observer_factor: expected a factor > 0"):
+        config_from_mapping({"design": {"observer_factor": 0}})
+    with pytest.raises(ConfigError, match=r"simulation\.t_final: expected a value > 0"):
+        config_from_mapping({"simulation": {"t_final": -1}})
+    with pytest.raises(ValueError, match=r"search\.alpha1: empty search range"):
+        config_from_mapping({"search": {"alpha1": [5, 3, 0.1]}})
