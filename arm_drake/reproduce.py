@@ -203,6 +203,8 @@ def control_section(cfg, progress, out: Path) -> tuple[list[str], dict]:
         f"* The report's code matrix is slower on the diagonal by {np.round(code_diag / sf_diag, 2).tolist()}x: "
         "that, not the observer, is the printed 1.5x slowdown. Its eigenvalues are not the controller's "
         "and observer's poles together (tested).",
+        "* With an initial estimation error the transients grow (see the figure); the settling times, measured "
+        "to 2 % of each response's own peak error as MATLAB defines them, can then even come out shorter.",
         "",
         "![Fig5](fig5_sf_vs_obc.png)",
         "",
