@@ -427,18 +427,31 @@ def _init(A, B, C, imag, max_os, max_ts, want_csv):
     _W.update(A=A, B=B, C=C, imag=imag, max_os=max_os, max_ts=max_ts, csv=want_csv)
 
 
-def _block(alphas):
-    """Evaluate one block of combinations; rows in CSV_HEADER order plus flags."""
-    A, B, C, imag = _W["A"], _W["B"], _W["C"], _W["imag"]
+def evaluate_block(A, B, C, imag, alphas, max_os=5.0, max_ts=3.0, want_csv=False):
+    """Evaluate a block of alpha combinations; a pure function of its arguments.
+
+    This is the unit of parallel work (a process pool here; any executor, e.g.
+    a Dask cluster, can map it over blocks).
+
+    Returns
+    -------
+    alphas : (N, 3); overshoot, settling : (N, 9) in PAIRS order;
+    ok : (N,) fast path valid and settled; converged : (N,) YT converged;
+    csv_text : str or None (rows of the block, when ``want_csv`` and all ok)
+    """
     alphas = np.asarray(alphas, dtype=float)
-    poles_neg = -alphas - 1j * imag[None, :]
+    poles_neg = -alphas - 1j * np.asarray(imag)[None, :]
     K, conv = place_yt_batch(A, B, poles_neg)
     bm = exact_metrics_batch(A, B, C, K)
     os_ = bm.overshoot.reshape(-1, 9)  # (N, pairs in (input, output) order)
     ts = bm.settling.reshape(-1, 9)
     ok = bm.ok & bm.settled
-    text = _csv_text(alphas, os_, ts, _W["max_os"], _W["max_ts"]) if _W.get("csv") and ok.all() else None
+    text = _csv_text(alphas, os_, ts, max_os, max_ts) if want_csv and ok.all() else None
     return alphas, os_, ts, ok, conv, text
+
+
+def _block(alphas):
+    return evaluate_block(_W["A"], _W["B"], _W["C"], _W["imag"], alphas, _W["max_os"], _W["max_ts"], _W["csv"])
 
 
 def _csv_text(alphas, os_, ts, max_os, max_ts):
@@ -519,6 +532,8 @@ def run_fast_search(model, spec: SearchConfig | None = None, csv_path=None, prog
             csv.writer(fh).writerow(CSV_HEADER)
         if bar is not None:
             stack.callback(bar.close)
+        if workers > 1 and "fork" not in mp.get_all_start_methods():
+            workers = 1  # the pool relies on fork to share the model cheaply
         if workers > 1:
             pool = mp.get_context("fork").Pool(workers, _init, initargs)
             stack.callback(pool.terminate)
