@@ -16,8 +16,8 @@ import numpy as np
 from . import report_data
 from .analysis import analyze
 from .linearize import linear_model
-from .parameters import load_config
 from .fileio import write_text_atomic
+from .parameters import load_config
 from .reporting import format_table, model_payload, to_json, versus_rows
 
 
@@ -103,17 +103,11 @@ def section_configs(cfg):
     )
 
 
-def _pair_rows(metrics):
-    from .search import PAIRS
-
-    return [[f"{i}-{j}", metrics[(i, j)].overshoot_pct, metrics[(i, j)].settling_time_s] for (i, j) in PAIRS]
-
-
 def control_section(cfg, progress, out: Path) -> tuple[list[str], dict]:
     """Search, Fig2, Fig5, the nonlinear arm, figures and graphviz."""
     from . import plotting
     from .compare import compare, report_code_matrices
-    from .design import PLACEMENT, design_report_controller
+    from .design import PLACEMENT, design_report_controller, pole_imaginary_parts
     from .metrics import exact_step_metrics
     from .search import PAIRS, search
     from .simulate import simulate_all
@@ -234,7 +228,7 @@ def control_section(cfg, progress, out: Path) -> tuple[list[str], dict]:
         "## 5. Beyond the report: the nonlinear arm",
         "",
         f"Designed at the equilibrium u0 = g(q0) (alpha = {dcfg.alpha}, imaginary parts from that model's "
-        f"open-loop eigenvalues {np.round(pole_imag(drake_eq), 4).tolist()}), commanding u = u0 - K (x - x0) + G r "
+        f"open-loop eigenvalues {np.round(pole_imaginary_parts(drake_eq.A), 4).tolist()}), commanding u = u0 - K (x - x0) + G r "
         f"on the MultibodyPlant; a {simcfg.nonlinear_step} rad step on each joint in turn. Settling times [s] and "
         "steady-state error relative to the step:",
         "",
@@ -275,12 +269,6 @@ def control_section(cfg, progress, out: Path) -> tuple[list[str], dict]:
         "",
     ]
     return lines, results
-
-
-def pole_imag(model):
-    from .design import pole_imaginary_parts
-
-    return pole_imaginary_parts(model.A)
 
 
 def reproduce(config_path, out: Path, progress: bool = True, sections=("model", "control")) -> dict:
