@@ -41,24 +41,13 @@ def cmd_model(args) -> int:
     return 0
 
 
-def _controller(args, cfg):
-    from .design import design_report_controller
-    from .reproduce import section_configs
-
-    dcfg, scfg, simcfg = section_configs(cfg)
-    alpha = tuple(args.alpha) if getattr(args, "alpha", None) else dcfg.alpha
-    return dcfg, scfg, simcfg, alpha, design_report_controller
-
-
 def cmd_search(args) -> int:
     from .reporting import format_table
-    from .reproduce import section_configs
     from .search import search
 
     cfg = load_config(args.config)
-    _, scfg, _ = section_configs(cfg)
     model = linear_model(cfg, args.source, args.at)
-    res = search(model, scfg, args.csv, progress=not args.no_progress, fast=not args.slow, workers=args.workers)
+    res = search(model, cfg.search, args.csv, progress=not args.no_progress, fast=not args.slow, workers=args.workers)
     if args.json:
         print(to_json(res.payload()))
         return 0
@@ -73,22 +62,17 @@ def cmd_search(args) -> int:
 
 
 def cmd_simulate(args) -> int:
-    from .simulate import simulate_all
-    from .systems import MakeObserverCompensatorDiagram, MakeStateFeedbackDiagram, export_graphviz
+    from .simulate import build_for, simulate_all
+    from .systems import export_graphviz
 
     cfg = load_config(args.config)
-    dcfg, _, simcfg, alpha, design = _controller(args, cfg)
-    at = args.at or ("equilibrium" if args.plant == "nonlinear" else "report")
-    model = linear_model(cfg, args.source, at)
-    comp = design(model, alpha, dcfg.observer_factor, dcfg.allow_unstable)
-    if args.diagram == "sf":
-        cd = MakeStateFeedbackDiagram(model, comp.sf, args.plant, cfg.arm, simcfg.log_period)
-    else:
-        cd = MakeObserverCompensatorDiagram(model, comp.sf, comp.L, args.plant, cfg.arm, simcfg.log_period)
+    simcfg = cfg.simulation
+    cd = build_for(cfg, args.diagram, args.plant, args.source, args.alpha and tuple(args.alpha), args.at)
+    at, alpha = cd.model.at, cd.design.alpha
     amp = simcfg.nonlinear_step if args.plant == "nonlinear" else 1.0
     res = simulate_all(cd, amp, simcfg.t_final, accuracy=simcfg.accuracy)
     payload = {"diagram": cd.name, "source": args.source, "at": at, "alpha": list(alpha), "step_rad": amp,
-               "placement": comp.sf.placement, **res.payload()}
+               "placement": cd.design.placement, **res.payload()}
     if args.out:
         info = export_graphviz(cd.diagram, Path(args.out) / cd.name)
         payload["graphviz"] = {k: (str(v) if v else None) for k, v in info.items()}
@@ -105,11 +89,13 @@ def cmd_simulate(args) -> int:
 
 def cmd_compare(args) -> int:
     from .compare import compare
+    from .design import design_report_controller
 
     cfg = load_config(args.config)
-    dcfg, _, simcfg, alpha, design = _controller(args, cfg)
+    dcfg, simcfg = cfg.design, cfg.simulation
+    alpha = tuple(args.alpha) if args.alpha else dcfg.alpha
     model = linear_model(cfg, args.source, args.at)
-    comp = design(model, alpha, dcfg.observer_factor, dcfg.allow_unstable)
+    comp = design_report_controller(model, alpha, dcfg.observer_factor, dcfg.allow_unstable)
     res = compare(model, comp, dcfg.estimation_error, max(simcfg.t_final, 8.0), simcfg.log_period)
     payload = res.payload()
     if args.json:

@@ -64,6 +64,7 @@ class Comparison:
     report_code: dict
     report_code_eigenvalues: np.ndarray
     estimation_error: tuple
+    diagrams: dict  # name -> ControlDiagram of the SF and OBC runs
 
     def payload(self) -> dict:
         rows = []
@@ -89,4 +90,5 @@ def compare(model: LinearModel, comp: Compensator, estimation_error, t_final: fl
     obc_err = simulate_all(obc_d, 1.0, t_final, estimation_error=estimation_error)
     A_aug, B_aug, C_aug = report_code_matrices(model.A, model.B, model.C, comp.sf.K, comp.L)
     code = exact_step_metrics(A_aug, B_aug, C_aug, np.eye(3))
-    return Comparison(sf, obc, obc_err, code, np.linalg.eigvals(A_aug), tuple(estimation_error))
+    return Comparison(sf, obc, obc_err, code, np.linalg.eigvals(A_aug), tuple(estimation_error),
+                      {sf_d.name: sf_d, obc_d.name: obc_d})

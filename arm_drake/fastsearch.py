@@ -42,7 +42,7 @@ import scipy.linalg
 from .design import check_controllable, pole_imaginary_parts
 from .fileio import atomic_open
 from .metrics import SETTLING_THRESHOLD
-from .search import CSV_HEADER, PAIRS, Evaluation, SearchConfig, SearchResult, _finish, evaluate_exact
+from .search import CSV_HEADER, PAIRS, Evaluation, SearchConfig, SearchResult, _finish, evaluate_exact, score_rows
 
 YT_RTOL = 1e-3
 YT_MAXITER = 30
@@ -456,7 +456,7 @@ def _block(alphas):
 
 def _csv_text(alphas, os_, ts, max_os, max_ts):
     """CSV rows of a block (formatted in the worker, so both cores share it)."""
-    count, score, mo, ms = _score_rows(alphas, os_, ts, max_os, max_ts)
+    count, score, mo, ms = score_rows(os_, ts, max_os, max_ts)
     inter = np.empty((alphas.shape[0], 18))
     inter[:, 0::2] = os_
     inter[:, 1::2] = ts
@@ -464,13 +464,6 @@ def _csv_text(alphas, os_, ts, max_os, max_ts):
     # repr round-trips every float; the count column is an integer
     fmt = ",".join(["%r"] * 3 + ["%d"] + ["%r"] * (len(rows[0]) - 4)) + "\n" if rows else ""
     return "".join(fmt % tuple(r) for r in rows)
-
-
-def _score_rows(alphas, os_, ts, max_os, max_ts):
-    meet = (os_ <= max_os) & (ts <= max_ts)
-    count = meet.sum(axis=1)
-    mo, ms = os_.mean(axis=1), ts.mean(axis=1)
-    return count, mo + ms, mo, ms
 
 
 def run_fast_search(model, spec: SearchConfig | None = None, csv_path=None, progress: bool = False,
@@ -549,7 +542,7 @@ def run_fast_search(model, spec: SearchConfig | None = None, csv_path=None, prog
                 os_[r] = [met[p].overshoot_pct for p in PAIRS]
                 ts[r] = [met[p].settling_time_s for p in PAIRS]
             fallback += bad.size
-            count, score, mo, ms = _score_rows(alphas, os_, ts, spec.max_overshoot_pct, spec.max_settling_time_s)
+            count, score, mo, ms = score_rows(os_, ts, spec.max_overshoot_pct, spec.max_settling_time_s)
             sl = slice(start, start + alphas.shape[0])
             land_count[sl] = count
             land_score[sl] = score

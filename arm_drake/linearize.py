@@ -28,7 +28,7 @@ from pydrake.systems.primitives import FirstOrderTaylorApproximation, Linearize
 
 from . import report_data
 from .errors import ModelError
-from .model import MakeArmPlant, arm_indexing
+from .model import MakeArmPlant, arm_indexing, dynamics_terms
 from .parameters import ArmParameters, Config
 from .symbolic import derive, param_vector
 
@@ -92,10 +92,7 @@ def _check(source: str, at: str) -> None:
 def gravity_torque(arm: ArmParameters, q0) -> np.ndarray:
     """u0 = g(q0) [N m] from the Drake plant (holds the arm still at q0)."""
     plant = MakeArmPlant(arm)
-    ctx = plant.CreateDefaultContext()
-    idx = arm_indexing(plant)
-    plant.SetPositions(ctx, idx.to_plant_state(np.concatenate([q0, np.zeros(3)]))[:3])
-    return -plant.CalcGravityGeneralizedForces(ctx)[idx.velocity_perm()]
+    return dynamics_terms(plant, plant.CreateDefaultContext(), np.asarray(q0, dtype=float), np.zeros(3))[2]
 
 
 def linearize_drake(arm: ArmParameters, q0, tau0=None, at: str = "report") -> LinearModel:

@@ -248,15 +248,20 @@ class Config:
     arm : ArmParameters
     operating_point : OperatingPoint
     extra : dict
-        Sections owned by later pipeline stages (validated there), kept verbatim.
+        The later stages' sections as given (merged over the defaults).
     source : str
         Where the configuration came from (a path, or ``"default"``).
+    design, search, simulation : DesignConfig, SearchConfig, SimulationConfig
+        Those sections parsed and validated at load time.
     """
 
     arm: ArmParameters
     operating_point: OperatingPoint
     extra: Mapping[str, Any] = field(default_factory=dict)
     source: str = "default"
+    design: Any = None
+    search: Any = None
+    simulation: Any = None
 
     def digest(self) -> str:
         """A stable hash of the model-relevant values (for caches and provenance)."""
@@ -314,17 +319,20 @@ def config_from_mapping(user: Mapping[str, Any], source: str = "mapping") -> Con
         base = merged.setdefault(section, {})
         base.update(copy.deepcopy(dict(values)))
     extra = {k: v for k, v in merged.items() if k not in ("arm", "operating_point")}
-    _validate_sections(extra)
+    design, search, simulation = _parse_sections(extra)
     return Config(
         arm=ArmParameters.from_mapping(merged.get("arm", {})),
         operating_point=OperatingPoint.from_mapping(merged.get("operating_point", {})),
         extra=extra,
         source=source,
+        design=design,
+        search=search,
+        simulation=simulation,
     )
 
 
-def _validate_sections(extra: Mapping[str, Any]) -> None:
-    """Reject a bad ``design``, ``search`` or ``simulation`` section at load time.
+def _parse_sections(extra: Mapping[str, Any]):
+    """Parse the ``design``, ``search`` and ``simulation`` sections, rejecting bad ones at load time.
 
     Their dataclasses live with the stages that use them (imported here, not at
     module level, because those stages import this module).
@@ -333,9 +341,11 @@ def _validate_sections(extra: Mapping[str, Any]) -> None:
     from .search import SearchConfig
     from .simulate import SimulationConfig
 
-    DesignConfig.from_mapping(extra.get("design"))
-    SearchConfig.from_mapping(extra.get("search"))
-    SimulationConfig.from_mapping(extra.get("simulation"))
+    return (
+        DesignConfig.from_mapping(extra.get("design")),
+        SearchConfig.from_mapping(extra.get("search")),
+        SimulationConfig.from_mapping(extra.get("simulation")),
+    )
 
 
 def load_config(path: str | Path | None = None) -> Config:

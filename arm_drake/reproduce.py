@@ -90,19 +90,6 @@ def model_section(cfg, progress) -> tuple[list[str], dict]:
     return lines, {"models": results}
 
 
-def section_configs(cfg):
-    """(DesignConfig, SearchConfig, SimulationConfig) from ``cfg``'s extra sections."""
-    from .design import DesignConfig
-    from .search import SearchConfig
-    from .simulate import SimulationConfig
-
-    return (
-        DesignConfig.from_mapping(cfg.extra.get("design")),
-        SearchConfig.from_mapping(cfg.extra.get("search")),
-        SimulationConfig.from_mapping(cfg.extra.get("simulation")),
-    )
-
-
 def control_section(cfg, progress, out: Path) -> tuple[list[str], dict]:
     """Search, Fig2, Fig5, the nonlinear arm, figures and graphviz."""
     from . import plotting
@@ -113,7 +100,7 @@ def control_section(cfg, progress, out: Path) -> tuple[list[str], dict]:
     from .simulate import simulate_all
     from .systems import MakeObserverCompensatorDiagram, MakeStateFeedbackDiagram, export_graphviz
 
-    dcfg, scfg, simcfg = section_configs(cfg)
+    dcfg, scfg, simcfg = cfg.design, cfg.search, cfg.simulation
     results: dict = {}
     lines: list[str] = []
     eq15 = linear_model(cfg, "eq15", "report")
@@ -209,8 +196,7 @@ def control_section(cfg, progress, out: Path) -> tuple[list[str], dict]:
     comp_eq = design_report_controller(drake_eq, dcfg.alpha, dcfg.observer_factor, dcfg.allow_unstable)
     nl = {}
     diagrams = {
-        "state_feedback_linear": MakeStateFeedbackDiagram(eq15, comp.sf, "linear"),
-        "observer_compensator_linear": MakeObserverCompensatorDiagram(eq15, comp.sf, comp.L, "linear"),
+        **cmp.diagrams,  # the linear SF and OBC diagrams Fig5 ran
         "state_feedback_nonlinear": MakeStateFeedbackDiagram(drake_eq, comp_eq.sf, "nonlinear", cfg.arm),
         "observer_compensator_nonlinear": MakeObserverCompensatorDiagram(drake_eq, comp_eq.sf, comp_eq.L,
                                                                          "nonlinear", cfg.arm),
@@ -275,7 +261,6 @@ def reproduce(config_path, out: Path, progress: bool = True, sections=("model", 
     """Run every section and write ``report.md``, ``results.json`` and the figures into ``out``."""
     say = _Progress(progress)
     cfg = load_config(config_path)
-    section_configs(cfg)  # reject a bad design/search/simulation section before any work
     say(f"configuration: {cfg.source}")
     out = Path(out)
     lines = [

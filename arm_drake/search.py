@@ -20,7 +20,7 @@ from typing import Callable, Iterator
 
 import numpy as np
 
-from .design import PLACEMENT, design_state_feedback, pole_imaginary_parts, report_poles
+from .design import PLACEMENT, check_controllable, design_state_feedback, pole_imaginary_parts, report_poles
 from .errors import DesignError
 from .fileio import atomic_open
 from .metrics import exact_step_metrics
@@ -105,12 +105,19 @@ class Evaluation:
     mean_settling: float
 
 
+def score_rows(os_, ts, max_os: float, max_ts: float):
+    """Per combination (rows of 9 pairs): pairs meeting the spec, score, mean overshoot, mean settling time."""
+    count = np.sum((os_ <= max_os) & (ts <= max_ts), axis=-1)
+    mo, ms = os_.mean(axis=-1), ts.mean(axis=-1)
+    return count, mo + ms, mo, ms
+
+
 def score_metrics(metrics: dict, spec: SearchConfig) -> tuple[int, float, float, float]:
-    """(pairs meeting the spec, score, mean overshoot, mean settling time)."""
+    """(pairs meeting the spec, score, mean overshoot, mean settling time) of one combination."""
     os_ = np.array([metrics[p].overshoot_pct for p in PAIRS])
     ts = np.array([metrics[p].settling_time_s for p in PAIRS])
-    count = int(np.sum((os_ <= spec.max_overshoot_pct) & (ts <= spec.max_settling_time_s)))
-    return count, float(os_.mean() + ts.mean()), float(os_.mean()), float(ts.mean())
+    count, score, mo, ms = score_rows(os_, ts, spec.max_overshoot_pct, spec.max_settling_time_s)
+    return int(count), float(score), float(mo), float(ms)
 
 
 def evaluate_straightforward(A, B, C, alpha, imag, dt: float | None = 1e-3, horizon: float | None = None) -> dict:
@@ -269,8 +276,6 @@ def run_search(model, spec: SearchConfig | None = None, csv_path: str | Path | N
     imag = pole_imaginary_parts(model.A)
     evaluate = evaluate or evaluate_exact
     # Checks that do not depend on alpha run once, before the loop.
-    from .design import check_controllable
-
     check_controllable(model.A, model.B)
     best: Evaluation | None = None
     landscape = {}

@@ -156,11 +156,12 @@ def simulate_all(cd: ControlDiagram, amplitude: float = 1.0, t_final: float = 6.
     return DiagramMetrics(metrics, peak_u, runs)
 
 
-def build_for(cfg, diagram: str, plant: str, source: str = "drake", alpha=None):
+def build_for(cfg, diagram: str, plant: str, source: str = "drake", alpha=None, at: str | None = None):
     """Design the report's controller for ``cfg`` and build the chosen diagram.
 
-    The linear plant uses ``source`` at the report's point; the nonlinear plant
-    is designed at the gravity-compensated equilibrium (seed-review E3).
+    By default (``at=None``) the linear plant uses ``source`` at the report's
+    point and the nonlinear plant is designed at the gravity-compensated
+    equilibrium (seed-review E3).  ``alpha`` overrides ``design.alpha``.
 
     Returns
     -------
@@ -168,13 +169,13 @@ def build_for(cfg, diagram: str, plant: str, source: str = "drake", alpha=None):
     """
     from .design import design_report_controller
     from .linearize import linear_model
-    from .reproduce import section_configs
     from .systems import MakeObserverCompensatorDiagram, MakeStateFeedbackDiagram
 
     if diagram not in ("sf", "obc"):
         raise ValueError(f"diagram: expected 'sf' or 'obc', got {diagram!r}")
-    dcfg, _, simcfg = section_configs(cfg)
-    model = linear_model(cfg, source, "equilibrium" if plant == "nonlinear" else "report")
+    dcfg, simcfg = cfg.design, cfg.simulation
+    at = at or ("equilibrium" if plant == "nonlinear" else "report")
+    model = linear_model(cfg, source, at)
     comp = design_report_controller(model, alpha or dcfg.alpha, dcfg.observer_factor, dcfg.allow_unstable)
     if diagram == "sf":
         return MakeStateFeedbackDiagram(model, comp.sf, plant, cfg.arm, simcfg.log_period)
@@ -188,7 +189,6 @@ def diagram_script(diagram: str, plant: str, argv=None, doc: str = "") -> int:
 
     from . import plotting
     from .parameters import load_config
-    from .reproduce import section_configs
     from .systems import export_graphviz
 
     ap = argparse.ArgumentParser(description=doc.strip().splitlines()[0] if doc else None)
@@ -197,7 +197,7 @@ def diagram_script(diagram: str, plant: str, argv=None, doc: str = "") -> int:
     ap.add_argument("--source", default="drake", help="linear model source for the linear plant (default drake)")
     args = ap.parse_args(argv)
     cfg = load_config(args.config)
-    _, scfg, simcfg = section_configs(cfg)
+    scfg, simcfg = cfg.search, cfg.simulation
     cd = build_for(cfg, diagram, plant, args.source)
     out = Path(args.out)
     info = export_graphviz(cd.diagram, out / cd.name)

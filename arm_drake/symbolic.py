@@ -373,9 +373,3 @@ def derive(variant: str = "corrected", rotor_model: str = "full", *, use_cache: 
     if not use_cache:
         return _derive_cached.__wrapped__(variant, rotor_model, False)
     return _derive_cached(variant, rotor_model, True)
-
-
-def linearize_symbolic(arm: ArmParameters, q0, tau0, variant: str = "corrected"):
-    """A, B, f0 of the symbolic model at (q0, 0, tau0) for ``arm``'s rotor model."""
-    model = derive(variant, arm.rotor_model)
-    return model.linearize(q0, tau0, param_vector(arm))
