@@ -1,46 +1,46 @@
 """arm_drake: a geared 3-DOF planar arm as a Drake systems-framework model.
 
-The public API, by pipeline stage:
+The package is layered; each layer imports only the ones before it:
 
-* parameters: :func:`load_config`, :func:`default_config`, :class:`Config`,
-  :class:`ArmParameters`, :class:`OperatingPoint`
-* model: :func:`make_urdf`, :func:`MakeArmPlant`, :func:`AddArmPlant`
-* symbolic: :func:`derive` (sympy derivation of the report's Eq1-Eq13)
-* linearize: :func:`linear_model`, :class:`LinearModel`
-* analysis: :func:`analyze`, :func:`classify_stability`
+``config`` -> ``model`` -> ``design`` -> ``systems`` -> ``experiments`` -> ``search``
+-> ``report`` -> ``cli`` (see ``docs/architecture.md``).
+
+The names below are the public API, loaded on first use so that importing the
+package (and ``arm-drake --help``) costs nothing: Drake, python-control and
+sympy are imported only by the code that needs them.
 """
 
-from .analysis import Analysis, StabilityResult, analyze, classify_stability, sorted_eigenvalues
-from .errors import ConfigError, DesignError, ModelError
-from .linearize import LinearModel, gravity_torque, linear_model, linearize_drake, linearize_symbolic
-from .model import AddArmPlant, MakeArmPlant, arm_indexing, make_urdf
-from .parameters import ArmParameters, Config, OperatingPoint, default_config, load_config
-from .symbolic import derive
+from importlib import import_module
 
 __version__ = "0.1.0"
 
-__all__ = [
-    "AddArmPlant",
-    "Analysis",
-    "ArmParameters",
-    "Config",
-    "ConfigError",
-    "DesignError",
-    "LinearModel",
-    "MakeArmPlant",
-    "ModelError",
-    "OperatingPoint",
-    "StabilityResult",
-    "analyze",
-    "arm_indexing",
-    "classify_stability",
-    "default_config",
-    "derive",
-    "gravity_torque",
-    "linear_model",
-    "linearize_drake",
-    "linearize_symbolic",
-    "load_config",
-    "make_urdf",
-    "sorted_eigenvalues",
-]
+_API = {
+    # config
+    "Scenario": "config", "Arm": "config", "ArmParameters": "config", "OperatingPoint": "config",
+    "load_scenario": "config", "default_scenario": "config", "scenario_from_mapping": "config",
+    # errors
+    "ArmDrakeError": "errors", "ConfigError": "errors", "ModelError": "errors", "DesignError": "errors",
+    "SimulationError": "errors",
+    # model
+    "make_urdf": "model.urdf", "MakeArmPlant": "model.plant", "AddArmPlant": "model.plant",
+    "arm_indexing": "model.plant", "derive": "model.symbolic", "LinearModel": "model.linearize",
+    "linear_model": "model.linearize", "linearize_drake": "model.linearize",
+    "linearize_symbolic": "model.linearize", "gravity_torque": "model.linearize",
+    # design
+    "analyze": "design.analysis", "classify_stability": "design.analysis", "Analysis": "design.analysis",
+    "StabilityResult": "design.analysis", "sorted_eigenvalues": "design.analysis",
+    "design_controller": "design.controller",
+    # systems
+    "MakeStateFeedbackController": "systems.controllers", "MakeObserverBasedController": "systems.controllers",
+    "AddClosedLoop": "systems.closed_loop",
+    # experiments and search
+    "simulate_steps": "experiments.simulate", "search": "search",
+}
+
+__all__ = sorted(_API)
+
+
+def __getattr__(name):
+    if name in _API:
+        return getattr(import_module(f".{_API[name]}", __name__), name)
+    raise AttributeError(f"module 'arm_drake' has no attribute {name!r}")

@@ -1,4 +1,8 @@
-"""The ``arm-drake`` command line."""
+"""The ``arm-drake`` command line.
+
+Only ``argparse`` and the shared names are imported at start-up; each command
+imports what it needs, so ``arm-drake --help`` costs little more than Python.
+"""
 
 from __future__ import annotations
 
@@ -6,51 +10,75 @@ import argparse
 import sys
 from pathlib import Path
 
-from .analysis import analyze
-from .errors import ConfigError, DesignError, ModelError
-from .linearize import POINTS, SOURCES, linear_model
-from .parameters import load_config
-from .reporting import format_table, model_payload, model_text, to_json, versus_rows
+from .config.constants import POINTS, SOURCES
+from .errors import ArmDrakeError
+
+
+def _scenario(args):
+    from .config.load import load_scenario
+
+    return load_scenario(args.config, args.scenario, "\n".join(args.set) if args.set else None)
 
 
 def _common(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--config", metavar="FILE", help="YAML configuration merged over the default (Eq14)")
+    p.add_argument("--config", metavar="FILE",
+                   help="YAML scenario merged over the defaults (with --scenario: a file of named scenarios)")
+    p.add_argument("--scenario", metavar="NAME",
+                   help="a named scenario of --config, or of the packaged scenarios.yaml")
+    p.add_argument("--set", metavar="YAML", action="append",
+                   help="YAML merged last, e.g. --set 'arm: {gravity: 1.62}' (repeatable)")
 
 
 def _source(p: argparse.ArgumentParser, default: str = "drake") -> None:
     p.add_argument("--source", choices=SOURCES, default=default, help=f"linear model to use (default {default})")
 
 
+def _json(payload) -> None:
+    from .report.tables import to_json
+
+    print(to_json(payload))
+
+
 def cmd_model(args) -> int:
-    cfg = load_config(args.config)
+    from .design.analysis import analyze
+    from .model.linearize import linear_model
+    from .report.tables import format_table, model_payload, model_text, versus_rows
+
+    cfg = _scenario(args)
     m = linear_model(cfg, args.source, args.at)
-    an = analyze(m.A, m.B, m.C)
     if args.versus:
         other = linear_model(cfg, args.versus, args.at)
         rows = versus_rows(m, other)
         if args.json:
-            print(to_json({"a": args.source, "b": args.versus, "at": args.at,
-                           "rows": [{"quantity": r[0], "a": r[1], "b": r[2], "b_minus_a": r[3]} for r in rows]}))
+            _json({"a": args.source, "b": args.versus, "at": args.at,
+                   "rows": [{"quantity": r[0], "a": r[1], "b": r[2], "b_minus_a": r[3]} for r in rows]})
         else:
             print(format_table(["quantity", args.source, args.versus, "difference"], rows, markdown=args.markdown))
         return 0
+    an = analyze(m.A, m.B, m.C)
     if args.json:
-        print(to_json(model_payload(m, an)))
+        _json(model_payload(m, an))
     else:
         print(model_text(m, an))
     return 0
 
 
 def cmd_search(args) -> int:
-    from .reporting import format_table
+    from .experiments.parallel import check_workers
+    from .model.linearize import linear_model
     from .search import search
 
-    cfg = load_config(args.config)
+    workers, note = check_workers(args.workers)
+    if note:
+        print(f"arm-drake: {note}", file=sys.stderr)
+    cfg = _scenario(args)
     model = linear_model(cfg, args.source, args.at)
-    res = search(model, cfg.search, args.csv, progress=not args.no_progress, fast=not args.slow, workers=args.workers)
+    res = search(model, cfg.search, args.csv, progress=not args.no_progress, fast=not args.slow, workers=workers)
     if args.json:
-        print(to_json(res.payload()))
+        _json(res.payload())
         return 0
+    from .report.tables import format_table
+
     print(res.message)
     print(f"placement: {res.placement}")
     print(format_table(["pair", "overshoot %", "settling s"],
@@ -62,24 +90,27 @@ def cmd_search(args) -> int:
 
 
 def cmd_simulate(args) -> int:
-    from .simulate import build_for, simulate_all
-    from .systems import export_graphviz
+    from .experiments.closed_loops import build_for
+    from .experiments.simulate import simulate_steps
+    from .report.tables import format_table
 
-    cfg = load_config(args.config)
-    simcfg = cfg.simulation
+    cfg = _scenario(args)
     cd = build_for(cfg, args.diagram, args.plant, args.source, args.alpha and tuple(args.alpha), args.at)
-    at, alpha = cd.model.at, cd.design.alpha
-    amp = simcfg.nonlinear_step if args.plant == "nonlinear" else 1.0
-    res = simulate_all(cd, amp, simcfg.t_final, accuracy=simcfg.accuracy)
-    payload = {"diagram": cd.name, "source": args.source, "at": at, "alpha": list(alpha), "step_rad": amp,
+    res = simulate_steps(cd, cfg)
+    amp = res.runs[0].amplitude
+    alpha = cd.design.alpha
+    payload = {"diagram": cd.name, "source": args.source, "at": cd.model.at,
+               "alpha": list(alpha) if alpha is not None else None, "step_rad": amp,
                "placement": cd.design.placement, **res.payload()}
     if args.out:
+        from .systems.graphviz import export_graphviz
+
         info = export_graphviz(cd.diagram, Path(args.out) / cd.name)
         payload["graphviz"] = {k: (str(v) if v else None) for k, v in info.items()}
     if args.json:
-        print(to_json(payload))
+        _json(payload)
         return 0
-    print(f"{cd.name}: source {args.source} at {at}, alpha {alpha}, step {amp} rad")
+    print(f"{cd.name}: source {args.source} at {cd.model.at}, alpha {alpha}, step {amp} rad")
     print(format_table(["pair", "overshoot %", "settling s", "rise s", "ss error", "peak |u| N m/rad"],
                        [[f"{p['input']}-{p['output']}", p["overshoot_pct"], p["settling_time_s"],
                          p["rise_time_s"] if p["rise_time_s"] is not None else "-", p["steady_state_error"],
@@ -88,18 +119,21 @@ def cmd_simulate(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    from .compare import compare
-    from .design import design_report_controller
+    from .design.controller import design_report_controller
+    from .experiments.compare import compare
+    from .model.linearize import linear_model
+    from .report.tables import format_table
 
-    cfg = load_config(args.config)
+    cfg = _scenario(args)
     dcfg, simcfg = cfg.design, cfg.simulation
-    alpha = tuple(args.alpha) if args.alpha else dcfg.alpha
+    pp = dcfg.pole_placement
+    alpha = tuple(args.alpha) if args.alpha else pp.alpha
     model = linear_model(cfg, args.source, args.at)
-    comp = design_report_controller(model, alpha, dcfg.observer_factor, dcfg.allow_unstable)
-    res = compare(model, comp, dcfg.estimation_error, max(simcfg.t_final, 8.0), simcfg.log_period)
+    comp = design_report_controller(model, alpha, dcfg.observer.factor, pp.allow_unstable)
+    res = compare(model, comp, dcfg.estimation_error, max(simcfg.t_final, 8.0), simcfg.log_period, simcfg.simulator)
     payload = res.payload()
     if args.json:
-        print(to_json(payload))
+        _json(payload)
         return 0
     print(format_table(["pair", "SF s", "OBC Eq20 s", "OBC Eq20 + error s", "report code s"],
                        [[f"{p['input']}-{p['output']}", p["sf_settling_time_s"], p["obc_settling_time_s"],
@@ -109,9 +143,17 @@ def cmd_compare(args) -> int:
 
 
 def cmd_reproduce(args) -> int:
-    from .reproduce import reproduce
+    from .report.reproduce import reproduce
 
-    reproduce(args.config, Path(args.out), progress=not args.quiet)
+    reproduce(args.config, Path(args.out), progress=not args.quiet, scenario_name=args.scenario,
+              overrides="\n".join(args.set) if args.set else None)
+    return 0
+
+
+def cmd_scenarios(args) -> int:
+    from .config.load import scenario_names
+
+    print("\n".join(scenario_names(args.config)))
     return 0
 
 
@@ -151,7 +193,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="default: report for the linear plant, equilibrium for the nonlinear one")
     p.add_argument("--diagram", choices=("sf", "obc"), default="sf", help="state feedback or observer-based")
     p.add_argument("--plant", choices=("linear", "nonlinear"), default="linear")
-    p.add_argument("--alpha", type=float, nargs=3, metavar="A", help="override design.alpha")
+    p.add_argument("--alpha", type=float, nargs=3, metavar="A", help="override the pole-placement alpha")
     p.add_argument("--out", metavar="DIR", help="also export the diagram's graphviz here")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_simulate)
@@ -160,7 +202,7 @@ def build_parser() -> argparse.ArgumentParser:
     _common(p)
     _source(p, "eq15")
     p.add_argument("--at", choices=POINTS, default="report")
-    p.add_argument("--alpha", type=float, nargs=3, metavar="A", help="override design.alpha")
+    p.add_argument("--alpha", type=float, nargs=3, metavar="A", help="override the pole-placement alpha")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_compare)
 
@@ -169,6 +211,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="arm_drake_report", help="output folder (default ./arm_drake_report)")
     p.add_argument("--quiet", action="store_true", help="no progress output")
     p.set_defaults(func=cmd_reproduce)
+
+    p = sub.add_parser("scenarios", help="list the named scenarios (packaged, or of --config)")
+    p.add_argument("--config", metavar="FILE", help="a file of named scenarios")
+    p.set_defaults(func=cmd_scenarios)
     return parser
 
 
@@ -177,7 +223,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except (ConfigError, ModelError, DesignError) as exc:
+    except ArmDrakeError as exc:
         print(f"arm-drake: error: {exc}", file=sys.stderr)
         return 2
 

@@ -1,21 +1,31 @@
-"""Domain exceptions of arm_drake.
+"""Domain exceptions of arm_drake: one family.
 
-Each subclasses a built-in so callers can catch either the precise error or the
-built-in family (``except ValueError``).
+Every exception a user can provoke is an :class:`ArmDrakeError`; each kind also
+subclasses the matching built-in, so callers can catch either the precise error
+or the built-in family (``except ValueError``).  The CLI turns any of them into
+a one-line message and exit status 2.
 """
 
 
-class ConfigError(ValueError):
+class ArmDrakeError(Exception):
+    """Base of every arm_drake error."""
+
+
+class ConfigError(ArmDrakeError, ValueError):
     """A configuration value is missing, of the wrong type or non-physical.
 
-    The message always names the offending field (dotted path) and what was
-    expected.
+    The message always starts with the offending field's dotted path and says
+    what was expected.
     """
 
 
-class ModelError(ValueError):
+class ModelError(ArmDrakeError, ValueError):
     """A model cannot be built or linearized as asked."""
 
 
-class DesignError(ValueError):
+class DesignError(ArmDrakeError, ValueError):
     """A controller or observer cannot be designed from the given data."""
+
+
+class SimulationError(ArmDrakeError, RuntimeError):
+    """A simulation cannot be run or its result is not a result (diverged, not finite)."""

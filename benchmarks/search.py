@@ -24,7 +24,7 @@ import numpy as np
 
 
 def _loop(model, alphas, imag, dt=1e-3):
-    from arm_drake.search import PAIRS, evaluate_straightforward
+    from arm_drake.experiments.metrics import PAIRS, evaluate_straightforward
 
     A, B, C = model.A, model.B, model.C
     t0 = time.perf_counter()
@@ -50,8 +50,8 @@ def _read_table(path):
 
 def run(label, step, subset, workers, repeat, seed=0):
     from arm_drake.design import pole_imaginary_parts
-    from arm_drake.fastsearch import run_fast_search
-    from arm_drake.linearize import eq15_model
+    from arm_drake.search.batched import run_fast_search
+    from arm_drake.model.linearize import eq15_model
     from arm_drake.search import SearchConfig
 
     model = eq15_model()

@@ -5,7 +5,7 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 import numpy as np
 import pytest
 
-from arm_drake.parameters import default_config
+from arm_drake.config import default_scenario as default_config
 
 
 @pytest.fixture(scope="session")

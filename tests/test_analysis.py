@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from arm_drake import report_data
-from arm_drake.analysis import (
+from arm_drake.model import report_data
+from arm_drake.design.analysis import (
     ASYMPTOTICALLY_STABLE,
     MARGINALLY_STABLE,
     UNSTABLE,
@@ -13,7 +13,7 @@ from arm_drake.analysis import (
     observability_matrix,
     sorted_eigenvalues,
 )
-from arm_drake.linearize import linear_model
+from arm_drake.model.linearize import linear_model
 
 from conftest import sig_round
 

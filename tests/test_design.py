@@ -1,12 +1,16 @@
 import numpy as np
 import pytest
 
-from arm_drake import design as D
-from arm_drake import report_data
-from arm_drake.analysis import sort_poles, sorted_eigenvalues
+from arm_drake.config import load_scenario, scenario_from_mapping
+from arm_drake.design import placement as D
+from arm_drake.design.controller import design_report_controller
+from arm_drake.design.observer import design_observer
+from arm_drake.errors import ConfigError
+from arm_drake.model import report_data
+from arm_drake.design.analysis import sort_poles, sorted_eigenvalues
 from arm_drake.errors import DesignError
-from arm_drake.linearize import linear_model
-from arm_drake.metrics import exact_step_metrics
+from arm_drake.model.linearize import linear_model
+from arm_drake.experiments.metrics import exact_step_metrics
 
 A, B, C = report_data.EQ15_A, report_data.EQ15_B, report_data.eq15_C()
 
@@ -35,19 +39,19 @@ def test_state_feedback_places_poles_and_prescaler_gives_unit_dc_gain():
 
 
 def test_observer_gain_places_scaled_poles():
-    comp = D.design_report_controller(linear_model_eq15(), (5, 7.5, 7.3), 5.0)
+    comp = design_report_controller(linear_model_eq15(), (5, 7.5, 7.3), 5.0)
     assert np.allclose(sorted_eigenvalues(A - comp.L @ C), sort_poles(comp.observer_poles), atol=1e-8)
     assert np.allclose(comp.observer_poles, 5 * comp.sf.poles)
 
 
 def linear_model_eq15():
-    from arm_drake.linearize import eq15_model
+    from arm_drake.model.linearize import eq15_model
 
     return eq15_model()
 
 
 def test_printed_best_meets_spec_and_diagonal_settling_matches_print():
-    comp = D.design_report_controller(linear_model_eq15(), report_data.EQ19_ALPHA)
+    comp = design_report_controller(linear_model_eq15(), report_data.EQ19_ALPHA)
     m = exact_step_metrics(*comp.sf.closed_loop(A, B), C, np.eye(3))
     assert all(v.overshoot_pct <= 5 and v.settling_time_s <= 3 for v in m.values())
     for k in (1, 2, 3):
@@ -99,7 +103,7 @@ def test_uncontrollable_and_unobservable():
     with pytest.raises(DesignError, match=r"model: \(A, B\) is not controllable \(controllability rank 3 of 6\)"):
         D.place_gain(Au, Bu, [-1, -2, -3, -4, -5, -7])
     with pytest.raises(DesignError, match=r"model: \(A, C\) is not observable \(observability rank 3 of 6\)"):
-        D.design_observer(Au, C, [-10, -11, -12, -13, -14, -15])
+        design_observer(Au, C, [-10, -11, -12, -13, -14, -15])
 
 
 def test_singular_dc_gain():
@@ -112,17 +116,19 @@ def test_singular_dc_gain():
 
 
 def test_design_config_rejections():
-    assert D.DesignConfig.from_mapping(None).alpha == (5.0, 7.5, 7.3)
-    with pytest.raises(DesignError, match=r"design\.alpha: expected a list of 3 numbers"):
-        D.DesignConfig.from_mapping({"alpha": [1, 2]})
-    with pytest.raises(DesignError, match=r"design\.observer_factor: expected a factor > 0"):
-        D.DesignConfig.from_mapping({"observer_factor": 0})
-    with pytest.raises(DesignError, match=r"design\.allow_unstable: expected true or false"):
-        D.DesignConfig.from_mapping({"allow_unstable": "yes"})
-    with pytest.raises(DesignError, match=r"design\.estimation_error: expected a list of 6 numbers"):
-        D.DesignConfig.from_mapping({"estimation_error": [0.1]})
-    with pytest.raises(ValueError, match=r"design\.gain: unknown key"):
-        D.DesignConfig.from_mapping({"gain": 1})
+    assert scenario_from_mapping({}).design.controller.alpha == [5.0, 7.5, 7.3]
+    with pytest.raises(ConfigError, match=r"design\.alpha: expected a list of 3 numbers"):
+        scenario_from_mapping({"design": {"alpha": [1, 2]}})
+    with pytest.raises(ConfigError, match=r"design\.observer_factor: expected a factor > 0"):
+        scenario_from_mapping({"design": {"observer_factor": 0}})
+    with pytest.raises(ConfigError, match=r"design\.allow_unstable: expected true or false"):
+        scenario_from_mapping({"design": {"allow_unstable": "yes"}})
+    with pytest.raises(ConfigError, match=r"design\.estimation_error: expected a list of 6 numbers"):
+        scenario_from_mapping({"design": {"estimation_error": [0.1]}})
+    with pytest.raises(ConfigError, match=r"design\.gain: unknown key"):
+        scenario_from_mapping({"design": {"gain": 1}})
+    with pytest.raises(ConfigError, match=r"design\.controller: unknown kind !Pid; expected one of !PolePlacement, !Lqr"):
+        load_scenario(text="design: {controller: !Pid {}}")
 
 
 def test_e6_placement_is_not_unique():

@@ -5,11 +5,11 @@ import pytest
 from pydrake.systems.framework import OutputPortSelection
 from pydrake.systems.primitives import Linearize
 
-from arm_drake import report_data
+from arm_drake.model import report_data
 from arm_drake.errors import ModelError
-from arm_drake.linearize import linear_model, linearize_drake, linearize_symbolic, output_matrix
-from arm_drake.model import MakeArmPlant
-from arm_drake.parameters import OperatingPoint
+from arm_drake.model.linearize import linear_model, linearize_drake, linearize_symbolic, output_matrix
+from arm_drake.model.plant import MakeArmPlant
+from arm_drake.config import OperatingPoint
 
 from conftest import rel_err
 

@@ -4,16 +4,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from arm_drake import symbolic as S
+from arm_drake.model import symbolic as S
 from arm_drake.errors import ConfigError
-from arm_drake.model import (
-    ACTUATOR_NAMES,
-    MakeArmPlant,
-    arm_indexing,
-    dynamics_terms,
-    make_urdf,
-    packaged_urdf_text,
-)
+from arm_drake.model.plant import MakeArmPlant, arm_indexing, dynamics_terms
+from arm_drake.model.urdf import ACTUATOR_NAMES, make_urdf, packaged_urdf_text
 
 from conftest import rel_err
 

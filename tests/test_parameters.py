@@ -1,34 +1,98 @@
-import dataclasses
-
 import pytest
 
 from arm_drake.errors import ConfigError
-from arm_drake.parameters import ArmParameters, config_from_mapping, default_config, load_config
+from arm_drake.config import ArmParameters, default_scenario as default_config, load_scenario as load_config, scenario_from_mapping as config_from_mapping
 
 
 def test_default_is_eq14(cfg):
     arm = cfg.arm
-    assert arm.link_lengths == (0.5, 0.5, 0.5)
-    assert arm.com_distances == tuple(a / 2 for a in arm.link_lengths)
+    assert arm.link_lengths == [0.5, 0.5, 0.5]
+    assert arm.com_distances == [a / 2 for a in arm.link_lengths]
     assert arm.link_inertias == pytest.approx([0.5 * 0.5**2 / 12] * 3, rel=1e-15)
     assert arm.rotor_inertias == pytest.approx([0.5 * 0.01**2] * 3, rel=1e-15)
-    assert arm.gear_ratios == (100.0, 100.0, 100.0)
+    assert arm.gear_ratios == [100.0, 100.0, 100.0]
     assert arm.rotor_model == "full"
     assert cfg.operating_point.q == pytest.approx([-1.5707963267948966, 1.5707963267948966, 0.0], abs=0)
 
 
-def test_frozen(cfg):
-    with pytest.raises(dataclasses.FrozenInstanceError):
-        cfg.arm.gravity = 1.0
+def test_default_yaml_spells_out_the_schema_defaults():
+    # the packaged default.yaml documents every field; it must equal the schema's defaults
+    from importlib import resources
+
+    from pydrake.common.yaml import yaml_dump_typed
+
+    path = resources.files("arm_drake.config").joinpath("data/default.yaml")
+    written = load_config(str(path))
+    written.name = "default"
+    assert yaml_dump_typed(written) == yaml_dump_typed(default_config())
+
+
+def test_yaml_12_floats_and_override():
+    s = load_config(text="arm: {rotor_inertias: [5e-5, 5e-5, 1e-6]}\nsearch: {max_settling_time_s: 1e0}")
+    assert s.arm.rotor_inertias == [5e-5, 5e-5, 1e-6]
+    assert s.search.max_settling_time_s == 1.0
+    assert load_config(text="arm: {gravity: 1.62}").arm.gravity == 1.62
+
+
+def test_named_scenarios_and_tagged_union(tmp_path):
+    from arm_drake.config import Lqr, PolePlacement, scenario_names
+
+    assert {"Default", "Moon", "Lqr"} <= set(scenario_names())
+    assert load_config(scenario_name="Moon").arm.gravity == 1.62
+    lqr = load_config(scenario_name="Lqr").design.controller
+    assert isinstance(lqr, Lqr) and lqr.R == [0.1, 0.1, 0.1]
+    f = tmp_path / "mine.yaml"
+    f.write_text("Slow:\n  design: {controller: !PolePlacement {alpha: [1, 2, 3]}}\n")
+    s = load_config(f, "Slow", "design: {observer: {factor: 3}}")
+    assert isinstance(s.design.controller, PolePlacement) and s.design.controller.alpha == [1, 2, 3]
+    assert s.design.observer.factor == 3.0 and s.name == f"{f}:Slow + --set"
+    with pytest.raises(ConfigError, match=r"scenario: no scenario 'Fast' in .*mine\.yaml; expected one of Slow"):
+        load_config(f, "Fast")
+
+
+def test_legacy_flat_keys_fold_into_the_union():
+    s = config_from_mapping({"design": {"alpha": [4, 7, 7], "observer_factor": 3, "allow_unstable": True},
+                             "simulation": {"accuracy": 1e-8}})
+    assert s.design.controller.alpha == [4.0, 7.0, 7.0] and s.design.controller.allow_unstable
+    assert s.design.observer.factor == 3.0 and s.design.alpha is None
+    assert s.simulation.simulator.accuracy == 1e-8
+
+
+@pytest.mark.parametrize(
+    "text, match",
+    [
+        ("simulation: {simulator: {integration_scheme: rk45}}", r"simulation\.simulator\.integration_scheme: expected one of"),
+        ("simulation: {simulator: {accuracy: fine}}", r"simulation\.simulator\.accuracy: expected a number, got str"),
+        ("simulation: {simulator: {acuracy: 1}}", r"simulation\.simulator\.acuracy: unknown key"),
+        ("simulation: {log_period: 10}", r"simulation\.log_period: expected a period <= simulation\.t_final"),
+        ("design: {controller: !Lqr {R: [0.1, 0, 0.1]}}", r"design\.controller\.R\[1\]: expected a weight > 0"),
+        ("design: {controller: !Lqr {Q: [1, 1, 1, -1, 1, 1]}}", r"design\.controller\.Q\[3\]: expected a weight >= 0"),
+        ("design: {controller: !Lqr {Q: [1, 1]}}", r"design\.controller\.Q: expected a list of 6 numbers"),
+        ("design: {controller: {Q: [1]}}", r"design\.controller\.Q: unknown key; expected one of alpha, allow_unstable"),
+        ("arm: {gear_ratios: [100, 0.5, 100]}", r"arm\.gear_ratios\[1\]: rotor_model full .* needs k >= 1"),
+        ("name: x", r"^name: unknown key"),
+        ("arm: [unclosed", r"--set: not valid YAML"),
+    ],
+)
+def test_schema_rejections(text, match):
+    with pytest.raises(ConfigError, match=match):
+        load_config(text=text)
+
+
+def test_not_utf8(tmp_path):
+    f = tmp_path / "latin1.yaml"
+    f.write_bytes("arm: {gravity: 9.81}  # \xe9\n".encode("latin-1"))
+    with pytest.raises(ConfigError, match=r"latin1\.yaml: not a UTF-8 text file"):
+        load_config(f)
 
 
 def test_user_file_merges_over_default(tmp_path):
     f = tmp_path / "c.yaml"
     f.write_text("arm:\n  link_masses: [1, 2, 3]\noperating_point:\n  q: [0, 0, 0]\n")
     c = load_config(f)
-    assert c.arm.link_masses == (1.0, 2.0, 3.0)
-    assert c.arm.link_lengths == (0.5, 0.5, 0.5)
-    assert c.operating_point.q == (0.0, 0.0, 0.0)
+    assert c.arm.link_masses == [1.0, 2.0, 3.0]
+    assert c.arm.link_lengths == [0.5, 0.5, 0.5]
+    assert c.operating_point.q == [0.0, 0.0, 0.0]
     assert c.source == str(f)
     assert c.digest() != default_config().digest()
 
@@ -53,7 +117,7 @@ def test_user_file_merges_over_default(tmp_path):
         ("arm", {"gravity": float("nan")}, r"arm\.gravity: expected a finite number"),
         ("arm", {"rotor_model": "ideal"}, r"arm\.rotor_model: expected one of full, reflected"),
         ("arm", {"link_masses": [0.5, 0.5]}, r"arm\.link_masses: expected a list of 3 numbers \(one per joint\), got 2"),
-        ("arm", {"link_masses": 0.5}, r"arm\.link_masses: expected a list of 3 numbers, got float"),
+        ("arm", {"link_masses": 0.5}, r"arm\.link_masses: expected a list of numbers, got float"),
         ("arm", {"link_masses": [0.5, "x", 0.5]}, r"arm\.link_masses\[1\]: expected a number, got str"),
         ("arm", {"link_mass": [0.5, 0.5, 0.5]}, r"arm\.link_mass: unknown key; expected one of"),
         ("operating_point", {"q": [0, 0]}, r"operating_point\.q: expected a list of 3 numbers \(one per joint\), got 2"),
@@ -93,8 +157,12 @@ def test_missing_file(tmp_path):
 
 
 def test_config_error_is_value_error():
+    from arm_drake.config import validate_arm
+    from arm_drake.errors import ArmDrakeError
+
     with pytest.raises(ValueError):
-        ArmParameters((1, 1, 1), (2, 0.5, 0.5), (1, 1, 1), (0, 0, 0), (1, 1, 1), (0, 0, 0), (1, 1, 1))
+        validate_arm(ArmParameters(com_distances=[2, 0.5, 0.5]))
+    assert issubclass(ConfigError, ArmDrakeError)
 
 
 def test_link_izz_full_derivation(cfg):
@@ -106,9 +174,7 @@ def test_link_izz_full_derivation(cfg):
 
 
 def test_later_sections_validated_at_load(tmp_path):
-    from arm_drake.errors import DesignError
-
-    with pytest.raises(DesignError, match=r"design\.observer_factor: expected a factor > 0"):
+    with pytest.raises(ConfigError, match=r"design\.observer_factor: expected a factor > 0"):
         config_from_mapping({"design": {"observer_factor": 0}})
     with pytest.raises(ConfigError, match=r"simulation\.t_final: expected a value > 0"):
         config_from_mapping({"simulation": {"t_final": -1}})

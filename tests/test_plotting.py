@@ -1,6 +1,7 @@
-from arm_drake import plotting, report_data
-from arm_drake.design import design_report_controller
-from arm_drake.linearize import eq15_model
+from arm_drake.model import report_data
+from arm_drake.report import plotting
+from arm_drake.design.controller import design_report_controller
+from arm_drake.model.linearize import eq15_model
 
 
 def test_figures_written(tmp_path):

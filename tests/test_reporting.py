@@ -3,7 +3,7 @@ import json
 import numpy as np
 import pytest
 
-from arm_drake.reporting import complex_pairs, format_table, to_json
+from arm_drake.report.tables import complex_pairs, format_table, to_json
 
 
 def test_json_rejects_nan():

@@ -1,14 +1,14 @@
 import pytest
 
-from arm_drake.errors import DesignError
-from arm_drake.reproduce import reproduce
+from arm_drake.errors import ConfigError
+from arm_drake.report.reproduce import reproduce
 
 
 def test_bad_section_rejected_before_any_work(tmp_path):
     f = tmp_path / "c.yaml"
     f.write_text("design:\n  observer_factor: -5\n")
     out = tmp_path / "rep"
-    with pytest.raises(DesignError, match=r"design\.observer_factor: expected a factor > 0"):
+    with pytest.raises(ConfigError, match=r"design\.observer_factor: expected a factor > 0"):
         reproduce(f, out, progress=False)
     assert not out.exists()
 

@@ -3,9 +3,13 @@ import csv
 import numpy as np
 import pytest
 
-from arm_drake.errors import DesignError
-from arm_drake.linearize import eq15_model
-from arm_drake.search import CSV_HEADER, PAIRS, SearchConfig, colon_range, run_search
+from arm_drake.config import scenario_from_mapping
+from arm_drake.errors import ConfigError, DesignError
+from arm_drake.model.linearize import eq15_model
+from arm_drake.config import colon_range
+from arm_drake.experiments.metrics import PAIRS
+from arm_drake.search.grid import CSV_HEADER, SearchConfig
+from arm_drake.search.reference import run_search
 
 
 def test_colon_range_like_matlab():
@@ -13,16 +17,15 @@ def test_colon_range_like_matlab():
     assert g.size == 21 and g[0] == 3.0 and g[-1] == 5.0 and g[10] == 4.0
     assert colon_range(6, 8, 0.1, "x").size == 21
     assert colon_range(1, 1, 0.5, "x").tolist() == [1.0]
-    with pytest.raises(DesignError, match=r"search\.alpha2: empty search range 8\.0:0\.1:6\.0; expected stop >= start"):
-        SearchConfig.from_mapping({"alpha2": [8, 6, 0.1]})
-    with pytest.raises(DesignError, match=r"search\.alpha1: expected a step > 0, got 0"):
-        SearchConfig.from_mapping({"alpha1": [3, 5, 0]})
-    with pytest.raises(DesignError, match=r"search\.alpha3: expected \[start, stop, step\]"):
-        SearchConfig.from_mapping({"alpha3": [3, 5]})
-    with pytest.raises(DesignError, match=r"search\.max_overshoot_pct: expected a value > 0"):
-        SearchConfig.from_mapping({"max_overshoot_pct": -1})
-    with pytest.raises(ValueError, match=r"search\.alpha4: unknown key"):
-        SearchConfig.from_mapping({"alpha4": [1, 2, 0.1]})
+    for section, match in (
+        ({"alpha2": [8, 6, 0.1]}, r"search\.alpha2: empty search range 8\.0:0\.1:6\.0; expected stop >= start"),
+        ({"alpha1": [3, 5, 0]}, r"search\.alpha1: expected a step > 0, got 0"),
+        ({"alpha3": [3, 5]}, r"search\.alpha3: expected \[start, stop, step\]"),
+        ({"max_overshoot_pct": -1}, r"search\.max_overshoot_pct: expected a value > 0"),
+        ({"alpha4": [1, 2, 0.1]}, r"search\.alpha4: unknown key"),
+    ):
+        with pytest.raises(ConfigError, match=match):
+            scenario_from_mapping({"search": section})
 
 
 def test_default_grid_is_the_reports():
@@ -64,7 +67,7 @@ def test_boundary_is_reported(small):
 
 def test_interior_best_not_on_boundary():
     # A synthetic evaluator whose best lies inside the box: no boundary flag.
-    from arm_drake.metrics import StepMetrics
+    from arm_drake.experiments.metrics import StepMetrics
 
     def fake(A, B, C, alpha, imag):
         d = float(np.sum((np.array(alpha) - np.array([4.5, 7.0, 7.0])) ** 2))
@@ -88,7 +91,7 @@ def test_no_combination_meets_spec_returns_closest():
 
 
 def test_csv_written_whole_or_not_at_all(tmp_path, monkeypatch):
-    import arm_drake.search as S
+    import arm_drake.search.reference as S
 
     path = tmp_path / "t.csv"
     calls = {"n": 0}

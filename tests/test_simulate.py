@@ -1,22 +1,23 @@
 import numpy as np
 import pytest
 
-from arm_drake import report_data
-from arm_drake.design import design_report_controller
+from arm_drake.model import report_data
+from arm_drake.design.controller import design_report_controller
+from arm_drake.config import scenario_from_mapping
 from arm_drake.errors import ConfigError
-from arm_drake.linearize import eq15_model
-from arm_drake.simulate import SimulationConfig, build_for, run_step, simulate_all
-from arm_drake.systems import MakeStateFeedbackDiagram
+from arm_drake.model.linearize import eq15_model
+from arm_drake.experiments.closed_loops import build_for
+from arm_drake.experiments.simulate import run_step, simulate_all
+from arm_drake.systems.closed_loop import MakeStateFeedbackDiagram
 
 
 def test_simulation_config():
-    assert SimulationConfig.from_mapping(None).t_final == 6.0
-    with pytest.raises(ConfigError, match=r"simulation\.t_final: expected a value > 0, got 0"):
-        SimulationConfig.from_mapping({"t_final": 0})
-    with pytest.raises(ConfigError, match=r"simulation\.log_period: expected a number, got str"):
-        SimulationConfig.from_mapping({"log_period": "fast"})
-    with pytest.raises(ConfigError, match=r"simulation\.horizon: unknown key"):
-        SimulationConfig.from_mapping({"horizon": 3})
+    assert scenario_from_mapping({}).simulation.t_final == 6.0
+    for section, match in (({"t_final": 0}, r"simulation\.t_final: expected a value > 0, got 0"),
+                           ({"log_period": "fast"}, r"simulation\.log_period: expected a number, got str"),
+                           ({"horizon": 3}, r"simulation\.horizon: unknown key")):
+        with pytest.raises(ConfigError, match=match):
+            scenario_from_mapping({"simulation": section})
 
 
 def test_run_step_validates_channel():

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from arm_drake import report_data
-from arm_drake import symbolic as S
+from arm_drake.model import report_data
+from arm_drake.model import symbolic as S
 from arm_drake.errors import ModelError
 
 from conftest import rel_err, sig_round

@@ -4,14 +4,15 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from arm_drake import report_data
-from arm_drake.design import design_report_controller
+from arm_drake.model import report_data
+from arm_drake.design.controller import design_report_controller
 from arm_drake.errors import ModelError
-from arm_drake.linearize import eq15_model, linear_model
-from arm_drake.metrics import exact_step_metrics
-from arm_drake.search import PAIRS
-from arm_drake.simulate import run_step, simulate_all
-from arm_drake.systems import MakeObserverCompensatorDiagram, MakeStateFeedbackDiagram, export_graphviz
+from arm_drake.model.linearize import eq15_model, linear_model
+from arm_drake.experiments.metrics import exact_step_metrics
+from arm_drake.experiments.metrics import PAIRS
+from arm_drake.experiments.simulate import run_step, simulate_all
+from arm_drake.systems.closed_loop import MakeObserverCompensatorDiagram, MakeStateFeedbackDiagram
+from arm_drake.systems.graphviz import export_graphviz
 
 #: Metrics from 1 ms logs (linear interpolation) vs the exact response.
 SETTLING_TOL_S = 2e-3
@@ -31,7 +32,13 @@ def equilibrium(cfg):
 
 
 def _names(diagram):
-    return [s.get_name() for s in diagram.GetSystems()]
+    """Names of every system, nested diagrams included."""
+    out = []
+    for s in diagram.GetSystems():
+        out.append(s.get_name())
+        if hasattr(s, "GetSystems"):
+            out += _names(s)
+    return out
 
 
 def test_every_system_is_named(eq15, equilibrium, cfg):
@@ -44,7 +51,8 @@ def test_every_system_is_named(eq15, equilibrium, cfg):
         assert all("@" not in n and not n.startswith("drake/") for n in names), names
         assert len(set(names)) == len(names)
         assert cd.diagram.HasInputPort("torque_disturbance")
-        assert {"prescaler_G", "feedback_minus_K", "reference", "log_y", "log_u", "log_r"} <= set(names)
+        assert {"prescaler_G", "feedback_minus_K", "output_C", "torque_disturbance_sum"} <= set(names)
+        assert cd.diagram.HasInputPort("reference") and cd.diagram.HasOutputPort("u")
 
 
 def test_state_feedback_logs_match_exact_response(eq15):
@@ -90,8 +98,8 @@ def test_nonlinear_zero_reference_holds_equilibrium(equilibrium, cfg):
     for cd in (MakeStateFeedbackDiagram(m, c.sf, "nonlinear", cfg.arm),
                MakeObserverCompensatorDiagram(m, c.sf, c.L, "nonlinear", cfg.arm)):
         run = run_step(cd, 1, 0.0, 2.0)
-        assert np.max(np.abs(run.x - cd.x0[:, None])) < 1e-9
-        assert np.allclose(run.u, cd.u0[:, None], atol=1e-8)
+        assert np.max(np.abs(run.x - cd.loop.x0[:, None])) < 1e-9
+        assert np.allclose(run.u, cd.loop.u0[:, None], atol=1e-8)
 
 
 def test_nonlinear_steps_settle(equilibrium, cfg):

@@ -4,7 +4,8 @@
 <robot name="arm3dof" xmlns:drake="http://drake.mit.edu">
   <material name="link_blue"><color rgba="0.2 0.4 0.8 1"/></material>
   <material name="motor_grey"><color rgba="0.3 0.3 0.3 1"/></material>
-  <!-- base: x along world x, y up (world z), joint axes along base z -->
+  <!-- base: x along world x, y up (world z), joint axes along base z; world declared for urdfdom -->
+  <link name="world"/>
   <link name="base"/>
   <joint name="base_weld" type="fixed">
     <parent link="world"/>

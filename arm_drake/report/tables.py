@@ -8,8 +8,8 @@ from typing import Any, Iterable, Sequence
 
 import numpy as np
 
-from .analysis import Analysis, analyze
-from .linearize import LinearModel
+from ..design.analysis import Analysis, analyze
+from ..model.linearize import LinearModel
 
 
 def format_matrix(M, name: str = "", fmt: str = "{:>11.6g}") -> str:

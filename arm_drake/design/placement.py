@@ -1,4 +1,4 @@
-"""Controller and observer design: state feedback K, prescaler G, observer gain L.
+"""Pole placement: the report's pole pattern, state feedback K and prescaler G.
 
 Pole placement is not unique for a multi-input system (seed-review E6):
 MATLAB's ``place`` uses Kautsky-Nichols-Van Dooren, python-control's
@@ -12,14 +12,13 @@ All checks run before any numerics: a bad pole set or model gets a
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Sequence
 
-import control
 import numpy as np
 
-from .analysis import controllability_matrix, numerical_rank, observability_matrix
-from .errors import DesignError
+from ..errors import DesignError
+from .analysis import controllability_matrix, numerical_rank
 
 #: The placement algorithm behind every K and L of this package.
 PLACEMENT = "python-control place -> scipy.signal.place_poles, method 'YT' (Tits-Yang)"
@@ -86,18 +85,12 @@ def check_poles(poles, n_states: int, n_inputs: int, allow_unstable: bool = Fals
     return p
 
 
-def check_controllable(A, B) -> None:
+def check_controllable(A, B, what: str = "model: (A, B)") -> None:
+    """Raise DesignError when (A, B) is not controllable (SVD rank of [B AB ...])."""
     n = np.asarray(A).shape[0]
     r = numerical_rank(controllability_matrix(A, B))
     if r < n:
-        raise DesignError(f"model: (A, B) is not controllable (controllability rank {r} of {n}); poles cannot be placed")
-
-
-def check_observable(A, C) -> None:
-    n = np.asarray(A).shape[0]
-    r = numerical_rank(observability_matrix(A, C))
-    if r < n:
-        raise DesignError(f"model: (A, C) is not observable (observability rank {r} of {n}); no observer can be placed")
+        raise DesignError(f"{what} is not controllable (controllability rank {r} of {n}); poles cannot be placed")
 
 
 def place_gain(A, B, poles, allow_unstable: bool = False, what: str = "poles") -> np.ndarray:
@@ -108,10 +101,12 @@ def place_gain(A, B, poles, allow_unstable: bool = False, what: str = "poles") -
     DesignError
         See :func:`check_poles` and :func:`check_controllable`.
     """
+    import control  # slow to import: only where a gain is placed
+
     A = np.asarray(A, dtype=float)
     B = np.asarray(B, dtype=float)
+    check_controllable(A, B)  # first: an uncontrollable model is the diagnosis, not the pole set
     p = check_poles(poles, A.shape[0], numerical_rank(B), allow_unstable, what)
-    check_controllable(A, B)
     try:
         K = np.asarray(control.place(A, B, p))
     except ValueError as exc:  # scipy's own refusal, reworded with the field name
@@ -196,93 +191,3 @@ def design_state_feedback(A, B, C, poles, allow_unstable: bool = False, alpha=No
     return StateFeedbackDesign(K, G, np.asarray(poles, dtype=complex), None if alpha is None else tuple(float(a) for a in alpha))
 
 
-def design_observer(A, C, poles, allow_unstable: bool = False) -> np.ndarray:
-    """L = place(A^T, C^T, poles)^T: eig(A - L C) = poles.
-
-    Raises
-    ------
-    DesignError
-        If (A, C) is unobservable or the poles cannot be placed.
-    """
-    A = np.asarray(A, dtype=float)
-    C = np.asarray(C, dtype=float)
-    check_observable(A, C)
-    return place_gain(A.T, C.T, poles, allow_unstable, "observer poles").T
-
-
-@dataclass(frozen=True)
-class DesignConfig:
-    """The ``design`` section of the configuration.
-
-    Attributes
-    ----------
-    alpha : tuple of float
-        Real-part magnitudes alpha_1..3 of the controller poles [1/s]
-        (the report's best, Eq19: 5, 7.5, 7.3).
-    observer_factor : float
-        Observer poles = factor x controller poles (the report's 5); > 0.
-    allow_unstable : bool
-        Allow poles with positive real part.
-    estimation_error : tuple of float
-        Initial estimation error x_hat(0) - x(0) for the Fig5 variant [rad, rad/s].
-    """
-
-    alpha: tuple = (5.0, 7.5, 7.3)
-    observer_factor: float = 5.0
-    allow_unstable: bool = False
-    estimation_error: tuple = (0.05, 0.05, 0.05, 0.0, 0.0, 0.0)
-    FIELDS = ("alpha", "observer_factor", "allow_unstable", "estimation_error")
-
-    @classmethod
-    def from_mapping(cls, data) -> "DesignConfig":
-        from .parameters import _check_keys, _number
-
-        data = dict(_check_keys(data or {}, cls.FIELDS, "design"))
-        kw = {}
-        if "alpha" in data:
-            a = data["alpha"]
-            if not isinstance(a, (list, tuple)) or len(a) != 3:
-                raise DesignError(f"design.alpha: expected a list of 3 numbers, got {a!r}")
-            kw["alpha"] = tuple(_number(v, f"design.alpha[{i}]") for i, v in enumerate(a))
-        if "observer_factor" in data:
-            f = _number(data["observer_factor"], "design.observer_factor")
-            if f <= 0:
-                raise DesignError(f"design.observer_factor: expected a factor > 0, got {f}")
-            kw["observer_factor"] = f
-        if "allow_unstable" in data:
-            if not isinstance(data["allow_unstable"], bool):
-                raise DesignError(f"design.allow_unstable: expected true or false, got {data['allow_unstable']!r}")
-            kw["allow_unstable"] = data["allow_unstable"]
-        if "estimation_error" in data:
-            e = data["estimation_error"]
-            if not isinstance(e, (list, tuple)) or len(e) != 6:
-                raise DesignError(f"design.estimation_error: expected a list of 6 numbers (x_hat(0) - x(0)), got {e!r}")
-            kw["estimation_error"] = tuple(_number(v, f"design.estimation_error[{i}]") for i, v in enumerate(e))
-        return cls(**kw)
-
-
-@dataclass(frozen=True)
-class Compensator:
-    """State feedback plus observer: the full output-feedback design."""
-
-    sf: StateFeedbackDesign
-    L: np.ndarray
-    observer_poles: np.ndarray
-    extra: dict = field(default_factory=dict)
-
-
-def design_report_controller(model, alpha, observer_factor: float = 5.0, allow_unstable: bool = False) -> Compensator:
-    """The report's design on ``model``: poles -alpha_k +- j w_k, observer at factor x poles.
-
-    Parameters
-    ----------
-    model : LinearModel
-    alpha : sequence of 3 floats
-    observer_factor : float
-    """
-    w = pole_imaginary_parts(model.A)
-    poles = report_poles(alpha, w)
-    sf = design_state_feedback(model.A, model.B, model.C, poles, allow_unstable, alpha)
-    obs_poles = observer_factor * poles
-    L = design_observer(model.A, model.C, obs_poles, allow_unstable)
-    return Compensator(sf, L, obs_poles)

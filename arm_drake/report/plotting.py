@@ -14,8 +14,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .metrics import ExactStepResponse  # noqa: E402
-from .fileio import write_bytes_atomic  # noqa: E402
+from ..experiments.metrics import ExactStepResponse  # noqa: E402
+from ..fileio import write_bytes_atomic  # noqa: E402
 
 
 def save_figure(fig, stem: str | Path) -> list[Path]:
@@ -131,3 +131,21 @@ def pole_map(sets: dict, stem, title: str = "poles"):
     ax.legend(fontsize=8)
     ax.set_title(title)
     return save_figure(fig, stem)
+
+
+def write_diagram_outputs(cd, res, scenario, out) -> list[Path]:
+    """What a ``diagrams/`` script writes into ``out``: the graphviz export and the step grid.
+
+    Returns the paths written (``.dot``, ``.svg`` when graphviz is installed, ``.png``, ``.svg``).
+    """
+    from ..systems.graphviz import export_graphviz
+
+    out = Path(out)
+    info = export_graphviz(cd.diagram, out / cd.name)
+    amp = res.runs[0].amplitude
+    paths = step_grid({cd.name: runs_series(res.runs)}, out / f"{cd.name}_steps",
+                      f"{cd.name}: step responses (step {amp} rad, normalized)",
+                      scenario.search.max_settling_time_s, scenario.search.max_overshoot_pct, res.metrics)
+    if info["note"]:
+        print(info["note"])
+    return [p for p in (info["dot"], info["svg"]) if p] + list(paths)

@@ -22,18 +22,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from functools import cached_property
+from typing import Callable, Optional
+
 import numpy as np
-from pydrake.systems.framework import OutputPortSelection
-from pydrake.systems.primitives import FirstOrderTaylorApproximation, Linearize
 
+from ..config import POINTS, SOURCES, ArmParameters, Scenario
+from ..errors import ModelError
 from . import report_data
-from .errors import ModelError
-from .model import MakeArmPlant, arm_indexing, dynamics_terms
-from .parameters import ArmParameters, Config
-from .symbolic import derive, param_vector
-
-SOURCES = ("eq15", "symbolic-as-printed", "symbolic", "drake")
-POINTS = ("report", "equilibrium")
 #: Tolerance of Drake's equilibrium check, |f(x0, u0)| [rad/s^2].
 EQUILIBRIUM_TOLERANCE = 1e-6
 
@@ -48,8 +44,10 @@ class LinearModel:
         Shapes (6, 6), (6, 3), (3, 6), (3, 3).
     q0, v0, u0 : ndarray
         Operating point: joint angles [rad], rates [rad/s], torques [N m].
-    f0 : ndarray
-        Drift at the point [rad/s, rad/s^2]; zero at an equilibrium.
+    f0_ : ndarray or None
+        Drift at the point [rad/s, rad/s^2]; zero at an equilibrium; read it as ``f0``.
+    f0_of : callable, optional
+        Computes the drift on first use instead (Eq15's, which needs the symbolic derivation).
     source, at : str
         Which model and which point produced it.
     note : str
@@ -63,11 +61,17 @@ class LinearModel:
     q0: np.ndarray
     v0: np.ndarray
     u0: np.ndarray
-    f0: np.ndarray
+    f0_: Optional[np.ndarray]
     source: str
     at: str
     note: str = ""
     extra: dict = field(default_factory=dict)
+    f0_of: Optional[Callable[[], np.ndarray]] = field(default=None, repr=False, compare=False)
+
+    @cached_property
+    def f0(self) -> np.ndarray:
+        """Drift f(x0, u0) [rad/s, rad/s^2]; computed on first use when the model was given a recipe."""
+        return np.asarray(self.f0_ if self.f0_of is None else self.f0_of(), dtype=float)
 
     @property
     def x0(self) -> np.ndarray:
@@ -91,6 +95,8 @@ def _check(source: str, at: str) -> None:
 
 def gravity_torque(arm: ArmParameters, q0) -> np.ndarray:
     """u0 = g(q0) [N m] from the Drake plant (holds the arm still at q0)."""
+    from .plant import MakeArmPlant, dynamics_terms
+
     plant = MakeArmPlant(arm)
     return dynamics_terms(plant, plant.CreateDefaultContext(), np.asarray(q0, dtype=float), np.zeros(3))[2]
 
@@ -107,6 +113,11 @@ def linearize_drake(arm: ArmParameters, q0, tau0=None, at: str = "report") -> Li
         Torques at the report's point [N m] (default 0); ignored at ``equilibrium``.
     at : {"report", "equilibrium"}
     """
+    from pydrake.systems.framework import OutputPortSelection
+    from pydrake.systems.primitives import FirstOrderTaylorApproximation, Linearize
+
+    from .plant import MakeArmPlant, arm_indexing
+
     _check("drake", at)
     q0 = np.asarray(q0, dtype=float)
     plant = MakeArmPlant(arm)
@@ -153,6 +164,8 @@ def linearize_drake(arm: ArmParameters, q0, tau0=None, at: str = "report") -> Li
 
 def linearize_symbolic(arm: ArmParameters, q0, tau0=None, at: str = "report", variant: str = "corrected") -> LinearModel:
     """Linearize the sympy derivation (exact derivatives) at (q0, 0, tau0)."""
+    from .symbolic import derive, param_vector
+
     _check("symbolic", at)
     q0 = np.asarray(q0, dtype=float)
     model = derive(variant, arm.rotor_model)
@@ -167,18 +180,15 @@ def linearize_symbolic(arm: ArmParameters, q0, tau0=None, at: str = "report", va
     return LinearModel(A, B, output_matrix(), np.zeros((3, 3)), q0, np.zeros(3), u0, f0, source, at, note)
 
 
-def eq15_model(config: Config | None = None) -> LinearModel:
+def eq15_model(config: Scenario | None = None) -> LinearModel:
     """The report's printed Eq15, at the report's point q0 = (-pi/2, pi/2, 0), tau = 0.
 
     The report prints no drift; ``f0`` is that of the as-printed derivation at
     the same point (with ``config``'s arm, the default when None), which is
     what the printed A and B were linearized from.
     """
-    from .parameters import default_config
-
-    config = config or default_config()
+    arm = config.arm if config is not None else ArmParameters()
     q0 = np.array([-np.pi / 2, np.pi / 2, 0.0])
-    f0 = linearize_symbolic(config.arm, q0, np.zeros(3), "report", "as_printed").f0
     return LinearModel(
         report_data.EQ15_A.copy(),
         report_data.EQ15_B.copy(),
@@ -187,19 +197,21 @@ def eq15_model(config: Config | None = None) -> LinearModel:
         q0,
         np.zeros(3),
         np.zeros(3),
-        f0,
+        None,
         "eq15",
         "report",
         report_data.PROVENANCE["EQ15_A"] + "; f0 from symbolic-as-printed (the report prints none)",
+        # the drift needs sympy; computed only when asked for (the search never does)
+        f0_of=lambda: linearize_symbolic(arm, q0, np.zeros(3), "report", "as_printed").f0,
     )
 
 
-def linear_model(config: Config, source: str = "drake", at: str = "report") -> LinearModel:
+def linear_model(config: Scenario, source: str = "drake", at: str = "report") -> LinearModel:
     """The linear model of ``config``'s arm from ``source`` at ``at``.
 
     Parameters
     ----------
-    config : Config
+    config : Scenario
     source : {"eq15", "symbolic-as-printed", "symbolic", "drake"}
     at : {"report", "equilibrium"}
         ``report``: the configured operating point with its torques (the

@@ -24,12 +24,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .design import Compensator, prescaler
-from .linearize import LinearModel
-from .metrics import exact_step_metrics
-from .search import PAIRS
+from ..design.controller import Compensator
+from ..design.placement import prescaler
+from ..model.linearize import LinearModel
+from ..systems.closed_loop import MakeReportDiagram
+from .metrics import PAIRS, exact_step_metrics
 from .simulate import DiagramMetrics, simulate_all
-from .systems import MakeObserverCompensatorDiagram, MakeStateFeedbackDiagram
 
 
 def report_code_matrices(A, B, C, K, L):
@@ -81,13 +81,14 @@ class Comparison:
 
 
 def compare(model: LinearModel, comp: Compensator, estimation_error, t_final: float = 8.0,
-            log_period: float = 1e-3) -> Comparison:
+            log_period: float = 1e-3, simulator_config=None) -> Comparison:
     """Run the four variants on the linear ``model`` (see the module docstring)."""
-    sf_d = MakeStateFeedbackDiagram(model, comp.sf, "linear", log_period=log_period)
-    obc_d = MakeObserverCompensatorDiagram(model, comp.sf, comp.L, "linear", log_period=log_period)
-    sf = simulate_all(sf_d, 1.0, t_final)
-    obc = simulate_all(obc_d, 1.0, t_final)
-    obc_err = simulate_all(obc_d, 1.0, t_final, estimation_error=estimation_error)
+    sf_d = MakeReportDiagram("sf", "linear", model, comp)
+    obc_d = MakeReportDiagram("obc", "linear", model, comp)
+    kw = dict(simulator_config=simulator_config, log_period=log_period)
+    sf = simulate_all(sf_d, 1.0, t_final, **kw)
+    obc = simulate_all(obc_d, 1.0, t_final, **kw)
+    obc_err = simulate_all(obc_d, 1.0, t_final, estimation_error=estimation_error, **kw)
     A_aug, B_aug, C_aug = report_code_matrices(model.A, model.B, model.C, comp.sf.K, comp.L)
     code = exact_step_metrics(A_aug, B_aug, C_aug, np.eye(3))
     return Comparison(sf, obc, obc_err, code, np.linalg.eigvals(A_aug), tuple(estimation_error),

@@ -13,12 +13,12 @@ from pathlib import Path
 
 import numpy as np
 
-from . import report_data
-from .analysis import analyze
-from .linearize import linear_model
-from .fileio import write_text_atomic
-from .parameters import load_config
-from .reporting import format_table, model_payload, to_json, versus_rows
+from ..config import load_scenario
+from ..design.analysis import analyze
+from ..fileio import write_text_atomic
+from ..model import report_data
+from ..model.linearize import linear_model
+from .tables import format_table, model_payload, to_json, versus_rows
 
 
 class _Progress:
@@ -92,13 +92,15 @@ def model_section(cfg, progress) -> tuple[list[str], dict]:
 
 def control_section(cfg, progress, out: Path) -> tuple[list[str], dict]:
     """Search, Fig2, Fig5, the nonlinear arm, figures and graphviz."""
+    from ..design.controller import design_controller, design_report_controller
+    from ..design.placement import PLACEMENT, pole_imaginary_parts
+    from ..experiments.compare import compare, report_code_matrices
+    from ..experiments.metrics import PAIRS, exact_step_metrics
+    from ..experiments.simulate import simulate_steps
+    from ..search import search
+    from ..systems.closed_loop import MakeReportDiagram
+    from ..systems.graphviz import export_graphviz
     from . import plotting
-    from .compare import compare, report_code_matrices
-    from .design import PLACEMENT, design_report_controller, pole_imaginary_parts
-    from .metrics import exact_step_metrics
-    from .search import PAIRS, search
-    from .simulate import simulate_all
-    from .systems import MakeObserverCompensatorDiagram, MakeStateFeedbackDiagram, export_graphviz
 
     dcfg, scfg, simcfg = cfg.design, cfg.search, cfg.simulation
     results: dict = {}
@@ -135,7 +137,8 @@ def control_section(cfg, progress, out: Path) -> tuple[list[str], dict]:
 
     # --- Fig2 at the printed best ---------------------------------------------------
     progress("Fig2: step metrics at the printed best alpha (5, 7.5, 7.3) on eq15")
-    comp = design_report_controller(eq15, report_data.EQ19_ALPHA, dcfg.observer_factor, dcfg.allow_unstable)
+    comp = design_report_controller(eq15, report_data.EQ19_ALPHA, dcfg.observer.factor,
+                                    dcfg.pole_placement.allow_unstable)
     Acl, Br = comp.sf.closed_loop(eq15.A, eq15.B)
     fig2 = exact_step_metrics(Acl, Br, eq15.C, np.eye(3))
     rows = []
@@ -159,7 +162,8 @@ def control_section(cfg, progress, out: Path) -> tuple[list[str], dict]:
 
     # --- Fig5 --------------------------------------------------------------------------
     progress("Fig5: state feedback vs observer-based compensator (4 variants, Drake Simulator)")
-    cmp = compare(eq15, comp, dcfg.estimation_error, t_final=max(simcfg.t_final, 8.0), log_period=simcfg.log_period)
+    cmp = compare(eq15, comp, dcfg.estimation_error, t_final=max(simcfg.t_final, 8.0), log_period=simcfg.log_period,
+                  simulator_config=simcfg.simulator)
     results["compare"] = cmp.payload()
     rows = []
     for (i, j) in PAIRS:
@@ -193,16 +197,15 @@ def control_section(cfg, progress, out: Path) -> tuple[list[str], dict]:
 
     # --- the nonlinear arm ------------------------------------------------------------
     progress("nonlinear arm: SF and OBC on the MultibodyPlant at the gravity-compensated equilibrium")
-    comp_eq = design_report_controller(drake_eq, dcfg.alpha, dcfg.observer_factor, dcfg.allow_unstable)
+    comp_eq = design_controller(drake_eq, dcfg)
     nl = {}
     diagrams = {
         **cmp.diagrams,  # the linear SF and OBC diagrams Fig5 ran
-        "state_feedback_nonlinear": MakeStateFeedbackDiagram(drake_eq, comp_eq.sf, "nonlinear", cfg.arm),
-        "observer_compensator_nonlinear": MakeObserverCompensatorDiagram(drake_eq, comp_eq.sf, comp_eq.L,
-                                                                         "nonlinear", cfg.arm),
+        "state_feedback_nonlinear": MakeReportDiagram("sf", "nonlinear", drake_eq, comp_eq, cfg.arm),
+        "observer_compensator_nonlinear": MakeReportDiagram("obc", "nonlinear", drake_eq, comp_eq, cfg.arm),
     }
     for key in ("state_feedback_nonlinear", "observer_compensator_nonlinear"):
-        nl[key] = simulate_all(diagrams[key], simcfg.nonlinear_step, simcfg.t_final, accuracy=simcfg.accuracy)
+        nl[key] = simulate_steps(diagrams[key], cfg)
         results[key] = nl[key].payload()
     lin_eq = exact_step_metrics(*comp_eq.sf.closed_loop(drake_eq.A, drake_eq.B), drake_eq.C, np.eye(3))
     rows = []
@@ -213,7 +216,7 @@ def control_section(cfg, progress, out: Path) -> tuple[list[str], dict]:
     lines += [
         "## 5. Beyond the report: the nonlinear arm",
         "",
-        f"Designed at the equilibrium u0 = g(q0) (alpha = {dcfg.alpha}, imaginary parts from that model's "
+        f"Designed at the equilibrium u0 = g(q0) (controller {dcfg.controller}, imaginary parts from that model's "
         f"open-loop eigenvalues {np.round(pole_imaginary_parts(drake_eq.A), 4).tolist()}), commanding u = u0 - K (x - x0) + G r "
         f"on the MultibodyPlant; a {simcfg.nonlinear_step} rad step on each joint in turn. Settling times [s] and "
         "steady-state error relative to the step:",
@@ -257,10 +260,11 @@ def control_section(cfg, progress, out: Path) -> tuple[list[str], dict]:
     return lines, results
 
 
-def reproduce(config_path, out: Path, progress: bool = True, sections=("model", "control")) -> dict:
+def reproduce(config_path, out: Path, progress: bool = True, sections=("model", "control"),
+              scenario_name: str | None = None, overrides: str | None = None) -> dict:
     """Run every section and write ``report.md``, ``results.json`` and the figures into ``out``."""
     say = _Progress(progress)
-    cfg = load_config(config_path)
+    cfg = load_scenario(config_path, scenario_name, overrides)
     say(f"configuration: {cfg.source}")
     out = Path(out)
     lines = [

@@ -1,6 +1,6 @@
-"""The arm as a URDF and as a Drake ``MultibodyPlant``.
+"""The arm as a URDF (text only: no Drake import here).
 
-The URDF is generated from :class:`~arm_drake.parameters.ArmParameters`, so a
+The URDF is generated from :class:`~arm_drake.config.Arm`, so a
 changed parameter gives a matching model; ``urdf/arm3dof.urdf`` in the
 repository is what the default configuration generates (a test keeps it so).
 
@@ -24,18 +24,11 @@ is represented exactly as ``k (k - 1) I_m`` reflected on joint i
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from xml.sax.saxutils import escape
 
-import numpy as np
-from pydrake.multibody.parsing import Parser
-from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, MultibodyPlant
-from pydrake.systems.framework import DiagramBuilder
-
-from .errors import ConfigError
-from .parameters import ArmParameters
+from ..config import ArmParameters, validate_arm
 
 JOINT_NAMES = ("joint1", "joint2", "joint3")
 LINK_NAMES = ("link1", "link2", "link3")
@@ -60,12 +53,7 @@ def rotor_terms(arm: ArmParameters) -> tuple[tuple[float, ...], tuple[float, ...
     """
     if arm.rotor_model == "reflected":
         return tuple(arm.rotor_inertias), tuple(arm.link_inertias)
-    for i, k in enumerate(arm.gear_ratios):
-        if k < 1.0:
-            raise ConfigError(
-                f"arm.gear_ratios[{i}]: rotor_model full is represented in Drake with a reflected "
-                f"inertia k (k - 1) I_m, which needs k >= 1; got {k} (use rotor_model reflected)"
-            )
+    # k >= 1 is checked by config.validate (the reflected term k (k - 1) I_m must be >= 0)
     rotor = tuple(im * (1.0 - 1.0 / k) for im, k in zip(arm.rotor_inertias, arm.gear_ratios))
     return rotor, arm.link_izz_full()
 
@@ -84,6 +72,7 @@ def make_urdf(arm: ArmParameters) -> str:
         ``SimpleTransmission`` elements carrying ``drake:rotor_inertia`` and
         ``drake:gear_ratio``.
     """
+    validate_arm(arm)
     rotor, izz = rotor_terms(arm)
     a, lc = arm.link_lengths, arm.com_distances
     width = 0.04
@@ -94,7 +83,8 @@ def make_urdf(arm: ArmParameters) -> str:
         f'<robot name="{MODEL_NAME}" xmlns:drake="http://drake.mit.edu">',
         '  <material name="link_blue"><color rgba="0.2 0.4 0.8 1"/></material>',
         '  <material name="motor_grey"><color rgba="0.3 0.3 0.3 1"/></material>',
-        "  <!-- base: x along world x, y up (world z), joint axes along base z -->",
+        "  <!-- base: x along world x, y up (world z), joint axes along base z; world declared for urdfdom -->",
+        '  <link name="world"/>',
         '  <link name="base"/>',
         '  <joint name="base_weld" type="fixed">',
         '    <parent link="world"/>',
@@ -166,122 +156,7 @@ def packaged_urdf_text() -> str:
     try:
         return resources.files("arm_drake.urdf").joinpath("arm3dof.urdf").read_text(encoding="utf-8")
     except ModuleNotFoundError:
-        src = Path(__file__).resolve().parent.parent / "urdf" / "arm3dof.urdf"
+        src = Path(__file__).resolve().parents[2] / "urdf" / "arm3dof.urdf"
         return src.read_text(encoding="utf-8")
 
 
-@dataclass(frozen=True)
-class ArmIndexing:
-    """Maps between Drake's ordering and the report's x = [q1..3, qdot1..3], u = tau1..3.
-
-    Attributes
-    ----------
-    state_perm : ndarray of int, shape (6,)
-        ``x_plant[state_perm] == x_report``.
-    actuator_perm : ndarray of int, shape (3,)
-        ``u_plant[actuator_perm] == u_report``.
-    """
-
-    state_perm: np.ndarray
-    actuator_perm: np.ndarray
-
-    def to_plant_state(self, x_report) -> np.ndarray:
-        x = np.empty(6)
-        x[self.state_perm] = np.asarray(x_report, dtype=float)
-        return x
-
-    def from_plant_state(self, x_plant) -> np.ndarray:
-        return np.asarray(x_plant, dtype=float)[self.state_perm]
-
-    def to_plant_actuation(self, u_report) -> np.ndarray:
-        u = np.empty(3)
-        u[self.actuator_perm] = np.asarray(u_report, dtype=float)
-        return u
-
-    def from_plant_actuation(self, u_plant) -> np.ndarray:
-        return np.asarray(u_plant, dtype=float)[self.actuator_perm]
-
-    def state_matrix(self) -> np.ndarray:
-        """P with x_report = P x_plant."""
-        return np.eye(6)[self.state_perm]
-
-    def actuation_matrix(self) -> np.ndarray:
-        """S with u_report = S u_plant."""
-        return np.eye(3)[self.actuator_perm]
-
-    def velocity_perm(self) -> np.ndarray:
-        """``v_plant[velocity_perm] == qdot_report`` (generalized forces share it)."""
-        return self.state_perm[3:] - 3
-
-
-def arm_indexing(plant: MultibodyPlant) -> ArmIndexing:
-    """Read joint and actuator indices from a finalized plant (never assume order)."""
-    nq = plant.num_positions()
-    q_idx, v_idx, u_idx = [], [], []
-    for jn, an in zip(JOINT_NAMES, ACTUATOR_NAMES):
-        joint = plant.GetJointByName(jn)
-        q_idx.append(joint.position_start())
-        v_idx.append(nq + joint.velocity_start())
-        act = plant.GetJointActuatorByName(f"{an}_actuator")
-        u_idx.append(act.input_start())
-    return ArmIndexing(np.array(q_idx + v_idx), np.array(u_idx))
-
-
-def _load(plant: MultibodyPlant, arm: ArmParameters) -> None:
-    parser = Parser(plant)
-    parser.AddModelsFromString(make_urdf(arm), "urdf")
-    plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, -arm.gravity])
-    plant.Finalize()
-
-
-def MakeArmPlant(arm: ArmParameters, time_step: float = 0.0) -> MultibodyPlant:
-    """A finalized, stand-alone ``MultibodyPlant`` of the arm (continuous by default).
-
-    Parameters
-    ----------
-    arm : ArmParameters
-    time_step : float
-        0 for a continuous-time plant [s].
-
-    Returns
-    -------
-    MultibodyPlant
-        Named ``arm_plant``; gravity set from ``arm.gravity`` along world -z.
-    """
-    plant = MultibodyPlant(time_step=time_step)
-    plant.set_name("arm_plant")
-    _load(plant, arm)
-    return plant
-
-
-def AddArmPlant(builder: DiagramBuilder, arm: ArmParameters, time_step: float = 0.0, with_scene_graph: bool = False):
-    """Add the arm plant (optionally with a SceneGraph for visualization) to ``builder``.
-
-    Returns
-    -------
-    plant : MultibodyPlant
-        Finalized, named ``arm_plant``.
-    scene_graph : SceneGraph or None
-    """
-    if with_scene_graph:
-        plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step)
-    else:
-        plant, scene_graph = builder.AddSystem(MultibodyPlant(time_step=time_step)), None
-    plant.set_name("arm_plant")
-    _load(plant, arm)
-    return plant, scene_graph
-
-
-def dynamics_terms(plant: MultibodyPlant, context, q, qdot, index: ArmIndexing | None = None):
-    """B(q), C(q, qdot) qdot and g(q) from Drake, in the report's joint order.
-
-    ``g`` follows the report's sign: B qddot + C qdot + g = tau, so g is minus
-    Drake's gravity generalized force.
-    """
-    index = index or arm_indexing(plant)
-    plant.SetPositionsAndVelocities(context, index.to_plant_state(np.concatenate([q, qdot])))
-    vp = index.velocity_perm()
-    M = plant.CalcMassMatrix(context)[np.ix_(vp, vp)]
-    Cv = plant.CalcBiasTerm(context)[vp]
-    g = -plant.CalcGravityGeneralizedForces(context)[vp]
-    return M, Cv, g

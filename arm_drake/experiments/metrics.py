@@ -23,9 +23,9 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 import numpy as np
-from scipy.linalg import expm
-from scipy.optimize import brentq, minimize_scalar
 
+#: The 9 (input, output) pairs of the 3x3 step responses, numbered from 1, in report order.
+PAIRS = [(i, j) for i in range(1, 4) for j in range(1, 4)]
 SETTLING_THRESHOLD = 0.02
 #: |yfinal| below this fraction of the peak |y| makes a channel zero-final.
 ZERO_FINAL_RTOL = 1e-6
@@ -174,6 +174,8 @@ class ExactStepResponse:
         M[:n, n:] = self.B
         out = np.empty((t.size, self.C.shape[0], m))
         for i, ti in enumerate(t):
+            from scipy.linalg import expm
+
             out[i] = self.C @ expm(M * ti)[:n, n:]
         return out
 
@@ -222,6 +224,8 @@ def exact_step_metrics(A, B, C, targets=None, n_grid: int = 4000, threshold: flo
 
 
 def _refine(t, y, yf, target, y_of, threshold):
+    from scipy.optimize import brentq, minimize_scalar  # 0.5 s to import: only where refined
+
     e = np.abs(y - yf)
     # the peak error, refined around its grid maximum
     k = int(np.argmax(e))

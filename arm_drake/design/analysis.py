@@ -12,7 +12,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import control
 import numpy as np
 
 #: Relative tolerance of the numerical rank: sigma > RANK_RTOL * sigma_max.
@@ -34,13 +33,22 @@ def numerical_rank(M: np.ndarray, rtol: float = RANK_RTOL) -> int:
 
 
 def controllability_matrix(A, B) -> np.ndarray:
-    """P = [B, AB, ..., A^(n-1) B] (Eq16), via python-control's ``ctrb``."""
-    return np.asarray(control.ctrb(A, B))
+    """P = [B, AB, ..., A^(n-1) B] (Eq16).
+
+    Four lines of numpy rather than python-control's ``ctrb``: the search checks
+    controllability and must not pay python-control's 1.5-3 s import
+    (``tests/design/test_analysis.py`` checks both agree with ``ctrb``).
+    """
+    A, B = np.asarray(A, dtype=float), np.asarray(B, dtype=float)
+    blocks = [B]
+    for _ in range(A.shape[0] - 1):
+        blocks.append(A @ blocks[-1])
+    return np.hstack(blocks)
 
 
 def observability_matrix(A, C) -> np.ndarray:
-    """Q = [C; CA; ...; C A^(n-1)] (Eq17), via python-control's ``obsv``."""
-    return np.asarray(control.obsv(A, C))
+    """Q = [C; CA; ...; C A^(n-1)] (Eq17): the transpose of the dual's controllability matrix."""
+    return controllability_matrix(np.asarray(A, dtype=float).T, np.asarray(C, dtype=float).T).T
 
 
 def sorted_eigenvalues(A) -> np.ndarray:

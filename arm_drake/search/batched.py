@@ -30,19 +30,21 @@ per combination; the result does not depend on the number of workers.
 from __future__ import annotations
 
 import csv
-import multiprocessing as mp
 import os
 from contextlib import ExitStack
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 
 import numpy as np
-import scipy.linalg
 
-from .design import check_controllable, pole_imaginary_parts
-from .fileio import atomic_open
-from .metrics import SETTLING_THRESHOLD
-from .search import CSV_HEADER, PAIRS, Evaluation, SearchConfig, SearchResult, _finish, evaluate_exact, score_rows
+
+from ..design.analysis import numerical_rank
+from ..design.placement import check_controllable, pole_imaginary_parts, prescaler, report_poles
+from ..experiments.metrics import PAIRS, SETTLING_THRESHOLD
+from ..experiments.parallel import default_executor
+from ..fileio import atomic_open
+from .grid import CSV_HEADER, Evaluation, SearchConfig, SearchResult, finish, score_rows
 
 YT_RTOL = 1e-3
 YT_MAXITER = 30
@@ -50,10 +52,12 @@ EPS_SQRT = np.sqrt(np.spacing(1.0))
 BLOCK = 1024
 GRID_POINTS = 80
 HORIZON_FACTOR = 12.0
+#: Condition number of the initial transfer matrix above which scipy's YT may branch differently.
+INITIAL_COND_MAX = 1e13
 
 
 # --- 1. batched Tits-Yang placement ---------------------------------------------
-def place_yt_batch(A, B, poles_neg):
+def place_yt_batch(A, B, poles_neg, return_valid: bool = False):
     """Gains K (N, m, n) with eig(A - B K) = the pole sets, as scipy's YT would give.
 
     Parameters
@@ -68,10 +72,23 @@ def place_yt_batch(A, B, poles_neg):
     K : (N, m, n) ndarray
     converged : (N,) bool
         Whether the YT iteration met its tolerance (scipy warns otherwise).
+    valid : (N,) bool, with ``return_valid``
+        The row is inside this re-implementation's domain and its poles are
+        placed: its initial transfer matrix is well conditioned (scipy branches
+        otherwise), no pair is repeated, and eig(A - B K) are the asked poles.
+        Invalid rows need scipy's own ``place_poles``.
+
+    Raises
+    ------
+    ValueError
+        When B is not of full column rank m < n, or a pole is real.
     """
     A = np.asarray(A, dtype=float)
     B = np.asarray(B, dtype=float)
     n, m = B.shape
+    if m >= n or numerical_rank(B) < m:
+        raise ValueError(f"place_yt_batch needs B of full column rank m < n; got rank {numerical_rank(B)}, "
+                         f"m = {m}, n = {n}")
     p = np.asarray(poles_neg, dtype=complex)
     p = np.where(p.imag > 0, p.conj(), p)
     if np.any(p.imag == 0):
@@ -82,7 +99,7 @@ def place_yt_batch(A, B, poles_neg):
     N = p.shape[0]
     # scipy's _order_complex_poles: sort the negative-imaginary ones (lexicographic)
     p = np.sort(p, axis=1)
-    u, z = scipy.linalg.qr(B)
+    u, z = np.linalg.qr(B, mode="complete")  # LAPACK geqrf/orgqr, as scipy.linalg.qr
     u0, u1, z = u[:, :m], u[:, m:], z[:m, :]
     # kernel bases per pair: Q[:, n-m:] of the full QR of (u1^T (A - p I))^T
     ker = np.empty((N, P, n, m), dtype=complex)
@@ -97,6 +114,14 @@ def place_yt_batch(A, B, poles_neg):
         t0 = t0 / np.linalg.norm(t0, axis=1, keepdims=True)
         T[:, :, 2 * k] = t0.real
         T[:, :, 2 * k + 1] = t0.imag
+    # Where the initial transfer matrix is near-singular scipy's loop takes
+    # other branches; such rows are reported unconverged (the caller then uses
+    # scipy itself), as are rows with a repeated pair (one kernel for two pairs).
+    cond0 = np.linalg.cond(T)
+    repeated = np.zeros(N, dtype=bool)
+    for k in range(P):
+        for k2 in range(k + 1, P):
+            repeated |= np.isclose(p[:, k], p[:, k2], rtol=1e-12, atol=0)
     active = np.ones(N, dtype=bool)
     converged = np.zeros(N, dtype=bool)
     nb = 0
@@ -128,7 +153,18 @@ def place_yt_batch(A, B, poles_neg):
     Mx = np.swapaxes(np.linalg.solve(XT, poles[:, :, None] * XT), 1, 2)
     Zi = np.linalg.solve(z, u0.T)  # (m, n)
     gain = Zi[None] @ (Mx - A[None])
-    return -gain.real, converged
+    K = -gain.real
+    if return_valid:
+        return K, converged, (cond0 < INITIAL_COND_MAX) & ~repeated & placement_valid(A, B, K, poles)
+    return K, converged
+
+
+def placement_valid(A, B, K, poles, rtol: float = 1e-6) -> np.ndarray:
+    """(N,) bool: eig(A - B K) equals each row's pole set (nearest-pole distance, both ways, relative)."""
+    placed = np.linalg.eigvals(A[None] - B[None] @ K)
+    dist = np.abs(placed[:, :, None] - poles[:, None, :])  # (N, placed, asked)
+    err = np.maximum(dist.min(axis=1).max(axis=1), dist.min(axis=2).max(axis=1)) / np.max(np.abs(poles), axis=1)
+    return err < rtol
 
 
 def _yt_complex_update(T, K, i, j):
@@ -420,38 +456,27 @@ def _metrics_on_grid(coef, lam, yf, T, s, threshold):
 
 
 # --- 3. the search driver --------------------------------------------------------
-_W = {}
-
-
-def _init(A, B, C, imag, max_os, max_ts, want_csv):
-    _W.update(A=A, B=B, C=C, imag=imag, max_os=max_os, max_ts=max_ts, csv=want_csv)
-
-
 def evaluate_block(A, B, C, imag, alphas, max_os=5.0, max_ts=3.0, want_csv=False):
     """Evaluate a block of alpha combinations; a pure function of its arguments.
 
-    This is the unit of parallel work (a process pool here; any executor, e.g.
-    a Dask cluster, can map it over blocks).
+    The unit of parallel work: mapped over any ``concurrent.futures.Executor``
+    (a local process pool by default, a Dask client's executor on a cluster).
 
     Returns
     -------
     alphas : (N, 3); overshoot, settling : (N, 9) in PAIRS order;
-    ok : (N,) fast path valid and settled; converged : (N,) YT converged;
+    ok : (N,) fast path valid (placed, converged, settled); converged : (N,) YT converged;
     csv_text : str or None (rows of the block, when ``want_csv`` and all ok)
     """
     alphas = np.asarray(alphas, dtype=float)
     poles_neg = -alphas - 1j * np.asarray(imag)[None, :]
-    K, conv = place_yt_batch(A, B, poles_neg)
+    K, conv, valid = place_yt_batch(A, B, poles_neg, return_valid=True)
     bm = exact_metrics_batch(A, B, C, K)
     os_ = bm.overshoot.reshape(-1, 9)  # (N, pairs in (input, output) order)
     ts = bm.settling.reshape(-1, 9)
-    ok = bm.ok & bm.settled
+    ok = bm.ok & bm.settled & valid
     text = _csv_text(alphas, os_, ts, max_os, max_ts) if want_csv and ok.all() else None
     return alphas, os_, ts, ok, conv, text
-
-
-def _block(alphas):
-    return evaluate_block(_W["A"], _W["B"], _W["C"], _W["imag"], alphas, _W["max_os"], _W["max_ts"], _W["csv"])
 
 
 def _csv_text(alphas, os_, ts, max_os, max_ts):
@@ -466,39 +491,50 @@ def _csv_text(alphas, os_, ts, max_os, max_ts):
     return "".join(fmt % tuple(r) for r in rows)
 
 
-def run_fast_search(model, spec: SearchConfig | None = None, csv_path=None, progress: bool = False,
-                    workers: int | None = None, block: int = BLOCK) -> SearchResult:
-    """The report's search with the batched placement and exact metrics (same results as :func:`run_search`).
+def _exact(A, B, C, alpha, imag):
+    from .reference import evaluate_exact  # python-control: only for the rare fallback rows
 
-    Combinations the fast path cannot take (real poles in the pattern, an
-    ill-conditioned modal basis, a response that never settles) are evaluated
-    by the straightforward exact path and counted in ``result.message``.
+    return evaluate_exact(A, B, C, alpha, imag)
+
+
+def run_fast_search(model, spec: SearchConfig | None = None, csv_path=None, progress: bool = False,
+                    workers: int | None = None, block: int = BLOCK, executor=None) -> SearchResult:
+    """The report's search with the batched placement and exact metrics (same results as the loop).
+
+    Combinations the fast path cannot take (real poles in the pattern, a
+    placement that did not converge or place, an ill-conditioned modal basis,
+    a response that never settles) are evaluated by the straightforward exact
+    path and counted in ``result.message``.
 
     Parameters
     ----------
     model : LinearModel
-    spec : SearchConfig, optional
+    spec : Search, optional
     csv_path : path, optional
-        Full table, streamed block by block (written whole or not at all).
+        Full table, streamed block by block in grid order (written whole or not at all).
     progress : bool
     workers : int, optional
-        Processes (default: the number of cores, at most 2 blocks in flight each).
+        Processes of the default executor (default: the number of cores).
     block : int
         Combinations per block.
+    executor : concurrent.futures.Executor, optional
+        Maps the blocks instead of the default process pool; results are
+        identical for any executor and worker count.
     """
-    from .search import run_search
-
     spec = spec or SearchConfig()
     g1, g2, g3 = spec.grids()
     imag = pole_imaginary_parts(model.A)
     check_controllable(model.A, model.B)
     n = g1.size * g2.size * g3.size
-    if np.any(imag == 0) or model.A.shape[0] != 2 * imag.size:
-        # the batched placement covers complex pairs only; take the exact loop
-        res = run_search(model, spec, csv_path, progress)
-        res.message += " (real poles in the pattern: evaluated by the straightforward exact path)"
-        return res
     A, B, C = (np.asarray(x, dtype=float) for x in (model.A, model.B, model.C))
+    m = B.shape[1]
+    if np.any(imag == 0) or A.shape[0] != 2 * imag.size or m >= A.shape[0] or numerical_rank(B) < m:
+        from .reference import run_search
+
+        # the batched placement covers complex pairs and a tall full-rank B only
+        res = run_search(model, spec, csv_path, progress)
+        res.message += " (outside the batched path's domain: evaluated by the straightforward exact path)"
+        return res
     grid = np.stack(np.meshgrid(g1, g2, g3, indexing="ij"), axis=-1).reshape(-1, 3)
     workers = max(1, workers or (os.cpu_count() or 1))
     # equal blocks, a multiple of the worker count, so no core waits for another
@@ -506,7 +542,6 @@ def run_fast_search(model, spec: SearchConfig | None = None, csv_path=None, prog
     nblocks = -(-nblocks // workers) * workers
     size = -(-n // nblocks)
     blocks = [grid[i:i + size] for i in range(0, n, size)]
-    workers = min(workers, len(blocks))
     best_key, best_row = None, None
     land_count = np.empty(n, dtype=np.int16)
     land_score = np.empty(n)
@@ -516,7 +551,8 @@ def run_fast_search(model, spec: SearchConfig | None = None, csv_path=None, prog
         from tqdm import tqdm
 
         bar = tqdm(total=n, desc="alpha search (fast)", unit="comb", mininterval=0.5)
-    initargs = (A, B, C, imag, spec.max_overshoot_pct, spec.max_settling_time_s, csv_path is not None)
+    work = partial(evaluate_block, A, B, C, imag, max_os=spec.max_overshoot_pct,
+                   max_ts=spec.max_settling_time_s, want_csv=csv_path is not None)
     with ExitStack() as stack:
         fh = None
         if csv_path is not None:
@@ -525,20 +561,13 @@ def run_fast_search(model, spec: SearchConfig | None = None, csv_path=None, prog
             csv.writer(fh).writerow(CSV_HEADER)
         if bar is not None:
             stack.callback(bar.close)
-        if workers > 1 and "fork" not in mp.get_all_start_methods():
-            workers = 1  # the pool relies on fork to share the model cheaply
-        if workers > 1:
-            pool = mp.get_context("fork").Pool(workers, _init, initargs)
-            stack.callback(pool.terminate)
-            results = pool.imap(_block, blocks)
-        else:
-            _init(*initargs)
-            results = map(_block, blocks)
+        if executor is None:
+            executor = stack.enter_context(default_executor(min(workers, len(blocks))))
         start = 0
-        for alphas, os_, ts, ok, conv, text in results:
+        for alphas, os_, ts, ok, conv, text in executor.map(work, blocks):  # in grid order
             bad = np.nonzero(~ok)[0]
             for r in bad:  # rare: exact slow path, identical definitions
-                met = evaluate_exact(A, B, C, tuple(alphas[r]), imag)
+                met = _exact(A, B, C, tuple(alphas[r]), imag)
                 os_[r] = [met[p].overshoot_pct for p in PAIRS]
                 ts[r] = [met[p].settling_time_s for p in PAIRS]
             fallback += bad.size
@@ -553,7 +582,7 @@ def run_fast_search(model, spec: SearchConfig | None = None, csv_path=None, prog
             # best: most pairs meeting, then smallest score, then first in grid order
             order = np.lexsort((np.arange(count.size), score, -count))
             r0 = order[0]
-            key = (-int(count[r0]), float(score[r0]), start + r0)
+            key = (-int(count[r0]), float(score[r0]), sl.start + r0)
             if best_key is None or key < best_key:
                 best_key = key
                 best_row = (tuple(float(x) for x in alphas[r0]), os_[r0].copy(), ts[r0].copy(), int(count[r0]),
@@ -562,11 +591,20 @@ def run_fast_search(model, spec: SearchConfig | None = None, csv_path=None, prog
             if bar is not None:
                 bar.update(alphas.shape[0])
     alpha, os_b, ts_b, count, score, mo, ms = best_row
-    # full metrics (rise time, peak, ...) of the winner from the exact single-combination path
-    metrics = evaluate_exact(A, B, C, alpha, imag)
-    best = Evaluation(alpha, metrics, count, score, mo, ms)
+    # the winner's gain from the same batched placement (scipy's YT, to ~1e-8), and
+    # its full metrics (rise time, peak, ...) only when someone asks for them
+    poles = report_poles(alpha, imag)
+    K, _, valid = place_yt_batch(A, B, np.array([[-a - 1j * w for a, w in zip(alpha, imag)]]), return_valid=True)
+    if valid[0]:
+        K = K[0]
+    else:
+        from ..design.placement import place_gain
+
+        K = place_gain(A, B, poles)
+    G = prescaler(A - B @ K, B, C)
+    best = Evaluation(alpha, count, score, mo, ms, os_b, ts_b, metrics_of=partial(_exact, A, B, C, alpha, imag))
     landscape = {tuple(float(x) for x in grid[k]): (int(land_count[k]), float(land_score[k])) for k in range(n)}
-    res = _finish(model, spec, best, n, imag, csv_path, landscape)
+    res = finish(spec, best, n, imag, csv_path, landscape, K, G, poles)
     if fallback:
         res.message += f" ({fallback} combination(s) evaluated by the straightforward exact path)"
     return res

@@ -1,0 +1,25 @@
+"""Configuration: the scenario schema and its loader (the package's leaf layer).
+
+See :mod:`arm_drake.config.schema` for every field and
+:func:`arm_drake.config.load.load_scenario` for how files, named scenarios and
+``--set`` overrides combine.  Names are loaded on first use (the schema embeds
+Drake's ``SimulatorConfig``, so importing it imports part of Drake).
+"""
+
+from importlib import import_module
+
+from .constants import NUM_JOINTS, POINTS, ROTOR_MODELS, SOURCES
+
+_LOAD = ("default_scenario", "load_scenario", "scenario_from_mapping", "scenario_names")
+_SCHEMA = ("Arm", "ArmParameters", "Controller", "Design", "Lqr", "Luenberger", "OperatingPoint", "PolePlacement",
+           "Scenario", "Search", "Simulation", "colon_range", "validate", "validate_arm")
+
+__all__ = ["NUM_JOINTS", "POINTS", "ROTOR_MODELS", "SOURCES", *_LOAD, *_SCHEMA]
+
+
+def __getattr__(name):
+    if name in _LOAD:
+        return getattr(import_module(".load", __name__), name)
+    if name in _SCHEMA:
+        return getattr(import_module(".schema", __name__), name)
+    raise AttributeError(f"module 'arm_drake.config' has no attribute {name!r}")

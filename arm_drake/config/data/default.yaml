@@ -1,0 +1,42 @@
+# arm_drake default scenario, written out: the report's Eq14 and its experiments.
+# Units: metres, kilograms, kg m^2, radians, newton metres, m/s^2, seconds.
+# A configuration file only needs the keys it changes.
+arm:
+  link_lengths: [0.5, 0.5, 0.5]            # a_i [m]
+  com_distances: [0.25, 0.25, 0.25]        # l_i, joint i to centre of mass of link i [m]
+  link_masses: [0.5, 0.5, 0.5]             # m_l,i [kg]
+  # I_l,i about the link's centre of mass, about the joint axis: m a^2 / 12 [kg m^2]
+  link_inertias: [0.010416666666666666, 0.010416666666666666, 0.010416666666666666]
+  motor_masses: [0.5, 0.5, 0.5]            # m_m,i, point mass at joint i [kg]
+  rotor_inertias: [5.0e-5, 5.0e-5, 5.0e-5] # I_m,i = m_m r^2 with r = 0.01 m [kg m^2]
+  gear_ratios: [100.0, 100.0, 100.0]       # k_r,i [-]
+  gravity: 9.81                            # magnitude of g along -y of the arm plane [m/s^2]
+  rotor_model: full                        # full (report's J_OM) | reflected (Drake diagonal only)
+operating_point:
+  q: [-1.5707963267948966, 1.5707963267948966, 0.0]  # theta_1..3 [rad]; -pi/2, pi/2, 0
+  tau: [0.0, 0.0, 0.0]                                 # joint torques [N m]
+design:
+  controller: !PolePlacement               # or !Lqr {Q: [6 weights], R: [3 weights]}
+    alpha: [5.0, 7.5, 7.3]                 # poles -alpha_k +- j w_k [1/s] (Eq19's printed best)
+    allow_unstable: false                  # accept poles with Re > 0
+  observer:                                # Luenberger: poles at factor x the controller poles
+    factor: 5.0
+  estimation_error: [0.05, 0.05, 0.05, 0.0, 0.0, 0.0]  # x_hat(0) - x(0) of the Fig5 variant [rad, rad/s]
+search:
+  alpha1: [3.0, 5.0, 0.1]                  # [start, stop, step] [1/s], MATLAB's 3:0.1:5
+  alpha2: [6.0, 8.0, 0.1]
+  alpha3: [6.0, 8.0, 0.1]
+  max_overshoot_pct: 5.0                   # spec [%]
+  max_settling_time_s: 3.0                 # spec, 2 % band [s]
+simulation:
+  t_final: 6.0                             # per step response [s]
+  log_period: 0.001                        # sample period of recorded trajectories [s]
+  nonlinear_step: 0.05                     # reference step on the nonlinear arm [rad]
+  simulator:                               # Drake's SimulatorConfig
+    integration_scheme: runge_kutta3
+    accuracy: 1.0e-9
+    max_step_size: 0.1
+    use_error_control: true
+    start_time: 0.0
+    target_realtime_rate: 0.0
+    publish_every_time_step: false

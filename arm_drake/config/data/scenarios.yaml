@@ -1,0 +1,23 @@
+# Named scenarios: `arm-drake ... --scenario NAME`. Each is merged over the
+# defaults (arm_drake/config/data/default.yaml spells them out).
+Default: {}
+
+# The same arm on the Moon.
+Moon:
+  arm: {gravity: 1.62}
+
+# Drake's diagonal-only reflected rotor inertia instead of the report's J_OM.
+ReflectedRotor:
+  arm: {rotor_model: reflected}
+
+# The report's LQR weights (Q = I, R = 0.1 I) in place of pole placement.
+Lqr:
+  design:
+    controller: !Lqr {Q: [1, 1, 1, 1, 1, 1], R: [0.1, 0.1, 0.1]}
+
+# Slower, coarser search around the printed best.
+CoarseSearch:
+  search:
+    alpha1: [4.0, 5.0, 0.25]
+    alpha2: [7.0, 8.0, 0.25]
+    alpha3: [7.0, 8.0, 0.25]

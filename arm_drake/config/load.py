@@ -1,0 +1,233 @@
+"""Loading scenarios: Drake's ``yaml_load_typed``, with dotted paths in every message.
+
+As in Drake's ``examples/hardware_sim``: the schema's defaults, then a file
+(optionally one named scenario of it, ``child_name``), then a YAML text
+override (``--set``), each merged over the previous; unknown keys are rejected.
+
+``yaml_load_typed``'s own messages do not say where a bad value sits
+(``could not convert string to float: 'abc'``), so the raw YAML is first checked
+against the schema by :func:`check_against_schema`, which walks the dataclass
+fields (no field list is repeated here) and names the dotted path.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+import typing
+from importlib import resources
+from pathlib import Path
+from typing import Any, Mapping
+
+import yaml
+
+from ..errors import ConfigError
+from .schema import Scenario, normalize
+
+#: The packaged file of named scenarios.
+SCENARIOS_FILE = "data/scenarios.yaml"
+
+
+class _Loader(yaml.SafeLoader):
+    """PyYAML's safe loader with YAML 1.2 floats (``5e-5``, ``1e6``) and tags kept.
+
+    PyYAML follows YAML 1.1, where ``5e-5`` (no dot) is a string; Drake's
+    loader and every user read it as a number.
+    """
+
+
+_FLOAT = re.compile(r"^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$|^[-+]?\.(inf|Inf|INF)$|^\.(nan|NaN|NAN)$")
+_Loader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT, list("-+0123456789."))
+
+
+class _Tagged(dict):
+    """A mapping that carried a ``!Tag`` in the YAML."""
+
+    tag = ""
+
+
+def _construct_tagged(loader, suffix, node):
+    out = _Tagged(loader.construct_mapping(node, deep=True) if isinstance(node, yaml.MappingNode) else {})
+    out.tag = suffix
+    return out
+
+
+_Loader.add_multi_constructor("!", _construct_tagged)
+
+
+def parse_yaml(text: str, origin: str) -> dict:
+    """Parse YAML text to a mapping (tags kept), or raise a one-line ConfigError."""
+    try:
+        data = yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
+    except yaml.YAMLError as exc:
+        where = ""
+        mark = getattr(exc, "problem_mark", None)
+        if mark is not None:
+            where = f" at line {mark.line + 1}, column {mark.column + 1}"
+        raise ConfigError(f"{origin}: not valid YAML{where} ({getattr(exc, 'problem', None) or exc})") from None
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"{origin}: expected a mapping at the top level, got {type(data).__name__}")
+    return data
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _join(path: str, key: str) -> str:
+    return f"{path}.{key}" if path else key
+
+
+def check_against_schema(value: Any, schema: Any, path: str) -> None:
+    """Check raw YAML ``value`` against the type ``schema``; raise ConfigError naming ``path``.
+
+    Handles the types the schema uses: dataclasses, Drake's bound config
+    structs (``__fields__``), ``Union`` of dataclasses (tagged), ``Optional``,
+    ``list[float]``, ``float``, ``bool``, ``str``.
+    """
+    origin = typing.get_origin(schema)
+    args = typing.get_args(schema)
+    if origin is typing.Union:
+        options = [a for a in args if a is not type(None)]
+        if value is None and type(None) in args:
+            return
+        if len(options) == 1:
+            return check_against_schema(value, options[0], path)
+        names = [o.__name__ for o in options]
+        tag = getattr(value, "tag", None)
+        if tag is None:
+            tag = names[0]  # untagged means the union's first kind, as in yaml_load_typed
+        if tag not in names:
+            raise ConfigError(f"{path}: unknown kind !{tag}; expected one of {', '.join('!' + n for n in names)}")
+        return check_against_schema(value, options[names.index(tag)], path)
+    if origin is list:
+        if not isinstance(value, list):
+            raise ConfigError(f"{path}: expected a list of numbers, got {type(value).__name__} {value!r}")
+        for i, v in enumerate(value):
+            check_against_schema(v, args[0], f"{path}[{i}]")
+        return
+    if dataclasses.is_dataclass(schema) or hasattr(schema, "__fields__"):
+        if not isinstance(value, Mapping):
+            raise ConfigError(f"{path}: expected a mapping, got {type(value).__name__} {value!r}")
+        if dataclasses.is_dataclass(schema):
+            hints = typing.get_type_hints(schema)
+            fields = {f.name: hints[f.name] for f in dataclasses.fields(schema) if f.name != "name"}
+        else:
+            fields = {f.name: f.type for f in schema.__fields__}
+        for key, v in value.items():
+            if key not in fields:
+                raise ConfigError(f"{_join(path, str(key))}: unknown key; expected one of {', '.join(fields)}")
+            check_against_schema(v, fields[key], _join(path, key))
+        return
+    if schema is float:
+        if not _is_number(value):
+            raise ConfigError(f"{path}: expected a number, got {type(value).__name__} {value!r}")
+        return
+    if schema is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{path}: expected true or false, got {value!r}")
+        return
+    if schema is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{path}: expected a string, got {type(value).__name__} {value!r}")
+        return
+
+
+class _Dumper(yaml.SafeDumper):
+    """Writes checked data back as YAML text for Drake's loader, tags included."""
+
+
+_Dumper.add_representer(_Tagged, lambda d, v: d.represent_mapping("!" + v.tag, dict(v)))
+
+
+def _yaml_load_typed(data: dict, defaults: Scenario, origin: str) -> Scenario:
+    from pydrake.common.yaml import yaml_load_typed
+
+    check_against_schema(data, Scenario, "")
+    try:
+        return yaml_load_typed(schema=Scenario, data=yaml.dump(data, Dumper=_Dumper), defaults=defaults)
+    except Exception as exc:  # the pre-check makes this rare; never let it escape as a traceback
+        raise ConfigError(f"{origin}: {exc}") from None
+
+
+def _read(path: Path) -> str:
+    try:
+        return path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{path}: not a UTF-8 text file (byte {exc.start}); expected a YAML configuration") from None
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read configuration ({exc.strerror})") from None
+
+
+def scenarios_text() -> str:
+    """The packaged named scenarios (``arm_drake/config/data/scenarios.yaml``)."""
+    return resources.files("arm_drake.config").joinpath(SCENARIOS_FILE).read_text(encoding="utf-8")
+
+
+def scenario_names(filename: str | Path | None = None) -> list[str]:
+    """Names of the scenarios in ``filename`` (default: the packaged file)."""
+    text = scenarios_text() if filename is None else _read(Path(filename))
+    return list(parse_yaml(text, str(filename or "scenarios.yaml")))
+
+
+def load_scenario(filename: str | Path | None = None, scenario_name: str | None = None,
+                  text: str | None = None) -> Scenario:
+    """Load a scenario: defaults, then a file or one named scenario, then a YAML override.
+
+    Parameters
+    ----------
+    filename : path, optional
+        A YAML file.  Without ``scenario_name`` it is one scenario (today's
+        configuration files); with it, a mapping of named scenarios.
+    scenario_name : str, optional
+        A scenario of ``filename``, or of the packaged ``scenarios.yaml`` when
+        no file is given.
+    text : str, optional
+        YAML merged last (``--set 'arm: {gravity: 1.62}'``).
+
+    Returns
+    -------
+    Scenario
+        Validated (:func:`~arm_drake.config.schema.validate`).
+
+    Raises
+    ------
+    ConfigError
+        A one-line message naming the file or field and what was expected.
+    """
+    scenario = Scenario()
+    name = "default"
+    if filename is not None or scenario_name is not None:
+        origin = str(filename) if filename is not None else "scenarios.yaml"
+        data = parse_yaml(scenarios_text() if filename is None else _read(Path(filename)), origin)
+        if scenario_name is not None:
+            if scenario_name not in data:
+                raise ConfigError(
+                    f"scenario: no scenario {scenario_name!r} in {origin}; expected one of {', '.join(map(str, data))}"
+                )
+            data = data[scenario_name]
+            if data is None:
+                data = {}
+            if not isinstance(data, dict):
+                raise ConfigError(f"{scenario_name}: expected a mapping, got {type(data).__name__}")
+            name = f"{origin}:{scenario_name}" if filename is not None else scenario_name
+        else:
+            name = origin
+        scenario = _yaml_load_typed(data, scenario, origin)
+    if text:
+        scenario = _yaml_load_typed(parse_yaml(text, "--set"), scenario, "--set")
+        name += " + --set"
+    scenario.name = name
+    return normalize(scenario)
+
+
+def scenario_from_mapping(data: Mapping[str, Any]) -> Scenario:
+    """A scenario from a Python mapping merged over the defaults (tests and scripts)."""
+    return load_scenario(text=yaml.safe_dump(dict(data)) if data else None)
+
+
+def default_scenario() -> Scenario:
+    """The report's Eq14 scenario."""
+    return load_scenario()

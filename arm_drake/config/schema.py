@@ -1,0 +1,475 @@
+"""The scenario schema: every configurable value of arm_drake, in one place.
+
+Dataclasses loaded with Drake's ``yaml_load_typed`` (see :mod:`.load`); their
+Python defaults are the report's Eq14 and its experiments, and
+``arm_drake/config/data/default.yaml`` spells them out with units (a test keeps
+the two equal).  Controller kinds are a tagged union (``!PolePlacement``,
+``!Lqr``): a new kind is a dataclass added to :data:`Controller`, its design in
+``arm_drake.design``.
+
+Physical validation is one pass, :func:`validate`, raising
+:class:`~arm_drake.errors.ConfigError` whose message starts with the field's
+dotted path (``arm.com_distances[0]: ...``) and says what was expected.
+
+This module is the package's leaf: it imports nothing of arm_drake but its
+errors, and of Drake only the ``SimulatorConfig`` struct.
+"""
+
+
+import dataclasses
+import hashlib
+import json
+import math
+from dataclasses import dataclass, field
+from typing import Optional, Union
+
+from pydrake.systems.analysis import SimulatorConfig
+
+from ..errors import ConfigError
+
+from .constants import NUM_JOINTS, POINTS, ROTOR_MODELS, SOURCES  # noqa: F401 (re-exported)
+
+#: Integration schemes accepted by Drake's ``ApplySimulatorConfig`` (1.51).
+INTEGRATION_SCHEMES = (
+    "bogacki_shampine3", "convex", "explicit_euler", "implicit_euler", "radau1", "radau3",
+    "runge_kutta2", "runge_kutta3", "runge_kutta5", "semi_explicit_euler", "velocity_implicit_euler",
+)
+
+
+def _three(*values):
+    return field(default_factory=lambda: list(values))
+
+
+@dataclass
+class Arm:
+    """Physical parameters of the 3-link arm (index i = joint/link i).
+
+    Attributes
+    ----------
+    link_lengths : list of 3 float
+        a_i, joint i to joint i+1 [m]; > 0.
+    com_distances : list of 3 float
+        l_i, joint i to the centre of mass of link i along the link [m]; 0 <= l_i <= a_i.
+    link_masses : list of 3 float
+        m_l,i [kg]; > 0.
+    link_inertias : list of 3 float
+        I_l,i about the link's centre of mass, about the joint axis [kg m^2]; >= 0
+        (the report's m a^2 / 12).
+    motor_masses : list of 3 float
+        m_m,i, point mass of motor i at joint i [kg]; > 0.
+    rotor_inertias : list of 3 float
+        I_m,i about the rotor's spin axis [kg m^2]; >= 0 (the report's m_m r^2, r = 0.01 m).
+    gear_ratios : list of 3 float
+        k_r,i, rotor turns per joint turn [-]; > 0.
+    gravity : float
+        Magnitude of gravity along -y of the arm's plane [m/s^2]; >= 0.
+    rotor_model : str
+        ``full``: the report's J_OM (rotor spins at w_prev + k_r qdot_i);
+        ``reflected``: Drake's diagonal-only k_r^2 I_m.
+    """
+
+    link_lengths: list[float] = _three(0.5, 0.5, 0.5)
+    com_distances: list[float] = _three(0.25, 0.25, 0.25)
+    link_masses: list[float] = _three(0.5, 0.5, 0.5)
+    link_inertias: list[float] = _three(*(0.5 * 0.5**2 / 12,) * 3)
+    motor_masses: list[float] = _three(0.5, 0.5, 0.5)
+    rotor_inertias: list[float] = _three(*(0.5 * 0.01**2,) * 3)
+    gear_ratios: list[float] = _three(100.0, 100.0, 100.0)
+    gravity: float = 9.81
+    rotor_model: str = "full"
+
+    def link_izz_full(self) -> tuple[float, float, float]:
+        """Izz of each link body about its centre of mass for the ``full`` rotor model.
+
+        Derivation (seed-review E5): rotor i spins at ``w_prev + k qdot_i``; its
+        kinetic energy ``1/2 I_m (w_prev + k qdot_i)^2`` equals
+        ``1/2 [k (k - 1) I_m qdot_i^2 + k I_m w_i^2 + (1 - k) I_m w_prev^2]`` with
+        ``w_i = w_prev + qdot_i``.  The first term is Drake's reflected inertia
+        with rotor inertia ``(1 - 1/k) I_m``, the second is carried by link i,
+        the third by the body holding motor i (link i-1; the base for motor 1,
+        where ``w_prev = 0`` and the term vanishes).
+
+        Returns
+        -------
+        tuple of float
+            Izz [kg m^2] of links 1..3.
+        """
+        k, im = self.gear_ratios, self.rotor_inertias
+        out = []
+        for i in range(NUM_JOINTS):
+            izz = self.link_inertias[i] + k[i] * im[i]
+            if i + 1 < NUM_JOINTS:
+                izz += (1.0 - k[i + 1]) * im[i + 1]
+            out.append(izz)
+        return tuple(out)  # type: ignore[return-value]
+
+    def with_rotor_model(self, rotor_model: str) -> "Arm":
+        """A copy with another rotor model."""
+        return dataclasses.replace(self, rotor_model=rotor_model)
+
+
+#: The name the rest of the package (and older scripts) use for :class:`Arm`.
+ArmParameters = Arm
+
+
+@dataclass
+class OperatingPoint:
+    """Operating point of a linearization.
+
+    Attributes
+    ----------
+    q : list of 3 float
+        Joint angles [rad] (theta_1 = -pi/2 hangs link 1 straight down).
+    tau : list of 3 float
+        Joint torques held at the point [N m] (the report's point uses 0).
+    """
+
+    q: list[float] = _three(-math.pi / 2, math.pi / 2, 0.0)
+    tau: list[float] = _three(0.0, 0.0, 0.0)
+
+
+@dataclass
+class PolePlacement:
+    """The report's controller: poles ``-alpha_k +- j w_k`` (Eq19), w_k from the open loop.
+
+    Attributes
+    ----------
+    alpha : list of 3 float
+        Real-part magnitudes [1/s] (the report's best, Eq19: 5, 7.5, 7.3).
+    allow_unstable : bool
+        Accept poles with positive real part.
+    """
+
+    alpha: list[float] = _three(5.0, 7.5, 7.3)
+    allow_unstable: bool = False
+
+
+@dataclass
+class Lqr:
+    """LQR state feedback (Drake's ``LinearQuadraticRegulator``), same prescaler.
+
+    Attributes
+    ----------
+    Q : list of 6 float
+        Diagonal of the state weight (the report's Q = I); >= 0.
+    R : list of 3 float
+        Diagonal of the input weight (the report's R = 0.1 I); > 0.
+    """
+
+    Q: list[float] = field(default_factory=lambda: [1.0] * 6)
+    R: list[float] = _three(0.1, 0.1, 0.1)
+
+
+#: Controller kinds, a tagged union in YAML (``controller: !Lqr {}``).
+Controller = Union[PolePlacement, Lqr]
+
+
+@dataclass
+class Luenberger:
+    """The report's observer: poles at ``factor`` x the controller poles.
+
+    Attributes
+    ----------
+    factor : float
+        > 0 (the report's 5).
+    """
+
+    factor: float = 5.0
+
+
+@dataclass
+class Design:
+    """Controller and observer design.
+
+    Attributes
+    ----------
+    controller : PolePlacement or Lqr
+    observer : Luenberger
+    estimation_error : list of 6 float
+        x_hat(0) - x(0) of the Fig5 variant [rad, rad/s].
+    alpha, observer_factor, allow_unstable : optional
+        The flat keys of earlier configuration files; :func:`normalize` folds
+        them into ``controller`` and ``observer`` and clears them.
+    """
+
+    controller: Controller = field(default_factory=PolePlacement)
+    observer: Luenberger = field(default_factory=Luenberger)
+    estimation_error: list[float] = field(default_factory=lambda: [0.05, 0.05, 0.05, 0.0, 0.0, 0.0])
+    alpha: Optional[list[float]] = None
+    observer_factor: Optional[float] = None
+    allow_unstable: Optional[bool] = None
+
+    @property
+    def pole_placement(self) -> PolePlacement:
+        """The controller when it is a :class:`PolePlacement` (the report's search and Fig5 need one).
+
+        Raises
+        ------
+        ConfigError
+            For another controller kind.
+        """
+        if not isinstance(self.controller, PolePlacement):
+            raise ConfigError(
+                f"design.controller: expected !PolePlacement for the report's pole pattern, "
+                f"got !{type(self.controller).__name__}"
+            )
+        return self.controller
+
+
+@dataclass
+class Search:
+    """The report's alpha search.
+
+    Attributes
+    ----------
+    alpha1, alpha2, alpha3 : list [start, stop, step]
+        MATLAB-style ranges [1/s] (the report's 3:0.1:5, 6:0.1:8, 6:0.1:8).
+    max_overshoot_pct : float
+        Spec on overshoot [%] (5); > 0.
+    max_settling_time_s : float
+        Spec on the 2 % settling time [s] (3); > 0.
+    """
+
+    alpha1: list[float] = _three(3.0, 5.0, 0.1)
+    alpha2: list[float] = _three(6.0, 8.0, 0.1)
+    alpha3: list[float] = _three(6.0, 8.0, 0.1)
+    max_overshoot_pct: float = 5.0
+    max_settling_time_s: float = 3.0
+
+    def grids(self):
+        """The three alpha grids (numpy arrays), validated."""
+        return tuple(colon_range(*getattr(self, f"alpha{k}"), f"search.alpha{k}") for k in (1, 2, 3))
+
+
+def _default_simulator() -> SimulatorConfig:
+    # RK3 with error control at a tight accuracy; no forced step boundaries
+    # (max_step_size only caps a step).
+    return SimulatorConfig(integration_scheme="runge_kutta3", accuracy=1e-9, max_step_size=0.1)
+
+
+@dataclass
+class Simulation:
+    """Simulator runs.
+
+    Attributes
+    ----------
+    t_final : float
+        Simulated time per step response [s]; > 0.
+    log_period : float
+        Sample period of the recorded trajectories [s]; > 0, <= t_final.
+    nonlinear_step : float
+        Reference step on the nonlinear arm [rad]; > 0.
+    simulator : SimulatorConfig
+        Drake's integrator settings, applied with ``ApplySimulatorConfig``.
+    accuracy : float, optional
+        Earlier files' flat key; folded into ``simulator.accuracy``.
+    """
+
+    t_final: float = 6.0
+    log_period: float = 1e-3
+    nonlinear_step: float = 0.05
+    simulator: SimulatorConfig = field(default_factory=_default_simulator)
+    accuracy: Optional[float] = None
+
+
+@dataclass
+class Scenario:
+    """A whole configuration: what to model, design, search and simulate.
+
+    Attributes
+    ----------
+    arm, operating_point, design, search, simulation
+        The sections.
+    name : str
+        Where it came from (set by the loader: ``default``, a path, ``path:Scenario``).
+    """
+
+    arm: Arm = field(default_factory=Arm)
+    operating_point: OperatingPoint = field(default_factory=OperatingPoint)
+    design: Design = field(default_factory=Design)
+    search: Search = field(default_factory=Search)
+    simulation: Simulation = field(default_factory=Simulation)
+    name: str = "default"
+
+    @property
+    def source(self) -> str:
+        """Provenance (alias of ``name``)."""
+        return self.name
+
+    def digest(self) -> str:
+        """A stable hash of the model-relevant values (for caches and provenance)."""
+        payload = {"arm": dataclasses.asdict(self.arm), "operating_point": dataclasses.asdict(self.operating_point)}
+        return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:16]
+
+
+# --- validation: one pass, dotted paths ---------------------------------------------
+def colon_range(start: float, stop: float, step: float, name: str):
+    """MATLAB's ``start:step:stop`` (values rounded to 12 digits so 3:0.1:5 has 21 exact-looking values).
+
+    Raises
+    ------
+    ConfigError
+        For a non-finite value, a non-positive step or an empty range.
+    """
+    import numpy as np
+
+    if not (math.isfinite(start) and math.isfinite(stop) and math.isfinite(step)):
+        raise ConfigError(f"{name}: expected finite start, stop, step; got {start}, {stop}, {step}")
+    if step <= 0:
+        raise ConfigError(f"{name}: expected a step > 0, got {step}")
+    if stop < start:
+        raise ConfigError(f"{name}: empty search range {start}:{step}:{stop}; expected stop >= start")
+    n = int(math.floor((stop - start) / step + 1e-9)) + 1
+    return np.round(start + step * np.arange(n), 12)
+
+
+def _finite(x: float, name: str) -> float:
+    if not math.isfinite(x):
+        raise ConfigError(f"{name}: expected a finite number, got {x!r}")
+    return x
+
+
+def _list(values: list, n: int, name: str, what: str = "numbers") -> list:
+    if len(values) != n:
+        extra = " (one per joint)" if n == NUM_JOINTS else ""
+        raise ConfigError(f"{name}: expected a list of {n} {what}{extra}, got {len(values)}")
+    for i, v in enumerate(values):
+        _finite(v, f"{name}[{i}]")
+    return values
+
+
+def validate_arm(arm: Arm, p: str = "arm") -> None:
+    """Check ``arm``'s physical values (part of :func:`validate`; the URDF generator calls it too)."""
+    for f in dataclasses.fields(Arm):
+        if f.name not in ("gravity", "rotor_model"):
+            _list(getattr(arm, f.name), NUM_JOINTS, f"{p}.{f.name}")
+    _finite(arm.gravity, f"{p}.gravity")
+    checks = (
+        ("link_lengths", lambda v: v > 0, "expected a length > 0 m"),
+        ("link_masses", lambda v: v > 0, "expected a mass > 0 kg"),
+        ("motor_masses", lambda v: v > 0, "expected a mass > 0 kg"),
+        ("link_inertias", lambda v: v >= 0, "non-physical inertia; expected >= 0 kg m^2"),
+        ("rotor_inertias", lambda v: v >= 0, "non-physical inertia; expected >= 0 kg m^2"),
+        ("gear_ratios", lambda v: v > 0, "expected a gear ratio > 0"),
+    )
+    for name, ok, msg in checks:
+        for i, v in enumerate(getattr(arm, name)):
+            if not ok(v):
+                raise ConfigError(f"{p}.{name}[{i}]: {msg}, got {v}")
+    for i in range(NUM_JOINTS):
+        if not 0.0 <= arm.com_distances[i] <= arm.link_lengths[i]:
+            raise ConfigError(
+                f"{p}.com_distances[{i}]: centre of mass outside its link; expected "
+                f"0 <= l <= a = {arm.link_lengths[i]} m, got {arm.com_distances[i]}"
+            )
+    if arm.gravity < 0:
+        raise ConfigError(f"{p}.gravity: expected a magnitude >= 0 m/s^2, got {arm.gravity}")
+    if arm.rotor_model not in ROTOR_MODELS:
+        raise ConfigError(f"{p}.rotor_model: expected one of {', '.join(ROTOR_MODELS)}, got {arm.rotor_model!r}")
+    if arm.rotor_model == "full":
+        # The exact rotor representation (seed-review E5) moves (1 - k) I_m of
+        # rotor i onto the body that carries motor i.  That body must stay
+        # physically valid, so check it here rather than let Drake reject it.
+        for i, izz in enumerate(arm.link_izz_full()):
+            if izz < 0:
+                raise ConfigError(
+                    f"{p}.link_inertias[{i}]: with rotor_model full, link {i + 1} carries "
+                    f"rotor terms that leave it a non-physical inertia {izz:.6g} kg m^2; "
+                    "expected I_l + k_r I_m (own rotor) + (1 - k_r) I_m (next rotor) >= 0"
+                )
+        for i, k in enumerate(arm.gear_ratios):
+            if k < 1.0:
+                raise ConfigError(
+                    f"{p}.gear_ratios[{i}]: rotor_model full is represented in Drake with a reflected "
+                    f"inertia k (k - 1) I_m, which needs k >= 1; got {k} (use rotor_model reflected)"
+                )
+
+
+def _positive(x: float, name: str, what: str = "a value") -> None:
+    _finite(x, name)
+    if x <= 0:
+        raise ConfigError(f"{name}: expected {what} > 0, got {x}")
+
+
+def normalize(s: Scenario) -> Scenario:
+    """Fold the flat keys of earlier files into their new places (in place), then :func:`validate`.
+
+    ``design.alpha`` / ``design.allow_unstable`` go into a ``PolePlacement``
+    controller, ``design.observer_factor`` into the Luenberger observer,
+    ``simulation.accuracy`` into ``simulation.simulator.accuracy``.
+    """
+    d = s.design
+    # messages name the key the user wrote
+    if d.alpha is not None:
+        _list(d.alpha, NUM_JOINTS, "design.alpha")
+    if d.observer_factor is not None:
+        _positive(d.observer_factor, "design.observer_factor", "a factor")
+    if s.simulation.accuracy is not None:
+        _positive(s.simulation.accuracy, "simulation.accuracy")
+    if d.alpha is not None or d.allow_unstable is not None:
+        pp = d.pole_placement
+        if d.alpha is not None:
+            pp.alpha = d.alpha
+        if d.allow_unstable is not None:
+            pp.allow_unstable = d.allow_unstable
+    if d.observer_factor is not None:
+        d.observer.factor = d.observer_factor
+    d.alpha = d.observer_factor = d.allow_unstable = None
+    if s.simulation.accuracy is not None:
+        s.simulation.simulator.accuracy = s.simulation.accuracy
+        s.simulation.accuracy = None
+    validate(s)
+    return s
+
+
+def validate(s: Scenario) -> None:
+    """Check every physical value of ``s``; the first problem raises.
+
+    Raises
+    ------
+    ConfigError
+        ``"<dotted.path>: <what was expected>, got <value>"``.
+    """
+    validate_arm(s.arm)
+    _list(s.operating_point.q, NUM_JOINTS, "operating_point.q")
+    _list(s.operating_point.tau, NUM_JOINTS, "operating_point.tau")
+
+    c = s.design.controller
+    if isinstance(c, PolePlacement):
+        _list(c.alpha, NUM_JOINTS, "design.controller.alpha")
+    else:
+        _list(c.Q, 2 * NUM_JOINTS, "design.controller.Q")
+        _list(c.R, NUM_JOINTS, "design.controller.R")
+        for i, q in enumerate(c.Q):
+            if q < 0:
+                raise ConfigError(f"design.controller.Q[{i}]: expected a weight >= 0 (Q positive semi-definite), got {q}")
+        for i, r in enumerate(c.R):
+            if r <= 0:
+                raise ConfigError(f"design.controller.R[{i}]: expected a weight > 0 (R positive definite), got {r}")
+    _positive(s.design.observer.factor, "design.observer.factor", "a factor")
+    _list(s.design.estimation_error, 2 * NUM_JOINTS, "design.estimation_error", "numbers (x_hat(0) - x(0))")
+
+    for k in (1, 2, 3):
+        name = f"search.alpha{k}"
+        v = getattr(s.search, name.split(".")[1])
+        if len(v) != 3:
+            raise ConfigError(f"{name}: expected [start, stop, step], got {v!r}")
+    s.search.grids()
+    _positive(s.search.max_overshoot_pct, "search.max_overshoot_pct")
+    _positive(s.search.max_settling_time_s, "search.max_settling_time_s")
+
+    sim = s.simulation
+    for name in ("t_final", "log_period", "nonlinear_step"):
+        _positive(getattr(sim, name), f"simulation.{name}")
+    if sim.log_period > sim.t_final:
+        raise ConfigError(
+            f"simulation.log_period: expected a period <= simulation.t_final = {sim.t_final} s, got {sim.log_period}"
+        )
+    sc = sim.simulator
+    if sc.integration_scheme not in INTEGRATION_SCHEMES:
+        raise ConfigError(
+            f"simulation.simulator.integration_scheme: expected one of {', '.join(INTEGRATION_SCHEMES)}, "
+            f"got {sc.integration_scheme!r}"
+        )
+    _positive(sc.accuracy, "simulation.simulator.accuracy")
+    _positive(sc.max_step_size, "simulation.simulator.max_step_size")

@@ -1,0 +1,1 @@
+"""Design layer: analysis (controllability, stability), placement, observer, LQR, the scenario's design."""

@@ -1,0 +1,83 @@
+"""The design a scenario asks for: state feedback (by kind) plus the Luenberger observer.
+
+:func:`design_controller` dispatches on the scenario's tagged union
+``design.controller`` (``!PolePlacement``, ``!Lqr``); a new controller kind adds
+a branch here and its module beside this one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..config import Design, Lqr, PolePlacement
+from .lqr import design_lqr
+from .observer import design_observer
+from .placement import StateFeedbackDesign, design_state_feedback, pole_imaginary_parts, report_poles
+
+
+@dataclass(frozen=True)
+class Compensator:
+    """State feedback plus observer: the full output-feedback design.
+
+    Attributes
+    ----------
+    sf : StateFeedbackDesign
+        K, G and the closed-loop poles.
+    L : ndarray (6, 3)
+        Observer gain.
+    observer_poles : ndarray of complex
+    """
+
+    sf: StateFeedbackDesign
+    L: np.ndarray
+    observer_poles: np.ndarray
+    extra: dict = field(default_factory=dict)
+
+
+def design_report_controller(model, alpha, observer_factor: float = 5.0, allow_unstable: bool = False) -> Compensator:
+    """The report's design on ``model``: poles -alpha_k +- j w_k, observer at factor x poles.
+
+    Parameters
+    ----------
+    model : LinearModel
+    alpha : sequence of 3 floats
+    observer_factor : float
+    allow_unstable : bool
+    """
+    poles = report_poles(alpha, pole_imaginary_parts(model.A))
+    sf = design_state_feedback(model.A, model.B, model.C, poles, allow_unstable, alpha)
+    return _with_observer(model, sf, observer_factor, allow_unstable)
+
+
+def _with_observer(model, sf: StateFeedbackDesign, factor: float, allow_unstable: bool) -> Compensator:
+    obs_poles = factor * np.asarray(sf.poles)
+    L = design_observer(model.A, model.C, obs_poles, allow_unstable)
+    return Compensator(sf, L, obs_poles)
+
+
+def design_controller(model, design: Design, alpha=None) -> Compensator:
+    """The scenario's controller and observer on ``model``.
+
+    Parameters
+    ----------
+    model : LinearModel
+    design : Design
+        ``design.controller`` picks the kind; ``design.observer.factor`` the observer poles.
+    alpha : sequence of 3 float, optional
+        Overrides a pole-placement controller's ``alpha`` (``--alpha``).
+
+    Raises
+    ------
+    DesignError
+        When the model or the poles do not admit the design.
+    """
+    c = design.controller
+    factor = design.observer.factor
+    if isinstance(c, PolePlacement):
+        return design_report_controller(model, alpha if alpha is not None else c.alpha, factor, c.allow_unstable)
+    if isinstance(c, Lqr):
+        sf = design_lqr(model.A, model.B, model.C, np.diag(c.Q), np.diag(c.R))
+        return _with_observer(model, sf, factor, False)
+    raise TypeError(f"design.controller: no design for {type(c).__name__}")  # a schema kind without a branch is a bug

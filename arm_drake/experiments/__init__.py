@@ -1,0 +1,1 @@
+"""Experiments layer: step metrics, Simulator runs, the Fig5 comparison, parallel execution."""

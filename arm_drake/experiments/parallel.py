@@ -1,0 +1,64 @@
+"""Executors for independent units of work (search blocks, Monte Carlo samples).
+
+A unit of work is a pure function of its arguments, mapped with
+``executor.map``; nothing relies on module globals or a pool initializer, so
+any ``concurrent.futures.Executor`` (this module's process pool, or a Dask
+client's ``get_executor()``) gives bit-identical results.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import sys
+from concurrent.futures import Executor, Future, ProcessPoolExecutor
+
+from ..errors import ConfigError
+
+
+class InlineExecutor(Executor):
+    """Runs each call at once in this process (one worker: no pool to start)."""
+
+    def submit(self, fn, /, *args, **kwargs):
+        future = Future()
+        try:
+            future.set_result(fn(*args, **kwargs))
+        except BaseException as exc:  # delivered through the future, as a pool would
+            future.set_exception(exc)
+        return future
+
+    def map(self, fn, *iterables, timeout=None, chunksize=1):
+        # lazily, in order, like Executor.map
+        return (fn(*args) for args in zip(*iterables))
+
+
+def check_workers(workers: int | None, name: str = "--workers") -> tuple[int, str]:
+    """Validate a worker count: >= 1, capped at the cores (with a note saying so).
+
+    Returns
+    -------
+    workers : int
+    note : str
+        Empty unless the count was capped.
+
+    Raises
+    ------
+    ConfigError
+        For a count below 1.
+    """
+    cores = os.cpu_count() or 1
+    if workers is None:
+        return cores, ""
+    if workers < 1:
+        raise ConfigError(f"{name}: expected a number of worker processes >= 1, got {workers}")
+    if workers > cores:
+        return cores, f"{name} {workers} capped at the {cores} cores of this machine"
+    return workers, ""
+
+
+def default_executor(workers: int) -> Executor:
+    """A process pool of ``workers`` (fork where available: no re-import per worker), or inline for 1."""
+    if workers <= 1:
+        return InlineExecutor()
+    ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() and sys.platform != "darwin" else None
+    return ProcessPoolExecutor(max_workers=workers, mp_context=ctx)

@@ -1,0 +1,186 @@
+"""Step responses of closed-loop diagrams with Drake's ``Simulator``, and their metrics.
+
+Fast and exact: no logger forces the integrator to stop every millisecond.
+The run records the integrator's dense output (``StartDenseIntegration``), a
+continuous-time interpolant of the whole diagram's state with the integrator's
+own error control; the responses are evaluated from it at the sample times
+the metrics and plots need (``simulation.log_period``).  Integrator settings
+come from the scenario's ``SimulatorConfig`` (``ApplySimulatorConfig``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import SimulationError
+from .metrics import PAIRS, step_metrics
+
+
+@dataclass
+class StepRun:
+    """One step on reference channel ``input`` (1-based), sampled every log period.
+
+    Attributes
+    ----------
+    t : ndarray (T,)
+    r : ndarray (3, T)
+        Reference [rad].
+    y : ndarray (3, T)
+        Output deviation from y0 [rad].
+    u : ndarray (3, T)
+        Commanded torque [N m] (absolute).
+    x : ndarray (6, T)
+        State (absolute on the nonlinear arm).
+    x_hat : ndarray (6, T) or None
+    steps : int
+        Integrator steps taken.
+    """
+
+    input: int
+    amplitude: float
+    t: np.ndarray
+    r: np.ndarray
+    y: np.ndarray
+    u: np.ndarray
+    x: np.ndarray
+    x_hat: np.ndarray | None
+    steps: int = 0
+
+
+def _state_maps(cd, context):
+    """Matrices taking the diagram's continuous state to the report-order x and to x_hat.
+
+    Found by probing (unit vectors in the root context), so nothing here
+    assumes how Drake orders the subsystems' states.
+    """
+    loop = cd.loop
+    xc = context.get_mutable_continuous_state_vector()
+    n = xc.size()
+    saved = xc.CopyToVector()
+    plant_ctx = loop.plant.GetMyContextFromRoot(context)
+    obs = loop.observer()
+    obs_ctx = obs.GetMyContextFromRoot(context) if obs is not None else None
+    Px = np.zeros((6, n))
+    Ph = np.zeros((6, n)) if obs is not None else None
+    for k in range(n):
+        e = np.zeros(n)
+        e[k] = 1.0
+        xc.SetFromVector(e)
+        xs = plant_ctx.get_continuous_state_vector().CopyToVector()
+        Px[:, k] = xs if loop.state_selector is None else loop.state_selector @ xs
+        if obs_ctx is not None:
+            Ph[:, k] = obs_ctx.get_continuous_state_vector().CopyToVector()
+    xc.SetFromVector(saved)
+    return Px, Ph
+
+
+def run_step(cd, input_index: int, amplitude: float = 1.0, t_final: float = 6.0, estimation_error=None,
+             x_initial_offset=None, disturbance=None, simulator_config=None, log_period: float = 1e-3) -> StepRun:
+    """Simulate a step of ``amplitude`` on reference channel ``input_index`` (1-based).
+
+    Parameters
+    ----------
+    cd : ControlDiagram
+        From :func:`arm_drake.systems.closed_loop.MakeClosedLoopDiagram`.
+    input_index : {1, 2, 3}
+    amplitude : float
+        Step size [rad].
+    t_final : float
+        [s]
+    estimation_error : array_like (6,), optional
+        x_hat(0) - (x(0) - x0), for a loop with an observer.
+    x_initial_offset : array_like (6,), optional
+        x(0) - x0 (default 0).
+    disturbance : array_like (3,), optional
+        Constant joint-torque disturbance [N m] (default 0).
+    simulator_config : SimulatorConfig, optional
+        Drake's integrator settings (default: the scenario schema's).
+    log_period : float
+        Sample period of the returned trajectories [s].
+
+    Raises
+    ------
+    SimulationError
+        When the response is not finite (the loop diverged).
+    """
+    from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+
+    from ..config.schema import Simulation
+
+    if input_index not in (1, 2, 3):
+        raise ValueError(f"input_index: expected 1, 2 or 3, got {input_index}")
+    diagram, loop = cd.diagram, cd.loop
+    simulator = Simulator(diagram)
+    ApplySimulatorConfig(simulator_config or Simulation().simulator, simulator)
+    root = simulator.get_mutable_context()
+    r = np.zeros(3)
+    r[input_index - 1] = amplitude
+    diagram.GetInputPort("reference").FixValue(root, r)
+    diagram.GetInputPort("torque_disturbance").FixValue(
+        root, np.zeros(3) if disturbance is None else np.asarray(disturbance, float))
+    loop.set_initial_state(root, x_initial_offset, estimation_error)
+    integrator = simulator.get_mutable_integrator()
+    simulator.Initialize()
+    integrator.StartDenseIntegration()
+    try:
+        simulator.AdvanceTo(t_final)
+    except RuntimeError as exc:
+        raise SimulationError(f"{cd.name}: the simulation failed ({exc})") from None
+    dense = integrator.StopDenseIntegration()
+    t = np.arange(0.0, t_final + 0.5 * log_period, log_period)
+    t = t[t <= t_final]
+    Z = dense.vector_values(t.tolist())  # (n_state, T)
+    if not np.all(np.isfinite(Z)):
+        raise SimulationError(f"{cd.name}: simulation diverged (non-finite state)")
+    Px, Ph = _state_maps(cd, root)
+    x = Px @ Z
+    x_hat = Ph @ Z if Ph is not None else None
+    K, G = cd.design.K, cd.design.G
+    # u is the controller's output; for these linear controllers it is affine in
+    # (reference, measured state or estimate), so evaluate it on all samples at once.
+    dev = x_hat if x_hat is not None else x - loop.x0[:, None]
+    u = loop.u0[:, None] + (G @ r)[:, None] - K @ dev
+    y = cd.model.C @ x - loop.y0[:, None]
+    return StepRun(input_index, amplitude, t, np.repeat(r[:, None], t.size, axis=1), y, u, x, x_hat,
+                   int(integrator.get_num_steps_taken()))
+
+
+@dataclass
+class DiagramMetrics:
+    """Per-pair step metrics (normalized by the step amplitude) and peak |u - u0| per input."""
+
+    metrics: dict  # (input, output) -> StepMetrics
+    peak_u: dict  # input -> max |u - u0| [N m] per unit of amplitude
+    runs: list
+
+    def payload(self) -> dict:
+        return {
+            "pairs": [
+                {"input": i, "output": j, **self.metrics[(i, j)].as_dict(), "peak_abs_u_Nm": self.peak_u[i]}
+                for (i, j) in PAIRS
+            ]
+        }
+
+
+def simulate_all(cd, amplitude: float = 1.0, t_final: float = 6.0, estimation_error=None,
+                 simulator_config=None, log_period: float = 1e-3) -> DiagramMetrics:
+    """Three runs (a step on each reference channel) and the metrics of all 9 pairs."""
+    metrics, peak_u, runs = {}, {}, []
+    for i in (1, 2, 3):
+        run = run_step(cd, i, amplitude, t_final, estimation_error, simulator_config=simulator_config,
+                       log_period=log_period)
+        runs.append(run)
+        for j in (1, 2, 3):
+            target = 1.0 if i == j else 0.0
+            metrics[(i, j)] = step_metrics(run.t, run.y[j - 1] / amplitude, target=target)
+        peak_u[i] = float(np.max(np.abs(run.u - cd.loop.u0[:, None])) / amplitude)
+    return DiagramMetrics(metrics, peak_u, runs)
+
+
+def simulate_steps(cd, scenario, estimation_error=None) -> DiagramMetrics:
+    """:func:`simulate_all` with the scenario's step size, horizon, sampling and integrator."""
+    sim = scenario.simulation
+    amp = sim.nonlinear_step if cd.loop.plant_kind == "nonlinear" else 1.0
+    return simulate_all(cd, amp, sim.t_final, estimation_error, sim.simulator, sim.log_period)

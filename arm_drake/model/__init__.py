@@ -1,0 +1,1 @@
+"""Model layer: the URDF, the Drake plant, the symbolic derivation, linear models, the report's printed numbers."""

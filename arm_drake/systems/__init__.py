@@ -1,0 +1,1 @@
+"""Systems layer: controllers as Drake diagrams with named ports, the closed loop, graphviz export."""

@@ -1,0 +1,288 @@
+"""The closed loop: a plant, a controller, optional inserts, and the ports a user needs.
+
+::
+
+    reference --> [controller] --u--> [inserts...] --> (+) --> [plant] --x--> [output_C] --y-->
+                        ^                               ^         |
+                        |                  torque_disturbance     |
+                        +------- state x (state feedback) --------+
+                        +------- y (observer-based) ------------------------------------+
+
+:func:`AddClosedLoop` adds everything to a caller's builder and returns a
+:class:`ClosedLoop` with the port handles (the caller exports what it wants);
+:func:`MakeClosedLoopDiagram` builds the usual diagram with the inputs
+``reference`` [rad] and ``torque_disturbance`` [N m] and the outputs ``y``
+[rad], ``u`` [N m] (commanded), ``x`` [rad, rad/s] and, with an observer,
+``x_hat``.  Signals are in the report's order; ``x`` and ``y`` are absolute on
+the nonlinear arm and deviations on a linear plant.  An insert is a function
+``insert(builder, u_port) -> port`` (a ``Saturation``, say); a measurement-noise
+adder goes between ``output_C`` and the controller the same way.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable, Sequence
+
+import numpy as np
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import Adder, LinearSystem, MatrixGain
+
+from ..errors import ModelError
+from ..model.plant import AddArmPlant, actuator_indices, joint_indices
+
+PLANTS = ("linear", "nonlinear")
+
+
+@dataclass
+class ClosedLoop:
+    """Handles to a closed loop inside a builder (see the module docstring).
+
+    Attributes
+    ----------
+    plant : LinearSystem or MultibodyPlant
+    plant_kind : {"linear", "nonlinear"}
+    controller : Diagram
+    reference, torque_disturbance : InputPort
+        Not yet connected: export or connect them.
+    y, u, x : OutputPort
+        Measured joint angles [rad], commanded torque [N m], state [rad, rad/s].
+    x_hat : OutputPort or None
+    x0, u0, y0 : ndarray
+        The operating point the controller acts about (zero on a linear plant).
+    state_selector : ndarray or None
+        On the nonlinear arm, x_report = S x_plant (Drake's ``MakeStateSelectorMatrix``).
+    """
+
+    plant: object
+    plant_kind: str
+    controller: Diagram
+    reference: object
+    torque_disturbance: object
+    y: object
+    u: object
+    x: object
+    x_hat: object
+    x0: np.ndarray
+    u0: np.ndarray
+    y0: np.ndarray
+    state_selector: np.ndarray | None = None
+    extra: dict = field(default_factory=dict)
+
+    def observer(self):
+        """The controller's ``LuenbergerObserver``, or None."""
+        if self.controller.HasSubsystemNamed("luenberger_observer"):
+            return self.controller.GetSubsystemByName("luenberger_observer")
+        return None
+
+    def set_initial_state(self, root_context, dx0=None, estimation_error=None) -> None:
+        """Plant at x0 + dx0; the observer (if any) at dx0 + estimation_error.
+
+        Parameters
+        ----------
+        root_context : Context
+            The diagram's root context.
+        dx0 : array_like (6,), optional
+            x(0) - x0 [rad, rad/s] (default 0).
+        estimation_error : array_like (6,), optional
+            x_hat(0) - (x(0) - x0) (default 0).
+        """
+        dx0 = np.zeros(6) if dx0 is None else np.asarray(dx0, dtype=float)
+        ctx = self.plant.GetMyMutableContextFromRoot(root_context)
+        if self.plant_kind == "linear":
+            ctx.SetContinuousState(dx0)
+        else:
+            self.plant.SetPositionsAndVelocities(ctx, self.state_selector.T @ (self.x0 + dx0))
+        obs = self.observer()
+        if obs is not None:
+            e0 = np.zeros(6) if estimation_error is None else np.asarray(estimation_error, dtype=float)
+            obs.GetMyMutableContextFromRoot(root_context).SetContinuousState(dx0 + e0)
+
+
+def AddPlant(builder: DiagramBuilder, plant_kind: str, model, arm=None):
+    """The plant with report-order ports.
+
+    Returns
+    -------
+    plant : System
+    actuation : InputPort
+        Joint torques [N m], report order.
+    state : OutputPort
+        x = [q; qdot] [rad, rad/s], report order.
+    selector : ndarray or None
+        x_report = selector x_plant (nonlinear arm).
+    """
+    if plant_kind not in PLANTS:
+        raise ModelError(f"plant: expected one of {', '.join(PLANTS)}, got {plant_kind!r}")
+    n, m = model.A.shape[0], model.B.shape[1]
+    if plant_kind == "linear":
+        plant = builder.AddNamedSystem("plant_linear", LinearSystem(model.A, model.B, np.eye(n), np.zeros((n, m))))
+        return plant, plant.get_input_port(), plant.get_output_port(), None
+    if arm is None:
+        raise ModelError("arm: the nonlinear plant needs the arm's parameters")
+    plant, _ = AddArmPlant(builder, arm)
+    Sx = plant.MakeStateSelectorMatrix(joint_indices(plant))
+    Su = plant.MakeActuatorSelectorMatrix(actuator_indices(plant))  # u_plant = Su u_report
+    to_plant = builder.AddNamedSystem("to_plant_actuation", MatrixGain(Su))
+    to_report = builder.AddNamedSystem("plant_state_to_report", MatrixGain(Sx))
+    builder.Connect(to_plant.get_output_port(), plant.get_actuation_input_port())
+    builder.Connect(plant.get_state_output_port(), to_report.get_input_port())
+    return plant, to_plant.get_input_port(), to_report.get_output_port(), Sx
+
+
+def AddClosedLoop(builder: DiagramBuilder, controller: Diagram, plant_kind: str, model, arm=None,
+                  inserts: Sequence[Callable] = (), x0=None, u0=None) -> ClosedLoop:
+    """Add plant and ``controller`` to ``builder`` and connect them.
+
+    Parameters
+    ----------
+    builder : DiagramBuilder
+    controller : Diagram
+        From :mod:`arm_drake.systems.controllers`: input ``reference`` and
+        ``state`` or ``y``; output ``u``.
+    plant_kind : {"linear", "nonlinear"}
+    model : LinearModel
+        The linear plant itself (``linear``) and the operating point.
+    arm : Arm
+        Required for ``nonlinear``.
+    inserts : sequence of callables
+        ``insert(builder, port) -> port`` between the commanded u and the plant.
+    x0, u0 : array_like, optional
+        Operating point (default: the model's on the nonlinear arm, 0 on a linear plant).
+
+    Raises
+    ------
+    ModelError
+        For an unknown plant kind, a missing arm, or a nonlinear plant with a
+        controller designed away from an equilibrium (seed-review E3).
+    """
+    if plant_kind == "nonlinear" and not model.is_equilibrium():
+        raise ModelError(
+            f"model: the nonlinear plant needs a controller designed at an equilibrium (|f0| = "
+            f"{np.max(np.abs(model.f0)):.3g}); use the model at='equilibrium' (seed-review E3)"
+        )
+    plant, actuation, x_port, selector = AddPlant(builder, plant_kind, model, arm)
+    linear = plant_kind == "linear"
+    x0 = np.zeros(model.A.shape[0]) if linear else np.asarray(model.x0 if x0 is None else x0, dtype=float)
+    u0 = np.zeros(model.B.shape[1]) if linear else np.asarray(model.u0 if u0 is None else u0, dtype=float)
+    builder.AddSystem(controller)
+    output_C = builder.AddNamedSystem("output_C", MatrixGain(model.C))
+    builder.Connect(x_port, output_C.get_input_port())
+    if controller.HasInputPort("state"):
+        builder.Connect(x_port, controller.GetInputPort("state"))
+    else:
+        builder.Connect(output_C.get_output_port(), controller.GetInputPort("y"))
+    u = controller.GetOutputPort("u")
+    port = u
+    for insert in inserts:
+        port = insert(builder, port)
+    disturbance_sum = builder.AddNamedSystem("torque_disturbance_sum", Adder(2, model.B.shape[1]))
+    builder.Connect(port, disturbance_sum.get_input_port(0))
+    builder.Connect(disturbance_sum.get_output_port(), actuation)
+    x_hat = controller.GetOutputPort("x_hat") if controller.HasOutputPort("x_hat") else None
+    return ClosedLoop(plant, plant_kind, controller, controller.GetInputPort("reference"),
+                      disturbance_sum.get_input_port(1), output_C.get_output_port(), u, x_port, x_hat,
+                      x0, u0, model.C @ x0, selector)
+
+
+@dataclass
+class ControlDiagram:
+    """A built closed-loop diagram with its handles.
+
+    Attributes
+    ----------
+    diagram : Diagram
+        Inputs ``reference``, ``torque_disturbance``; outputs ``y``, ``u``, ``x`` (and ``x_hat``).
+    loop : ClosedLoop
+    model : LinearModel
+        The model the controller was designed on.
+    design : StateFeedbackDesign
+    """
+
+    diagram: Diagram
+    loop: ClosedLoop
+    model: object
+    design: object
+
+    @property
+    def name(self) -> str:
+        return self.diagram.get_name()
+
+
+def ExportClosedLoopPorts(builder: DiagramBuilder, loop: ClosedLoop) -> None:
+    """Export the usual ports of ``loop`` under their usual names."""
+    builder.ExportInput(loop.reference, "reference")
+    builder.ExportInput(loop.torque_disturbance, "torque_disturbance")
+    for name in ("y", "u", "x", "x_hat"):
+        port = getattr(loop, name)
+        if port is not None:
+            builder.ExportOutput(port, name)
+
+
+def MakeClosedLoopDiagram(controller: Diagram, plant_kind: str, model, design, arm=None,
+                          inserts: Sequence[Callable] = (), name: str | None = None) -> ControlDiagram:
+    """:func:`AddClosedLoop` in a new builder, the usual ports exported, built and named.
+
+    The name defaults to ``<controller name>_<plant kind>``
+    (``state_feedback_nonlinear``, ``observer_compensator_linear``, ...).
+    """
+    builder = DiagramBuilder()
+    loop = AddClosedLoop(builder, controller, plant_kind, model, arm, inserts)
+    ExportClosedLoopPorts(builder, loop)
+    diagram = builder.Build()
+    diagram.set_name(name or f"{controller.get_name()}_{plant_kind}")
+    return ControlDiagram(diagram, loop, model, design)
+
+
+def MakeStateFeedbackDiagram(model, design, plant_kind: str = "linear", arm=None, inserts=()) -> ControlDiagram:
+    """The report's state feedback loop, ``state_feedback_<plant>``: u = u0 + G r - K (x - x0).
+
+    Parameters
+    ----------
+    model : LinearModel
+        The linear plant itself (``linear``), or the model at an equilibrium (``nonlinear``).
+    design : StateFeedbackDesign
+    plant_kind : {"linear", "nonlinear"}
+    arm : Arm
+        For the nonlinear plant.
+    """
+    from .controllers import MakeStateFeedbackController
+
+    x0, u0 = _operating_point(model, plant_kind)
+    return MakeClosedLoopDiagram(MakeStateFeedbackController(design, x0, u0, "state_feedback"), plant_kind, model,
+                                 design, arm, inserts)
+
+
+def MakeObserverCompensatorDiagram(model, design, L, plant_kind: str = "linear", arm=None,
+                                   inserts=()) -> ControlDiagram:
+    """The report's observer-based compensator, ``observer_compensator_<plant>`` (Eq20 as a diagram).
+
+    Parameters as :func:`MakeStateFeedbackDiagram`, plus the observer gain ``L`` (6x3).
+    """
+    from .controllers import MakeObserverBasedController
+
+    x0, u0 = _operating_point(model, plant_kind)
+    ctrl = MakeObserverBasedController(design, L, model, x0, u0, "observer_compensator")
+    return MakeClosedLoopDiagram(ctrl, plant_kind, model, design, arm, inserts)
+
+
+def _operating_point(model, plant_kind):
+    if plant_kind == "nonlinear":
+        return model.x0, model.u0
+    return np.zeros(model.A.shape[0]), np.zeros(model.B.shape[1])
+
+
+def MakeReportDiagram(kind: str, plant_kind: str, model, comp, arm=None, inserts=()) -> ControlDiagram:
+    """The report's two loops by name: ``sf`` (state feedback) or ``obc`` (observer-based compensator).
+
+    ``comp`` is a :class:`~arm_drake.design.controller.Compensator`.
+    """
+    if kind == "sf":
+        return MakeStateFeedbackDiagram(model, comp.sf, plant_kind, arm, inserts)
+    if kind == "obc":
+        return MakeObserverCompensatorDiagram(model, comp.sf, comp.L, plant_kind, arm, inserts)
+    raise ModelError(f"diagram: expected 'sf' or 'obc', got {kind!r}")
+
+
+__all__ = ["PLANTS", "AddClosedLoop", "AddPlant", "ClosedLoop", "ControlDiagram", "ExportClosedLoopPorts",
+           "MakeClosedLoopDiagram", "MakeObserverCompensatorDiagram", "MakeReportDiagram", "MakeStateFeedbackDiagram"]
