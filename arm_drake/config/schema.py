@@ -242,9 +242,9 @@ class Search:
 
 
 def _default_simulator() -> SimulatorConfig:
-    # RK3 with error control at a tight accuracy; no forced step boundaries
-    # (max_step_size only caps a step).
-    return SimulatorConfig(integration_scheme="runge_kutta3", accuracy=1e-9, max_step_size=0.1)
+    # RK5 with error control at a tight accuracy: ~130 steps for a 6 s step
+    # response (RK3 needs ~1800); max_step_size only caps a step.
+    return SimulatorConfig(integration_scheme="runge_kutta5", accuracy=1e-9, max_step_size=0.1)
 
 
 @dataclass

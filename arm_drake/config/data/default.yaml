@@ -33,7 +33,7 @@ simulation:
   log_period: 0.001                        # sample period of recorded trajectories [s]
   nonlinear_step: 0.05                     # reference step on the nonlinear arm [rad]
   simulator:                               # Drake's SimulatorConfig
-    integration_scheme: runge_kutta3
+    integration_scheme: runge_kutta5
     accuracy: 1.0e-9
     max_step_size: 0.1
     use_error_control: true
