@@ -27,3 +27,20 @@ def sig_round(x, digits):
     mag = np.floor(np.log10(np.abs(x[nz])))
     out[nz] = np.round(x[nz] / 10**mag, digits - 1) * 10**mag
     return out
+
+
+@pytest.fixture(scope="session")
+def eq15_model():
+    """The report's printed Eq15 as a LinearModel (shared by the design, search and systems tests)."""
+    from arm_drake.model.linearize import eq15_model as make
+
+    return make()
+
+
+@pytest.fixture(scope="session")
+def eq15_design(eq15_model):
+    """The report's controller and observer at the printed best alpha, on Eq15."""
+    from arm_drake.design.controller import design_report_controller
+    from arm_drake.model import report_data
+
+    return design_report_controller(eq15_model, report_data.EQ19_ALPHA)

@@ -151,3 +151,16 @@ def test_search_slow_and_fast_agree(small_cfg, capsys):
     for a, b in zip(slow["pairs"], fast["pairs"]):
         assert abs(a["settling_time_s"] - b["settling_time_s"]) < 1e-4
         assert abs(a["overshoot_pct"] - b["overshoot_pct"]) < 1e-4
+
+
+def test_scenario_and_set_options(capsys):
+    assert main(["model", "--source", "symbolic", "--scenario", "Moon", "--json"]) == 0
+    moon = json.loads(capsys.readouterr().out)
+    assert main(["model", "--source", "symbolic", "--set", "arm: {gravity: 1.62}", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out) == moon
+    assert main(["model", "--scenario", "Mars"]) == 2
+    assert "scenario: no scenario 'Mars'" in capsys.readouterr().err
+    assert main(["model", "--set", "arm: {gravity: [1]}"]) == 2
+    assert "arm.gravity: expected a number, got list" in capsys.readouterr().err
+    assert main(["search", "--workers", "0"]) == 2
+    assert "--workers: expected a number of worker processes >= 1" in capsys.readouterr().err

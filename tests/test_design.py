@@ -146,3 +146,42 @@ def test_e6_placement_is_not_unique():
     m_knv = exact_step_metrics(A - B @ K_knv, B @ D.prescaler(A - B @ K_knv, B, C), C, np.eye(3))
     off = [(1, 2), (1, 3), (2, 1), (2, 3), (3, 1), (3, 2)]
     assert max(abs(m_yt[q].settling_time_s - m_knv[q].settling_time_s) for q in off) > 1e-3
+
+
+def test_lqr_equals_python_control_and_stabilizes(eq15_model):
+    import control
+
+    from arm_drake.design.lqr import design_lqr, lqr_gain
+
+    Q, R = np.eye(6), 0.1 * np.eye(3)  # the report's weights
+    K, S = lqr_gain(eq15_model.A, eq15_model.B, Q, R)
+    Kc, Sc, _ = control.lqr(eq15_model.A, eq15_model.B, Q, R)
+    assert np.allclose(K, Kc, rtol=1e-8, atol=1e-10) and np.allclose(S, Sc, rtol=1e-8, atol=1e-10)
+    sf = design_lqr(eq15_model.A, eq15_model.B, eq15_model.C, Q, R)
+    assert np.all(np.linalg.eigvals(eq15_model.A - eq15_model.B @ sf.K).real < 0)
+    dc = eq15_model.C @ np.linalg.solve(-(eq15_model.A - eq15_model.B @ sf.K), eq15_model.B @ sf.G)
+    assert np.allclose(dc, np.eye(3), atol=1e-10)
+    with pytest.raises(DesignError, match=r"R: expected a positive definite matrix"):
+        lqr_gain(eq15_model.A, eq15_model.B, Q, np.diag([0.1, 0.0, 0.1]))
+    with pytest.raises(DesignError, match=r"Q: expected a symmetric matrix"):
+        lqr_gain(eq15_model.A, eq15_model.B, np.triu(np.ones((6, 6))), R)
+
+
+def test_design_controller_dispatches_on_the_union(eq15_model):
+    from arm_drake.design.controller import design_controller
+
+    pp = design_controller(eq15_model, load_scenario().design)
+    lq = design_controller(eq15_model, load_scenario(scenario_name="Lqr").design)
+    assert pp.sf.alpha == (5.0, 7.5, 7.3) and lq.sf.alpha is None
+    assert "LinearQuadraticRegulator" in lq.sf.placement
+    assert not np.allclose(pp.sf.K, lq.sf.K)
+
+
+def test_ctrb_obsv_equal_python_control(eq15_model):
+    import control
+
+    from arm_drake.design.analysis import controllability_matrix, observability_matrix
+
+    m = eq15_model
+    assert np.allclose(controllability_matrix(m.A, m.B), control.ctrb(m.A, m.B), rtol=1e-14, atol=0)
+    assert np.allclose(observability_matrix(m.A, m.C), control.obsv(m.A, m.C), rtol=1e-14, atol=0)

@@ -40,3 +40,21 @@ def test_step_amplitude_scales_linearly():
 def test_build_for_rejects_unknown_diagram(cfg):
     with pytest.raises(ValueError, match=r"diagram: expected 'sf' or 'obc', got 'pid'"):
         build_for(cfg, "pid", "linear")
+
+
+def test_dense_output_metrics_match_a_tight_reference(cfg):
+    # the default integrator (RK5, accuracy 1e-9, dense output) against RK5 at 1e-12:
+    # settling times agree to 1e-5 s on the nonlinear arm
+    import copy
+
+    from pydrake.systems.analysis import SimulatorConfig
+
+    from arm_drake.experiments.simulate import simulate_steps
+
+    cd = build_for(cfg, "sf", "nonlinear")
+    tight = copy.deepcopy(cfg)
+    tight.simulation.simulator = SimulatorConfig(integration_scheme="runge_kutta5", accuracy=1e-12, max_step_size=0.1)
+    a, b = simulate_steps(cd, cfg), simulate_steps(cd, tight)
+    for p in a.metrics:
+        assert abs(a.metrics[p].settling_time_s - b.metrics[p].settling_time_s) < 1e-5, p
+    assert a.runs[0].steps < 300 < b.runs[0].steps  # no forced 1 ms step boundaries

@@ -56,10 +56,10 @@ def lqr_gain(A, B, Q, R) -> tuple[np.ndarray, np.ndarray]:
     Q, R = check_weights(Q, R, A.shape[0], B.shape[1])
     check_controllable(A, B)
     try:
-        res = LinearQuadraticRegulator(A, B, Q, R)
+        K, S = LinearQuadraticRegulator(A, B, Q, R)  # the matrix overload returns (K, S)
     except RuntimeError as exc:
         raise DesignError(f"Q, R: Drake's LinearQuadraticRegulator failed ({exc})") from None
-    return np.asarray(res.K), np.asarray(res.S)
+    return np.asarray(K), np.asarray(S)
 
 
 def design_lqr(A, B, C, Q, R) -> StateFeedbackDesign:
