@@ -32,7 +32,7 @@ def main(argv=None) -> int:
 
     import sympy
 
-    from arm_drake.model.plant import symbolic as S
+    from arm_drake.model import symbolic as S
     from arm_drake.model.linearize import linear_model
     from arm_drake.config import default_scenario as default_config
 

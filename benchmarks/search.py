@@ -24,7 +24,8 @@ import numpy as np
 
 
 def _loop(model, alphas, imag, dt=1e-3):
-    from arm_drake.experiments.metrics import PAIRS, evaluate_straightforward
+    from arm_drake.experiments.metrics import PAIRS
+    from arm_drake.search.reference import evaluate_straightforward
 
     A, B, C = model.A, model.B, model.C
     t0 = time.perf_counter()
@@ -49,10 +50,10 @@ def _read_table(path):
 
 
 def run(label, step, subset, workers, repeat, seed=0):
-    from arm_drake.design import pole_imaginary_parts
+    from arm_drake.design.placement import pole_imaginary_parts
     from arm_drake.search.batched import run_fast_search
     from arm_drake.model.linearize import eq15_model
-    from arm_drake.search import SearchConfig
+    from arm_drake.search.grid import SearchConfig
 
     model = eq15_model()
     imag = pole_imaginary_parts(model.A)

@@ -36,12 +36,12 @@ def AddOffset(builder: DiagramBuilder, offset, name: str):
     return adder
 
 
-def _control_law(builder: DiagramBuilder, design: StateFeedbackDesign, u0):
-    """u = u0 + G r - K dx: returns (reference input, dx input, u output) ports."""
+def _control_law(builder: DiagramBuilder, design: StateFeedbackDesign, offset):
+    """u = G r - K x + offset: returns (reference input, x input, u output) ports."""
     m = design.G.shape[0]
     prescaler = builder.AddNamedSystem("prescaler_G", MatrixGain(design.G))
     feedback = builder.AddNamedSystem("feedback_minus_K", MatrixGain(-design.K))
-    u0_source = builder.AddNamedSystem("u0_feedforward", ConstantVectorSource(np.asarray(u0, dtype=float)))
+    u0_source = builder.AddNamedSystem("u0_feedforward", ConstantVectorSource(np.asarray(offset, dtype=float)))
     control_sum = builder.AddNamedSystem("control_sum", Adder(3, m))
     builder.Connect(prescaler.get_output_port(), control_sum.get_input_port(0))
     builder.Connect(feedback.get_output_port(), control_sum.get_input_port(1))
@@ -65,13 +65,14 @@ def MakeStateFeedbackController(design: StateFeedbackDesign, x0, u0, name: str =
     -------
     Diagram
         Inputs ``reference`` [rad], ``state`` [rad, rad/s]; output ``u`` [N m].
+        The operating point enters as one constant, ``u0 + K x0`` (the
+        ``u0_feedforward`` source): one adder fewer on the simulation's hot path.
     """
     builder = DiagramBuilder()
-    r_in, dx_in, u_out = _control_law(builder, design, u0)
-    deviation = AddOffset(builder, -np.asarray(x0, dtype=float), "state_deviation")
-    builder.Connect(deviation.get_output_port(), dx_in)
+    offset = np.asarray(u0, dtype=float) + design.K @ np.asarray(x0, dtype=float)
+    r_in, x_in, u_out = _control_law(builder, design, offset)
     builder.ExportInput(r_in, "reference")
-    builder.ExportInput(deviation.get_input_port(0), "state")
+    builder.ExportInput(x_in, "state")
     builder.ExportOutput(u_out, "u")
     diagram = builder.Build()
     diagram.set_name(name)
