@@ -127,3 +127,54 @@ def test_real_poles_fall_back_to_the_exact_loop(cfg):
     res = run_fast_search(eq, spec)
     assert "straightforward exact path" in res.message
     assert res.n_combinations == 2
+
+
+# scipy's own TestPlacePoles.test_complex data (scipy/signal/tests/test_ltisys.py): the
+# cases made only of complex pairs, the batched placement's domain
+_SCIPY_A = np.array([-2148, -2902, -2267, -598, -1722, -1829, -165, -283, -2546, -167, -754, -2285, -543, -1700,
+                     -584, -2978, -925, -1300, -1583, -984, -386, -2650, -764, -897, -517, -1598, 2, -1709, -291,
+                     -338, -153, -1804, -1106, -1168, -867, -2297], float).reshape(6, 6)
+_SCIPY_B = np.array([-108, -374, -524, -1285, -1232, -161, -1204, -672, -637, -15, -483, -23, -931, -780, -1245,
+                     -1129, -1290, -1502, -952, -1374, -62, -964, -930, -939, -792, -756, -1437, -491, -1543,
+                     -686], float).reshape(6, 5)
+
+
+def _scipy_cases():
+    big_A = np.ones((11, 11)) - np.eye(11)
+    big_B = np.ones((11, 10)) - np.diag([1] * 10, 1)[:, 1:]
+    big_A[:6, :6] = _SCIPY_A
+    big_B[:6, :5] = _SCIPY_B
+    yield "6x6, 5 inputs", _SCIPY_A, _SCIPY_B, np.array([-25 - 29j, 31 - 42j, 33 - 41j])
+    yield "10x10, 9 inputs", big_A[:-1, :-1], big_B[:-1, :-1], np.array([-10 - 10j, -20 - 20j, -30 - 30j,
+                                                                         -40 - 40j, -50 - 50j])
+
+
+@pytest.mark.parametrize("case", list(_scipy_cases()), ids=lambda c: c[0])
+def test_scipy_complex_cases_are_placed_by_scipy_or_match_it(case):
+    # On these cases the batched shortcut (complement plane from the inverse) leaves
+    # scipy's path: it must say so (valid False) so the caller takes scipy itself;
+    # where it says valid, its gain must be scipy's.
+    import warnings
+
+    from scipy.signal import place_poles
+
+    _, A, B, neg = case
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ref = place_poles(A, B, np.concatenate([neg, neg.conj()]), method="YT").gain_matrix
+    K, conv, valid = place_yt_batch(A, B, neg[None], return_valid=True)
+    rel = np.max(np.abs(K[0] - ref)) / np.max(np.abs(ref))
+    assert valid[0] == (rel < 1e-6), rel
+    assert not valid[0]  # both cases sit where the shortcut differs (1-2.5 %): flagged
+
+
+def test_outside_the_domain_is_refused_or_flagged(eq15_model):
+    A, B = eq15_model.A, eq15_model.B
+    with pytest.raises(ValueError, match=r"full column rank m < n"):
+        place_yt_batch(A, np.hstack([B[:, :2], B[:, :1]]), np.array([[-5 - 2j, -6 - 1j, -7 - 0.5j]]))
+    with pytest.raises(ValueError, match=r"full column rank m < n"):
+        place_yt_batch(A, np.eye(6), np.array([[-5 - 2j, -6 - 1j, -7 - 0.5j]]))
+    # a repeated pair: one kernel for two pairs
+    _, _, valid = place_yt_batch(A, B, np.array([[-5 - 2j, -6 - 1j, -6 - 1j], [-5 - 2j, -6 - 1j, -7 - 1j]]),
+                                 return_valid=True)
+    assert valid.tolist() == [False, True]

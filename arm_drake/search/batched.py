@@ -99,6 +99,15 @@ def place_yt_batch(A, B, poles_neg, return_valid: bool = False):
     N = p.shape[0]
     # scipy's _order_complex_poles: sort the negative-imaginary ones (lexicographic)
     p = np.sort(p, axis=1)
+    # A repeated pair shares one kernel: the transfer matrix is singular and the
+    # row is outside this path's domain.  Compute such rows on spread poles (so
+    # the batch stays solvable) and report them invalid.
+    repeated = np.zeros(N, dtype=bool)
+    for k in range(P):
+        for k2 in range(k + 1, P):
+            repeated |= np.isclose(p[:, k], p[:, k2], rtol=1e-12, atol=0)
+    p_asked = p
+    p = np.where(repeated[:, None], p * (1.0 + 1e-3 * np.arange(1, P + 1))[None, :], p)
     u, z = np.linalg.qr(B, mode="complete")  # LAPACK geqrf/orgqr, as scipy.linalg.qr
     u0, u1, z = u[:, :m], u[:, m:], z[:m, :]
     # kernel bases per pair: Q[:, n-m:] of the full QR of (u1^T (A - p I))^T
@@ -115,13 +124,9 @@ def place_yt_batch(A, B, poles_neg, return_valid: bool = False):
         T[:, :, 2 * k] = t0.real
         T[:, :, 2 * k + 1] = t0.imag
     # Where the initial transfer matrix is near-singular scipy's loop takes
-    # other branches; such rows are reported unconverged (the caller then uses
+    # other branches; such rows are reported invalid (the caller then uses
     # scipy itself), as are rows with a repeated pair (one kernel for two pairs).
     cond0 = np.linalg.cond(T)
-    repeated = np.zeros(N, dtype=bool)
-    for k in range(P):
-        for k2 in range(k + 1, P):
-            repeated |= np.isclose(p[:, k], p[:, k2], rtol=1e-12, atol=0)
     active = np.ones(N, dtype=bool)
     converged = np.zeros(N, dtype=bool)
     nb = 0
@@ -147,8 +152,8 @@ def place_yt_batch(A, B, poles_neg, return_valid: bool = False):
         re, im = T[:, :, 2 * k], T[:, :, 2 * k + 1]
         X[:, :, 2 * k] = re - 1j * im
         X[:, :, 2 * k + 1] = re + 1j * im
-        poles[:, 2 * k] = p[:, k]
-        poles[:, 2 * k + 1] = p[:, k].conj()
+        poles[:, 2 * k] = p_asked[:, k]
+        poles[:, 2 * k + 1] = p_asked[:, k].conj()
     XT = np.swapaxes(X, 1, 2)
     Mx = np.swapaxes(np.linalg.solve(XT, poles[:, :, None] * XT), 1, 2)
     Zi = np.linalg.solve(z, u0.T)  # (m, n)
