@@ -32,9 +32,9 @@ def main(argv=None) -> int:
 
     import sympy
 
+    from arm_drake.config import default_scenario as default_config
     from arm_drake.model import symbolic as S
     from arm_drake.model.linearize import linear_model
-    from arm_drake.config import default_scenario as default_config
 
     cfg = default_config()
     with tempfile.TemporaryDirectory() as cache:

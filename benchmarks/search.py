@@ -51,8 +51,8 @@ def _read_table(path):
 
 def run(label, step, subset, workers, repeat, seed=0):
     from arm_drake.design.placement import pole_imaginary_parts
-    from arm_drake.search.batched import run_fast_search
     from arm_drake.model.linearize import eq15_model
+    from arm_drake.search.batched import run_fast_search
     from arm_drake.search.grid import SearchConfig
 
     model = eq15_model()

@@ -39,7 +39,10 @@ def logger_path(scenario, model, comp, diagram_kind):
 
     from arm_drake.experiments.metrics import step_metrics
     from arm_drake.systems.closed_loop import AddClosedLoop
-    from arm_drake.systems.controllers import MakeObserverBasedController, MakeStateFeedbackController
+    from arm_drake.systems.controllers import (
+        MakeObserverBasedController,
+        MakeStateFeedbackController,
+    )
 
     amp, t_final = scenario.simulation.nonlinear_step, scenario.simulation.t_final
     metrics = {}

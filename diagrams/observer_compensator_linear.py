@@ -22,8 +22,13 @@ from arm_drake.errors import ArmDrakeError
 from arm_drake.experiments.simulate import simulate_steps
 from arm_drake.model.linearize import linear_model
 from arm_drake.report.plotting import write_diagram_outputs
-from arm_drake.systems.closed_loop import AddClosedLoop, ControlDiagram, ExportClosedLoopPorts
+from arm_drake.systems.closed_loop import (
+    AddClosedLoop,
+    ControlDiagram,
+    ExportClosedLoopPorts,
+)
 from arm_drake.systems.controllers import MakeObserverBasedController
+
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])

@@ -26,7 +26,6 @@ from typing import Optional, Union
 from pydrake.systems.analysis import SimulatorConfig
 
 from ..errors import ConfigError
-
 from .constants import NUM_JOINTS, POINTS, ROTOR_MODELS, SOURCES  # noqa: F401 (re-exported)
 
 #: Integration schemes accepted by Drake's ``ApplySimulatorConfig`` (1.51).

@@ -37,7 +37,7 @@ def controllability_matrix(A, B) -> np.ndarray:
 
     Four lines of numpy rather than python-control's ``ctrb``: the search checks
     controllability and must not pay python-control's 1.5-3 s import
-    (``tests/design/test_analysis.py`` checks both agree with ``ctrb``).
+    (``tests/design/test_placement.py`` checks both agree with ``ctrb``).
     """
     A, B = np.asarray(A, dtype=float), np.asarray(B, dtype=float)
     blocks = [B]

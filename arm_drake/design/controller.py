@@ -14,7 +14,12 @@ import numpy as np
 from ..config import Design, Lqr, PolePlacement
 from .lqr import design_lqr
 from .observer import design_observer
-from .placement import StateFeedbackDesign, design_state_feedback, pole_imaginary_parts, report_poles
+from .placement import (
+    StateFeedbackDesign,
+    design_state_feedback,
+    pole_imaginary_parts,
+    report_poles,
+)
 
 
 @dataclass(frozen=True)

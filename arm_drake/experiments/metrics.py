@@ -224,7 +224,10 @@ def exact_step_metrics(A, B, C, targets=None, n_grid: int = 4000, threshold: flo
 
 
 def _refine(t, y, yf, target, y_of, threshold):
-    from scipy.optimize import brentq, minimize_scalar  # 0.5 s to import: only where refined
+    from scipy.optimize import (  # 0.5 s to import: only where refined
+        brentq,
+        minimize_scalar,
+    )
 
     e = np.abs(y - yf)
     # the peak error, refined around its grid maximum

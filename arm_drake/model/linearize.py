@@ -21,7 +21,6 @@ Every model is expressed as ``xdot = f0 + A (x - x0) + B (u - u0)``,
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-
 from functools import cached_property
 from typing import Callable, Optional
 
@@ -30,6 +29,7 @@ import numpy as np
 from ..config import POINTS, SOURCES, ArmParameters, Scenario
 from ..errors import ModelError
 from . import report_data
+
 #: Tolerance of Drake's equilibrium check, |f(x0, u0)| [rad/s^2].
 EQUILIBRIUM_TOLERANCE = 1e-6
 

@@ -37,9 +37,9 @@ import numpy as np
 import sympy as sp
 from sympy.simplify.fu import TR8
 
+from ..config import ROTOR_MODELS, ArmParameters
 from ..errors import ModelError
 from ..fileio import write_bytes_atomic
-from ..config import ROTOR_MODELS, ArmParameters
 
 VARIANTS = ("corrected", "as_printed")
 

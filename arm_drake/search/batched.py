@@ -38,9 +38,13 @@ from pathlib import Path
 
 import numpy as np
 
-
 from ..design.analysis import numerical_rank
-from ..design.placement import check_controllable, pole_imaginary_parts, prescaler, report_poles
+from ..design.placement import (
+    check_controllable,
+    pole_imaginary_parts,
+    prescaler,
+    report_poles,
+)
 from ..experiments.metrics import PAIRS, SETTLING_THRESHOLD
 from ..experiments.parallel import default_executor
 from ..fileio import atomic_open
@@ -497,7 +501,9 @@ def _csv_text(alphas, os_, ts, max_os, max_ts):
 
 
 def _exact(A, B, C, alpha, imag):
-    from .reference import evaluate_exact  # python-control: only for the rare fallback rows
+    from .reference import (
+        evaluate_exact,  # python-control: only for the rare fallback rows
+    )
 
     return evaluate_exact(A, B, C, alpha, imag)
 

@@ -13,10 +13,23 @@ from typing import Callable
 
 import numpy as np
 
-from ..design.placement import check_controllable, design_state_feedback, pole_imaginary_parts, report_poles
+from ..design.placement import (
+    check_controllable,
+    design_state_feedback,
+    pole_imaginary_parts,
+    report_poles,
+)
 from ..experiments.metrics import PAIRS, exact_step_metrics, step_metrics
 from ..fileio import atomic_open
-from .grid import CSV_HEADER, Evaluation, SearchConfig, SearchResult, combinations, csv_row, finish
+from .grid import (
+    CSV_HEADER,
+    Evaluation,
+    SearchConfig,
+    SearchResult,
+    combinations,
+    csv_row,
+    finish,
+)
 
 
 def evaluate_straightforward(A, B, C, alpha, imag, dt: float | None = 1e-3, horizon: float | None = None) -> dict:

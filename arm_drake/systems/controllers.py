@@ -22,7 +22,12 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.estimators import LuenbergerObserver
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import Adder, ConstantVectorSource, LinearSystem, MatrixGain
+from pydrake.systems.primitives import (
+    Adder,
+    ConstantVectorSource,
+    LinearSystem,
+    MatrixGain,
+)
 
 from ..design.placement import StateFeedbackDesign
 

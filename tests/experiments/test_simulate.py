@@ -1,11 +1,8 @@
 import numpy as np
 import pytest
 
-from arm_drake.model import report_data
-from arm_drake.design.controller import design_report_controller
 from arm_drake.config import scenario_from_mapping
 from arm_drake.errors import ConfigError
-from arm_drake.model.linearize import eq15_model
 from arm_drake.experiments.closed_loops import build_for
 from arm_drake.experiments.simulate import run_step, simulate_all
 from arm_drake.systems.closed_loop import MakeStateFeedbackDiagram
@@ -20,16 +17,14 @@ def test_simulation_config():
             scenario_from_mapping({"simulation": section})
 
 
-def test_run_step_validates_channel():
-    m = eq15_model()
-    cd = MakeStateFeedbackDiagram(m, design_report_controller(m, report_data.EQ19_ALPHA).sf)
+def test_run_step_validates_channel(eq15_model, eq15_design):
+    cd = MakeStateFeedbackDiagram(eq15_model, eq15_design.sf)
     with pytest.raises(ValueError, match=r"input_index: expected 1, 2 or 3, got 4"):
         run_step(cd, 4)
 
 
-def test_step_amplitude_scales_linearly():
-    m = eq15_model()
-    cd = MakeStateFeedbackDiagram(m, design_report_controller(m, report_data.EQ19_ALPHA).sf)
+def test_step_amplitude_scales_linearly(eq15_model, eq15_design):
+    cd = MakeStateFeedbackDiagram(eq15_model, eq15_design.sf)
     a, b = run_step(cd, 2, 1.0, 2.0), run_step(cd, 2, 0.1, 2.0)
     assert np.allclose(b.y, 0.1 * a.y, atol=1e-7)  # to the integrator's accuracy (1e-9 relative, error-controlled)
     assert np.allclose(b.r[:, -1], [0, 0.1, 0])

@@ -1,13 +1,12 @@
 import numpy as np
 import pytest
 
-from arm_drake.model import report_data
 from arm_drake.design.analysis import sort_poles, sorted_eigenvalues
-from arm_drake.experiments.compare import compare, eq20_matrices, report_code_matrices
 from arm_drake.design.controller import design_report_controller
+from arm_drake.experiments.compare import compare, eq20_matrices, report_code_matrices
+from arm_drake.experiments.metrics import PAIRS, exact_step_metrics
+from arm_drake.model import report_data
 from arm_drake.model.linearize import eq15_model
-from arm_drake.experiments.metrics import exact_step_metrics
-from arm_drake.experiments.metrics import PAIRS
 
 
 @pytest.fixture(scope="module")

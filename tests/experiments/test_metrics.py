@@ -3,10 +3,14 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from arm_drake.model import report_data
 from arm_drake.design.controller import design_report_controller
+from arm_drake.experiments.metrics import (
+    ExactStepResponse,
+    exact_step_metrics,
+    step_metrics,
+)
+from arm_drake.model import report_data
 from arm_drake.model.linearize import eq15_model
-from arm_drake.experiments.metrics import ExactStepResponse, exact_step_metrics, step_metrics
 
 
 def test_first_order_settling_interpolated_not_quantized():

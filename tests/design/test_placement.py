@@ -3,14 +3,13 @@ import pytest
 
 from arm_drake.config import load_scenario, scenario_from_mapping
 from arm_drake.design import placement as D
+from arm_drake.design.analysis import sort_poles, sorted_eigenvalues
 from arm_drake.design.controller import design_report_controller
 from arm_drake.design.observer import design_observer
-from arm_drake.errors import ConfigError
-from arm_drake.model import report_data
-from arm_drake.design.analysis import sort_poles, sorted_eigenvalues
-from arm_drake.errors import DesignError
-from arm_drake.model.linearize import linear_model
+from arm_drake.errors import ConfigError, DesignError
 from arm_drake.experiments.metrics import exact_step_metrics
+from arm_drake.model import report_data
+from arm_drake.model.linearize import linear_model
 
 A, B, C = report_data.EQ15_A, report_data.EQ15_B, report_data.eq15_C()
 

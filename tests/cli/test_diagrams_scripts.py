@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-SCRIPTS = sorted((Path(__file__).resolve().parents[1] / "diagrams").glob("*.py"))
+SCRIPTS = sorted((Path(__file__).resolve().parents[2] / "diagrams").glob("*.py"))
 
 
 def test_four_scripts():

@@ -2,16 +2,20 @@ import dataclasses
 
 import numpy as np
 import pytest
+from conftest import rel_err
 from pydrake.systems.framework import OutputPortSelection
 from pydrake.systems.primitives import Linearize
 
-from arm_drake.model import report_data
-from arm_drake.errors import ModelError
-from arm_drake.model.linearize import linear_model, linearize_drake, linearize_symbolic, output_matrix
-from arm_drake.model.plant import MakeArmPlant
 from arm_drake.config import OperatingPoint
-
-from conftest import rel_err
+from arm_drake.errors import ModelError
+from arm_drake.model import report_data
+from arm_drake.model.linearize import (
+    linear_model,
+    linearize_drake,
+    linearize_symbolic,
+    output_matrix,
+)
+from arm_drake.model.plant import MakeArmPlant
 
 
 @pytest.mark.parametrize("rotor_model", ["full", "reflected"])

@@ -5,8 +5,8 @@ import sys
 import numpy as np
 import pytest
 
-from arm_drake.model import report_data
 from arm_drake.cli import main
+from arm_drake.model import report_data
 
 KEYS = {"A", "B", "C", "D", "q0", "v0", "u0", "f0", "eigenvalues", "controllability_rank",
         "observability_rank", "stability", "source", "at"}

@@ -1,7 +1,7 @@
-from arm_drake.model import report_data
-from arm_drake.report import plotting
 from arm_drake.design.controller import design_report_controller
+from arm_drake.model import report_data
 from arm_drake.model.linearize import eq15_model
+from arm_drake.report import plotting
 
 
 def test_figures_written(tmp_path):

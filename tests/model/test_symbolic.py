@@ -3,12 +3,11 @@ import dataclasses
 import numpy as np
 import pytest
 import sympy as sp
+from conftest import rel_err, sig_round
 
+from arm_drake.errors import ModelError
 from arm_drake.model import report_data
 from arm_drake.model import symbolic as S
-from arm_drake.errors import ModelError
-
-from conftest import rel_err, sig_round
 
 
 @pytest.fixture(scope="module")

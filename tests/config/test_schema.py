@@ -1,7 +1,10 @@
 import pytest
 
+from arm_drake.config import ArmParameters
+from arm_drake.config import default_scenario as default_config
+from arm_drake.config import load_scenario as load_config
+from arm_drake.config import scenario_from_mapping as config_from_mapping
 from arm_drake.errors import ConfigError
-from arm_drake.config import ArmParameters, default_scenario as default_config, load_scenario as load_config, scenario_from_mapping as config_from_mapping
 
 
 def test_default_is_eq14(cfg):

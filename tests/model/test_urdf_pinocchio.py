@@ -12,11 +12,10 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pinocchio as pin  # a test dependency (pip install -e '.[test]'): no skip
 import pytest
+from conftest import rel_err
 
 from arm_drake.model import symbolic as S
 from arm_drake.model.urdf import make_urdf, packaged_urdf_text
-
-from conftest import rel_err
 
 NS = "{http://drake.mit.edu}"
 

@@ -4,14 +4,16 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from arm_drake.model import report_data
 from arm_drake.design.controller import design_report_controller
 from arm_drake.errors import ModelError
-from arm_drake.model.linearize import eq15_model, linear_model
-from arm_drake.experiments.metrics import exact_step_metrics
-from arm_drake.experiments.metrics import PAIRS
+from arm_drake.experiments.metrics import PAIRS, exact_step_metrics
 from arm_drake.experiments.simulate import run_step, simulate_all
-from arm_drake.systems.closed_loop import MakeObserverCompensatorDiagram, MakeStateFeedbackDiagram
+from arm_drake.model import report_data
+from arm_drake.model.linearize import linear_model
+from arm_drake.systems.closed_loop import (
+    MakeObserverCompensatorDiagram,
+    MakeStateFeedbackDiagram,
+)
 from arm_drake.systems.graphviz import export_graphviz
 
 #: Metrics from 1 ms logs (linear interpolation) vs the exact response.
@@ -20,9 +22,8 @@ OVERSHOOT_TOL_PP = 1e-3
 
 
 @pytest.fixture(scope="module")
-def eq15():
-    m = eq15_model()
-    return m, design_report_controller(m, report_data.EQ19_ALPHA)
+def eq15(eq15_model, eq15_design):
+    return eq15_model, eq15_design
 
 
 @pytest.fixture(scope="module")

@@ -3,11 +3,10 @@ import csv
 import numpy as np
 import pytest
 
-from arm_drake.config import scenario_from_mapping
-from arm_drake.errors import ConfigError, DesignError
-from arm_drake.model.linearize import eq15_model
-from arm_drake.config import colon_range
+from arm_drake.config import colon_range, scenario_from_mapping
+from arm_drake.errors import ConfigError
 from arm_drake.experiments.metrics import PAIRS
+from arm_drake.model.linearize import eq15_model
 from arm_drake.search.grid import CSV_HEADER, SearchConfig
 from arm_drake.search.reference import run_search
 

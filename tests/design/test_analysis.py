@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
+from conftest import sig_round
 
-from arm_drake.model import report_data
 from arm_drake.design.analysis import (
     ASYMPTOTICALLY_STABLE,
     MARGINALLY_STABLE,
@@ -13,9 +13,8 @@ from arm_drake.design.analysis import (
     observability_matrix,
     sorted_eigenvalues,
 )
+from arm_drake.model import report_data
 from arm_drake.model.linearize import linear_model
-
-from conftest import sig_round
 
 
 def test_eq15_ranks_and_printed_controllability_matrix(cfg):

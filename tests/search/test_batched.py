@@ -3,13 +3,21 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from arm_drake.model import report_data
 from arm_drake.design.placement import pole_imaginary_parts, report_poles
-from arm_drake.search.batched import exact_metrics_batch, place_yt_batch, run_fast_search
-from arm_drake.model.linearize import eq15_model, linear_model
 from arm_drake.experiments.metrics import PAIRS
+from arm_drake.model import report_data
+from arm_drake.model.linearize import eq15_model, linear_model
+from arm_drake.search.batched import (
+    exact_metrics_batch,
+    place_yt_batch,
+    run_fast_search,
+)
 from arm_drake.search.grid import SearchConfig
-from arm_drake.search.reference import evaluate_exact, evaluate_straightforward, run_search
+from arm_drake.search.reference import (
+    evaluate_exact,
+    evaluate_straightforward,
+    run_search,
+)
 
 SETTLING_TOL_S = 1e-4
 OVERSHOOT_TOL_PP = 1e-4

@@ -3,15 +3,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import rel_err
 
-from arm_drake.model import symbolic as S
 from arm_drake.errors import ConfigError
+from arm_drake.model import symbolic as S
 from arm_drake.model.plant import MakeArmPlant, arm_indexing, dynamics_terms
 from arm_drake.model.urdf import ACTUATOR_NAMES, make_urdf, packaged_urdf_text
 
-from conftest import rel_err
-
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 
 
 def test_committed_urdf_is_what_the_default_generates(cfg):
