@@ -17,8 +17,6 @@ errors, and of Drake only the ``SimulatorConfig`` struct.
 
 
 import dataclasses
-import hashlib
-import json
 import math
 from dataclasses import dataclass, field
 from typing import Optional, Union
@@ -289,16 +287,6 @@ class Scenario:
     search: Search = field(default_factory=Search)
     simulation: Simulation = field(default_factory=Simulation)
     name: str = "default"
-
-    @property
-    def source(self) -> str:
-        """Provenance (alias of ``name``)."""
-        return self.name
-
-    def digest(self) -> str:
-        """A stable hash of the model-relevant values (for caches and provenance)."""
-        payload = {"arm": dataclasses.asdict(self.arm), "operating_point": dataclasses.asdict(self.operating_point)}
-        return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:16]
 
 
 # --- validation: one pass, dotted paths ---------------------------------------------

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..config import Design, Lqr, PolePlacement
+from ..errors import DesignError
 from .lqr import design_lqr
 from .observer import design_observer
 from .placement import (
@@ -82,6 +83,8 @@ def design_controller(model, design: Design, alpha=None) -> Compensator:
     factor = design.observer.factor
     if isinstance(c, PolePlacement):
         return design_report_controller(model, alpha if alpha is not None else c.alpha, factor, c.allow_unstable)
+    if alpha is not None:
+        raise DesignError(f"alpha: applies to a !PolePlacement controller; the scenario's is !{type(c).__name__}")
     if isinstance(c, Lqr):
         sf = design_lqr(model.A, model.B, model.C, np.diag(c.Q), np.diag(c.R))
         return _with_observer(model, sf, factor, False)

@@ -126,7 +126,7 @@ def linearize_drake(arm: ArmParameters, q0, tau0=None, at: str = "report") -> Li
     x0 = np.concatenate([q0, np.zeros(3)])
     plant.SetPositionsAndVelocities(ctx, idx.to_plant_state(x0))
     if at == "equilibrium":
-        u0 = -plant.CalcGravityGeneralizedForces(ctx)[idx.velocity_perm()]
+        u0 = -idx.velocity_matrix() @ plant.CalcGravityGeneralizedForces(ctx)
     else:
         u0 = np.zeros(3) if tau0 is None else np.asarray(tau0, dtype=float)
     port = plant.get_actuation_input_port()

@@ -20,44 +20,42 @@ from .urdf import ACTUATOR_NAMES, JOINT_NAMES, make_urdf
 class ArmIndexing:
     """Maps between Drake's ordering and the report's x = [q1..3, qdot1..3], u = tau1..3.
 
+    Built from Drake's own selector matrices, never from an assumed order.
+
     Attributes
     ----------
-    state_perm : ndarray of int, shape (6,)
-        ``x_plant[state_perm] == x_report``.
-    actuator_perm : ndarray of int, shape (3,)
-        ``u_plant[actuator_perm] == u_report``.
+    state_selector : ndarray (6, 6)
+        ``x_report = state_selector @ x_plant`` (``MakeStateSelectorMatrix``).
+    actuator_selector : ndarray (3, 3)
+        ``u_plant = actuator_selector @ u_report`` (``MakeActuatorSelectorMatrix``).
     """
 
-    state_perm: np.ndarray
-    actuator_perm: np.ndarray
+    state_selector: np.ndarray
+    actuator_selector: np.ndarray
 
     def to_plant_state(self, x_report) -> np.ndarray:
-        x = np.empty(6)
-        x[self.state_perm] = np.asarray(x_report, dtype=float)
-        return x
+        return self.state_selector.T @ np.asarray(x_report, dtype=float)
 
     def from_plant_state(self, x_plant) -> np.ndarray:
-        return np.asarray(x_plant, dtype=float)[self.state_perm]
+        return self.state_selector @ np.asarray(x_plant, dtype=float)
 
     def to_plant_actuation(self, u_report) -> np.ndarray:
-        u = np.empty(3)
-        u[self.actuator_perm] = np.asarray(u_report, dtype=float)
-        return u
+        return self.actuator_selector @ np.asarray(u_report, dtype=float)
 
     def from_plant_actuation(self, u_plant) -> np.ndarray:
-        return np.asarray(u_plant, dtype=float)[self.actuator_perm]
+        return self.actuator_selector.T @ np.asarray(u_plant, dtype=float)
 
     def state_matrix(self) -> np.ndarray:
         """P with x_report = P x_plant."""
-        return np.eye(6)[self.state_perm]
+        return self.state_selector
 
     def actuation_matrix(self) -> np.ndarray:
         """S with u_report = S u_plant."""
-        return np.eye(3)[self.actuator_perm]
+        return self.actuator_selector.T
 
-    def velocity_perm(self) -> np.ndarray:
-        """``v_plant[velocity_perm] == qdot_report`` (generalized forces share it)."""
-        return self.state_perm[3:] - 3
+    def velocity_matrix(self) -> np.ndarray:
+        """V with qdot_report = V v_plant (generalized forces map the same way)."""
+        return self.state_selector[3:, 3:]
 
 
 def joint_indices(plant: MultibodyPlant) -> list:
@@ -71,16 +69,9 @@ def actuator_indices(plant: MultibodyPlant) -> list:
 
 
 def arm_indexing(plant: MultibodyPlant) -> ArmIndexing:
-    """Read joint and actuator indices from a finalized plant (never assume order)."""
-    nq = plant.num_positions()
-    q_idx, v_idx, u_idx = [], [], []
-    for jn, an in zip(JOINT_NAMES, ACTUATOR_NAMES):
-        joint = plant.GetJointByName(jn)
-        q_idx.append(joint.position_start())
-        v_idx.append(nq + joint.velocity_start())
-        act = plant.GetJointActuatorByName(f"{an}_actuator")
-        u_idx.append(act.input_start())
-    return ArmIndexing(np.array(q_idx + v_idx), np.array(u_idx))
+    """The report-order maps of a finalized plant (Drake's selector matrices)."""
+    return ArmIndexing(plant.MakeStateSelectorMatrix(joint_indices(plant)),
+                       plant.MakeActuatorSelectorMatrix(actuator_indices(plant)))
 
 
 def _load(plant: MultibodyPlant, arm: ArmParameters) -> None:
@@ -136,8 +127,8 @@ def dynamics_terms(plant: MultibodyPlant, context, q, qdot, index: ArmIndexing |
     """
     index = index or arm_indexing(plant)
     plant.SetPositionsAndVelocities(context, index.to_plant_state(np.concatenate([q, qdot])))
-    vp = index.velocity_perm()
-    M = plant.CalcMassMatrix(context)[np.ix_(vp, vp)]
-    Cv = plant.CalcBiasTerm(context)[vp]
-    g = -plant.CalcGravityGeneralizedForces(context)[vp]
+    V = index.velocity_matrix()
+    M = V @ plant.CalcMassMatrix(context) @ V.T
+    Cv = V @ plant.CalcBiasTerm(context)
+    g = -V @ plant.CalcGravityGeneralizedForces(context)
     return M, Cv, g

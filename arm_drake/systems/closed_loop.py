@@ -29,7 +29,7 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Adder, LinearSystem, MatrixGain
 
 from ..errors import ModelError
-from ..model.plant import AddArmPlant, actuator_indices, joint_indices
+from ..model.plant import AddArmPlant, arm_indexing
 
 PLANTS = ("linear", "nonlinear")
 
@@ -121,8 +121,8 @@ def AddPlant(builder: DiagramBuilder, plant_kind: str, model, arm=None):
     if arm is None:
         raise ModelError("arm: the nonlinear plant needs the arm's parameters")
     plant, _ = AddArmPlant(builder, arm)
-    Sx = plant.MakeStateSelectorMatrix(joint_indices(plant))
-    Su = plant.MakeActuatorSelectorMatrix(actuator_indices(plant))  # u_plant = Su u_report
+    index = arm_indexing(plant)  # Drake's selector matrices
+    Sx, Su = index.state_selector, index.actuator_selector  # x_report = Sx x_plant, u_plant = Su u_report
     to_plant = builder.AddNamedSystem("to_plant_actuation", MatrixGain(Su))
     to_report = builder.AddNamedSystem("plant_state_to_report", MatrixGain(Sx))
     builder.Connect(to_plant.get_output_port(), plant.get_actuation_input_port())

@@ -96,8 +96,7 @@ def test_user_file_merges_over_default(tmp_path):
     assert c.arm.link_masses == [1.0, 2.0, 3.0]
     assert c.arm.link_lengths == [0.5, 0.5, 0.5]
     assert c.operating_point.q == [0.0, 0.0, 0.0]
-    assert c.source == str(f)
-    assert c.digest() != default_config().digest()
+    assert c.name == str(f)
 
 
 @pytest.mark.parametrize(
