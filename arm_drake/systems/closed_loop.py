@@ -185,6 +185,30 @@ def AddClosedLoop(builder: DiagramBuilder, controller: Diagram, plant_kind: str,
                       x0, u0, model.C @ x0, selector)
 
 
+def AddLoggers(builder: DiagramBuilder, loop: ClosedLoop, period: float, names=("y", "u", "x")) -> dict:
+    """``LogVectorOutput`` sinks on the loop's ports, named ``log_<port>`` (only when a caller asks).
+
+    Each publish forces an integrator step boundary: the step responses of
+    :mod:`arm_drake.experiments.simulate` use the integrator's dense output
+    instead, and loggers are for users who want Drake's own logs.
+
+    Returns
+    -------
+    dict
+        Port name -> ``VectorLogSink``.
+    """
+    from pydrake.systems.primitives import LogVectorOutput
+
+    sinks = {}
+    for name in names:
+        port = getattr(loop, name)
+        if port is None:
+            continue
+        sinks[name] = LogVectorOutput(port, builder, period)
+        sinks[name].set_name(f"log_{name}")
+    return sinks
+
+
 @dataclass
 class ControlDiagram:
     """A built closed-loop diagram with its handles.
@@ -284,5 +308,5 @@ def MakeReportDiagram(kind: str, plant_kind: str, model, comp, arm=None, inserts
     raise ModelError(f"diagram: expected 'sf' or 'obc', got {kind!r}")
 
 
-__all__ = ["PLANTS", "AddClosedLoop", "AddPlant", "ClosedLoop", "ControlDiagram", "ExportClosedLoopPorts",
+__all__ = ["PLANTS", "AddClosedLoop", "AddLoggers", "AddPlant", "ClosedLoop", "ControlDiagram", "ExportClosedLoopPorts",
            "MakeClosedLoopDiagram", "MakeObserverCompensatorDiagram", "MakeReportDiagram", "MakeStateFeedbackDiagram"]

@@ -143,3 +143,31 @@ def test_graphviz_export(eq15, tmp_path, monkeypatch):
     monkeypatch.setattr(shutil, "which", lambda name: None)
     info = export_graphviz(cd.diagram, tmp_path / "nodot")
     assert info["svg"] is None and "graphviz 'dot' not on PATH" in info["note"]
+
+
+def test_loggers_on_request_record_what_the_dense_output_gives(eq15_model, eq15_design):
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+
+    from arm_drake.systems.closed_loop import AddClosedLoop, AddLoggers
+    from arm_drake.systems.controllers import MakeStateFeedbackController
+
+    builder = DiagramBuilder()
+    ctrl = MakeStateFeedbackController(eq15_design.sf, np.zeros(6), np.zeros(3))
+    loop = AddClosedLoop(builder, ctrl, "linear", eq15_model)
+    builder.ExportInput(loop.reference, "reference")
+    builder.ExportInput(loop.torque_disturbance, "torque_disturbance")
+    logs = AddLoggers(builder, loop, 0.01)
+    diagram = builder.Build()
+    assert set(logs) == {"y", "u", "x"} and logs["y"].get_name() == "log_y"
+    sim = Simulator(diagram)
+    ctx = sim.get_mutable_context()
+    diagram.GetInputPort("reference").FixValue(ctx, [0.0, 1.0, 0.0])
+    diagram.GetInputPort("torque_disturbance").FixValue(ctx, np.zeros(3))
+    sim.get_mutable_integrator().set_target_accuracy(1e-10)
+    sim.AdvanceTo(2.0)
+    log = logs["y"].FindLog(ctx)
+    dense = run_step(MakeStateFeedbackDiagram(eq15_model, eq15_design.sf), 2, 1.0, 2.0, log_period=0.01)
+    assert np.allclose(log.data(), dense.y, atol=1e-7)
+    # the reference is an input: u = G r - K x at t = 0 is G r
+    assert np.allclose(logs["u"].FindLog(ctx).data()[:, 0], eq15_design.sf.G @ [0.0, 1.0, 0.0])
