@@ -41,15 +41,32 @@ def pole_imaginary_parts(A, tol: float = 1e-9) -> np.ndarray:
 
 
 def report_poles(alpha: Sequence[float], imag: Sequence[float]) -> np.ndarray:
-    """The report's pattern: ``-alpha_k +- j imag_k`` (Eq19), k = 1..3."""
+    """The report's pattern (Eq19): ``-alpha_k +- j imag_k``, k = 1..3.
+
+    A mode whose open-loop pair is real (``imag_k = 0``, e.g. the fourfold zero
+    eigenvalue at the gravity-compensated equilibrium) gets the real poles
+    ``-alpha_k`` and ``-2 alpha_k``: the mode keeps ``alpha_k`` as its slowest
+    decay rate, as a complex pair keeps it as its real part, and its two poles
+    never coincide.  (Taking ``-alpha_k`` twice would repeat a pole up to four
+    times where two real modes share an alpha, more than the 3 inputs can place.)
+    With real modes a pole can still appear twice (alpha_2 = alpha_3), which 3
+    inputs place.
+    """
     alpha = np.asarray(alpha, dtype=float)
     imag = np.asarray(imag, dtype=float)
     if alpha.shape != imag.shape:
         raise DesignError(f"alpha: expected {imag.size} values (one per mode), got {alpha.size}")
-    poles = []
-    for a, w in zip(alpha, imag):
-        poles += [complex(-a, w), complex(-a, -w)]
-    return np.array(poles)
+    return pattern_poles(alpha[None, :], imag)[0]
+
+
+def pattern_poles(alphas, imag) -> np.ndarray:
+    """:func:`report_poles` for many alpha rows at once: (N, 3) -> (N, 6) complex."""
+    alphas = np.asarray(alphas, dtype=float)
+    imag = np.asarray(imag, dtype=float)[None, :]
+    real = imag == 0
+    first = np.where(real, -alphas, -alphas + 1j * imag)
+    second = np.where(real, -2.0 * alphas, -alphas - 1j * imag)
+    return np.stack([first, second], axis=2).reshape(alphas.shape[0], -1)
 
 
 def check_poles(poles, n_states: int, n_inputs: int, allow_unstable: bool = False, what: str = "poles") -> np.ndarray:

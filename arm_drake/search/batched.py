@@ -41,14 +41,16 @@ import numpy as np
 from ..design.analysis import numerical_rank
 from ..design.placement import (
     check_controllable,
+    pattern_poles,
     pole_imaginary_parts,
     prescaler,
     report_poles,
 )
+from ..errors import DesignError
 from ..experiments.metrics import PAIRS, SETTLING_THRESHOLD
 from ..experiments.parallel import default_executor
 from ..fileio import atomic_open
-from .grid import CSV_HEADER, Evaluation, SearchConfig, SearchResult, finish, score_rows
+from .grid import CSV_HEADER, Evaluation, SearchConfig, SearchResult, finish, score_rows, skip_reason
 
 YT_RTOL = 1e-3
 YT_MAXITER = 30
@@ -245,17 +247,20 @@ class BatchMetrics:
 
 
 def _modal(A, B, C, K):
-    """Closed loop with prescaler: one eigenvalue per conjugate pair and its modal coefficients.
+    """Closed loop with prescaler: its modes and modal coefficients.
 
     For a real response the coefficients of conjugate modes are conjugate, so
-    ``y - yf = 2 Re sum_{Im lam > 0} c_k e^{lam_k t}``.
+    ``y - yf = Re sum_k w_k c_k e^{lam_k t}`` with w = 2 for one member of each
+    pair (the other dropped) and 1 for a real mode.
 
     Returns
     -------
-    lam : (N, P) eigenvalues with positive imaginary part
-    coef : (N, in, out, P) 2 c_k
+    lam : (N, P) eigenvalues: one per conjugate pair (positive imaginary part); with
+        real eigenvalues in the batch, all of them
+    coef : (N, in, out, P) 2 c_k for a pair, c_k for a real mode, 0 for the lower member of a pair
     yf : (N, in, out) final values
-    ok : (N,) modal path usable (well-conditioned, stable, conjugate pairs)
+    ok : (N,) modal path usable (well-conditioned, stable)
+    sigma : (N,) slowest decay rate
     """
     N = K.shape[0]
     Acl = A[None] - B[None] @ K
@@ -270,13 +275,19 @@ def _modal(A, B, C, K):
     coef = CV[:, :, :, None] * ViBG[:, None, :, :] / lam[:, None, :, None]  # (N, out, mode, in)
     coef = np.transpose(coef, (0, 3, 1, 2))  # (N, in, out, mode)
     yf = -np.sum(coef, axis=3).real
-    P = lam.shape[1] // 2
-    order = np.argsort(-lam.imag, axis=1)[:, :P]  # the P modes with positive imaginary part
-    up = np.take_along_axis(lam, order, 1)
     sigma = np.min(-lam.real, axis=1)
-    ok = (condV < 1e8) & (sigma > 0) & np.all(up.imag > 0, axis=1)
-    coef_up = 2.0 * np.take_along_axis(coef, order[:, None, None, :], 3)
-    return up, coef_up, yf, ok, sigma
+    ok = (condV < 1e8) & (sigma > 0)
+    n = lam.shape[1]
+    if n % 2 == 0 and np.all(np.sum(lam.imag > 0, axis=1) == n // 2):
+        # only conjugate pairs: one mode per pair (half the work)
+        order = np.argsort(-lam.imag, axis=1)[:, : n // 2]
+        return (np.take_along_axis(lam, order, 1), 2.0 * np.take_along_axis(coef, order[:, None, None, :], 3),
+                yf, ok, sigma)
+    # real modes too (a real open-loop mode pair in the pattern): keep every mode,
+    # weight 2 for the upper member of a pair, 1 for a real one, 0 for a lower member
+    scale = np.maximum(1.0, np.abs(lam))
+    weight = np.where(lam.imag > 1e-9 * scale, 2.0, np.where(np.abs(lam.imag) <= 1e-9 * scale, 1.0, 0.0))
+    return lam, coef * weight[:, None, None, :], yf, ok, sigma
 
 
 def exact_metrics_batch(A, B, C, K, threshold=SETTLING_THRESHOLD, grid_points=GRID_POINTS,
@@ -478,8 +489,15 @@ def evaluate_block(A, B, C, imag, alphas, max_os=5.0, max_ts=3.0, want_csv=False
     csv_text : str or None (rows of the block, when ``want_csv`` and all ok)
     """
     alphas = np.asarray(alphas, dtype=float)
-    poles_neg = -alphas - 1j * np.asarray(imag)[None, :]
-    K, conv, valid = place_yt_batch(A, B, poles_neg, return_valid=True)
+    if np.all(np.asarray(imag) > 0):
+        K, conv, valid = place_yt_batch(A, B, -alphas - 1j * np.asarray(imag)[None, :], return_valid=True)
+    else:
+        K, valid = place_rows(A, B, pattern_poles(alphas, imag))
+        conv = valid
+    if not valid.any():
+        nan = np.full((alphas.shape[0], 9), np.nan)
+        return alphas, nan, nan.copy(), valid, conv, None
+    K[~valid] = K[valid][0]  # rows the caller recomputes; keep the batch well defined
     bm = exact_metrics_batch(A, B, C, K)
     os_ = bm.overshoot.reshape(-1, 9)  # (N, pairs in (input, output) order)
     ts = bm.settling.reshape(-1, 9)
@@ -498,6 +516,40 @@ def _csv_text(alphas, os_, ts, max_os, max_ts):
     # repr round-trips every float; the count column is an integer
     fmt = ",".join(["%r"] * 3 + ["%d"] + ["%r"] * (len(rows[0]) - 4)) + "\n" if rows else ""
     return "".join(fmt % tuple(r) for r in rows)
+
+
+def place_rows(A, B, poles) -> tuple[np.ndarray, np.ndarray]:
+    """scipy's ``place_poles`` (YT), one pole set at a time: pole sets with real poles.
+
+    The batched re-implementation covers complex pairs only; a pattern with a
+    real open-loop mode places through scipy itself (what python-control's
+    ``place`` calls), about 6 ms a set.
+
+    Returns
+    -------
+    K : (N, m, n)
+    valid : (N,) bool
+        scipy placed the set (a refusal, e.g. a pole repeated more often than
+        there are inputs, leaves it False: the exact path then says why).
+    """
+    import warnings
+
+    from scipy.signal import place_poles
+
+    poles = np.asarray(poles, dtype=complex)
+    N, n = poles.shape
+    K = np.zeros((N, B.shape[1], n))
+    valid = np.zeros(N, dtype=bool)
+    for r in range(N):
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # scipy's non-convergence warning: python-control's place is silent too
+                K[r] = place_poles(A, B, poles[r], method="YT").gain_matrix
+            valid[r] = True
+        except ValueError:
+            pass
+    valid &= placement_valid(A, B, K, poles)
+    return K, valid
 
 
 def _exact(A, B, C, alpha, imag):
@@ -539,10 +591,10 @@ def run_fast_search(model, spec: SearchConfig | None = None, csv_path=None, prog
     n = g1.size * g2.size * g3.size
     A, B, C = (np.asarray(x, dtype=float) for x in (model.A, model.B, model.C))
     m = B.shape[1]
-    if np.any(imag == 0) or A.shape[0] != 2 * imag.size or m >= A.shape[0] or numerical_rank(B) < m:
+    if A.shape[0] != 2 * imag.size or m >= A.shape[0] or numerical_rank(B) < m:
         from .reference import run_search
 
-        # the batched placement covers complex pairs and a tall full-rank B only
+        # the batched placement covers a tall full-rank B only
         res = run_search(model, spec, csv_path, progress)
         res.message += " (outside the batched path's domain: evaluated by the straightforward exact path)"
         return res
@@ -557,6 +609,7 @@ def run_fast_search(model, spec: SearchConfig | None = None, csv_path=None, prog
     land_count = np.empty(n, dtype=np.int16)
     land_score = np.empty(n)
     fallback = 0
+    skipped: dict = {}
     bar = None
     if progress:
         from tqdm import tqdm
@@ -577,14 +630,23 @@ def run_fast_search(model, spec: SearchConfig | None = None, csv_path=None, prog
         start = 0
         for alphas, os_, ts, ok, conv, text in executor.map(work, blocks):  # in grid order
             bad = np.nonzero(~ok)[0]
+            gone = np.zeros(alphas.shape[0], dtype=bool)
             for r in bad:  # rare: exact slow path, identical definitions
-                met = _exact(A, B, C, tuple(alphas[r]), imag)
+                try:
+                    met = _exact(A, B, C, tuple(alphas[r]), imag)
+                except DesignError as exc:  # cannot be placed: counted, not ranked
+                    reason = skip_reason(exc)
+                    skipped[reason] = skipped.get(reason, 0) + 1
+                    os_[r] = ts[r] = np.nan
+                    gone[r] = True
+                    continue
                 os_[r] = [met[p].overshoot_pct for p in PAIRS]
                 ts[r] = [met[p].settling_time_s for p in PAIRS]
-            fallback += bad.size
+            fallback += bad.size - int(gone.sum())
             count, score, mo, ms = score_rows(os_, ts, spec.max_overshoot_pct, spec.max_settling_time_s)
+            count = np.where(gone, -1, count)  # a skipped row never ranks
             sl = slice(start, start + alphas.shape[0])
-            land_count[sl] = count
+            land_count[sl] = np.maximum(count, 0)
             land_score[sl] = score
             if fh is not None:
                 if text is None:  # a block with slow-path rows is formatted here
@@ -594,18 +656,23 @@ def run_fast_search(model, spec: SearchConfig | None = None, csv_path=None, prog
             order = np.lexsort((np.arange(count.size), score, -count))
             r0 = order[0]
             key = (-int(count[r0]), float(score[r0]), sl.start + r0)
-            if best_key is None or key < best_key:
+            if not gone[r0] and (best_key is None or key < best_key):
                 best_key = key
                 best_row = (tuple(float(x) for x in alphas[r0]), os_[r0].copy(), ts[r0].copy(), int(count[r0]),
                             float(score[r0]), float(mo[r0]), float(ms[r0]))
             start += alphas.shape[0]
             if bar is not None:
                 bar.update(alphas.shape[0])
+    if best_row is None:
+        return finish(spec, None, n, imag, csv_path, {}, None, None, None, skipped=skipped)
     alpha, os_b, ts_b, count, score, mo, ms = best_row
-    # the winner's gain from the same batched placement (scipy's YT, to ~1e-8), and
+    # the winner's gain from the same placement (scipy's YT, to ~1e-8), and
     # its full metrics (rise time, peak, ...) only when someone asks for them
     poles = report_poles(alpha, imag)
-    K, _, valid = place_yt_batch(A, B, np.array([[-a - 1j * w for a, w in zip(alpha, imag)]]), return_valid=True)
+    if np.all(imag > 0):
+        K, _, valid = place_yt_batch(A, B, np.array([[-a - 1j * w for a, w in zip(alpha, imag)]]), return_valid=True)
+    else:
+        K, valid = place_rows(A, B, poles[None])
     if valid[0]:
         K = K[0]
     else:
@@ -615,7 +682,7 @@ def run_fast_search(model, spec: SearchConfig | None = None, csv_path=None, prog
     G = prescaler(A - B @ K, B, C)
     best = Evaluation(alpha, count, score, mo, ms, os_b, ts_b, metrics_of=partial(_exact, A, B, C, alpha, imag))
     landscape = {tuple(float(x) for x in grid[k]): (int(land_count[k]), float(land_score[k])) for k in range(n)}
-    res = finish(spec, best, n, imag, csv_path, landscape, K, G, poles)
+    res = finish(spec, best, n, imag, csv_path, landscape, K, G, poles, skipped=skipped)
     if fallback:
         res.message += f" ({fallback} combination(s) evaluated by the straightforward exact path)"
     return res

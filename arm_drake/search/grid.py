@@ -87,6 +87,10 @@ class SearchResult:
     csv_path : Path or None
     placement : str
     message : str
+    skipped : dict
+        Reason -> number of combinations that could not be evaluated (their
+        poles cannot be placed); they take no part in the ranking and their
+        CSV rows hold ``nan``.
     """
 
     best: Evaluation
@@ -101,6 +105,7 @@ class SearchResult:
     placement: str = PLACEMENT
     message: str = ""
     landscape: dict = field(default_factory=dict)
+    skipped: dict = field(default_factory=dict)
 
     def payload(self) -> dict:
         """The ``arm-drake search --json`` object."""
@@ -115,11 +120,13 @@ class SearchResult:
             "boundary_alphas": self.on_boundary,
             "meets_all": self.meets_all,
             "n_combinations": self.n_combinations,
+            "n_skipped": sum(self.skipped.values()),
+            "skipped": dict(self.skipped),
             "placement": self.placement,
             "message": self.message,
             "pairs": [
                 {"input": i, "output": j, "overshoot_pct": float(self.best.overshoot[k]),
-                 "settling_time_s": float(self.best.settling[k])}
+                 "settling_time_s": float(self.best.settling[k]), "settled": bool(np.isfinite(self.best.settling[k]))}
                 for k, (i, j) in enumerate(PAIRS)
             ],
         }
@@ -147,9 +154,38 @@ def combinations(spec: SearchConfig) -> Iterator[tuple]:
 
 
 
-def finish(spec, best: Evaluation, n: int, imag, csv_path, landscape, K, G, poles,
-           placement: str = PLACEMENT) -> SearchResult:
-    """The :class:`SearchResult` of a finished search (boundary check and message)."""
+def skipped_text(skipped: dict) -> str:
+    """``"12 combination(s) skipped: <reason> (12)"``, or empty."""
+    if not skipped:
+        return ""
+    n = sum(skipped.values())
+    return f"{n} combination(s) skipped, their poles cannot be placed: " + "; ".join(
+        f"{reason} ({count})" for reason, count in sorted(skipped.items(), key=lambda kv: -kv[1]))
+
+
+def skip_reason(exc: Exception) -> str:
+    """The reason of a refused combination, without the pole values (so equal reasons count together)."""
+    text = str(exc)
+    head, _, rest = text.partition(": ")
+    if head == "poles" and " is repeated " in rest:
+        return "a pole is repeated more often than there are inputs"
+    return text
+
+
+def finish(spec, best: Evaluation | None, n: int, imag, csv_path, landscape, K, G, poles,
+           placement: str = PLACEMENT, skipped: dict | None = None) -> SearchResult:
+    """The :class:`SearchResult` of a finished search (boundary check and message).
+
+    Raises
+    ------
+    DesignError
+        When every combination was skipped.
+    """
+    skipped = dict(skipped or {})
+    if best is None:
+        from ..errors import DesignError
+
+        raise DesignError(f"search: no combination could be evaluated; {skipped_text(skipped)}")
     grids = spec.grids()
     on_boundary = []
     for k, (a, g) in enumerate(zip(best.alpha, grids)):
@@ -164,5 +200,7 @@ def finish(spec, best: Evaluation, n: int, imag, csv_path, landscape, K, G, pole
     if on_boundary:
         msg += "; the best lies on the boundary of the search box (" + ", ".join(on_boundary) + \
                "): the box, not the criteria, chose it"
+    if skipped:
+        msg += "; " + skipped_text(skipped)
     return SearchResult(best, meets_all, on_boundary, n, np.asarray(imag), np.asarray(K), np.asarray(G),
-                        np.asarray(poles), csv_path, placement, msg, landscape)
+                        np.asarray(poles), csv_path, placement, msg, landscape, skipped)

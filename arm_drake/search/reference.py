@@ -20,6 +20,7 @@ from ..design.placement import (
     report_poles,
 )
 from ..experiments.metrics import PAIRS, exact_step_metrics, step_metrics
+from ..errors import DesignError
 from ..fileio import atomic_open
 from .grid import (
     CSV_HEADER,
@@ -29,6 +30,7 @@ from .grid import (
     combinations,
     csv_row,
     finish,
+    skip_reason,
 )
 
 
@@ -88,10 +90,13 @@ def run_search(model, spec: SearchConfig | None = None, csv_path: str | Path | N
     evaluate : callable, optional
         ``evaluate(A, B, C, alpha, imag) -> metrics``; default exact responses.
 
+    Combinations whose poles cannot be placed are skipped and counted
+    (``result.skipped``), not fatal.
+
     Raises
     ------
     DesignError
-        For an empty range, or a model whose poles cannot be placed.
+        For an uncontrollable model, or when no combination can be placed.
     """
     spec = spec or SearchConfig()
     g1, g2, g3 = spec.grids()
@@ -102,6 +107,7 @@ def run_search(model, spec: SearchConfig | None = None, csv_path: str | Path | N
     check_controllable(model.A, model.B)
     best: Evaluation | None = None
     landscape = {}
+    skipped: dict = {}
     bar = None
     if progress:
         from tqdm import tqdm
@@ -116,15 +122,26 @@ def run_search(model, spec: SearchConfig | None = None, csv_path: str | Path | N
         if bar is not None:
             stack.callback(bar.close)
         for alpha in combinations(spec):
-            ev = Evaluation.from_metrics(alpha, evaluate(model.A, model.B, model.C, alpha, imag), spec)
+            if bar is not None:
+                bar.update(1)
+            try:
+                metrics = evaluate(model.A, model.B, model.C, alpha, imag)
+            except DesignError as exc:  # this pole set cannot be placed: count it, go on
+                reason = skip_reason(exc)
+                skipped[reason] = skipped.get(reason, 0) + 1
+                landscape[alpha] = (0, float("nan"))
+                if writer is not None:
+                    writer.writerow([*alpha] + [float("nan")] * (len(CSV_HEADER) - 3))
+                continue
+            ev = Evaluation.from_metrics(alpha, metrics, spec)
             landscape[alpha] = (ev.count, ev.score)
             if writer is not None:
                 writer.writerow(csv_row(ev))
             if best is None or ev.count > best.count or (ev.count == best.count and ev.score < best.score):
                 best = ev
-            if bar is not None:
-                bar.update(1)
+    if best is None:
+        return finish(spec, None, n, imag, csv_path, landscape, None, None, None, skipped=skipped)
     sf = design_state_feedback(model.A, model.B, model.C, report_poles(best.alpha, imag), alpha=best.alpha)
-    return finish(spec, best, n, imag, csv_path, landscape, sf.K, sf.G, sf.poles)
+    return finish(spec, best, n, imag, csv_path, landscape, sf.K, sf.G, sf.poles, skipped=skipped)
 
 

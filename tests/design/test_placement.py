@@ -101,6 +101,9 @@ def test_uncontrollable_and_unobservable():
     Bu[0, 0] = Bu[1, 1] = Bu[2, 2] = 1.0
     with pytest.raises(DesignError, match=r"model: \(A, B\) is not controllable \(controllability rank 3 of 6\)"):
         D.place_gain(Au, Bu, [-1, -2, -3, -4, -5, -7])
+    # controllability is the diagnosis even when the pole set is bad too (seed of issue 8.6)
+    with pytest.raises(DesignError, match=r"model: \(A, B\) is not controllable"):
+        D.place_gain(Au, np.zeros((6, 3)), [-5, -5, -6, -7, -8, -9])
     with pytest.raises(DesignError, match=r"model: \(A, C\) is not observable \(observability rank 3 of 6\)"):
         design_observer(Au, C, [-10, -11, -12, -13, -14, -15])
 

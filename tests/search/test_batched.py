@@ -129,12 +129,56 @@ def test_fast_search_equals_loop_search():
         assert fast.landscape[a][1] == pytest.approx(score, abs=1e-6)
 
 
-def test_real_poles_fall_back_to_the_exact_loop(cfg):
-    eq = linear_model(cfg, "drake", "equilibrium")  # imaginary parts (w, 0, 0): real poles
-    spec = SearchConfig(alpha1=(5, 5, 0.1), alpha2=(7, 7.2, 0.2), alpha3=(7.5, 7.5, 0.1))
-    res = run_fast_search(eq, spec)
-    assert "straightforward exact path" in res.message
-    assert res.n_combinations == 2
+def test_real_open_loop_modes_get_a_deliberate_pattern(cfg):
+    # At the equilibrium two modes are real (imaginary parts (w, 0, 0)).  Their poles
+    # are -alpha and -2 alpha, so where alpha2 = alpha3 a pole appears twice (placeable
+    # with 3 inputs), never four times; the batched path places them with scipy and
+    # agrees with the straightforward loop (control.place), skipping nothing.
+    eq = linear_model(cfg, "drake", "equilibrium")
+    imag = pole_imaginary_parts(eq.A)
+    assert imag[0] > 0 and imag[1] == imag[2] == 0
+    assert np.allclose(report_poles((5, 7, 7), imag)[2:], [-7, -14, -7, -14])
+    spec = SearchConfig(alpha1=(4.5, 5, 0.5), alpha2=(6.8, 7.2, 0.2), alpha3=(7.0, 7.2, 0.2))
+    fast = run_fast_search(eq, spec, workers=1)
+    slow = run_search(eq, spec)
+    assert fast.skipped == slow.skipped == {}
+    assert fast.best.alpha == slow.best.alpha
+    for k in fast.landscape:
+        assert fast.landscape[k][0] == slow.landscape[k][0], k
+        assert abs(fast.landscape[k][1] - slow.landscape[k][1]) < 1e-6, k
+    assert np.allclose(np.sort_complex(np.linalg.eigvals(eq.A - eq.B @ fast.K)), np.sort_complex(fast.poles))
+
+
+def test_unplaceable_combinations_are_skipped_counted_and_reported(eq15_model, monkeypatch, tmp_path):
+    import arm_drake.search.batched as bt
+    from arm_drake.errors import DesignError
+
+    spec = SearchConfig(alpha1=(4.8, 5, 0.1), alpha2=(7, 7.1, 0.1), alpha3=(7.3, 7.3, 0.1))
+    real_block, real_exact = bt.evaluate_block, bt._exact
+
+    def block(*a, **k):  # the batched path gives up on alpha2 = 7.1 ...
+        alphas, os_, ts, ok, conv, text = real_block(*a, **k)
+        return alphas, os_, ts, ok & (alphas[:, 1] != 7.1), conv, None
+
+    def exact(A, B, C, alpha, imag):  # ... and the exact path cannot place it
+        if alpha[1] == 7.1:
+            raise DesignError(f"poles: pole {-alpha[1]:.6g} is repeated 4 times; expected at most 3")
+        return real_exact(A, B, C, alpha, imag)
+
+    monkeypatch.setattr(bt, "evaluate_block", block)
+    monkeypatch.setattr(bt, "_exact", exact)
+    res = bt.run_fast_search(eq15_model, spec, tmp_path / "t.csv", workers=1)
+    assert res.skipped == {"a pole is repeated more often than there are inputs": 3}
+    assert res.best.alpha[1] == 7.0 and "3 combination(s) skipped" in res.message
+    assert res.payload()["n_skipped"] == 3
+    rows = (tmp_path / "t.csv").read_text().splitlines()[1:]
+    assert sum("nan" in r for r in rows) == 3 and len(rows) == 6
+
+    monkeypatch.setattr(bt, "_exact", lambda *a: (_ for _ in ()).throw(DesignError("poles: cannot")))
+    monkeypatch.setattr(bt, "evaluate_block", lambda *a, **k: (lambda r: (r[0], r[1], r[2], r[3] & False, r[4], None))(
+        real_block(*a, **k)))
+    with pytest.raises(DesignError, match=r"search: no combination could be evaluated; 6 combination\(s\) skipped"):
+        bt.run_fast_search(eq15_model, spec, workers=1)
 
 
 # scipy's own TestPlacePoles.test_complex data (scipy/signal/tests/test_ltisys.py): the

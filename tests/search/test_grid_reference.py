@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from arm_drake.config import colon_range, scenario_from_mapping
-from arm_drake.errors import ConfigError
+from arm_drake.errors import ConfigError, DesignError
 from arm_drake.experiments.metrics import PAIRS
 from arm_drake.model.linearize import eq15_model
 from arm_drake.search.grid import CSV_HEADER, SearchConfig
@@ -61,7 +61,8 @@ def test_boundary_is_reported(small):
     assert "boundary of the search box" in res.message
     pl = res.payload()
     assert pl["on_boundary"] is True and len(pl["pairs"]) == 9 and "Tits-Yang" in pl["placement"]
-    assert pl["pairs"][0].keys() == {"input", "output", "overshoot_pct", "settling_time_s"}
+    assert pl["pairs"][0].keys() == {"input", "output", "overshoot_pct", "settling_time_s", "settled"}
+    assert pl["n_skipped"] == 0 and pl["skipped"] == {}
 
 
 def test_interior_best_not_on_boundary():
@@ -106,3 +107,19 @@ def test_csv_written_whole_or_not_at_all(tmp_path, monkeypatch):
     with pytest.raises(RuntimeError):
         run_search(eq15_model(), spec, path, evaluate=failing)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_reference_loop_skips_and_counts_unplaceable(eq15_model):
+    from arm_drake.search.reference import evaluate_exact
+
+    spec = SearchConfig(alpha1=(4.9, 5, 0.1), alpha2=(7, 7, 0.1), alpha3=(7.3, 7.3, 0.1))
+
+    def evaluate(A, B, C, alpha, imag):
+        if alpha[0] == 5.0:
+            raise DesignError("poles: pole -5+0j is repeated 4 times; expected at most 3 (the number of inputs)")
+        return evaluate_exact(A, B, C, alpha, imag)
+
+    res = run_search(eq15_model, spec, evaluate=evaluate)
+    assert res.best.alpha == (4.9, 7.0, 7.3)
+    assert res.skipped == {"a pole is repeated more often than there are inputs": 1}
+    assert "1 combination(s) skipped, their poles cannot be placed" in res.message
