@@ -256,6 +256,9 @@ class Simulation:
         Sample period of the recorded trajectories [s]; > 0, <= t_final.
     nonlinear_step : float
         Reference step on the nonlinear arm [rad]; > 0.
+    divergence_bound : float
+        A run stops, reported as diverged, once any state leaves its operating
+        value by more than this [rad, rad/s]; > 0.
     simulator : SimulatorConfig
         Drake's integrator settings, applied with ``ApplySimulatorConfig``.
     accuracy : float, optional
@@ -265,6 +268,7 @@ class Simulation:
     t_final: float = 6.0
     log_period: float = 1e-3
     nonlinear_step: float = 0.05
+    divergence_bound: float = 1e3
     simulator: SimulatorConfig = field(default_factory=_default_simulator)
     accuracy: Optional[float] = None
 
@@ -378,6 +382,16 @@ def _positive(x: float, name: str, what: str = "a value") -> None:
         raise ConfigError(f"{name}: expected {what} > 0, got {x}")
 
 
+def _check_alpha(alpha: list, allow_unstable: bool, name: str) -> None:
+    _list(alpha, NUM_JOINTS, name)
+    for i, a in enumerate(alpha):
+        if a <= 0 and not allow_unstable:
+            raise ConfigError(
+                f"{name}[{i}]: expected alpha > 0 (poles -alpha +- jw in the left half-plane), "
+                f"got {a} (allow_unstable: true accepts it)"
+            )
+
+
 def normalize(s: Scenario) -> Scenario:
     """Fold the flat keys of earlier files into their new places (in place), then :func:`validate`.
 
@@ -388,7 +402,7 @@ def normalize(s: Scenario) -> Scenario:
     d = s.design
     # messages name the key the user wrote
     if d.alpha is not None:
-        _list(d.alpha, NUM_JOINTS, "design.alpha")
+        _check_alpha(d.alpha, bool(d.allow_unstable), "design.alpha")
     if d.observer_factor is not None:
         _positive(d.observer_factor, "design.observer_factor", "a factor")
     if s.simulation.accuracy is not None:
@@ -423,7 +437,7 @@ def validate(s: Scenario) -> None:
 
     c = s.design.controller
     if isinstance(c, PolePlacement):
-        _list(c.alpha, NUM_JOINTS, "design.controller.alpha")
+        _check_alpha(c.alpha, c.allow_unstable, "design.controller.alpha")
     else:
         _list(c.Q, 2 * NUM_JOINTS, "design.controller.Q")
         _list(c.R, NUM_JOINTS, "design.controller.R")
@@ -441,12 +455,16 @@ def validate(s: Scenario) -> None:
         v = getattr(s.search, name.split(".")[1])
         if len(v) != 3:
             raise ConfigError(f"{name}: expected [start, stop, step], got {v!r}")
-    s.search.grids()
+    for k, g in enumerate(s.search.grids(), start=1):
+        if g[0] <= 0:
+            raise ConfigError(
+                f"search.alpha{k}: expected a range of alphas > 0 (poles in the left half-plane), starts at {g[0]:g}"
+            )
     _positive(s.search.max_overshoot_pct, "search.max_overshoot_pct")
     _positive(s.search.max_settling_time_s, "search.max_settling_time_s")
 
     sim = s.simulation
-    for name in ("t_final", "log_period", "nonlinear_step"):
+    for name in ("t_final", "log_period", "nonlinear_step", "divergence_bound"):
         _positive(getattr(sim, name), f"simulation.{name}")
     if sim.log_period > sim.t_final:
         raise ConfigError(

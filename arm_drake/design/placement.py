@@ -76,8 +76,8 @@ def check_poles(poles, n_states: int, n_inputs: int, allow_unstable: bool = Fals
     ------
     DesignError
         Wrong count, non-finite values, a non-conjugate set, a pole with
-        positive real part (unless ``allow_unstable``), or a pole repeated
-        more often than there are inputs.
+        real part >= 0 (unless ``allow_unstable``: a pole on the imaginary axis
+        never settles either), or a pole repeated more often than there are inputs.
     """
     p = np.asarray(poles, dtype=complex).ravel()
     if p.size != n_states:
@@ -86,11 +86,11 @@ def check_poles(poles, n_states: int, n_inputs: int, allow_unstable: bool = Fals
         raise DesignError(f"{what}: expected finite poles, got {p.tolist()}")
     if not np.allclose(np.sort_complex(p), np.sort_complex(p.conj()), atol=1e-12):
         raise DesignError(f"{what}: complex poles must come in conjugate pairs, got {p.tolist()}")
-    if not allow_unstable and np.any(p.real > 0):
-        bad = p[p.real > 0][0]
+    if not allow_unstable and np.any(p.real >= 0):
+        bad = p[p.real >= 0][0]
         raise DesignError(
-            f"{what}: pole {bad:.6g} has positive real part; expected Re < 0 "
-            "(pass allow_unstable=True to place it anyway)"
+            f"{what}: pole {bad:.6g} has real part >= 0; expected Re < 0 "
+            "(allow_unstable: true places it anyway)"
         )
     for z in p:
         mult = int(np.sum(np.abs(p - z) <= POLE_MERGE_TOL * max(1.0, abs(z))))

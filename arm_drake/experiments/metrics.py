@@ -76,8 +76,13 @@ def _crossing(t0, t1, e0, e1, level):
     return t0 + (e0 - level) / (e0 - e1) * (t1 - t0)
 
 
+#: A sampled response counts as settled only if it stays in the band for this
+#: fraction of the record before its end: otherwise the record is too short to tell.
+SETTLED_HOLD_FRACTION = 0.1
+
+
 def step_metrics(t, y, target: float | None = None, yfinal: float | None = None,
-                 threshold: float = SETTLING_THRESHOLD) -> StepMetrics:
+                 threshold: float = SETTLING_THRESHOLD, hold_fraction: float = SETTLED_HOLD_FRACTION) -> StepMetrics:
     """Metrics of a sampled step response (a log), interpolating between samples.
 
     Parameters
@@ -90,6 +95,10 @@ def step_metrics(t, y, target: float | None = None, yfinal: float | None = None,
         Final value; defaults to the last sample, as ``stepinfo(y, t)`` does.
     threshold : float
         Settling band as a fraction of the peak error (0.02).
+    hold_fraction : float
+        The response must stay in the band over this last fraction of the
+        record; a later band exit means "not settled" (``settled`` False,
+        settling time ``inf``, JSON ``null``), not a settling time.
     """
     t = np.asarray(t, dtype=float)
     y = np.asarray(y, dtype=float)
@@ -116,6 +125,8 @@ def step_metrics(t, y, target: float | None = None, yfinal: float | None = None,
             ts, settled = float("inf"), False
         else:
             ts, settled = float(_crossing(t[k], t[k + 1], e[k], e[k + 1], level)), True
+            if ts > t[-1] - hold_fraction * (t[-1] - t[0]):
+                ts, settled = float("inf"), False  # the record ends too soon to tell
     if zero_final:
         os_pct, tr = 0.0, None
     else:
@@ -187,7 +198,13 @@ class ExactStepResponse:
         """A time by which every mode has decayed by e^-factor (~1e-7)."""
         s = self.decay_rate()
         if s <= 0:
-            raise ValueError("closed loop is not asymptotically stable: the step response does not settle")
+            from ..errors import SimulationError
+
+            slow = self.lam[np.argmax(self.lam.real)]
+            raise SimulationError(
+                f"closed loop: not asymptotically stable (pole {slow:.6g}); its step response does not settle, "
+                "so it has no settling time or overshoot"
+            )
         return factor / s
 
 

@@ -77,7 +77,8 @@ def _state_maps(cd, context):
 
 
 def run_step(cd, input_index: int, amplitude: float = 1.0, t_final: float = 6.0, estimation_error=None,
-             x_initial_offset=None, disturbance=None, simulator_config=None, log_period: float = 1e-3) -> StepRun:
+             x_initial_offset=None, disturbance=None, simulator_config=None, log_period: float = 1e-3,
+             divergence_bound: float = 1e3) -> StepRun:
     """Simulate a step of ``amplitude`` on reference channel ``input_index`` (1-based).
 
     Parameters
@@ -99,13 +100,17 @@ def run_step(cd, input_index: int, amplitude: float = 1.0, t_final: float = 6.0,
         Drake's integrator settings (default: the scenario schema's).
     log_period : float
         Sample period of the returned trajectories [s].
+    divergence_bound : float
+        The run stops as soon as any continuous state of the diagram is more
+        than this away from its initial value [rad, rad/s].
 
     Raises
     ------
     SimulationError
-        When the response is not finite (the loop diverged).
+        When the loop diverges (a state leaves the bound, or the response is not finite).
     """
-    from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+    from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorStatus
+    from pydrake.systems.framework import EventStatus
 
     from ..config.schema import Simulation
 
@@ -121,13 +126,30 @@ def run_step(cd, input_index: int, amplitude: float = 1.0, t_final: float = 6.0,
     diagram.GetInputPort("torque_disturbance").FixValue(
         root, np.zeros(3) if disturbance is None else np.asarray(disturbance, float))
     loop.set_initial_state(root, x_initial_offset, estimation_error)
+    z0 = root.get_continuous_state_vector().CopyToVector()
+
+    def monitor(context):
+        # stop at once when the response runs away: an unstable loop would
+        # otherwise take minutes and end in numbers that look like a result
+        z = context.get_continuous_state_vector().CopyToVector()
+        if not np.all(np.abs(z - z0) <= divergence_bound):
+            return EventStatus.ReachedTermination(diagram, "diverged")
+        return EventStatus.Succeeded()
+
+    simulator.set_monitor(monitor)
     integrator = simulator.get_mutable_integrator()
     simulator.Initialize()
     integrator.StartDenseIntegration()
     try:
-        simulator.AdvanceTo(t_final)
+        status = simulator.AdvanceTo(t_final)
     except RuntimeError as exc:
         raise SimulationError(f"{cd.name}: the simulation failed ({exc})") from None
+    if status.reason() == SimulatorStatus.ReturnReason.kReachedTerminationCondition:
+        raise SimulationError(
+            f"{cd.name}: diverged: a state left its initial value by more than simulation.divergence_bound = "
+            f"{divergence_bound:g} at t = {root.get_time():.3g} s (step {amplitude:g} rad on input {input_index}); "
+            "the closed loop has a pole with Re >= 0 or left its region of attraction"
+        )
     dense = integrator.StopDenseIntegration()
     t = np.arange(0.0, t_final + 0.5 * log_period, log_period)
     t = t[t <= t_final]
@@ -165,12 +187,26 @@ class DiagramMetrics:
 
 
 def simulate_all(cd, amplitude: float = 1.0, t_final: float = 6.0, estimation_error=None,
-                 simulator_config=None, log_period: float = 1e-3) -> DiagramMetrics:
-    """Three runs (a step on each reference channel) and the metrics of all 9 pairs."""
+                 simulator_config=None, log_period: float = 1e-3, divergence_bound: float = 1e3) -> DiagramMetrics:
+    """Three runs (a step on each reference channel) and the metrics of all 9 pairs.
+
+    Raises
+    ------
+    SimulationError
+        Before any run, when the loop is unstable on its design model (its step
+        response has no settling time or overshoot), or when a run diverges.
+    """
+    poles = cd.linear_closed_loop_poles()
+    if np.any(poles.real >= 0):
+        bad = poles[np.argmax(poles.real)]
+        raise SimulationError(
+            f"{cd.name}: the closed loop is unstable on its design model (pole {bad:.6g}, Re >= 0): its step "
+            "response diverges and has no settling time or overshoot"
+        )
     metrics, peak_u, runs = {}, {}, []
     for i in (1, 2, 3):
         run = run_step(cd, i, amplitude, t_final, estimation_error, simulator_config=simulator_config,
-                       log_period=log_period)
+                       log_period=log_period, divergence_bound=divergence_bound)
         runs.append(run)
         for j in (1, 2, 3):
             target = 1.0 if i == j else 0.0
@@ -183,4 +219,4 @@ def simulate_steps(cd, scenario, estimation_error=None) -> DiagramMetrics:
     """:func:`simulate_all` with the scenario's step size, horizon, sampling and integrator."""
     sim = scenario.simulation
     amp = sim.nonlinear_step if cd.loop.plant_kind == "nonlinear" else 1.0
-    return simulate_all(cd, amp, sim.t_final, estimation_error, sim.simulator, sim.log_period)
+    return simulate_all(cd, amp, sim.t_final, estimation_error, sim.simulator, sim.log_period, sim.divergence_bound)

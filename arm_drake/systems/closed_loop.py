@@ -221,12 +221,23 @@ class ControlDiagram:
     model : LinearModel
         The model the controller was designed on.
     design : StateFeedbackDesign
+    L : ndarray or None
+        The observer gain, for an observer-based loop.
     """
 
     diagram: Diagram
     loop: ClosedLoop
     model: object
     design: object
+    L: np.ndarray | None = None
+
+    def linear_closed_loop_poles(self) -> np.ndarray:
+        """Poles of the loop on its design model: eig(A - B K), and eig(A - L C) with an observer."""
+        A, B, C = (np.asarray(v, dtype=float) for v in (self.model.A, self.model.B, self.model.C))
+        poles = np.linalg.eigvals(A - B @ self.design.K)
+        if self.L is not None:
+            poles = np.concatenate([poles, np.linalg.eigvals(A - np.asarray(self.L) @ C)])
+        return poles
 
     @property
     def name(self) -> str:
@@ -244,7 +255,7 @@ def ExportClosedLoopPorts(builder: DiagramBuilder, loop: ClosedLoop) -> None:
 
 
 def MakeClosedLoopDiagram(controller: Diagram, plant_kind: str, model, design, arm=None,
-                          inserts: Sequence[Callable] = (), name: str | None = None) -> ControlDiagram:
+                          inserts: Sequence[Callable] = (), name: str | None = None, L=None) -> ControlDiagram:
     """:func:`AddClosedLoop` in a new builder, the usual ports exported, built and named.
 
     The name defaults to ``<controller name>_<plant kind>``
@@ -255,7 +266,7 @@ def MakeClosedLoopDiagram(controller: Diagram, plant_kind: str, model, design, a
     ExportClosedLoopPorts(builder, loop)
     diagram = builder.Build()
     diagram.set_name(name or f"{controller.get_name()}_{plant_kind}")
-    return ControlDiagram(diagram, loop, model, design)
+    return ControlDiagram(diagram, loop, model, design, None if L is None else np.asarray(L, dtype=float))
 
 
 def MakeStateFeedbackDiagram(model, design, plant_kind: str = "linear", arm=None, inserts=()) -> ControlDiagram:
@@ -287,7 +298,7 @@ def MakeObserverCompensatorDiagram(model, design, L, plant_kind: str = "linear",
 
     x0, u0 = _operating_point(model, plant_kind)
     ctrl = MakeObserverBasedController(design, L, model, x0, u0, "observer_compensator")
-    return MakeClosedLoopDiagram(ctrl, plant_kind, model, design, arm, inserts)
+    return MakeClosedLoopDiagram(ctrl, plant_kind, model, design, arm, inserts, L=L)
 
 
 def _operating_point(model, plant_kind):

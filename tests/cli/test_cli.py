@@ -125,7 +125,7 @@ def test_positive_pole_refused_from_cli(tmp_path, capsys):
     f = tmp_path / "bad.yaml"
     f.write_text("design:\n  alpha: [-1, 7.5, 7.3]\n")
     assert main(["simulate", "--config", str(f)]) == 2
-    assert "positive real part" in capsys.readouterr().err
+    assert "design.alpha[0]: expected alpha > 0" in capsys.readouterr().err
 
 
 def test_reproduce_full_report(small_cfg, tmp_path):

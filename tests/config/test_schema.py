@@ -182,3 +182,18 @@ def test_later_sections_validated_at_load(tmp_path):
         config_from_mapping({"simulation": {"t_final": -1}})
     with pytest.raises(ValueError, match=r"search\.alpha1: empty search range"):
         config_from_mapping({"search": {"alpha1": [5, 3, 0.1]}})
+
+
+@pytest.mark.parametrize(
+    "text, match",
+    [
+        ("design: {controller: {alpha: [0, 7.5, 7.3]}}", r"design\.controller\.alpha\[0\]: expected alpha > 0"),
+        ("search: {alpha2: [-1, 8, 0.1]}", r"search\.alpha2: expected a range of alphas > 0"),
+        ("simulation: {divergence_bound: 0}", r"simulation\.divergence_bound: expected a value > 0"),
+    ],
+)
+def test_poles_on_or_right_of_the_axis_rejected(text, match):
+    with pytest.raises(ConfigError, match=match):
+        load_config(text=text)
+    # allow_unstable accepts the controller's (not the search's)
+    assert load_config(text="design: {controller: {alpha: [0, 7.5, 7.3], allow_unstable: true}}")

@@ -60,10 +60,13 @@ def test_printed_best_meets_spec_and_diagonal_settling_matches_print():
 
 def test_positive_real_part_refused_unless_allowed():
     p = np.array([1.0, -2, -3, -4, -5, -6])
-    with pytest.raises(DesignError, match=r"poles: pole 1\+0j has positive real part; expected Re < 0"):
+    with pytest.raises(DesignError, match=r"poles: pole 1\+0j has real part >= 0; expected Re < 0"):
         D.place_gain(A, B, p)
     K = D.place_gain(A, B, p, allow_unstable=True)
     assert np.allclose(sorted_eigenvalues(A - B @ K), sort_poles(p), atol=1e-8)
+    # on the axis never settles either (the search once reported 5.6e15 s for it)
+    with pytest.raises(DesignError, match=r"poles: pole 0\+2j has real part >= 0"):
+        D.place_gain(A, B, [2j, -2j, -3, -4, -5, -6])
 
 
 def test_too_many_repeats_refused():
@@ -86,7 +89,7 @@ def test_checks_run_before_numerics(monkeypatch):
         raise AssertionError("placement must not run")
 
     monkeypatch.setattr(control, "place", boom)
-    with pytest.raises(DesignError, match="positive real part"):
+    with pytest.raises(DesignError, match="real part >= 0"):
         D.place_gain(A, B, [1, -2, -3, -4, -5, -6])
     Bu = B.copy()
     Bu[3:, 2] = 0.0

@@ -96,5 +96,26 @@ def test_exact_metrics_match_fine_sampling():
 
 
 def test_unstable_has_no_horizon():
-    with pytest.raises(ValueError, match="not asymptotically stable"):
+    from arm_drake.errors import SimulationError
+
+    with pytest.raises(SimulationError, match="not asymptotically stable"):
         exact_step_metrics(np.diag([1.0, -1.0]), np.eye(2), np.eye(2))
+
+
+def test_settled_needs_the_band_held_before_the_record_ends():
+    from arm_drake.experiments.metrics import step_metrics
+
+    t = np.linspace(0.0, 0.01, 11)
+    m = step_metrics(t, 100.0 * t)  # a ramp cut off by a short horizon: its band exit is at 98 % of the record
+    assert not m.settled and m.settling_time_s == float("inf")
+    t = np.linspace(0.0, 5.0, 5001)
+    m = step_metrics(t, 1.0 - np.exp(-5.0 * t), yfinal=1.0)
+    assert m.settled and abs(m.settling_time_s - np.log(50.0) / 5.0) < 1e-4
+
+
+def test_unstable_exact_response_is_an_error_not_a_number():
+    from arm_drake.errors import SimulationError
+    from arm_drake.experiments.metrics import exact_step_metrics
+
+    with pytest.raises(SimulationError, match=r"closed loop: not asymptotically stable \(pole 0\.5"):
+        exact_step_metrics(np.array([[0.5]]), np.array([[1.0]]), np.array([[1.0]]))

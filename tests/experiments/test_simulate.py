@@ -53,3 +53,34 @@ def test_dense_output_metrics_match_a_tight_reference(cfg):
     for p in a.metrics:
         assert abs(a.metrics[p].settling_time_s - b.metrics[p].settling_time_s) < 1e-5, p
     assert a.runs[0].steps < 300 < b.runs[0].steps  # no forced 1 ms step boundaries
+
+
+def test_divergence_stops_the_run_early_and_says_so(eq15_model):
+    import re
+
+    from arm_drake.design.placement import design_state_feedback, pole_imaginary_parts, report_poles
+    from arm_drake.errors import SimulationError
+
+    poles = report_poles((-1.0, 7.5, 7.3), pole_imaginary_parts(eq15_model.A))
+    sf = design_state_feedback(eq15_model.A, eq15_model.B, eq15_model.C, poles, allow_unstable=True)
+    cd = MakeStateFeedbackDiagram(eq15_model, sf)
+    with pytest.raises(SimulationError, match=r"closed loop is unstable on its design model \(pole 1"):
+        simulate_all(cd, 1.0, 60.0)
+    with pytest.raises(SimulationError, match=r"diverged: a state left its initial value by more than") as info:
+        run_step(cd, 1, 1.0, 600.0, divergence_bound=50.0)
+    t_stop = float(re.search(r"at t = ([0-9.e+-]+) s", str(info.value)).group(1))
+    assert t_stop < 10.0  # stopped when the bound was crossed, not after 600 s
+
+
+def test_a_horizon_too_short_is_not_settled(cfg):
+    import copy
+
+    from arm_drake.experiments.simulate import simulate_steps
+
+    short = copy.deepcopy(cfg)
+    short.simulation.t_final = 0.01
+    short.simulation.log_period = 0.001
+    res = simulate_steps(build_for(short, "sf", "linear"), short)
+    for p, m in res.metrics.items():
+        assert not m.settled and m.settling_time_s == float("inf"), p
+        assert m.as_dict()["settling_time_s"] is None

@@ -32,6 +32,7 @@ simulation:
   t_final: 6.0                             # per step response [s]
   log_period: 0.001                        # sample period of recorded trajectories [s]
   nonlinear_step: 0.05                     # reference step on the nonlinear arm [rad]
+  divergence_bound: 1000.0                 # stop a run once |x - x0| exceeds this [rad, rad/s]
   simulator:                               # Drake's SimulatorConfig
     integration_scheme: runge_kutta5
     accuracy: 1.0e-9
