@@ -1,4 +1,4 @@
-"""Benchmark of the model stage: symbolic derivation (cold and cached) and a Drake linearization.
+"""Benchmark of the model stage: symbolic derivation (cold and cached in the process) and a Drake linearization.
 
 Prints each figure and its ratio to the cold derivation measured in the same
 process (the baseline), so numbers from different machines compare by ratio.
@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import tempfile
 import time
 
 
@@ -28,7 +27,6 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args(argv)
 
-    import os
 
     import sympy
 
@@ -37,31 +35,19 @@ def main(argv=None) -> int:
     from arm_drake.model.linearize import linear_model
 
     cfg = default_config()
-    with tempfile.TemporaryDirectory() as cache:
-        os.environ["ARM_DRAKE_CACHE_DIR"] = cache
+    def cold():
+        sympy.core.cache.clear_cache()
+        S.derive("corrected", "full", use_cache=False)
 
-        def cold():
-            sympy.core.cache.clear_cache()
-            S._derive_cached.cache_clear()
-            for f in os.listdir(cache):
-                os.unlink(os.path.join(cache, f))
-            S.derive("corrected", "full")
-
-        def disk():
-            S._derive_cached.cache_clear()
-            S.derive("corrected", "full")
-
-        t_cold = _time(cold, args.repeat)
-        cold()  # leave a cache file for the next measurement
-        t_disk = _time(disk, args.repeat)
-        t_mem = _time(lambda: S.derive("corrected", "full"), args.repeat * 100)
-        t_sym_lin = _time(lambda: linear_model(cfg, "symbolic", "report"), args.repeat * 10)
-        t_drake = _time(lambda: linear_model(cfg, "drake", "report"), args.repeat * 10)
-        t_drake_eq = _time(lambda: linear_model(cfg, "drake", "equilibrium"), args.repeat * 10)
+    t_cold = _time(cold, args.repeat)
+    S.derive("corrected", "full")
+    t_mem = _time(lambda: S.derive("corrected", "full"), args.repeat * 100)
+    t_sym_lin = _time(lambda: linear_model(cfg, "symbolic", "report"), args.repeat * 10)
+    t_drake = _time(lambda: linear_model(cfg, "drake", "report"), args.repeat * 10)
+    t_drake_eq = _time(lambda: linear_model(cfg, "drake", "equilibrium"), args.repeat * 10)
 
     rows = [
         ("symbolic derivation, cold (baseline)", t_cold),
-        ("symbolic derivation, from disk cache", t_disk),
         ("symbolic derivation, in-process cache", t_mem),
         ("symbolic linearization (cached derivation)", t_sym_lin),
         ("Drake FirstOrderTaylorApproximation (incl. plant build)", t_drake),

@@ -109,7 +109,11 @@ def run_step(cd, input_index: int, amplitude: float = 1.0, t_final: float = 6.0,
     SimulationError
         When the loop diverges (a state leaves the bound, or the response is not finite).
     """
-    from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorStatus
+    from pydrake.systems.analysis import (
+        ApplySimulatorConfig,
+        Simulator,
+        SimulatorStatus,
+    )
     from pydrake.systems.framework import EventStatus
 
     from ..config.schema import Simulation

@@ -8,9 +8,8 @@ term from the Jacobians (Eq6), and the linearization of
 the independent reference the Drake model is checked against.
 
 Parameters stay symbols, so one derivation serves every configuration; numeric
-values enter only when the lambdified functions are evaluated.  The derivation
-is cached on disk (see :func:`derive`) keyed by the Jacobian variant, the rotor
-model and the source of this module.
+values enter only when the lambdified functions are evaluated.  A process
+derives each (variant, rotor model) once (see :func:`derive`).
 
 Two Jacobian variants:
 
@@ -24,13 +23,9 @@ Two Jacobian variants:
 
 from __future__ import annotations
 
-import hashlib
-import os
-import pickle
 import time
 from dataclasses import dataclass
 from functools import lru_cache
-from pathlib import Path
 from typing import Callable
 
 import numpy as np
@@ -39,7 +34,6 @@ from sympy.simplify.fu import TR8
 
 from ..config import ROTOR_MODELS, ArmParameters
 from ..errors import ModelError
-from ..fileio import write_bytes_atomic
 
 VARIANTS = ("corrected", "as_printed")
 
@@ -245,7 +239,6 @@ class SymbolicModel:
     _dB: Callable
     _dg: Callable
     derive_seconds: float = 0.0
-    from_cache: bool = False
 
     def B(self, q, params) -> np.ndarray:
         return np.asarray(self._B(*q, *params), dtype=float)
@@ -313,48 +306,12 @@ def _lambdify(exprs: dict) -> tuple:
     return fB, fC, fg, fdB, fdg
 
 
-def cache_dir() -> Path:
-    """Directory of the derivation cache: ``$ARM_DRAKE_CACHE_DIR``, else the user cache."""
-    env = os.environ.get("ARM_DRAKE_CACHE_DIR")
-    if env:
-        return Path(env)
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "arm_drake"
-
-
-def cache_key(variant: str, rotor_model: str) -> str:
-    """Key of a cached derivation.
-
-    The derivation is symbolic in every physical parameter and in the operating
-    point, so a configuration change cannot make it stale: the key covers what
-    can, the variant, the rotor model, this module's source and sympy's version.
-    """
-    src = Path(__file__).read_bytes()
-    h = hashlib.sha256(src + sp.__version__.encode() + f"{variant}/{rotor_model}".encode())
-    return h.hexdigest()[:20]
-
-
 @lru_cache(maxsize=None)
-def _derive_cached(variant: str, rotor_model: str, use_disk: bool) -> SymbolicModel:
+def _derive_cached(variant: str, rotor_model: str) -> SymbolicModel:
     t0 = time.perf_counter()
-    exprs = None
-    from_cache = False
-    path = cache_dir() / f"symbolic-{variant}-{rotor_model}-{cache_key(variant, rotor_model)}.pkl"
-    if use_disk and path.is_file():
-        try:
-            exprs = pickle.loads(path.read_bytes())
-            from_cache = True
-        except Exception:  # a corrupt or foreign cache file is rebuilt, never trusted
-            exprs = None
-    if exprs is None:
-        exprs = _build_exprs(variant, rotor_model)
-        if use_disk:
-            try:
-                write_bytes_atomic(path, pickle.dumps(exprs))
-            except OSError:
-                pass  # a read-only cache location costs time, not correctness
+    exprs = _build_exprs(variant, rotor_model)
     funcs = _lambdify(exprs)
-    return SymbolicModel(variant, rotor_model, exprs, *funcs, time.perf_counter() - t0, from_cache)
+    return SymbolicModel(variant, rotor_model, exprs, *funcs, time.perf_counter() - t0)
 
 
 def derive(variant: str = "corrected", rotor_model: str = "full", *, use_cache: bool = True) -> SymbolicModel:
@@ -366,10 +323,14 @@ def derive(variant: str = "corrected", rotor_model: str = "full", *, use_cache: 
         Jacobian J_PM(:,:,3) as corrected or as printed in the report (E1).
     rotor_model : {"full", "reflected"}
     use_cache : bool
-        Use the on-disk cache (and the in-process one).  ``False`` always
-        derives anew, e.g. for the cold benchmark.
+        Reuse this process's earlier derivation.  ``False`` always derives
+        anew, e.g. for the cold benchmark.
+
+    Nothing is cached on disk: a derivation takes well under a second
+    (``benchmarks/model.py``), less than a disk cache would be worth its risks
+    (a corrupt or foreign file, code executed by unpickling).
     """
     _check_choice(variant, rotor_model)
     if not use_cache:
-        return _derive_cached.__wrapped__(variant, rotor_model, False)
-    return _derive_cached(variant, rotor_model, True)
+        return _derive_cached.__wrapped__(variant, rotor_model)
+    return _derive_cached(variant, rotor_model)

@@ -50,7 +50,15 @@ from ..errors import DesignError
 from ..experiments.metrics import PAIRS, SETTLING_THRESHOLD
 from ..experiments.parallel import default_executor
 from ..fileio import atomic_open
-from .grid import CSV_HEADER, Evaluation, SearchConfig, SearchResult, finish, score_rows, skip_reason
+from .grid import (
+    CSV_HEADER,
+    Evaluation,
+    SearchConfig,
+    SearchResult,
+    finish,
+    score_rows,
+    skip_reason,
+)
 
 YT_RTOL = 1e-3
 YT_MAXITER = 30

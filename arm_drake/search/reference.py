@@ -19,8 +19,8 @@ from ..design.placement import (
     pole_imaginary_parts,
     report_poles,
 )
-from ..experiments.metrics import PAIRS, exact_step_metrics, step_metrics
 from ..errors import DesignError
+from ..experiments.metrics import PAIRS, exact_step_metrics, step_metrics
 from ..fileio import atomic_open
 from .grid import (
     CSV_HEADER,

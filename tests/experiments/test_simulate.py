@@ -58,7 +58,11 @@ def test_dense_output_metrics_match_a_tight_reference(cfg):
 def test_divergence_stops_the_run_early_and_says_so(eq15_model):
     import re
 
-    from arm_drake.design.placement import design_state_feedback, pole_imaginary_parts, report_poles
+    from arm_drake.design.placement import (
+        design_state_feedback,
+        pole_imaginary_parts,
+        report_poles,
+    )
     from arm_drake.errors import SimulationError
 
     poles = report_poles((-1.0, 7.5, 7.3), pole_imaginary_parts(eq15_model.A))

@@ -137,32 +137,16 @@ def test_full_and_reflected_differ_by_the_rotor_cross_terms(cfg):
     assert np.allclose(d, expected, rtol=1e-12)
 
 
-def test_cache_roundtrip(tmp_path, monkeypatch):
-    monkeypatch.setenv("ARM_DRAKE_CACHE_DIR", str(tmp_path))
-    S._derive_cached.cache_clear()
-    try:
-        cold = S.derive("corrected", "reflected")
-        assert not cold.from_cache
-        files = list(tmp_path.glob("symbolic-corrected-reflected-*.pkl"))
-        assert len(files) == 1
-        S._derive_cached.cache_clear()
-        warm = S.derive("corrected", "reflected")
-        assert warm.from_cache
-        q, p = np.array([0.1, 0.2, 0.3]), np.linspace(0.1, 2.0, len(S.PARAM_SYMBOLS))
-        assert np.array_equal(cold.B(q, p), warm.B(q, p))
-        # a corrupt cache file is rebuilt, not trusted
-        files[0].write_bytes(b"not a pickle")
-        S._derive_cached.cache_clear()
-        again = S.derive("corrected", "reflected")
-        assert not again.from_cache
-        assert np.array_equal(again.B(q, p), cold.B(q, p))
-    finally:
-        S._derive_cached.cache_clear()
-
-
-def test_cache_key_depends_on_variant_and_rotor_model():
-    keys = {S.cache_key(v, r) for v in S.VARIANTS for r in ("full", "reflected")}
-    assert len(keys) == 4
+def test_derivation_is_per_process_and_touches_no_disk(tmp_path, monkeypatch):
+    # no disk cache: nothing a foreign or corrupt file could break (or execute)
+    monkeypatch.setenv("HOME", str(tmp_path))
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    fresh = S.derive("corrected", "reflected", use_cache=False)
+    again = S.derive("corrected", "reflected")
+    assert again is S.derive("corrected", "reflected")  # one derivation per process
+    q, p = np.array([0.1, 0.2, 0.3]), np.linspace(0.1, 2.0, len(S.PARAM_SYMBOLS))
+    assert np.array_equal(fresh.B(q, p), again.B(q, p))
+    assert list(tmp_path.rglob("*")) == []
 
 
 def test_bad_choices():
