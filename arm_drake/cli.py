@@ -7,11 +7,20 @@ imports what it needs, so ``arm-drake --help`` costs little more than Python.
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from pathlib import Path
 
 from .config.constants import POINTS, SOURCES
-from .errors import ArmDrakeError
+from .errors import ArmDrakeError, ConfigError
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread so every cleanup runs as for Ctrl-C."""
+
+
+def _on_sigterm(signum, frame):
+    raise Terminated()
 
 
 def _scenario(args):
@@ -44,6 +53,8 @@ def cmd_model(args) -> int:
     from .model.linearize import linear_model
     from .report.tables import format_table, model_payload, model_text, versus_rows
 
+    if args.markdown and not args.versus:
+        raise ConfigError("--markdown: formats the --versus table; expected --versus SOURCE with it")
     cfg = _scenario(args)
     m = linear_model(cfg, args.source, args.at)
     if args.versus:
@@ -65,12 +76,15 @@ def cmd_model(args) -> int:
 
 def cmd_search(args) -> int:
     from .experiments.parallel import check_workers
+    from .fileio import check_output_file
     from .model.linearize import linear_model
     from .search import search
 
     workers, note = check_workers(args.workers)
     if note:
         print(f"arm-drake: {note}", file=sys.stderr)
+    if args.csv:
+        check_output_file(args.csv, "--csv")
     cfg = _scenario(args)
     model = linear_model(cfg, args.source, args.at)
     res = search(model, cfg.search, args.csv, progress=not args.no_progress, fast=not args.slow, workers=workers)
@@ -92,8 +106,11 @@ def cmd_search(args) -> int:
 def cmd_simulate(args) -> int:
     from .experiments.closed_loops import build_for
     from .experiments.simulate import simulate_steps
+    from .fileio import check_output_dir
     from .report.tables import format_table
 
+    if args.out:
+        check_output_dir(args.out, "--out")
     cfg = _scenario(args)
     cd = build_for(cfg, args.diagram, args.plant, args.source, args.alpha and tuple(args.alpha), args.at)
     res = simulate_steps(cd, cfg)
@@ -143,8 +160,10 @@ def cmd_compare(args) -> int:
 
 
 def cmd_reproduce(args) -> int:
+    from .fileio import check_output_dir
     from .report.reproduce import reproduce
 
+    check_output_dir(args.out, "--out")
     reproduce(args.config, Path(args.out), progress=not args.quiet, scenario_name=args.scenario,
               overrides="\n".join(args.set) if args.set else None)
     return 0
@@ -219,13 +238,28 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run one command; every error a user can provoke is one line on stderr.
+
+    Exit status: 0 done, 2 a domain error (bad input, a design or simulation
+    that cannot be done), 130 interrupted (SIGINT, Ctrl-C), 143 terminated
+    (SIGTERM). Interrupted runs leave earlier output files as they were.
+    """
     parser = build_parser()
     args = parser.parse_args(argv)
+    previous = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
         return int(args.func(args) or 0)
     except ArmDrakeError as exc:
         print(f"arm-drake: error: {exc}", file=sys.stderr)
         return 2
+    except Terminated:
+        print("arm-drake: terminated (SIGTERM); earlier outputs are unchanged", file=sys.stderr)
+        return 143
+    except KeyboardInterrupt:
+        print("arm-drake: interrupted; earlier outputs are unchanged", file=sys.stderr)
+        return 130
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -29,3 +29,8 @@ class DesignError(ArmDrakeError, ValueError):
 
 class SimulationError(ArmDrakeError, RuntimeError):
     """A simulation cannot be run or its result is not a result (diverged, not finite)."""
+
+
+def one_line(exc: BaseException) -> str:
+    """A library's message on one line (Drake's span several), for a domain error that wraps it."""
+    return " ".join(str(exc).split()) or type(exc).__name__

@@ -151,15 +151,31 @@ class Analysis:
 
 
 def analyze(A, B, C, rank_rtol: float = RANK_RTOL, stability_tol: float = STABILITY_TOL) -> Analysis:
-    """Controllability and observability (matrices and ranks), eigenvalues, stability."""
-    P = controllability_matrix(A, B)
-    Q = observability_matrix(A, C)
-    return Analysis(
-        sorted_eigenvalues(A),
-        P,
-        Q,
-        numerical_rank(P, rank_rtol),
-        numerical_rank(Q, rank_rtol),
-        classify_stability(A, stability_tol),
-        rank_rtol,
-    )
+    """Controllability and observability (matrices and ranks), eigenvalues, stability.
+
+    Raises
+    ------
+    DesignError
+        When the model's magnitudes overflow the analysis (its Krylov matrices
+        [B AB ... A^5 B] leave double precision): no rank would mean anything.
+    """
+    from ..errors import DesignError, one_line
+
+    try:
+        with np.errstate(over="raise", invalid="raise"):
+            P = controllability_matrix(A, B)
+            Q = observability_matrix(A, C)
+            return Analysis(
+                sorted_eigenvalues(A),
+                P,
+                Q,
+                numerical_rank(P, rank_rtol),
+                numerical_rank(Q, rank_rtol),
+                classify_stability(A, stability_tol),
+                rank_rtol,
+            )
+    except (ArithmeticError, np.linalg.LinAlgError) as exc:
+        raise DesignError(
+            f"model: controllability and observability cannot be computed ({one_line(exc)}); expected a linear "
+            f"model with magnitudes double precision can hold (largest |A| = {np.max(np.abs(A)):.3g})"
+        ) from None

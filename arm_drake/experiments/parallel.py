@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import os
+import signal
 import sys
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
 
@@ -56,9 +57,30 @@ def check_workers(workers: int | None, name: str = "--workers") -> tuple[int, st
     return workers, ""
 
 
+def _quiet_worker() -> None:
+    # Signals only, no state: Ctrl-C (and a container stop) reaches the whole
+    # process group, and the parent is the one that handles it: it cancels the
+    # queued work, lets the running blocks end, cleans up and prints one line.
+    # A worker that died or printed its own traceback would break that.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+
+
+class ProcessPool(ProcessPoolExecutor):
+    """A process pool whose ``with`` block cancels the pending work when it ends in an exception.
+
+    (``ProcessPoolExecutor`` would otherwise run every queued block to the end
+    before an interrupted search could exit.)
+    """
+
+    def __exit__(self, exc_type, exc, tb):
+        self.shutdown(wait=True, cancel_futures=exc_type is not None)
+        return False
+
+
 def default_executor(workers: int) -> Executor:
     """A process pool of ``workers`` (fork where available: no re-import per worker), or inline for 1."""
     if workers <= 1:
         return InlineExecutor()
     ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() and sys.platform != "darwin" else None
-    return ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+    return ProcessPool(max_workers=workers, mp_context=ctx, initializer=_quiet_worker)

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import SimulationError
+from ..errors import SimulationError, one_line
 from .metrics import PAIRS, step_metrics
 
 
@@ -147,7 +147,7 @@ def run_step(cd, input_index: int, amplitude: float = 1.0, t_final: float = 6.0,
     try:
         status = simulator.AdvanceTo(t_final)
     except RuntimeError as exc:
-        raise SimulationError(f"{cd.name}: the simulation failed ({exc})") from None
+        raise SimulationError(f"{cd.name}: the simulation failed ({one_line(exc)})") from None
     if status.reason() == SimulatorStatus.ReturnReason.kReachedTerminationCondition:
         raise SimulationError(
             f"{cd.name}: diverged: a state left its initial value by more than simulation.divergence_bound = "

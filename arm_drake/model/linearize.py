@@ -27,7 +27,7 @@ from typing import Callable, Optional
 import numpy as np
 
 from ..config import POINTS, SOURCES, ArmParameters, Scenario
-from ..errors import ModelError
+from ..errors import ModelError, one_line
 from . import report_data
 
 #: Tolerance of Drake's equilibrium check, |f(x0, u0)| [rad/s^2].
@@ -221,7 +221,9 @@ def linear_model(config: Scenario, source: str = "drake", at: str = "report") ->
     Raises
     ------
     ModelError
-        For an unknown source or point, or ``eq15`` away from the report's point.
+        For an unknown source or point, ``eq15`` away from the report's point, or
+        parameters that pass validation but give no finite linear model (one line,
+        naming what was expected).
     """
     _check(source, at)
     op = config.operating_point
@@ -229,7 +231,26 @@ def linear_model(config: Scenario, source: str = "drake", at: str = "report") ->
         if at != "report":
             raise ModelError("at: the report prints Eq15 only at its own point; expected at='report' with source eq15")
         return eq15_model(config)
-    if source == "drake":
-        return linearize_drake(config.arm, op.q, op.tau, at)
-    variant = "as_printed" if source == "symbolic-as-printed" else "corrected"
-    return linearize_symbolic(config.arm, op.q, op.tau, at, variant)
+    try:
+        # an overflow on the way makes every number after it meaningless: stop there
+        with np.errstate(over="raise", invalid="raise", divide="raise"):
+            if source == "drake":
+                model = linearize_drake(config.arm, op.q, op.tau, at)
+            else:
+                variant = "as_printed" if source == "symbolic-as-printed" else "corrected"
+                model = linearize_symbolic(config.arm, op.q, op.tau, at, variant)
+            finite = all(np.all(np.isfinite(v)) for v in (model.A, model.B, model.f0, model.u0))
+    except (RuntimeError, ArithmeticError, np.linalg.LinAlgError) as exc:
+        # Drake refuses a plant it cannot integrate (a joint whose outboard bodies
+        # have no inertia about it); numpy a singular or overflowing mass matrix
+        raise ModelError(
+            f"arm: the {source} model cannot be linearized at the {at} point ({one_line(exc)}); expected "
+            "every link (with what it carries) to have inertia about its joint and magnitudes double "
+            "precision can hold"
+        ) from None
+    if not finite:
+        raise ModelError(
+            f"arm: the {source} linear model at the {at} point is not finite (inf or nan in A, B or the drift); "
+            "expected parameter magnitudes double precision can hold"
+        )
+    return model

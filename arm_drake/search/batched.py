@@ -46,7 +46,7 @@ from ..design.placement import (
     prescaler,
     report_poles,
 )
-from ..errors import DesignError
+from ..errors import DesignError, SimulationError, one_line
 from ..experiments.metrics import PAIRS, SETTLING_THRESHOLD
 from ..experiments.parallel import default_executor
 from ..fileio import atomic_open
@@ -526,6 +526,16 @@ def _csv_text(alphas, os_, ts, max_os, max_ts):
     return "".join(fmt % tuple(r) for r in rows)
 
 
+def _results(iterator):
+    """The executor's results; a worker that died (killed, out of memory) is one line, not a traceback."""
+    from concurrent.futures.process import BrokenProcessPool
+
+    try:
+        yield from iterator
+    except BrokenProcessPool as exc:
+        raise SimulationError(f"search: a worker process ended before its block was done ({one_line(exc)})") from None
+
+
 def place_rows(A, B, poles) -> tuple[np.ndarray, np.ndarray]:
     """scipy's ``place_poles`` (YT), one pole set at a time: pole sets with real poles.
 
@@ -636,7 +646,7 @@ def run_fast_search(model, spec: SearchConfig | None = None, csv_path=None, prog
         if executor is None:
             executor = stack.enter_context(default_executor(min(workers, len(blocks))))
         start = 0
-        for alphas, os_, ts, ok, conv, text in executor.map(work, blocks):  # in grid order
+        for alphas, os_, ts, ok, conv, text in _results(executor.map(work, blocks)):  # in grid order
             bad = np.nonzero(~ok)[0]
             gone = np.zeros(alphas.shape[0], dtype=bool)
             for r in bad:  # rare: exact slow path, identical definitions

@@ -1,4 +1,5 @@
 import json
+import signal
 import subprocess
 import sys
 
@@ -164,3 +165,61 @@ def test_scenario_and_set_options(capsys):
     assert "arm.gravity: expected a number, got list" in capsys.readouterr().err
     assert main(["search", "--workers", "0"]) == 2
     assert "--workers: expected a number of worker processes >= 1" in capsys.readouterr().err
+
+
+def _start_search(tmp_path, **popen):
+    # a grid large enough to be still running when the signal comes
+    csv = tmp_path / "table.csv"
+    csv.write_text("previous result\n")
+    cmd = [sys.executable, "-m", "arm_drake.cli", "search", "--no-progress", "--csv", str(csv),
+           "--set", "search: {alpha1: [3, 5, 0.01], alpha2: [6, 8, 0.02], alpha3: [6, 8, 0.02]}"]
+    proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **popen)
+    return proc, csv
+
+
+@pytest.mark.parametrize("sig, status, group", [(signal.SIGTERM, 143, True), (signal.SIGINT, 130, True),
+                                               (signal.SIGTERM, 143, False)],
+                         ids=["SIGTERM to the group", "Ctrl-C", "SIGTERM to the process (timeout)"])
+def test_interrupted_search_keeps_the_previous_file_and_says_one_line(tmp_path, sig, status, group):
+    import os
+    import time
+
+    proc, csv = _start_search(tmp_path, start_new_session=True)
+    time.sleep(4.0)
+    assert proc.poll() is None, proc.communicate()
+    # to the whole process group, as a terminal's Ctrl-C does, or to the process alone, as `timeout` does
+    (os.killpg if group else os.kill)(proc.pid, sig)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == status, err
+    assert err.strip().count("\n") == 0 and "earlier outputs are unchanged" in err, err
+    assert "Traceback" not in err
+    assert csv.read_text() == "previous result\n"
+    assert [p.name for p in tmp_path.iterdir()] == ["table.csv"]  # no hidden partial files
+
+
+@pytest.mark.parametrize("argv, match", [
+    (["search", "--csv", "{tmp}"], r"--csv: .* is a folder; expected a file name"),
+    (["search", "--csv", "{tmp}/blocker/t.csv"], r"--csv: cannot create .*blocker is a file"),
+    (["reproduce", "--out", "{tmp}/blocker"], r"--out: .*blocker is a file; expected a folder"),
+    (["simulate", "--out", "{tmp}/blocker/x"], r"--out: cannot create .*blocker is a file"),
+    (["model", "--markdown"], r"--markdown: formats the --versus table"),
+    (["model", "--source", "drake", "--set",
+      "arm: {com_distances: [0.25, 0.25, 0], link_inertias: [0.01, 0.01, 0], rotor_inertias: [5e-5, 5e-5, 0]}"],
+     r"arm: the drake model cannot be linearized .*not positive-definite"),
+    (["model", "--source", "symbolic", "--set", "arm: {link_lengths: [1e200, 0.5, 0.5], com_distances: [1, 0.25, 0.25]}"],
+     r"arm: the symbolic model cannot be linearized at the report point \(overflow"),
+    (["model", "--source", "drake", "--set", "arm: {gravity: 1e308}"], r"arm: the drake linear model .* is not finite"),
+    (["compare", "--set", "design: {observer: {factor: -1}}"], r"design\.observer\.factor: expected a factor > 0"),
+    (["compare", "--set", "design: {controller: {alpha: [-1, 7.5, 7.3], allow_unstable: true}}"],
+     r"closed loop is unstable on its design model"),
+    (["simulate", "--set", "simulation: {t_final: 1, log_period: 2}"], r"simulation\.log_period: expected a period <="),
+])
+def test_bad_input_is_one_line_and_status_2_before_any_work(tmp_path, capsys, argv, match):
+    import re
+
+    (tmp_path / "blocker").write_text("a file where a folder should be\n")
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and re.search(match, err), err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["blocker"]
