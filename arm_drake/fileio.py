@@ -7,6 +7,7 @@ Output locations are checked before any work starts (:func:`check_output_file`,
 from __future__ import annotations
 
 import os
+import shutil
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
@@ -90,3 +91,82 @@ def write_bytes_atomic(path: str | Path, data: bytes) -> Path:
 def write_text_atomic(path: str | Path, text: str) -> Path:
     """Write ``text`` (UTF-8) to ``path`` whole or not at all."""
     return write_bytes_atomic(path, text.encode("utf-8"))
+
+
+def _lock(lock: Path, path: Path, name: str) -> None:
+    """Create ``lock`` holding this process's pid, or raise naming the other writer."""
+    for _ in range(2):
+        try:
+            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666 & ~_umask())
+        except FileExistsError:
+            try:
+                pid = int(lock.read_text().strip() or 0)
+            except (OSError, ValueError):
+                pid = 0
+            alive = pid > 0
+            if alive:
+                try:
+                    os.kill(pid, 0)
+                except ProcessLookupError:
+                    alive = False
+                except PermissionError:
+                    pass  # someone else's live process
+            if alive:
+                raise ConfigError(
+                    f"{name}: another run (pid {pid}) is writing {path}; expected one writer at a time "
+                    f"(wait for it, or remove {lock} if no such process runs)"
+                ) from None
+            lock.unlink(missing_ok=True)  # stale: its writer is gone
+            continue
+        with os.fdopen(fd, "w") as fh:
+            fh.write(f"{os.getpid()}\n")
+        return
+    raise ConfigError(f"{name}: cannot take the lock {lock}; expected to be the only writer of {path}")
+
+
+@contextmanager
+def atomic_folder(path: str | Path, name: str = "--out") -> Iterator[Path]:
+    """Build a folder beside ``path`` and swap it in when the block succeeds.
+
+    ``path`` then holds either its previous contents or the new ones, never a
+    mix: the new folder is a hidden sibling until the end, the old one is
+    moved aside and removed only after the new one is in place (a run killed
+    between those two renames is repaired by the next one). A lock file beside
+    ``path`` refuses a second writer while the first runs.
+
+    Yields
+    ------
+    Path
+        The temporary folder to write into.
+
+    Raises
+    ------
+    ConfigError
+        When another live process holds the lock.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    lock = path.parent / f".{path.name}.lock"
+    _lock(lock, path, name)
+    try:
+        aside = path.parent / f".{path.name}.previous"
+        if aside.exists():
+            if path.exists():
+                shutil.rmtree(aside)  # a finished swap whose clean-up was cut short
+            else:
+                os.rename(aside, path)  # a swap cut short between its renames: the old folder returns
+        tmp = Path(tempfile.mkdtemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp"))
+        try:
+            os.chmod(tmp, 0o777 & ~_umask())
+            yield tmp
+            if path.exists():
+                os.rename(path, aside)
+                os.rename(tmp, path)
+                shutil.rmtree(aside)
+            else:
+                os.rename(tmp, path)
+        except BaseException:
+            shutil.rmtree(tmp, ignore_errors=True)
+            raise
+    finally:
+        lock.unlink(missing_ok=True)

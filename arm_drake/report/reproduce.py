@@ -15,7 +15,7 @@ import numpy as np
 
 from ..config import load_scenario
 from ..design.analysis import analyze
-from ..fileio import write_text_atomic
+from ..fileio import atomic_folder, write_text_atomic
 from ..model import report_data
 from ..model.linearize import linear_model
 from .tables import format_table, model_payload, to_json, versus_rows
@@ -263,11 +263,24 @@ def control_section(cfg, progress, out: Path) -> tuple[list[str], dict]:
 
 def reproduce(config_path, out: Path, progress: bool = True, sections=("model", "control"),
               scenario_name: str | None = None, overrides: str | None = None) -> dict:
-    """Run every section and write ``report.md``, ``results.json`` and the figures into ``out``."""
+    """Run every section and write ``report.md``, ``results.json`` and the figures into ``out``.
+
+    The folder is built beside ``out`` and swapped in at the end
+    (:func:`~arm_drake.fileio.atomic_folder`): an interrupted or failed run
+    leaves the previous report whole, and a second run on the same folder is
+    refused while the first one writes.
+    """
     say = _Progress(progress)
     cfg = load_scenario(config_path, scenario_name, overrides)
     say(f"configuration: {cfg.name}")
     out = Path(out)
+    with atomic_folder(out) as work:
+        results = _write_report(cfg, work, say, sections)
+    say(f"wrote {out / 'report.md'} and {out / 'results.json'}")
+    return results
+
+
+def _write_report(cfg, out: Path, say, sections) -> dict:
     lines = [
         "# arm_drake: the report reproduced",
         "",
@@ -286,5 +299,4 @@ def reproduce(config_path, out: Path, progress: bool = True, sections=("model", 
         results.update(data)
     write_text_atomic(out / "results.json", to_json(results) + "\n")
     write_text_atomic(out / "report.md", "\n".join(lines) + "\n")
-    say(f"wrote {out / 'report.md'} and {out / 'results.json'}")
     return results

@@ -14,6 +14,59 @@ def test_bad_section_rejected_before_any_work(tmp_path):
 
 
 def test_model_section_alone(tmp_path):
-    res = reproduce(None, tmp_path, progress=False, sections=("model",))
+    res = reproduce(None, tmp_path / "rep", progress=False, sections=("model",))
     assert set(res["models"]) == {"eq15", "symbolic-as-printed", "symbolic", "drake", "drake@equilibrium"}
-    assert (tmp_path / "report.md").read_text().startswith("# arm_drake: the report reproduced")
+    assert (tmp_path / "rep" / "report.md").read_text().startswith("# arm_drake: the report reproduced")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]  # no lock, no temporary folder left
+
+
+def _snapshot(folder):
+    return {p.relative_to(folder): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+def test_interrupted_run_leaves_the_previous_report_whole(tmp_path, monkeypatch):
+    import arm_drake.report.reproduce as R
+
+    out = tmp_path / "rep"
+    reproduce(None, out, progress=False, sections=("model",))
+    before = _snapshot(out)
+    real = R.write_text_atomic
+
+    def interrupted(path, text):
+        if path.name == "report.md":  # results.json of the new run is already written
+            raise KeyboardInterrupt
+        return real(path, text)
+
+    monkeypatch.setattr(R, "write_text_atomic", interrupted)
+    with pytest.raises(KeyboardInterrupt):  # another configuration: its results.json differs
+        reproduce(None, out, progress=False, sections=("model",), overrides="arm: {gravity: 9.0}")
+    assert _snapshot(out) == before  # not the new results.json beside the old report.md
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]
+
+
+def test_second_writer_refused_and_stale_lock_taken_over(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    out = tmp_path / "rep"
+    lock = tmp_path / ".rep.lock"
+    lock.write_text(f"{os.getpid()}\n")  # a live writer
+    with pytest.raises(ConfigError, match=r"--out: another run \(pid \d+\) is writing .*rep; expected one writer"):
+        reproduce(None, out, progress=False, sections=("model",))
+    assert not out.exists()
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True,
+                          text=True).stdout.strip()
+    lock.write_text(f"{dead}\n")  # its writer is gone
+    reproduce(None, out, progress=False, sections=("model",))
+    assert (out / "report.md").is_file() and not lock.exists()
+
+
+def test_swap_cut_short_is_repaired(tmp_path):
+    out = tmp_path / "rep"
+    aside = tmp_path / ".rep.previous"
+    aside.mkdir()
+    (aside / "report.md").write_text("the old report\n")
+    # killed between "old aside" and "new in place": the next run restores, then replaces
+    reproduce(None, out, progress=False, sections=("model",))
+    assert (out / "report.md").read_text().startswith("# arm_drake") and not aside.exists()
