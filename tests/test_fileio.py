@@ -28,3 +28,40 @@ def test_atomic_open_removes_temporary_on_error(tmp_path):
     with atomic_open(target, "w") as fh:
         fh.write("whole")
     assert target.read_text() == "whole"
+
+
+def test_outputs_get_the_umask_mode(tmp_path):
+    import os
+    import stat
+
+    old = os.umask(0o022)
+    try:
+        p = write_text_atomic(tmp_path / "a.txt", "x")
+        assert stat.S_IMODE(p.stat().st_mode) == 0o644
+        os.umask(0o077)
+        q = write_text_atomic(tmp_path / "b.txt", "x")
+        assert stat.S_IMODE(q.stat().st_mode) == 0o600
+    finally:
+        os.umask(old)
+
+
+def test_figures_and_graphviz_are_byte_reproducible(tmp_path, eq15_model, eq15_design):
+    import matplotlib.pyplot as plt
+
+    from arm_drake.report.plotting import save_figure
+    from arm_drake.systems.closed_loop import MakeObserverCompensatorDiagram
+    from arm_drake.systems.graphviz import export_graphviz
+
+    for name in ("a", "b"):
+        fig, ax = plt.subplots()
+        ax.plot([0, 1, 2], [0, 1, 0.5], label="y")
+        ax.legend()
+        save_figure(fig, tmp_path / name)
+        # a new diagram each time: Drake's system ids differ between the two
+        cd = MakeObserverCompensatorDiagram(eq15_model, eq15_design.sf, eq15_design.L)
+        export_graphviz(cd.diagram, tmp_path / f"{name}_graph")
+    assert (tmp_path / "a.svg").read_bytes() == (tmp_path / "b.svg").read_bytes()
+    assert (tmp_path / "a.png").read_bytes() == (tmp_path / "b.png").read_bytes()
+    assert (tmp_path / "a_graph.dot").read_bytes() == (tmp_path / "b_graph.dot").read_bytes()
+    if (tmp_path / "a_graph.svg").exists():  # graphviz installed: the renumbered graph still renders
+        assert (tmp_path / "a_graph.svg").read_bytes() == (tmp_path / "b_graph.svg").read_bytes()

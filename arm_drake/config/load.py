@@ -55,10 +55,36 @@ def _construct_tagged(loader, suffix, node):
 _Loader.add_multi_constructor("!", _construct_tagged)
 
 
+class _DuplicateKey(Exception):
+    def __init__(self, key, mark):
+        super().__init__(key)
+        self.key, self.mark = key, mark
+
+
+def _construct_mapping_once(loader, node, deep=False):
+    # PyYAML lets the last of two equal keys win in silence; a typo'd copy of a
+    # section would then replace the real one without a word
+    seen = set()
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=True)
+        if key in seen:
+            raise _DuplicateKey(key, key_node.start_mark)
+        seen.add(key)
+    return yaml.SafeLoader.construct_mapping(loader, node, deep=deep)
+
+
+_Loader.construct_mapping = _construct_mapping_once
+
+
 def parse_yaml(text: str, origin: str) -> dict:
     """Parse YAML text to a mapping (tags kept), or raise a one-line ConfigError."""
     try:
         data = yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
+    except _DuplicateKey as exc:
+        raise ConfigError(
+            f"{origin}: line {exc.mark.line + 1}: duplicate key {exc.key!r}; expected each key once "
+            "(the last one would silently win)"
+        ) from None
     except yaml.YAMLError as exc:
         where = ""
         mark = getattr(exc, "problem_mark", None)

@@ -19,12 +19,18 @@ from ..fileio import write_bytes_atomic  # noqa: E402
 
 
 def save_figure(fig, stem: str | Path) -> list[Path]:
-    """Write ``<stem>.png`` and ``<stem>.svg``; returns the paths."""
+    """Write ``<stem>.png`` and ``<stem>.svg``, the same bytes in every run; returns the paths.
+
+    The SVG's ids come from a fixed hash salt and neither file carries a date
+    or a version string.
+    """
     stem = Path(stem)
     out = []
     for ext in ("png", "svg"):
         buf = io.BytesIO()
-        fig.savefig(buf, format=ext, dpi=110, bbox_inches="tight")
+        metadata = {"Date": None, "Creator": None} if ext == "svg" else {"Software": None}
+        with plt.rc_context({"svg.hashsalt": "arm_drake"}):
+            fig.savefig(buf, format=ext, dpi=110, bbox_inches="tight", metadata=metadata)
         out.append(write_bytes_atomic(stem.with_suffix("." + ext), buf.getvalue()))
     plt.close(fig)
     return out

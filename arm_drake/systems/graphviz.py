@@ -2,11 +2,41 @@
 
 from __future__ import annotations
 
+import re
 import shutil
 import subprocess
 from pathlib import Path
 
 from ..fileio import write_bytes_atomic, write_text_atomic
+
+
+#: Drake's graphviz names systems by their process-wide ids (``s28``, ``_42``,
+#: ``cluster42diagram``): they depend on what else the process built.
+_SYSTEM_ID = re.compile(r"(?<![A-Za-z0-9])(clusters|cluster|s|_)(\d+)")
+
+
+def stable_graphviz(text: str) -> str:
+    """The same graph with system ids renumbered by first appearance and each run of edges sorted.
+
+    Drake's ids count every system the process has made, and its edge order can
+    differ between processes; neither carries meaning, and with both fixed a
+    diagram exports to the same bytes in every run.
+    """
+    ids: dict[str, str] = {}
+
+    def renumber(m: re.Match) -> str:
+        return m.group(1) + ids.setdefault(m.group(2), str(len(ids) + 1))
+
+    lines = [_SYSTEM_ID.sub(renumber, line) for line in text.splitlines()]
+    out, edges = [], []
+    for line in lines + [""]:
+        if "->" in line:
+            edges.append(line)
+            continue
+        out += sorted(edges)
+        edges = []
+        out.append(line)
+    return "\n".join(out[:-1]) + ("\n" if text.endswith("\n") else "")
 
 
 def export_graphviz(diagram, out_stem: str | Path, max_depth: int = 2) -> dict:
@@ -18,7 +48,7 @@ def export_graphviz(diagram, out_stem: str | Path, max_depth: int = 2) -> dict:
         ``{"dot": path, "svg": path or None, "note": str}``.
     """
     out_stem = Path(out_stem)
-    text = diagram.GetGraphvizString(max_depth=max_depth)
+    text = stable_graphviz(diagram.GetGraphvizString(max_depth=max_depth))
     dot_path = write_text_atomic(out_stem.with_suffix(".dot"), text)
     exe = shutil.which("dot")
     if exe is None:

@@ -197,3 +197,12 @@ def test_poles_on_or_right_of_the_axis_rejected(text, match):
         load_config(text=text)
     # allow_unstable accepts the controller's (not the search's)
     assert load_config(text="design: {controller: {alpha: [0, 7.5, 7.3], allow_unstable: true}}")
+
+
+def test_duplicate_keys_rejected(tmp_path):
+    f = tmp_path / "dup.yaml"
+    f.write_text("arm:\n  gravity: 9.81\n  link_masses: [1, 1, 1]\n  gravity: 1.62\n")
+    with pytest.raises(ConfigError, match=r"dup\.yaml: line 4: duplicate key 'gravity'; expected each key once"):
+        load_config(f)
+    with pytest.raises(ConfigError, match=r"--set: line 1: duplicate key 'arm'"):
+        load_config(text="{arm: {gravity: 1}, arm: {gravity: 2}}")
