@@ -119,9 +119,10 @@ def control_section(cfg, progress, out: Path) -> tuple[list[str], dict]:
     lines += [
         "## 2. The alpha search (Eq19)",
         "",
-        f"Placement: {PLACEMENT}. The report used MATLAB's `place` (Kautsky-Nichols-Van Dooren): the same "
-        "poles give a different K, so cross-coupling responses and the best alphas cannot match digit for "
-        "digit (seed-review E6). Settling times are MATLAB R2021a `stepinfo` definitions (E7) on the exact "
+        f"Placement: {PLACEMENT}. The report used MATLAB's `place` (Kautsky-Nichols-Van Dooren). With 3 "
+        "inputs a pole set does not fix K: the same poles through scipy's YT and KNV0 give different gains and "
+        "different cross-coupling responses (seed-review E6; tested), so the best alphas need not agree with "
+        "the printed ones. Settling times are MATLAB R2021a `stepinfo` definitions (E7) on the exact "
         "closed-loop response.",
         "",
         format_table(
@@ -147,14 +148,19 @@ def control_section(cfg, progress, out: Path) -> tuple[list[str], dict]:
         rows.append([f"{i}-{j}", fig2[(i, j)].overshoot_pct, po, fig2[(i, j)].settling_time_s, pt,
                      f"{100 * (fig2[(i, j)].settling_time_s - pt) / pt:+.1f} %"])
     results["fig2"] = [{"input": i, "output": j, **fig2[(i, j)].as_dict()} for (i, j) in PAIRS]
+    dev = {p: 100 * abs(fig2[p].settling_time_s - report_data.FIG2[p][1]) / report_data.FIG2[p][1] for p in PAIRS}
+    diag_dev = max(dev[(k, k)] for k in (1, 2, 3))
+    off_dev = max(v for (i, j), v in dev.items() if i != j)
     lines += [
         "## 3. Fig2: the closed loop at the printed best poles (Eq15, alpha = 5, 7.5, 7.3)",
         "",
         format_table(["pair", "overshoot % (ours)", "printed", "settling s (ours)", "printed", "difference"],
                      rows, markdown=True),
         "",
-        "Diagonal pairs agree within a few percent: they are set mostly by the poles. Off-diagonal pairs "
-        "depend on the eigenvectors, which Tits-Yang and KNV choose differently (E6).",
+        f"Diagonal settling times are within {diag_dev:.1f} % of the printed ones (a test holds them within "
+        f"5 %); off-diagonal ones differ by up to {off_dev:.0f} %. Placement is not unique (E6), but this run "
+        "does not show what produced the printed off-diagonal values: they could not be reproduced by any "
+        "placement tried (seed-review E9), and MATLAB's own step time grid is an unchecked alternative.",
         "",
         "![Fig2](fig2_step_grid.png)",
         "",
