@@ -159,8 +159,8 @@ def control_section(cfg, progress, out: Path) -> tuple[list[str], dict]:
         "",
         f"Diagonal settling times are within {diag_dev:.1f} % of the printed ones (a test holds them within "
         f"5 %); off-diagonal ones differ by up to {off_dev:.0f} %. Placement is not unique (E6), but this run "
-        "does not show what produced the printed off-diagonal values: they could not be reproduced by any "
-        "placement tried (seed-review E9), and MATLAB's own step time grid is an unchecked alternative.",
+        "does not show what produced the printed off-diagonal values (the seed review, E9, reports that no "
+        "placement it tried reproduces them; MATLAB's own step time grid is an unchecked alternative).",
         "",
         "![Fig2](fig2_step_grid.png)",
         "",
