@@ -87,7 +87,8 @@ def cmd_search(args) -> int:
         check_output_file(args.csv, "--csv")
     cfg = _scenario(args)
     model = linear_model(cfg, args.source, args.at)
-    res = search(model, cfg.search, args.csv, progress=not args.no_progress, fast=not args.slow, workers=workers)
+    res = search(model, cfg.search, args.csv, progress=not args.no_progress, fast=not args.slow, workers=workers,
+                 allow_large=args.allow_large)
     if args.json:
         _json(res.payload())
         return 0
@@ -202,6 +203,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--slow", action="store_true", help="the straightforward per-combination loop (reference)")
     p.add_argument("--workers", type=int, default=None, help="processes for the fast search (default: all cores)")
+    p.add_argument("--allow-large", action="store_true",
+                   help="run a grid of more than 1,000,000 combinations (refused otherwise)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_search)
 
@@ -244,8 +247,16 @@ def main(argv: list[str] | None = None) -> int:
     that cannot be done), 130 interrupted (SIGINT, Ctrl-C), 143 terminated
     (SIGTERM). Interrupted runs leave earlier output files as they were.
     """
+    import logging
+
     parser = build_parser()
     args = parser.parse_args(argv)
+    # the library's notes (a long search's estimate) go to stderr, one line each
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("arm-drake: %(message)s"))
+    root = logging.getLogger("arm_drake")
+    root.addHandler(handler)
+    root.setLevel(logging.INFO)
     previous = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
         return int(args.func(args) or 0)
@@ -260,6 +271,7 @@ def main(argv: list[str] | None = None) -> int:
         return 130
     finally:
         signal.signal(signal.SIGTERM, previous)
+        root.removeHandler(handler)
 
 
 if __name__ == "__main__":  # pragma: no cover

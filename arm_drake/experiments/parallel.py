@@ -74,7 +74,23 @@ class ProcessPool(ProcessPoolExecutor):
     """
 
     def __exit__(self, exc_type, exc, tb):
-        self.shutdown(wait=True, cancel_futures=exc_type is not None)
+        if exc_type is None:
+            self.shutdown(wait=True)
+            return False
+        # Interrupted: the queued blocks are cancelled and the running ones are
+        # of no use, so the workers are stopped rather than waited for (a
+        # graceful shutdown racing the interrupt was seen to hang at exit).
+        terminate = getattr(self, "terminate_workers", None)  # public from Python 3.14
+        if terminate is not None:
+            terminate()
+            return False
+        # before 3.14: the worker handles, taken before shutdown drops them
+        processes = list((getattr(self, "_processes", None) or {}).values())
+        self.shutdown(wait=False, cancel_futures=True)
+        for process in processes:
+            process.terminate()
+        for process in processes:
+            process.join()
         return False
 
 

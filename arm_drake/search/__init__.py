@@ -6,9 +6,29 @@ from pathlib import Path
 
 from .grid import SearchConfig, SearchResult
 
+#: Above this many combinations a search runs only when asked to (``allow_large``).
+MAX_COMBINATIONS = 1_000_000
+#: Bytes per combination of the CSV table (measured on the report grid, rounded up).
+CSV_BYTES_PER_ROW = 200
+
+
+def check_size(spec: SearchConfig, allow_large: bool = False) -> int:
+    """The number of combinations, or a ConfigError above :data:`MAX_COMBINATIONS` unless allowed."""
+    from ..errors import ConfigError
+
+    n = 1
+    for g in (spec or SearchConfig()).grids():
+        n *= g.size
+    if n > MAX_COMBINATIONS and not allow_large:
+        raise ConfigError(
+            f"search: {n} combinations (a CSV of about {n * CSV_BYTES_PER_ROW / 1e9:.1f} GB) is above the "
+            f"{MAX_COMBINATIONS} run without asking; expected coarser search steps, or --allow-large"
+        )
+    return n
+
 
 def search(model, spec: SearchConfig | None = None, csv_path: str | Path | None = None, progress: bool = False,
-           fast: bool = True, workers: int | None = None, executor=None) -> SearchResult:
+           fast: bool = True, workers: int | None = None, executor=None, allow_large: bool = False) -> SearchResult:
     """The report's alpha search: the batched path by default, the plain loop with ``fast=False``.
 
     Both use the same placement (scipy's Tits-Yang) and the same metric
@@ -26,7 +46,10 @@ def search(model, spec: SearchConfig | None = None, csv_path: str | Path | None 
         Processes of the default executor (batched path).
     executor : concurrent.futures.Executor, optional
         Runs the batched path's blocks instead (a Dask client's executor, say).
+    allow_large : bool
+        Run grids above :data:`MAX_COMBINATIONS` (refused otherwise, before any work).
     """
+    check_size(spec, allow_large)
     if fast:
         from .batched import run_fast_search
 

@@ -30,7 +30,9 @@ per combination; the result does not depend on the number of workers.
 from __future__ import annotations
 
 import csv
+import logging
 import os
+import time
 from contextlib import ExitStack
 from dataclasses import dataclass
 from functools import partial
@@ -60,6 +62,11 @@ from .grid import (
     skip_reason,
 )
 
+log = logging.getLogger(__name__)
+#: From this many combinations on, the search says how long it will take.
+ETA_NOTE_COMBINATIONS = 100_000
+#: ... once this many seconds of it have run.
+ETA_NOTE_AFTER_S = 2.0
 YT_RTOL = 1e-3
 YT_MAXITER = 30
 EPS_SQRT = np.sqrt(np.spacing(1.0))
@@ -646,6 +653,8 @@ def run_fast_search(model, spec: SearchConfig | None = None, csv_path=None, prog
         if executor is None:
             executor = stack.enter_context(default_executor(min(workers, len(blocks))))
         start = 0
+        t_start = time.perf_counter()
+        noted = False
         for alphas, os_, ts, ok, conv, text in _results(executor.map(work, blocks)):  # in grid order
             bad = np.nonzero(~ok)[0]
             gone = np.zeros(alphas.shape[0], dtype=bool)
@@ -679,6 +688,12 @@ def run_fast_search(model, spec: SearchConfig | None = None, csv_path=None, prog
                 best_row = (tuple(float(x) for x in alphas[r0]), os_[r0].copy(), ts[r0].copy(), int(count[r0]),
                             float(score[r0]), float(mo[r0]), float(ms[r0]))
             start += alphas.shape[0]
+            elapsed = time.perf_counter() - t_start
+            if not noted and n >= ETA_NOTE_COMBINATIONS and start < n and elapsed >= ETA_NOTE_AFTER_S:
+                # a few seconds in, the rate so far says how long the rest takes
+                log.info("search: %d combinations; %d done in %.0f s, about %.0f s more at this rate",
+                         n, start, elapsed, (n - start) * elapsed / start)
+                noted = True
             if bar is not None:
                 bar.update(alphas.shape[0])
     if best_row is None:

@@ -172,7 +172,7 @@ def _start_search(tmp_path, **popen):
     csv = tmp_path / "table.csv"
     csv.write_text("previous result\n")
     cmd = [sys.executable, "-m", "arm_drake.cli", "search", "--no-progress", "--csv", str(csv),
-           "--set", "search: {alpha1: [3, 5, 0.01], alpha2: [6, 8, 0.02], alpha3: [6, 8, 0.02]}"]
+           "--set", "search: {alpha1: [3, 5, 0.02], alpha2: [6, 8, 0.025], alpha3: [6, 8, 0.025]}"]
     proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **popen)
     return proc, csv
 
@@ -191,7 +191,9 @@ def test_interrupted_search_keeps_the_previous_file_and_says_one_line(tmp_path, 
     (os.killpg if group else os.kill)(proc.pid, sig)
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == status, err
-    assert err.strip().count("\n") == 0 and "earlier outputs are unchanged" in err, err
+    lines = err.strip().splitlines()
+    assert all(line.startswith("arm-drake: ") for line in lines), err  # notes and the one-line ending only
+    assert "earlier outputs are unchanged" in lines[-1], err
     assert "Traceback" not in err
     assert csv.read_text() == "previous result\n"
     assert [p.name for p in tmp_path.iterdir()] == ["table.csv"]  # no hidden partial files

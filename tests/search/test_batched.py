@@ -1,3 +1,5 @@
+import re
+
 import control
 import numpy as np
 import pytest
@@ -230,3 +232,24 @@ def test_outside_the_domain_is_refused_or_flagged(eq15_model):
     _, _, valid = place_yt_batch(A, B, np.array([[-5 - 2j, -6 - 1j, -6 - 1j], [-5 - 2j, -6 - 1j, -7 - 1j]]),
                                  return_valid=True)
     assert valid.tolist() == [False, True]
+
+
+def test_large_grids_need_asking_and_long_ones_say_how_long(eq15_model, monkeypatch, caplog):
+    import logging
+
+    import arm_drake.search as S
+    import arm_drake.search.batched as bt
+    from arm_drake.errors import ConfigError
+
+    huge = SearchConfig(alpha1=(3, 5, 0.01), alpha2=(6, 8, 0.005), alpha3=(6, 8, 0.005))
+    with pytest.raises(ConfigError, match=r"search: 32321001 combinations \(a CSV of about 6\.5 GB\) is above the "
+                                          r"1000000 run without asking; expected coarser search steps, or --allow-large"):
+        S.search(eq15_model, huge)
+    assert S.check_size(huge, allow_large=True) == 32321001
+    monkeypatch.setattr(bt, "ETA_NOTE_COMBINATIONS", 10)
+    monkeypatch.setattr(bt, "ETA_NOTE_AFTER_S", 0.0)
+    spec = SearchConfig(alpha1=(4.5, 5, 0.1), alpha2=(7, 7.5, 0.1), alpha3=(7, 7.5, 0.1))
+    with caplog.at_level(logging.INFO, logger="arm_drake"):
+        bt.run_fast_search(eq15_model, spec, workers=1, block=32)
+    notes = [r.getMessage() for r in caplog.records]
+    assert len(notes) == 1 and re.match(r"search: 216 combinations; \d+ done in \d+ s, about \d+ s more", notes[0])
