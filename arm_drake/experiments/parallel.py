@@ -88,7 +88,7 @@ class ProcessPool(ProcessPoolExecutor):
         processes = list((getattr(self, "_processes", None) or {}).values())
         self.shutdown(wait=False, cancel_futures=True)
         for process in processes:
-            process.terminate()
+            process.kill()  # they ignore SIGTERM (see _quiet_worker) and hold nothing to clean up
         for process in processes:
             process.join()
         return False
