@@ -225,3 +225,18 @@ def test_bad_input_is_one_line_and_status_2_before_any_work(tmp_path, capsys, ar
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and re.search(match, err), err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["blocker"]
+
+
+def test_public_api_resolves_lazily():
+    # importing the package costs nothing; every advertised name loads on first use
+    r = subprocess.run([sys.executable, "-c", "import sys, arm_drake; print(sorted(m for m in ('pydrake', 'control', "
+                        "'sympy', 'scipy') if m in sys.modules))"], capture_output=True, text=True, check=True)
+    assert r.stdout.strip() == "[]"
+    import arm_drake
+    import arm_drake.config as config
+
+    for module in (arm_drake, config):
+        for name in module.__all__:
+            assert getattr(module, name) is not None, name
+    with pytest.raises(AttributeError, match="no attribute 'nope'"):
+        arm_drake.nope
