@@ -22,12 +22,14 @@ import time
 import numpy as np
 
 
-def _median(fn, repeat):
+def _median(fn, repeat, with_min=False):
     ts, out = [], None
     for _ in range(repeat):
         t0 = time.perf_counter()
         out = fn()
         ts.append(time.perf_counter() - t0)
+    if with_min:
+        return statistics.median(ts), min(ts), out
     return statistics.median(ts), out
 
 
@@ -94,12 +96,15 @@ def main(argv=None) -> int:
         cd = build_for(scenario, kind, "nonlinear")
         t_base, m_base = _median(lambda: logger_path(scenario, model, comp, kind), args.repeat)
         t_fast, res = _median(lambda: simulate_steps(cd, scenario), args.repeat)
-        t_one, run = _median(lambda: run_step(cd, 1, scenario.simulation.nonlinear_step, t_final,
-                                              simulator_config=scenario.simulation.simulator), 5 * args.repeat)
+        t_one, t_one_min, run = _median(lambda: run_step(cd, 1, scenario.simulation.nonlinear_step, t_final,
+                                                         simulator_config=scenario.simulation.simulator),
+                                        5 * args.repeat, with_min=True)
         d_ts = max(abs(res.metrics[p].settling_time_s - m_base[p].settling_time_s) for p in m_base)
         print(f"{cd.name + ': 1 kHz loggers, RK3 (baseline, 3 runs)':58s} {t_base:9.4f} {1.0:8.2f}")
         print(f"{cd.name + ': dense output, RK5 (3 runs, 9 pairs)':58s} {t_fast:9.4f} {t_base / t_fast:8.2f}")
-        print(f"{cd.name + f': one {t_final:g} s step, x real time':58s} {t_one:9.4f} {t_final / t_one:8.0f}")
+        print(f"{cd.name + f': one {t_final:g} s step, x real time (median)':58s} {t_one:9.4f} {t_final / t_one:8.0f}")
+        print(f"{cd.name + f': one {t_final:g} s step, x real time (fastest)':58s} {t_one_min:9.4f} "
+              f"{t_final / t_one_min:8.0f}")
         print(f"{cd.name + ': max |settling difference| vs baseline [s]':58s} {d_ts:9.2e}")
         print(f"{cd.name + ': integrator steps of one step response':58s} {run.steps:9d}")
     return 0

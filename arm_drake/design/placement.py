@@ -24,6 +24,8 @@ from .analysis import controllability_matrix, numerical_rank
 PLACEMENT = "python-control place -> scipy.signal.place_poles, method 'YT' (Tits-Yang)"
 #: Reciprocal condition number below which a DC gain counts as singular.
 DC_GAIN_RCOND = 1e-10
+#: A real open-loop mode pair gets the poles -alpha and -REAL_MODE_FACTOR alpha (see report_poles).
+REAL_MODE_FACTOR = 1.5
 #: Poles closer than this are one repeated pole (for the multiplicity check).
 POLE_MERGE_TOL = 1e-9
 
@@ -45,12 +47,15 @@ def report_poles(alpha: Sequence[float], imag: Sequence[float]) -> np.ndarray:
 
     A mode whose open-loop pair is real (``imag_k = 0``, e.g. the fourfold zero
     eigenvalue at the gravity-compensated equilibrium) gets the real poles
-    ``-alpha_k`` and ``-2 alpha_k``: the mode keeps ``alpha_k`` as its slowest
-    decay rate, as a complex pair keeps it as its real part, and its two poles
-    never coincide.  (Taking ``-alpha_k`` twice would repeat a pole up to four
-    times where two real modes share an alpha, more than the 3 inputs can place.)
-    With real modes a pole can still appear twice (alpha_2 = alpha_3), which 3
-    inputs place.
+    ``-alpha_k`` and ``-1.5 alpha_k`` (:data:`REAL_MODE_FACTOR`): the mode keeps
+    ``alpha_k`` as its slowest decay rate, as a complex pair keeps it as its
+    real part, and its two poles never coincide.  (Taking ``-alpha_k`` twice
+    would repeat a pole up to four times where two real modes share an alpha,
+    more than the 3 inputs can place.)  With real modes a pole can still appear
+    twice (alpha_2 = alpha_3, or alpha_3 = 1.5 alpha_2), which 3 inputs place.
+    The factor is moderate on purpose: 2 made the observer (at 5x) fast enough
+    to double the integrator's steps on the nonlinear arm
+    (``benchmarks/simulate.py``) for no gain in the pattern.
     """
     alpha = np.asarray(alpha, dtype=float)
     imag = np.asarray(imag, dtype=float)
@@ -65,7 +70,7 @@ def pattern_poles(alphas, imag) -> np.ndarray:
     imag = np.asarray(imag, dtype=float)[None, :]
     real = imag == 0
     first = np.where(real, -alphas, -alphas + 1j * imag)
-    second = np.where(real, -2.0 * alphas, -alphas - 1j * imag)
+    second = np.where(real, -REAL_MODE_FACTOR * alphas, -alphas - 1j * imag)
     return np.stack([first, second], axis=2).reshape(alphas.shape[0], -1)
 
 

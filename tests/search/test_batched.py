@@ -133,13 +133,13 @@ def test_fast_search_equals_loop_search():
 
 def test_real_open_loop_modes_get_a_deliberate_pattern(cfg):
     # At the equilibrium two modes are real (imaginary parts (w, 0, 0)).  Their poles
-    # are -alpha and -2 alpha, so where alpha2 = alpha3 a pole appears twice (placeable
+    # are -alpha and -1.5 alpha, so where alpha2 = alpha3 a pole appears twice (placeable
     # with 3 inputs), never four times; the batched path places them with scipy and
     # agrees with the straightforward loop (control.place), skipping nothing.
     eq = linear_model(cfg, "drake", "equilibrium")
     imag = pole_imaginary_parts(eq.A)
     assert imag[0] > 0 and imag[1] == imag[2] == 0
-    assert np.allclose(report_poles((5, 7, 7), imag)[2:], [-7, -14, -7, -14])
+    assert np.allclose(report_poles((5, 7, 7), imag)[2:], [-7, -10.5, -7, -10.5])
     spec = SearchConfig(alpha1=(4.5, 5, 0.5), alpha2=(6.8, 7.2, 0.2), alpha3=(7.0, 7.2, 0.2))
     fast = run_fast_search(eq, spec, workers=1)
     slow = run_search(eq, spec)
