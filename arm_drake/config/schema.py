@@ -157,8 +157,26 @@ class Lqr:
     R: list[float] = _three(0.1, 0.1, 0.1)
 
 
+@dataclass
+class Decoupling:
+    """State feedback that places the report's poles with each pair on its own joint.
+
+    The arm is fully actuated (the input matrix's lower block is invertible), so
+    K can cancel the coupling: joint k then follows its own second-order
+    dynamics with the k-th pole pair of the report's pattern, and every
+    off-diagonal step response is identically zero.
+
+    Attributes
+    ----------
+    alpha : list of 3 float
+        Real-part magnitudes of the pattern [1/s], as :class:`PolePlacement`'s.
+    """
+
+    alpha: list[float] = _three(5.0, 7.5, 7.3)
+
+
 #: Controller kinds, a tagged union in YAML (``controller: !Lqr {}``).
-Controller = Union[PolePlacement, Lqr]
+Controller = Union[PolePlacement, Lqr, Decoupling]
 
 
 @dataclass
@@ -438,6 +456,8 @@ def validate(s: Scenario) -> None:
     c = s.design.controller
     if isinstance(c, PolePlacement):
         _check_alpha(c.alpha, c.allow_unstable, "design.controller.alpha")
+    elif isinstance(c, Decoupling):
+        _check_alpha(c.alpha, False, "design.controller.alpha")
     else:
         _list(c.Q, 2 * NUM_JOINTS, "design.controller.Q")
         _list(c.R, NUM_JOINTS, "design.controller.R")

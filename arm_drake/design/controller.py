@@ -1,7 +1,7 @@
 """The design a scenario asks for: state feedback (by kind) plus the Luenberger observer.
 
 :func:`design_controller` dispatches on the scenario's tagged union
-``design.controller`` (``!PolePlacement``, ``!Lqr``); a new controller kind adds
+``design.controller`` (``!PolePlacement``, ``!Lqr``, ``!Decoupling``); a new controller kind adds
 a branch here and its module beside this one.
 """
 
@@ -11,8 +11,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..config import Design, Lqr, PolePlacement
+from ..config import Decoupling, Design, Lqr, PolePlacement
 from ..errors import DesignError
+from .decoupling import design_decoupling
 from .lqr import design_lqr
 from .observer import design_observer
 from .placement import (
@@ -83,8 +84,13 @@ def design_controller(model, design: Design, alpha=None) -> Compensator:
     factor = design.observer.factor
     if isinstance(c, PolePlacement):
         return design_report_controller(model, alpha if alpha is not None else c.alpha, factor, c.allow_unstable)
+    if isinstance(c, Decoupling):
+        a = alpha if alpha is not None else c.alpha
+        sf = design_decoupling(model.A, model.B, model.C, report_poles(a, pole_imaginary_parts(model.A)), a)
+        return _with_observer(model, sf, factor, False)
     if alpha is not None:
-        raise DesignError(f"alpha: applies to a !PolePlacement controller; the scenario's is !{type(c).__name__}")
+        raise DesignError(f"alpha: applies to a !PolePlacement or !Decoupling controller; the scenario's is "
+                          f"!{type(c).__name__}")
     if isinstance(c, Lqr):
         sf = design_lqr(model.A, model.B, model.C, np.diag(c.Q), np.diag(c.R))
         return _with_observer(model, sf, factor, False)

@@ -29,6 +29,14 @@ PAIRS = [(i, j) for i in range(1, 4) for j in range(1, 4)]
 SETTLING_THRESHOLD = 0.02
 #: |yfinal| below this fraction of the peak |y| makes a channel zero-final.
 ZERO_FINAL_RTOL = 1e-6
+#: A response whose peak |y| stays below this (per unit of step) is identically
+#: zero (a decoupled pair): no band, nothing to settle; its metrics are zero.
+ZERO_RESPONSE_TOL = 1e-9
+
+
+def _zero_response(peak: float, yf: float, target: float | None) -> "StepMetrics":
+    tgt = yf if target is None else target
+    return StepMetrics(0.0, 0.0, None, peak, 0.0, yf, abs(yf - tgt), True)
 
 
 @dataclass(frozen=True)
@@ -112,6 +120,8 @@ def step_metrics(t, y, target: float | None = None, yfinal: float | None = None,
     emax = float(e.max())
     ipk = int(np.argmax(np.abs(y)))
     peak, tpk = float(abs(y[ipk])), float(t[ipk])
+    if peak <= ZERO_RESPONSE_TOL and target == 0.0:
+        return _zero_response(peak, yf, target)
     # A channel commanded to 0 (an off-diagonal pair) is zero-final even when a
     # nonlinear plant leaves a small residue: overshoot relative to it is undefined.
     zero_final = target == 0.0 or abs(yf) <= ZERO_FINAL_RTOL * max(peak, 1e-300)
@@ -236,6 +246,10 @@ def exact_step_metrics(A, B, C, targets=None, n_grid: int = 4000, threshold: flo
             def y_of(s, i=i, j=j):
                 return float(resp(s)[0, i, j])
 
+            peak = float(np.max(np.abs(Y[:, i, j])))
+            if peak <= ZERO_RESPONSE_TOL and target in (None, 0.0):
+                out[(j + 1, i + 1)] = _zero_response(peak, yf, target)
+                continue
             out[(j + 1, i + 1)] = _refine(t, Y[:, i, j], yf, target, y_of, threshold)
     return out
 

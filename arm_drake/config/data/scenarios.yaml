@@ -21,3 +21,8 @@ CoarseSearch:
     alpha1: [4.0, 5.0, 0.25]
     alpha2: [7.0, 8.0, 0.25]
     alpha3: [7.0, 8.0, 0.25]
+
+# The report's poles with each pair on its own joint: no cross-coupling.
+Decoupling:
+  design:
+    controller: !Decoupling {alpha: [5.0, 7.5, 7.3]}
