@@ -26,7 +26,7 @@ def _on_sigterm(signum, frame):
 def _scenario(args):
     from .config.load import load_scenario
 
-    return load_scenario(args.config, args.scenario, "\n".join(args.set) if args.set else None)
+    return load_scenario(args.config, args.scenario, args.set)
 
 
 def _common(p: argparse.ArgumentParser) -> None:
@@ -166,7 +166,7 @@ def cmd_reproduce(args) -> int:
 
     check_output_dir(args.out, "--out")
     reproduce(args.config, Path(args.out), progress=not args.quiet, scenario_name=args.scenario,
-              overrides="\n".join(args.set) if args.set else None)
+              overrides=args.set)
     return 0
 
 

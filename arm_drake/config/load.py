@@ -17,7 +17,7 @@ import re
 import typing
 from importlib import resources
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 import yaml
 
@@ -199,7 +199,7 @@ def scenario_names(filename: str | Path | None = None) -> list[str]:
 
 
 def load_scenario(filename: str | Path | None = None, scenario_name: str | None = None,
-                  text: str | None = None) -> Scenario:
+                  text: str | Sequence[str] | None = None) -> Scenario:
     """Load a scenario: defaults, then a file or one named scenario, then a YAML override.
 
     Parameters
@@ -210,8 +210,8 @@ def load_scenario(filename: str | Path | None = None, scenario_name: str | None 
     scenario_name : str, optional
         A scenario of ``filename``, or of the packaged ``scenarios.yaml`` when
         no file is given.
-    text : str, optional
-        YAML merged last (``--set 'arm: {gravity: 1.62}'``).
+    text : str or sequence of str, optional
+        YAML merged last, each in turn (``--set 'arm: {gravity: 1.62}'``, repeatable).
 
     Returns
     -------
@@ -242,9 +242,12 @@ def load_scenario(filename: str | Path | None = None, scenario_name: str | None 
         else:
             name = origin
         scenario = _yaml_load_typed(data, scenario, origin)
-    if text:
-        scenario = _yaml_load_typed(parse_yaml(text, "--set"), scenario, "--set")
-        name += " + --set"
+    # one --set after another: a later one overrides an earlier one key by key
+    for override in ([text] if isinstance(text, str) else list(text or [])):
+        if override:
+            scenario = _yaml_load_typed(parse_yaml(override, "--set"), scenario, "--set")
+            if not name.endswith(" + --set"):
+                name += " + --set"
     scenario.name = name
     return normalize(scenario)
 

@@ -268,7 +268,7 @@ def control_section(cfg, progress, out: Path) -> tuple[list[str], dict]:
 
 
 def reproduce(config_path, out: Path, progress: bool = True, sections=("model", "control"),
-              scenario_name: str | None = None, overrides: str | None = None) -> dict:
+              scenario_name: str | None = None, overrides=None) -> dict:
     """Run every section and write ``report.md``, ``results.json`` and the figures into ``out``.
 
     The folder is built beside ``out`` and swapped in at the end

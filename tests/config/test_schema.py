@@ -206,3 +206,8 @@ def test_duplicate_keys_rejected(tmp_path):
         load_config(f)
     with pytest.raises(ConfigError, match=r"--set: line 1: duplicate key 'arm'"):
         load_config(text="{arm: {gravity: 1}, arm: {gravity: 2}}")
+
+
+def test_repeated_set_overrides_apply_in_turn():
+    s = load_config(text=["arm: {gravity: 1.62}", "arm: {link_masses: [1, 1, 1]}", "arm: {gravity: 3.7}"])
+    assert s.arm.gravity == 3.7 and s.arm.link_masses == [1.0, 1.0, 1.0]
