@@ -76,6 +76,21 @@ def _state_maps(cd, context):
     return Px, Ph
 
 
+def sample_output(port, root_context, Z, t) -> np.ndarray:
+    """An output port of the diagram at the dense output's states ``Z`` (n, T) and times ``t``.
+
+    For any controller (with state of its own, or a torque limit inserted):
+    the port is evaluated in a copy of the root context at each sample.
+    """
+    ctx = root_context.Clone()
+    out = np.empty((port.size(), t.size))
+    for k in range(t.size):
+        ctx.SetTime(float(t[k]))
+        ctx.SetContinuousState(Z[:, k])  # through the context, so cached outputs are invalidated
+        out[:, k] = port.Eval(ctx)
+    return out
+
+
 def run_step(cd, input_index: int, amplitude: float = 1.0, t_final: float = 6.0, estimation_error=None,
              x_initial_offset=None, disturbance=None, simulator_config=None, log_period: float = 1e-3,
              divergence_bound: float = 1e3) -> StepRun:
@@ -163,11 +178,12 @@ def run_step(cd, input_index: int, amplitude: float = 1.0, t_final: float = 6.0,
     Px, Ph = _state_maps(cd, root)
     x = Px @ Z
     x_hat = Ph @ Z if Ph is not None else None
-    K, G = cd.design.K, cd.design.G
-    # u is the controller's output; for these linear controllers it is affine in
-    # (reference, measured state or estimate), so evaluate it on all samples at once.
-    dev = x_hat if x_hat is not None else x - loop.x0[:, None]
-    u = loop.u0[:, None] + (G @ r)[:, None] - K @ dev
+    if cd.affine_u:
+        # the report's controllers: u = u0 + G r - K (x - x0 or x_hat), on all samples at once
+        dev = x_hat if x_hat is not None else x - loop.x0[:, None]
+        u = loop.u0[:, None] + (cd.design.G @ r)[:, None] - cd.design.K @ dev
+    else:
+        u = sample_output(diagram.GetOutputPort("u"), root, Z, t)
     y = cd.model.C @ x - loop.y0[:, None]
     return StepRun(input_index, amplitude, t, np.repeat(r[:, None], t.size, axis=1), y, u, x, x_hat,
                    int(integrator.get_num_steps_taken()))

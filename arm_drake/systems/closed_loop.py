@@ -223,6 +223,10 @@ class ControlDiagram:
     design : StateFeedbackDesign
     L : ndarray or None
         The observer gain, for an observer-based loop.
+    affine_u : bool
+        The controller is the report's ``u = u0 + G r - K (x - x0 or x_hat)``, so
+        simulations compute u from the sampled states in one product; otherwise
+        they evaluate the diagram's ``u`` port at each sample.
     """
 
     diagram: Diagram
@@ -230,6 +234,7 @@ class ControlDiagram:
     model: object
     design: object
     L: np.ndarray | None = None
+    affine_u: bool = False
 
     def linear_closed_loop_poles(self) -> np.ndarray:
         """Poles of the loop on its design model: eig(A - B K), and eig(A - L C) with an observer."""
@@ -255,7 +260,8 @@ def ExportClosedLoopPorts(builder: DiagramBuilder, loop: ClosedLoop) -> None:
 
 
 def MakeClosedLoopDiagram(controller: Diagram, plant_kind: str, model, design, arm=None,
-                          inserts: Sequence[Callable] = (), name: str | None = None, L=None) -> ControlDiagram:
+                          inserts: Sequence[Callable] = (), name: str | None = None, L=None,
+                          affine_u: bool = False) -> ControlDiagram:
     """:func:`AddClosedLoop` in a new builder, the usual ports exported, built and named.
 
     The name defaults to ``<controller name>_<plant kind>``
@@ -266,7 +272,7 @@ def MakeClosedLoopDiagram(controller: Diagram, plant_kind: str, model, design, a
     ExportClosedLoopPorts(builder, loop)
     diagram = builder.Build()
     diagram.set_name(name or f"{controller.get_name()}_{plant_kind}")
-    return ControlDiagram(diagram, loop, model, design, None if L is None else np.asarray(L, dtype=float))
+    return ControlDiagram(diagram, loop, model, design, None if L is None else np.asarray(L, dtype=float), affine_u)
 
 
 def MakeStateFeedbackDiagram(model, design, plant_kind: str = "linear", arm=None, inserts=()) -> ControlDiagram:
@@ -285,7 +291,7 @@ def MakeStateFeedbackDiagram(model, design, plant_kind: str = "linear", arm=None
 
     x0, u0 = _operating_point(model, plant_kind)
     return MakeClosedLoopDiagram(MakeStateFeedbackController(design, x0, u0, "state_feedback"), plant_kind, model,
-                                 design, arm, inserts)
+                                 design, arm, inserts, affine_u=True)
 
 
 def MakeObserverCompensatorDiagram(model, design, L, plant_kind: str = "linear", arm=None,
@@ -298,7 +304,7 @@ def MakeObserverCompensatorDiagram(model, design, L, plant_kind: str = "linear",
 
     x0, u0 = _operating_point(model, plant_kind)
     ctrl = MakeObserverBasedController(design, L, model, x0, u0, "observer_compensator")
-    return MakeClosedLoopDiagram(ctrl, plant_kind, model, design, arm, inserts, L=L)
+    return MakeClosedLoopDiagram(ctrl, plant_kind, model, design, arm, inserts, L=L, affine_u=True)
 
 
 def _operating_point(model, plant_kind):

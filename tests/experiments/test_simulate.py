@@ -88,3 +88,16 @@ def test_a_horizon_too_short_is_not_settled(cfg):
     for p, m in res.metrics.items():
         assert not m.settled and m.settling_time_s == float("inf"), p
         assert m.as_dict()["settling_time_s"] is None
+
+
+def test_u_from_the_port_equals_the_affine_shortcut(cfg):
+    # a controller of any kind: u is read from the diagram's own port; for the
+    # report's controllers the one-product shortcut gives the same numbers
+    import dataclasses
+
+    for kind in ("sf", "obc"):
+        cd = build_for(cfg, kind, "nonlinear")
+        fast = run_step(cd, 2, 0.05, 2.0, simulator_config=cfg.simulation.simulator, log_period=0.01)
+        slow = run_step(dataclasses.replace(cd, affine_u=False), 2, 0.05, 2.0,
+                        simulator_config=cfg.simulation.simulator, log_period=0.01)
+        assert np.allclose(fast.u, slow.u, rtol=0, atol=1e-9), kind
