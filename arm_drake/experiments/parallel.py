@@ -74,23 +74,12 @@ class ProcessPool(ProcessPoolExecutor):
     """
 
     def __exit__(self, exc_type, exc, tb):
-        if exc_type is None:
-            self.shutdown(wait=True)
-            return False
-        # Interrupted: the queued blocks are cancelled and the running ones are
-        # of no use, so the workers are stopped rather than waited for (a
-        # graceful shutdown racing the interrupt was seen to hang at exit).
-        terminate = getattr(self, "terminate_workers", None)  # public from Python 3.14
-        if terminate is not None:
-            terminate()
-            return False
-        # before 3.14: the worker handles, taken before shutdown drops them
-        processes = list((getattr(self, "_processes", None) or {}).values())
-        self.shutdown(wait=False, cancel_futures=True)
-        for process in processes:
-            process.kill()  # they ignore SIGTERM (see _quiet_worker) and hold nothing to clean up
-        for process in processes:
-            process.join()
+        # Interrupted: cancel the queued blocks and let the running ones end (a
+        # block takes well under a second). The workers ignore SIGINT and SIGTERM
+        # (see _quiet_worker), so none dies half way through writing a result;
+        # killing them instead can leave the executor's manager thread waiting
+        # on a half-written message, and the interpreter hanging at exit.
+        self.shutdown(wait=True, cancel_futures=exc_type is not None)
         return False
 
 

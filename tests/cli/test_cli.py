@@ -184,12 +184,19 @@ def test_interrupted_search_keeps_the_previous_file_and_says_one_line(tmp_path, 
     import os
     import time
 
-    proc, csv = _start_search(tmp_path, start_new_session=True)
+    # a terminal's default SIGINT, whatever the test runner inherited (a background
+    # job of a non-interactive shell ignores SIGINT, and its children with it)
+    proc, csv = _start_search(tmp_path, start_new_session=True,
+                              preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     time.sleep(4.0)
     assert proc.poll() is None, proc.communicate()
     # to the whole process group, as a terminal's Ctrl-C does, or to the process alone, as `timeout` does
     (os.killpg if group else os.kill)(proc.pid, sig)
-    out, err = proc.communicate(timeout=60)
+    try:
+        out, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:  # never leave a stray search behind a failing test
+            os.killpg(proc.pid, signal.SIGKILL)
     assert proc.returncode == status, err
     lines = err.strip().splitlines()
     assert all(line.startswith("arm-drake: ") for line in lines), err  # notes and the one-line ending only
