@@ -63,6 +63,11 @@ class Arm:
     rotor_model : str
         ``full``: the report's J_OM (rotor spins at w_prev + k_r qdot_i);
         ``reflected``: Drake's diagonal-only k_r^2 I_m.
+    effort_limits : list of 3 float, optional
+        Joint torque limits [N m]; > 0. Written into the URDF's ``<limit
+        effort>`` and enforced by a Drake ``Saturation`` before the plant (a
+        continuous ``MultibodyPlant`` does not clamp actuation itself). None:
+        no limits (the report has none).
     """
 
     link_lengths: list[float] = _three(0.5, 0.5, 0.5)
@@ -74,6 +79,7 @@ class Arm:
     gear_ratios: list[float] = _three(100.0, 100.0, 100.0)
     gravity: float = 9.81
     rotor_model: str = "full"
+    effort_limits: Optional[list[float]] = None
 
     def link_izz_full(self) -> tuple[float, float, float]:
         """Izz of each link body about its centre of mass for the ``full`` rotor model.
@@ -350,8 +356,13 @@ def _list(values: list, n: int, name: str, what: str = "numbers") -> list:
 def validate_arm(arm: Arm, p: str = "arm") -> None:
     """Check ``arm``'s physical values (part of :func:`validate`; the URDF generator calls it too)."""
     for f in dataclasses.fields(Arm):
-        if f.name not in ("gravity", "rotor_model"):
+        if f.name not in ("gravity", "rotor_model", "effort_limits"):
             _list(getattr(arm, f.name), NUM_JOINTS, f"{p}.{f.name}")
+    if arm.effort_limits is not None:
+        _list(arm.effort_limits, NUM_JOINTS, f"{p}.effort_limits")
+        for i, e in enumerate(arm.effort_limits):
+            if e <= 0:
+                raise ConfigError(f"{p}.effort_limits[{i}]: expected a torque limit > 0 N m, got {e}")
     _finite(arm.gravity, f"{p}.gravity")
     checks = (
         ("link_lengths", lambda v: v > 0, "expected a length > 0 m"),

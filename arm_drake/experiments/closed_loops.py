@@ -34,4 +34,6 @@ def build_for(scenario, diagram: str, plant: str, source: str = "drake", alpha=N
     at = at or ("equilibrium" if plant == "nonlinear" else "report")
     model = linear_model(scenario, source, at)
     comp = design_controller(model, scenario.design, alpha)
-    return MakeReportDiagram(diagram, plant, model, comp, scenario.arm)
+    # the limits act on the absolute torque, so only where u is absolute: the nonlinear arm
+    limits = scenario.arm.effort_limits if plant == "nonlinear" else None
+    return MakeReportDiagram(diagram, plant, model, comp, scenario.arm, torque_limits=limits)

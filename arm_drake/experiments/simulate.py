@@ -36,6 +36,9 @@ class StepRun:
     x_hat : ndarray (6, T) or None
     steps : int
         Integrator steps taken.
+    u_applied : ndarray (3, T) or None
+        The torque the plant received (after the torque limits) [N m]; None
+        when the loop has no limits (then it is ``u``).
     """
 
     input: int
@@ -47,6 +50,7 @@ class StepRun:
     x: np.ndarray
     x_hat: np.ndarray | None
     steps: int = 0
+    u_applied: np.ndarray | None = None
 
 
 def _state_maps(cd, context):
@@ -185,8 +189,11 @@ def run_step(cd, input_index: int, amplitude: float = 1.0, t_final: float = 6.0,
     else:
         u = sample_output(diagram.GetOutputPort("u"), root, Z, t)
     y = cd.model.C @ x - loop.y0[:, None]
+    u_applied = None
+    if loop.torque_limits is not None:
+        u_applied = sample_output(diagram.GetOutputPort("u_applied"), root, Z, t)
     return StepRun(input_index, amplitude, t, np.repeat(r[:, None], t.size, axis=1), y, u, x, x_hat,
-                   int(integrator.get_num_steps_taken()))
+                   int(integrator.get_num_steps_taken()), u_applied)
 
 
 @dataclass
@@ -196,14 +203,32 @@ class DiagramMetrics:
     metrics: dict  # (input, output) -> StepMetrics
     peak_u: dict  # input -> max |u - u0| [N m] per unit of amplitude
     runs: list
+    limits: dict | None = None  # with torque limits: effort, peak applied and time saturated per input
 
     def payload(self) -> dict:
-        return {
+        out = {
             "pairs": [
                 {"input": i, "output": j, **self.metrics[(i, j)].as_dict(), "peak_abs_u_Nm": self.peak_u[i]}
                 for (i, j) in PAIRS
             ]
         }
+        if self.limits is not None:
+            out["limits"] = self.limits
+        return out
+
+
+def limits_summary(runs, limits) -> dict:
+    """Per input run: the largest applied |torque| per joint [N m] and the time any joint sat at its limit [s]."""
+    limits = np.asarray(limits, dtype=float)
+    peak, saturated = [], []
+    for run in runs:
+        ua = np.abs(run.u_applied)
+        peak.append(ua.max(axis=1).tolist())
+        at_limit = np.any(ua >= limits[:, None] * (1.0 - 1e-9), axis=0)
+        dt = np.diff(run.t, append=run.t[-1])
+        saturated.append(float(np.sum(dt[at_limit])))
+    return {"effort_Nm": limits.tolist(), "peak_applied_Nm": peak, "time_saturated_s": saturated,
+            "saturated": any(s > 0 for s in saturated)}
 
 
 def simulate_all(cd, amplitude: float = 1.0, t_final: float = 6.0, estimation_error=None,
@@ -232,7 +257,8 @@ def simulate_all(cd, amplitude: float = 1.0, t_final: float = 6.0, estimation_er
             target = 1.0 if i == j else 0.0
             metrics[(i, j)] = step_metrics(run.t, run.y[j - 1] / amplitude, target=target)
         peak_u[i] = float(np.max(np.abs(run.u - cd.loop.u0[:, None])) / amplitude)
-    return DiagramMetrics(metrics, peak_u, runs)
+    limits = None if cd.loop.torque_limits is None else limits_summary(runs, cd.loop.torque_limits)
+    return DiagramMetrics(metrics, peak_u, runs, limits)
 
 
 def simulate_steps(cd, scenario, estimation_error=None) -> DiagramMetrics:

@@ -133,6 +133,7 @@ def make_urdf(arm: ArmParameters) -> str:
             f'    <child link="link{n}"/>',
             f'    <origin xyz="{_f(offsets[i])} 0 0" rpy="0 0 0"/>',
             '    <axis xyz="0 0 1"/>',
+            *([f'    <limit effort="{_f(arm.effort_limits[i])}"/>'] if arm.effort_limits is not None else []),
             "  </joint>",
             f'  <transmission type="SimpleTransmission" name="transmission{n}">',
             f'    <actuator name="motor{n}_actuator">',

@@ -48,6 +48,9 @@ class ClosedLoop:
     y, u, x : OutputPort
         Measured joint angles [rad], commanded torque [N m], state [rad, rad/s].
     x_hat : OutputPort or None
+    u_applied : OutputPort
+        The torque the plant receives before the disturbance [N m]: ``u`` after
+        the inserts and the torque limits (``u`` itself when there are none).
     x0, u0, y0 : ndarray
         The operating point the controller acts about (zero on a linear plant).
     state_selector : ndarray or None
@@ -67,6 +70,8 @@ class ClosedLoop:
     u0: np.ndarray
     y0: np.ndarray
     state_selector: np.ndarray | None = None
+    u_applied: object = None
+    torque_limits: np.ndarray | None = None
     extra: dict = field(default_factory=dict)
 
     def observer(self):
@@ -130,8 +135,18 @@ def AddPlant(builder: DiagramBuilder, plant_kind: str, model, arm=None):
     return plant, to_plant.get_input_port(), to_report.get_output_port(), Sx
 
 
+def AddTorqueSaturation(builder: DiagramBuilder, port, limits):
+    """Drake's ``Saturation`` to +-``limits`` [N m] after ``port``, named ``torque_saturation``; returns its output."""
+    from pydrake.systems.primitives import Saturation
+
+    limits = np.asarray(limits, dtype=float)
+    sat = builder.AddNamedSystem("torque_saturation", Saturation(-limits, limits))
+    builder.Connect(port, sat.get_input_port())
+    return sat.get_output_port()
+
+
 def AddClosedLoop(builder: DiagramBuilder, controller: Diagram, plant_kind: str, model, arm=None,
-                  inserts: Sequence[Callable] = (), x0=None, u0=None) -> ClosedLoop:
+                  inserts: Sequence[Callable] = (), x0=None, u0=None, torque_limits=None) -> ClosedLoop:
     """Add plant and ``controller`` to ``builder`` and connect them.
 
     Parameters
@@ -147,6 +162,9 @@ def AddClosedLoop(builder: DiagramBuilder, controller: Diagram, plant_kind: str,
         Required for ``nonlinear``.
     inserts : sequence of callables
         ``insert(builder, port) -> port`` between the commanded u and the plant.
+    torque_limits : array_like (3,), optional
+        Joint torque limits [N m], applied by a ``Saturation`` after the inserts
+        (the external disturbance is added after it: it is not limited).
     x0, u0 : array_like, optional
         Operating point (default: the model's on the nonlinear arm, 0 on a linear plant).
 
@@ -176,13 +194,16 @@ def AddClosedLoop(builder: DiagramBuilder, controller: Diagram, plant_kind: str,
     port = u
     for insert in inserts:
         port = insert(builder, port)
+    if torque_limits is not None:
+        port = AddTorqueSaturation(builder, port, torque_limits)
     disturbance_sum = builder.AddNamedSystem("torque_disturbance_sum", Adder(2, model.B.shape[1]))
     builder.Connect(port, disturbance_sum.get_input_port(0))
     builder.Connect(disturbance_sum.get_output_port(), actuation)
     x_hat = controller.GetOutputPort("x_hat") if controller.HasOutputPort("x_hat") else None
     return ClosedLoop(plant, plant_kind, controller, controller.GetInputPort("reference"),
                       disturbance_sum.get_input_port(1), output_C.get_output_port(), u, x_port, x_hat,
-                      x0, u0, model.C @ x0, selector)
+                      x0, u0, model.C @ x0, selector, port,
+                      None if torque_limits is None else np.asarray(torque_limits, dtype=float))
 
 
 def AddLoggers(builder: DiagramBuilder, loop: ClosedLoop, period: float, names=("y", "u", "x")) -> dict:
@@ -253,7 +274,7 @@ def ExportClosedLoopPorts(builder: DiagramBuilder, loop: ClosedLoop) -> None:
     """Export the usual ports of ``loop`` under their usual names."""
     builder.ExportInput(loop.reference, "reference")
     builder.ExportInput(loop.torque_disturbance, "torque_disturbance")
-    for name in ("y", "u", "x", "x_hat"):
+    for name in ("y", "u", "u_applied", "x", "x_hat"):
         port = getattr(loop, name)
         if port is not None:
             builder.ExportOutput(port, name)
@@ -261,21 +282,22 @@ def ExportClosedLoopPorts(builder: DiagramBuilder, loop: ClosedLoop) -> None:
 
 def MakeClosedLoopDiagram(controller: Diagram, plant_kind: str, model, design, arm=None,
                           inserts: Sequence[Callable] = (), name: str | None = None, L=None,
-                          affine_u: bool = False) -> ControlDiagram:
+                          affine_u: bool = False, torque_limits=None) -> ControlDiagram:
     """:func:`AddClosedLoop` in a new builder, the usual ports exported, built and named.
 
     The name defaults to ``<controller name>_<plant kind>``
     (``state_feedback_nonlinear``, ``observer_compensator_linear``, ...).
     """
     builder = DiagramBuilder()
-    loop = AddClosedLoop(builder, controller, plant_kind, model, arm, inserts)
+    loop = AddClosedLoop(builder, controller, plant_kind, model, arm, inserts, torque_limits=torque_limits)
     ExportClosedLoopPorts(builder, loop)
     diagram = builder.Build()
     diagram.set_name(name or f"{controller.get_name()}_{plant_kind}")
     return ControlDiagram(diagram, loop, model, design, None if L is None else np.asarray(L, dtype=float), affine_u)
 
 
-def MakeStateFeedbackDiagram(model, design, plant_kind: str = "linear", arm=None, inserts=()) -> ControlDiagram:
+def MakeStateFeedbackDiagram(model, design, plant_kind: str = "linear", arm=None, inserts=(),
+                             torque_limits=None) -> ControlDiagram:
     """The report's state feedback loop, ``state_feedback_<plant>``: u = u0 + G r - K (x - x0).
 
     Parameters
@@ -291,11 +313,11 @@ def MakeStateFeedbackDiagram(model, design, plant_kind: str = "linear", arm=None
 
     x0, u0 = _operating_point(model, plant_kind)
     return MakeClosedLoopDiagram(MakeStateFeedbackController(design, x0, u0, "state_feedback"), plant_kind, model,
-                                 design, arm, inserts, affine_u=True)
+                                 design, arm, inserts, affine_u=True, torque_limits=torque_limits)
 
 
 def MakeObserverCompensatorDiagram(model, design, L, plant_kind: str = "linear", arm=None,
-                                   inserts=()) -> ControlDiagram:
+                                   inserts=(), torque_limits=None) -> ControlDiagram:
     """The report's observer-based compensator, ``observer_compensator_<plant>`` (Eq20 as a diagram).
 
     Parameters as :func:`MakeStateFeedbackDiagram`, plus the observer gain ``L`` (6x3).
@@ -304,7 +326,8 @@ def MakeObserverCompensatorDiagram(model, design, L, plant_kind: str = "linear",
 
     x0, u0 = _operating_point(model, plant_kind)
     ctrl = MakeObserverBasedController(design, L, model, x0, u0, "observer_compensator")
-    return MakeClosedLoopDiagram(ctrl, plant_kind, model, design, arm, inserts, L=L, affine_u=True)
+    return MakeClosedLoopDiagram(ctrl, plant_kind, model, design, arm, inserts, L=L, affine_u=True,
+                                 torque_limits=torque_limits)
 
 
 def _operating_point(model, plant_kind):
@@ -313,17 +336,18 @@ def _operating_point(model, plant_kind):
     return np.zeros(model.A.shape[0]), np.zeros(model.B.shape[1])
 
 
-def MakeReportDiagram(kind: str, plant_kind: str, model, comp, arm=None, inserts=()) -> ControlDiagram:
+def MakeReportDiagram(kind: str, plant_kind: str, model, comp, arm=None, inserts=(),
+                      torque_limits=None) -> ControlDiagram:
     """The report's two loops by name: ``sf`` (state feedback) or ``obc`` (observer-based compensator).
 
     ``comp`` is a :class:`~arm_drake.design.controller.Compensator`.
     """
     if kind == "sf":
-        return MakeStateFeedbackDiagram(model, comp.sf, plant_kind, arm, inserts)
+        return MakeStateFeedbackDiagram(model, comp.sf, plant_kind, arm, inserts, torque_limits)
     if kind == "obc":
-        return MakeObserverCompensatorDiagram(model, comp.sf, comp.L, plant_kind, arm, inserts)
+        return MakeObserverCompensatorDiagram(model, comp.sf, comp.L, plant_kind, arm, inserts, torque_limits)
     raise ModelError(f"diagram: expected 'sf' or 'obc', got {kind!r}")
 
 
-__all__ = ["PLANTS", "AddClosedLoop", "AddLoggers", "AddPlant", "ClosedLoop", "ControlDiagram", "ExportClosedLoopPorts",
+__all__ = ["PLANTS", "AddClosedLoop", "AddLoggers", "AddPlant", "AddTorqueSaturation", "ClosedLoop", "ControlDiagram", "ExportClosedLoopPorts",
            "MakeClosedLoopDiagram", "MakeObserverCompensatorDiagram", "MakeReportDiagram", "MakeStateFeedbackDiagram"]

@@ -9,7 +9,6 @@ from pathlib import Path
 
 from ..fileio import write_bytes_atomic, write_text_atomic
 
-
 #: Drake's graphviz names systems by their process-wide ids (``s28``, ``_42``,
 #: ``cluster42diagram``): they depend on what else the process built.
 _SYSTEM_ID = re.compile(r"(?<![A-Za-z0-9])(clusters|cluster|s|_)(\d+)")

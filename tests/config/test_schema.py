@@ -211,3 +211,11 @@ def test_duplicate_keys_rejected(tmp_path):
 def test_repeated_set_overrides_apply_in_turn():
     s = load_config(text=["arm: {gravity: 1.62}", "arm: {link_masses: [1, 1, 1]}", "arm: {gravity: 3.7}"])
     assert s.arm.gravity == 3.7 and s.arm.link_masses == [1.0, 1.0, 1.0]
+
+
+def test_effort_limits_validated():
+    assert load_config(text="arm: {effort_limits: [30, 20, 10]}").arm.effort_limits == [30.0, 20.0, 10.0]
+    with pytest.raises(ConfigError, match=r"arm\.effort_limits\[1\]: expected a torque limit > 0 N m, got 0"):
+        load_config(text="arm: {effort_limits: [30, 0, 10]}")
+    with pytest.raises(ConfigError, match=r"arm\.effort_limits: expected a list of 3 numbers"):
+        load_config(text="arm: {effort_limits: [30, 10]}")

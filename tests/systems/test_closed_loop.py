@@ -171,3 +171,28 @@ def test_loggers_on_request_record_what_the_dense_output_gives(eq15_model, eq15_
     assert np.allclose(log.data(), dense.y, atol=1e-7)
     # the reference is an input: u = G r - K x at t = 0 is G r
     assert np.allclose(logs["u"].FindLog(ctx).data()[:, 0], eq15_design.sf.G @ [0.0, 1.0, 0.0])
+
+
+def test_torque_limits_saturate_the_applied_torque(cfg):
+    import copy
+
+    from arm_drake.experiments.closed_loops import build_for
+    from arm_drake.experiments.simulate import simulate_steps
+    from arm_drake.model.plant import MakeArmPlant
+
+    free = simulate_steps(build_for(cfg, "sf", "nonlinear"), cfg)
+    limited_cfg = copy.deepcopy(cfg)
+    limited_cfg.arm.effort_limits = [9.0, 9.0, 3.0]  # joint 1 holds 7.36 N m of gravity; the step asks more
+    cd = build_for(limited_cfg, "sf", "nonlinear")
+    assert cd.diagram.HasOutputPort("u_applied")
+    names = [s.get_name() for s in cd.diagram.GetSystems()]
+    assert "torque_saturation" in names
+    res = simulate_steps(cd, limited_cfg)
+    assert free.limits is None and res.limits["saturated"]
+    for run in res.runs:
+        assert np.all(np.abs(run.u_applied) <= np.array([9.0, 9.0, 3.0])[:, None] + 1e-12)
+    assert np.max(np.abs(res.runs[0].u[0])) > 9.0  # the controller asked joint 1 for more than its limit
+    assert res.limits["time_saturated_s"][0] > 0 and res.limits["peak_applied_Nm"][0][0] == pytest.approx(9.0)
+    # the limits are in the URDF too, where Drake reads them
+    plant = MakeArmPlant(limited_cfg.arm)
+    assert [plant.GetJointActuatorByName(f"motor{i}_actuator").effort_limit() for i in (1, 2, 3)] == [9.0, 9.0, 3.0]

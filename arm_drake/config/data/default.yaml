@@ -12,6 +12,7 @@ arm:
   gear_ratios: [100.0, 100.0, 100.0]       # k_r,i [-]
   gravity: 9.81                            # magnitude of g along -y of the arm plane [m/s^2]
   rotor_model: full                        # full (report's J_OM) | reflected (Drake diagonal only)
+  effort_limits: null                      # joint torque limits [N m] (URDF <limit effort>, a Saturation); null: none
 operating_point:
   q: [-1.5707963267948966, 1.5707963267948966, 0.0]  # theta_1..3 [rad]; -pi/2, pi/2, 0
   tau: [0.0, 0.0, 0.0]                                 # joint torques [N m]
