@@ -160,6 +160,36 @@ def cmd_compare(args) -> int:
     return 0
 
 
+EXPERIMENTS = ("disturbance",)
+
+
+def cmd_experiment(args) -> int:
+    from .experiments.disturbance import run_disturbance
+    from .fileio import check_output_dir, write_text_atomic
+    from .report.tables import format_table, to_json
+
+    if args.out:
+        check_output_dir(args.out, "--out")
+    cfg = _scenario(args)
+    payload = run_disturbance(cfg, args.plant)
+    if args.out:
+        write_text_atomic(Path(args.out) / f"{args.name}.json", to_json(payload) + "\n")
+    if args.json:
+        print(to_json(payload))
+        return 0
+    d = cfg.disturbance
+    print(f"disturbance: {d.shape} of {d.torque_Nm} N m on joint {d.joint} from t = {d.start_s} s, {args.plant} plant")
+    rows = []
+    for des in payload["designs"]:
+        e = des["disturbance"]
+        for j in range(3):
+            rec = e["recovery_time_s"][j]
+            rows.append([des["name"], j + 1, e["peak_deviation_rad"][j], "-" if rec is None else rec,
+                         e["steady_state_error_rad"][j]])
+    print(format_table(["design", "joint", "peak deviation rad", "recovery s", "steady-state error rad"], rows))
+    return 0
+
+
 def cmd_reproduce(args) -> int:
     from .fileio import check_output_dir
     from .report.reproduce import reproduce
@@ -233,6 +263,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="arm_drake_report", help="output folder (default ./arm_drake_report)")
     p.add_argument("--quiet", action="store_true", help="no progress output")
     p.set_defaults(func=cmd_reproduce)
+
+    p = sub.add_parser("experiment", help="run an experiment beyond the report (each design side by side)")
+    p.add_argument("name", choices=EXPERIMENTS, help="disturbance: a joint-torque disturbance (scenario's disturbance)")
+    _common(p)
+    p.add_argument("--plant", choices=("linear", "nonlinear"), default="nonlinear")
+    p.add_argument("--out", metavar="DIR", help="also write <name>.json here")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_experiment)
 
     p = sub.add_parser("scenarios", help="list the named scenarios (packaged, or of --config)")
     p.add_argument("--config", metavar="FILE", help="a file of named scenarios")

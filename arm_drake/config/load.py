@@ -151,6 +151,10 @@ def check_against_schema(value: Any, schema: Any, path: str) -> None:
         if not _is_number(value):
             raise ConfigError(f"{path}: expected a number, got {type(value).__name__} {value!r}")
         return
+    if schema is int:
+        if not isinstance(value, int) or isinstance(value, bool):
+            raise ConfigError(f"{path}: expected a whole number, got {type(value).__name__} {value!r}")
+        return
     if schema is bool:
         if not isinstance(value, bool):
             raise ConfigError(f"{path}: expected true or false, got {value!r}")

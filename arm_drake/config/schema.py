@@ -262,6 +262,35 @@ class Search:
         return tuple(colon_range(*getattr(self, f"alpha{k}"), f"search.alpha{k}") for k in (1, 2, 3))
 
 
+#: Disturbance shapes.
+DISTURBANCE_SHAPES = ("step", "pulse", "sine")
+
+
+@dataclass
+class Disturbance:
+    """A joint-torque disturbance, added to the applied torque (``torque_disturbance``).
+
+    Attributes
+    ----------
+    shape : str
+        ``step`` (from ``start_s`` on), ``pulse`` (``duration_s`` long) or
+        ``sine`` (from ``start_s`` on, at ``frequency_hz``).
+    joint : int
+        1, 2 or 3.
+    torque_Nm : float
+        Size (the sine's amplitude) [N m].
+    start_s, duration_s, frequency_hz : float
+        [s], [s] (> 0), [Hz] (> 0).
+    """
+
+    shape: str = "step"
+    joint: int = 1
+    torque_Nm: float = 1.0
+    start_s: float = 0.5
+    duration_s: float = 0.5
+    frequency_hz: float = 1.0
+
+
 def _default_simulator() -> SimulatorConfig:
     # RK5 with error control at a tight accuracy: ~130 steps for a 6 s step
     # response (RK3 needs ~1800); max_step_size only caps a step.
@@ -305,6 +334,8 @@ class Scenario:
     ----------
     arm, operating_point, design, search, simulation
         The sections.
+    disturbance : Disturbance
+        The disturbance experiment's disturbance.
     name : str
         Where it came from (set by the loader: ``default``, a path, ``path:Scenario``).
     """
@@ -314,6 +345,7 @@ class Scenario:
     design: Design = field(default_factory=Design)
     search: Search = field(default_factory=Search)
     simulation: Simulation = field(default_factory=Simulation)
+    disturbance: Disturbance = field(default_factory=Disturbance)
     name: str = "default"
 
 
@@ -509,3 +541,16 @@ def validate(s: Scenario) -> None:
         )
     _positive(sc.accuracy, "simulation.simulator.accuracy")
     _positive(sc.max_step_size, "simulation.simulator.max_step_size")
+
+    d = s.disturbance
+    if d.shape not in DISTURBANCE_SHAPES:
+        raise ConfigError(f"disturbance.shape: expected one of {', '.join(DISTURBANCE_SHAPES)}, got {d.shape!r}")
+    if d.joint not in (1, 2, 3):
+        raise ConfigError(f"disturbance.joint: expected 1, 2 or 3 (a joint of the arm), got {d.joint}")
+    _finite(d.torque_Nm, "disturbance.torque_Nm")
+    _finite(d.start_s, "disturbance.start_s")
+    if not 0 <= d.start_s < sim.t_final:
+        raise ConfigError(f"disturbance.start_s: expected 0 <= start < simulation.t_final = {sim.t_final} s, "
+                          f"got {d.start_s}")
+    _positive(d.duration_s, "disturbance.duration_s")
+    _positive(d.frequency_hz, "disturbance.frequency_hz")

@@ -146,8 +146,9 @@ def run_step(cd, input_index: int, amplitude: float = 1.0, t_final: float = 6.0,
     r = np.zeros(3)
     r[input_index - 1] = amplitude
     diagram.GetInputPort("reference").FixValue(root, r)
-    diagram.GetInputPort("torque_disturbance").FixValue(
-        root, np.zeros(3) if disturbance is None else np.asarray(disturbance, float))
+    if diagram.HasInputPort("torque_disturbance"):  # else a source inside the diagram drives it
+        diagram.GetInputPort("torque_disturbance").FixValue(
+            root, np.zeros(3) if disturbance is None else np.asarray(disturbance, float))
     loop.set_initial_state(root, x_initial_offset, estimation_error)
     z0 = root.get_continuous_state_vector().CopyToVector()
 

@@ -230,6 +230,43 @@ def AddLoggers(builder: DiagramBuilder, loop: ClosedLoop, period: float, names=(
     return sinks
 
 
+def AddTorqueDisturbanceSource(builder: DiagramBuilder, disturbance, t_final: float):
+    """A Drake ``TrajectorySource`` of the joint-torque disturbance [N m] (3 joints), named ``torque_disturbance``.
+
+    Step and pulse are piecewise constant (zero-order hold, exact jumps); a sine
+    starts at ``start_s`` and is piecewise linear through 256 samples a period
+    (within 1e-4 of the sine, relative).
+
+    Returns
+    -------
+    OutputPort
+        Connect it to the loop's ``torque_disturbance`` input.
+    """
+    from pydrake.systems.primitives import TrajectorySource
+    from pydrake.trajectories import PiecewisePolynomial
+
+    d = disturbance
+    e = np.zeros((3, 1))
+    e[d.joint - 1, 0] = d.torque_Nm
+    t_end = max(t_final, d.start_s) + 1.0
+    if d.shape == "step":
+        traj = PiecewisePolynomial.ZeroOrderHold([0.0, d.start_s, t_end], np.hstack([0 * e, e, e]))
+    elif d.shape == "pulse":
+        stop = d.start_s + d.duration_s
+        traj = PiecewisePolynomial.ZeroOrderHold([0.0, d.start_s, stop, max(t_end, stop + 1.0)],
+                                                 np.hstack([0 * e, e, 0 * e, 0 * e]))
+    else:
+        # piecewise linear through 256 samples a period: within 1e-4 of the sine (relative)
+        n = max(8, int(np.ceil((t_end - d.start_s) * d.frequency_hz * 256)))
+        ts = np.linspace(d.start_s, t_end, n + 1)
+        vals = e * np.sin(2 * np.pi * d.frequency_hz * (ts - d.start_s))[None, :]
+        if d.start_s > 0:
+            ts, vals = np.concatenate([[0.0], ts]), np.hstack([0 * e, vals])
+        traj = PiecewisePolynomial.FirstOrderHold(ts, vals)
+    source = builder.AddNamedSystem("torque_disturbance", TrajectorySource(traj))
+    return source.get_output_port()
+
+
 @dataclass
 class ControlDiagram:
     """A built closed-loop diagram with its handles.
@@ -349,5 +386,5 @@ def MakeReportDiagram(kind: str, plant_kind: str, model, comp, arm=None, inserts
     raise ModelError(f"diagram: expected 'sf' or 'obc', got {kind!r}")
 
 
-__all__ = ["PLANTS", "AddClosedLoop", "AddLoggers", "AddPlant", "AddTorqueSaturation", "ClosedLoop", "ControlDiagram", "ExportClosedLoopPorts",
+__all__ = ["PLANTS", "AddClosedLoop", "AddLoggers", "AddPlant", "AddTorqueDisturbanceSource", "AddTorqueSaturation", "ClosedLoop", "ControlDiagram", "ExportClosedLoopPorts",
            "MakeClosedLoopDiagram", "MakeObserverCompensatorDiagram", "MakeReportDiagram", "MakeStateFeedbackDiagram"]

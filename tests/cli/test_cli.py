@@ -247,3 +247,13 @@ def test_public_api_resolves_lazily():
             assert getattr(module, name) is not None, name
     with pytest.raises(AttributeError, match="no attribute 'nope'"):
         arm_drake.nope
+
+
+def test_experiment_disturbance_cli(tmp_path, capsys):
+    assert main(["experiment", "disturbance", "--set", "disturbance: {shape: pulse}", "--json",
+                 "--out", str(tmp_path / "exp")]) == 0
+    payload = json.loads(capsys.readouterr().out)
+    assert payload["experiment"] == "disturbance"
+    assert json.loads((tmp_path / "exp" / "disturbance.json").read_text()) == payload
+    assert main(["experiment", "disturbance", "--set", "disturbance: {joint: 0}"]) == 2
+    assert "disturbance.joint: expected 1, 2 or 3" in capsys.readouterr().err

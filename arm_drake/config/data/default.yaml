@@ -42,3 +42,10 @@ simulation:
     start_time: 0.0
     target_realtime_rate: 0.0
     publish_every_time_step: false
+disturbance:                               # the disturbance experiment's joint torque
+  shape: step                              # step | pulse | sine
+  joint: 1                                 # 1, 2 or 3
+  torque_Nm: 1.0                           # size, or the sine's amplitude [N m]
+  start_s: 0.5                             # [s]
+  duration_s: 0.5                          # pulse length [s]
+  frequency_hz: 1.0                        # sine frequency [Hz]

@@ -1,0 +1,69 @@
+"""The disturbance experiment: a joint torque on the loop at rest, per design kind."""
+
+import numpy as np
+import pytest
+
+from arm_drake.config import load_scenario
+from arm_drake.errors import ConfigError
+from arm_drake.experiments.disturbance import run_disturbance
+
+
+@pytest.fixture(scope="module")
+def step_run():
+    return run_disturbance(load_scenario(text="disturbance: {shape: step, joint: 1, torque_Nm: 1.0}"))
+
+
+def test_step_leaves_the_linear_prediction_under_plain_state_feedback(step_run):
+    pp = next(d for d in step_run["designs"] if d["name"] == "pole_placement")["disturbance"]
+    measured, predicted = np.array(pp["steady_state_error_rad"]), np.array(pp["predicted_steady_state_rad"])
+    # the nonlinear arm's steady offset is what -C (A - B K)^-1 B d predicts, to 5 % (on the joints it moves)
+    assert np.all(np.abs(measured - predicted) <= 0.05 * predicted + 1e-6), (measured, predicted)
+    assert measured[0] > 1e-3 and all(pp["recovered"])
+
+
+def test_json_contract_and_kinds(step_run):
+    assert step_run["experiment"] == "disturbance" and step_run["plant"] == "nonlinear"
+    assert set(step_run["model"]) == {"A", "B", "C", "x0", "u0"}
+    assert [d["kind"] for d in step_run["designs"]] == ["pole_placement", "lqr", "decoupling"]
+    for d in step_run["designs"]:
+        assert {"K", "G", "closed_loop_poles", "disturbance"} <= set(d)
+        assert all(re < 0 for re, _ in d["closed_loop_poles"])
+        e = d["disturbance"]
+        assert {"joint", "shape", "torque_Nm", "peak_deviation_rad", "recovery_time_s",
+                "steady_state_error_rad"} <= set(e)
+        assert len(e["peak_deviation_rad"]) == 3
+
+
+def test_pulse_recovers_to_zero_and_sine_never_recovers():
+    pulse = run_disturbance(load_scenario(text="disturbance: {shape: pulse, duration_s: 0.3}"), kinds=("pole_placement",))
+    e = pulse["designs"][0]["disturbance"]
+    assert all(e["recovered"]) and max(e["steady_state_error_rad"]) < 1e-6 and e["peak_deviation_rad"][0] > 1e-3
+    sine = run_disturbance(load_scenario(text="disturbance: {shape: sine, joint: 2, frequency_hz: 2}"),
+                           kinds=("pole_placement",))
+    e = sine["designs"][0]["disturbance"]
+    assert e["recovery_time_s"] == [None, None, None] and not any(e["recovered"])
+    assert e["peak_deviation_rad"][1] > e["peak_deviation_rad"][2]  # joint 2 is the one pushed
+
+
+def test_on_the_linear_plant_the_offset_is_the_prediction():
+    r = run_disturbance(load_scenario(text="disturbance: {torque_Nm: -2.0, joint: 3}"), plant_kind="linear",
+                        kinds=("pole_placement", "decoupling"))
+    for d in r["designs"]:
+        e = d["disturbance"]
+        # decoupling separates reference from output, not torque from the joints: B2 = M^-1 couples them,
+        # so every joint moves; on the linear plant by exactly the linear prediction
+        assert np.allclose(e["steady_state_error_rad"], e["predicted_steady_state_rad"], rtol=1e-5, atol=1e-9), d["name"]
+        assert e["peak_deviation_rad"][2] > 1e-3
+
+
+@pytest.mark.parametrize("text, match", [
+    ("disturbance: {joint: 4}", r"disturbance\.joint: expected 1, 2 or 3 \(a joint of the arm\), got 4"),
+    ("disturbance: {joint: 1.5}", r"disturbance\.joint: expected a whole number, got float 1\.5"),
+    ("disturbance: {shape: ramp}", r"disturbance\.shape: expected one of step, pulse, sine, got 'ramp'"),
+    ("disturbance: {duration_s: 0}", r"disturbance\.duration_s: expected a value > 0"),
+    ("disturbance: {frequency_hz: -1}", r"disturbance\.frequency_hz: expected a value > 0"),
+    ("disturbance: {start_s: 7}", r"disturbance\.start_s: expected 0 <= start < simulation\.t_final = 6\.0 s"),
+])
+def test_bad_disturbances_rejected(text, match):
+    with pytest.raises(ConfigError, match=match):
+        load_scenario(text=text)
