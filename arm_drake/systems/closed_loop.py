@@ -249,12 +249,14 @@ def AddTorqueDisturbanceSource(builder: DiagramBuilder, disturbance, t_final: fl
     e = np.zeros((3, 1))
     e[d.joint - 1, 0] = d.torque_Nm
     t_end = max(t_final, d.start_s) + 1.0
-    if d.shape == "step":
-        traj = PiecewisePolynomial.ZeroOrderHold([0.0, d.start_s, t_end], np.hstack([0 * e, e, e]))
-    elif d.shape == "pulse":
-        stop = d.start_s + d.duration_s
-        traj = PiecewisePolynomial.ZeroOrderHold([0.0, d.start_s, stop, max(t_end, stop + 1.0)],
-                                                 np.hstack([0 * e, e, 0 * e, 0 * e]))
+    if d.shape in ("step", "pulse"):
+        # knots where the value changes (a start at 0 has no zero segment before it)
+        stop = d.start_s + d.duration_s if d.shape == "pulse" else None
+        knots = ([0.0] if d.start_s > 0 else []) + [d.start_s] + ([stop] if stop is not None else [])
+        values = ([0 * e] if d.start_s > 0 else []) + [e] + ([0 * e] if stop is not None else [])
+        knots.append(max(t_end, knots[-1] + 1.0))
+        values.append(values[-1])
+        traj = PiecewisePolynomial.ZeroOrderHold(knots, np.hstack(values))
     else:
         # piecewise linear through 256 samples a period: within 1e-4 of the sine (relative)
         n = max(8, int(np.ceil((t_end - d.start_s) * d.frequency_hz * 256)))

@@ -67,3 +67,29 @@ def test_on_the_linear_plant_the_offset_is_the_prediction():
 def test_bad_disturbances_rejected(text, match):
     with pytest.raises(ConfigError, match=match):
         load_scenario(text=text)
+
+
+@pytest.mark.parametrize("shape", ["step", "pulse", "sine"])
+def test_source_values_and_a_start_at_zero(shape):
+    from pydrake.systems.framework import DiagramBuilder
+
+    from arm_drake.config import Disturbance
+    from arm_drake.systems.closed_loop import AddTorqueDisturbanceSource
+
+    for start in (0.0, 0.5):
+        d = Disturbance(shape=shape, joint=2, torque_Nm=3.0, start_s=start, duration_s=0.25, frequency_hz=2.0)
+        builder = DiagramBuilder()
+        builder.ExportOutput(AddTorqueDisturbanceSource(builder, d, 2.0), "d")
+        diagram = builder.Build()
+        ctx = diagram.CreateDefaultContext()
+
+        def at(t):
+            ctx.SetTime(t)
+            return diagram.GetOutputPort("d").Eval(ctx)
+
+        expected = {"step": lambda s: 3.0 * (s >= 0), "pulse": lambda s: 3.0 * (0 <= s < 0.25),
+                    "sine": lambda s: 3.0 * np.sin(2 * np.pi * 2.0 * s) * (s >= 0)}[shape]
+        for t in (0.1, 0.3, 0.6, 0.7, 1.3):
+            v = at(t)
+            assert v[0] == v[2] == 0.0
+            assert abs(v[1] - expected(t - start)) < 3e-4 * 3.0, (shape, start, t, v)
