@@ -181,8 +181,29 @@ class Decoupling:
     alpha: list[float] = _three(5.0, 7.5, 7.3)
 
 
+@dataclass
+class Integral:
+    """The report's pole placement augmented with the integral of the tracking error.
+
+    u = u0 + G r - K (x - x0) + Ki z with z' = r - (y - y0): the report's K and
+    prescaler G, and Ki placing ``integrator_poles`` on the augmented system.
+    A constant disturbance, a parameter error or the nonlinear plant then leave
+    no steady-state error.
+
+    Attributes
+    ----------
+    alpha : list of 3 float
+        The report's pattern [1/s].
+    integrator_poles : list of 3 float
+        The three extra closed-loop poles [1/s]; < 0.
+    """
+
+    alpha: list[float] = _three(5.0, 7.5, 7.3)
+    integrator_poles: list[float] = _three(-2.0, -2.5, -3.0)
+
+
 #: Controller kinds, a tagged union in YAML (``controller: !Lqr {}``).
-Controller = Union[PolePlacement, Lqr, Decoupling]
+Controller = Union[PolePlacement, Lqr, Decoupling, Integral]
 
 
 @dataclass
@@ -501,6 +522,12 @@ def validate(s: Scenario) -> None:
         _check_alpha(c.alpha, c.allow_unstable, "design.controller.alpha")
     elif isinstance(c, Decoupling):
         _check_alpha(c.alpha, False, "design.controller.alpha")
+    elif isinstance(c, Integral):
+        _check_alpha(c.alpha, False, "design.controller.alpha")
+        _list(c.integrator_poles, NUM_JOINTS, "design.controller.integrator_poles")
+        for i, p in enumerate(c.integrator_poles):
+            if p >= 0:
+                raise ConfigError(f"design.controller.integrator_poles[{i}]: expected a pole < 0 [1/s], got {p}")
     else:
         _list(c.Q, 2 * NUM_JOINTS, "design.controller.Q")
         _list(c.R, NUM_JOINTS, "design.controller.R")

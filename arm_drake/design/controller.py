@@ -11,9 +11,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..config import Decoupling, Design, Lqr, PolePlacement
+from ..config import Decoupling, Design, Integral, Lqr, PolePlacement
 from ..errors import DesignError
 from .decoupling import design_decoupling
+from .integral import design_integral
 from .lqr import design_lqr
 from .observer import design_observer
 from .placement import (
@@ -84,13 +85,19 @@ def design_controller(model, design: Design, alpha=None) -> Compensator:
     factor = design.observer.factor
     if isinstance(c, PolePlacement):
         return design_report_controller(model, alpha if alpha is not None else c.alpha, factor, c.allow_unstable)
+    if isinstance(c, Integral):
+        a = alpha if alpha is not None else c.alpha
+        poles = report_poles(a, pole_imaginary_parts(model.A))
+        sf = design_integral(model.A, model.B, model.C, poles, c.integrator_poles, a)
+        obs_poles = factor * poles  # the observer estimates x only: the report's poles
+        return Compensator(sf, design_observer(model.A, model.C, obs_poles), obs_poles)
     if isinstance(c, Decoupling):
         a = alpha if alpha is not None else c.alpha
         sf = design_decoupling(model.A, model.B, model.C, report_poles(a, pole_imaginary_parts(model.A)), a)
         return _with_observer(model, sf, factor, False)
     if alpha is not None:
-        raise DesignError(f"alpha: applies to a !PolePlacement or !Decoupling controller; the scenario's is "
-                          f"!{type(c).__name__}")
+        raise DesignError(f"alpha: applies to a !PolePlacement, !Decoupling or !Integral controller; the "
+                          f"scenario's is !{type(c).__name__}")
     if isinstance(c, Lqr):
         sf = design_lqr(model.A, model.B, model.C, np.diag(c.Q), np.diag(c.R))
         return _with_observer(model, sf, factor, False)

@@ -20,7 +20,7 @@ from .metrics import step_metrics
 from .simulate import run_step
 
 #: Design kinds run side by side: the scenario's pole placement, LQR with the report's weights, decoupling.
-DESIGN_KINDS = ("pole_placement", "lqr", "decoupling")
+DESIGN_KINDS = ("pole_placement", "lqr", "decoupling", "integral")
 
 
 @dataclass
@@ -58,7 +58,8 @@ def predicted_steady_state(model, design, disturbance) -> np.ndarray:
 
 
 def MakeDisturbedLoop(model, design, plant_kind: str, arm, disturbance, t_final: float, torque_limits=None):
-    """State feedback on the plant with the disturbance source connected; only ``reference`` is exported."""
+    """State feedback (with integral action for an IntegralDesign) on the plant, the disturbance source
+    connected; only ``reference`` is exported."""
     from pydrake.systems.framework import DiagramBuilder
 
     from ..systems.closed_loop import (
@@ -66,32 +67,36 @@ def MakeDisturbedLoop(model, design, plant_kind: str, arm, disturbance, t_final:
         AddTorqueDisturbanceSource,
         ControlDiagram,
     )
-    from ..systems.controllers import MakeStateFeedbackController
+    from ..systems.controllers import (
+        MakeIntegralController,
+        MakeStateFeedbackController,
+    )
 
     linear = plant_kind == "linear"
     x0 = np.zeros(6) if linear else model.x0
     u0 = np.zeros(3) if linear else model.u0
+    integral = getattr(design, "Ki", None) is not None
+    ctrl = MakeIntegralController(design, model.C, x0, u0) if integral else MakeStateFeedbackController(design, x0, u0)
     builder = DiagramBuilder()
-    loop = AddClosedLoop(builder, MakeStateFeedbackController(design, x0, u0), plant_kind, model, arm,
-                         torque_limits=torque_limits)
+    loop = AddClosedLoop(builder, ctrl, plant_kind, model, arm, torque_limits=torque_limits)
     builder.Connect(AddTorqueDisturbanceSource(builder, disturbance, t_final), loop.torque_disturbance)
     builder.ExportInput(loop.reference, "reference")
     for name in ("y", "u", "u_applied", "x"):
         builder.ExportOutput(getattr(loop, name), name)
     diagram = builder.Build()
-    diagram.set_name(f"state_feedback_{plant_kind}_disturbed")
-    return ControlDiagram(diagram, loop, model, design, affine_u=True)
+    diagram.set_name(f"{ctrl.get_name()}_{plant_kind}_disturbed")
+    return ControlDiagram(diagram, loop, model, design, affine_u=not integral)
 
 
 def design_of_kind(model, scenario, kind: str):
     """The state feedback of ``kind`` on ``model`` (poles from the scenario's alpha where the kind has them)."""
-    from ..config import Decoupling, Design, Lqr, PolePlacement
+    from ..config import Decoupling, Design, Integral, Lqr, PolePlacement
     from ..design.controller import design_controller
 
     alpha = (scenario.design.controller.alpha if hasattr(scenario.design.controller, "alpha")
              else PolePlacement().alpha)
     controller = {"pole_placement": PolePlacement(alpha=list(alpha)), "lqr": Lqr(),
-                  "decoupling": Decoupling(alpha=list(alpha))}[kind]
+                  "decoupling": Decoupling(alpha=list(alpha)), "integral": Integral(alpha=list(alpha))}[kind]
     return design_controller(model, Design(controller=controller, observer=scenario.design.observer)).sf
 
 
@@ -124,11 +129,17 @@ def run_disturbance(scenario, plant_kind: str = "nonlinear", kinds=DESIGN_KINDS)
                  "peak_deviation_rad": met.peak_deviation_rad, "recovery_time_s": met.recovery_time_s,
                  "recovered": met.recovered, "steady_state_error_rad": met.steady_state_error_rad}
         if d.shape == "step":
-            entry["predicted_steady_state_rad"] = np.abs(predicted_steady_state(model, sf, d)).tolist()
-        poles = np.linalg.eigvals(model.A - model.B @ sf.K)
-        designs.append({"name": kind, "kind": kind, "K": sf.K, "G": sf.G, "placement": sf.placement,
+            # integral action: no offset on the linear model; else -C (A - B K)^-1 B d
+            offset = 0.0 * predicted_steady_state(model, sf, d) if getattr(sf, "Ki", None) is not None \
+                else predicted_steady_state(model, sf, d)
+            entry["predicted_steady_state_rad"] = np.abs(offset).tolist()
+        poles = cd.linear_closed_loop_poles()
+        entry_design = {"name": kind, "kind": kind, "K": sf.K, "G": sf.G, "placement": sf.placement,
                         "closed_loop_poles": [[float(p.real), float(p.imag)] for p in poles],
-                        "disturbance": entry})
+                        "disturbance": entry}
+        if getattr(sf, "Ki", None) is not None:
+            entry_design["Ki"] = sf.Ki
+        designs.append(entry_design)
     return {"experiment": "disturbance", "plant": plant_kind,
             "model": {"A": model.A, "B": model.B, "C": model.C, "x0": model.x0, "u0": model.u0},
             "designs": designs}

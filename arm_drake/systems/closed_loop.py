@@ -299,7 +299,12 @@ class ControlDiagram:
     def linear_closed_loop_poles(self) -> np.ndarray:
         """Poles of the loop on its design model: eig(A - B K), and eig(A - L C) with an observer."""
         A, B, C = (np.asarray(v, dtype=float) for v in (self.model.A, self.model.B, self.model.C))
-        poles = np.linalg.eigvals(A - B @ self.design.K)
+        Ki = getattr(self.design, "Ki", None)
+        if Ki is not None:  # integral action: the loop is the augmented one
+            p = C.shape[0]
+            poles = np.linalg.eigvals(np.block([[A - B @ self.design.K, B @ Ki], [-C, np.zeros((p, p))]]))
+        else:
+            poles = np.linalg.eigvals(A - B @ self.design.K)
         if self.L is not None:
             poles = np.concatenate([poles, np.linalg.eigvals(A - np.asarray(self.L) @ C)])
         return poles
@@ -348,9 +353,12 @@ def MakeStateFeedbackDiagram(model, design, plant_kind: str = "linear", arm=None
     arm : Arm
         For the nonlinear plant.
     """
-    from .controllers import MakeStateFeedbackController
+    from .controllers import MakeIntegralController, MakeStateFeedbackController
 
     x0, u0 = _operating_point(model, plant_kind)
+    if getattr(design, "Ki", None) is not None:
+        ctrl = MakeIntegralController(design, model.C, x0, u0, "integral_action")
+        return MakeClosedLoopDiagram(ctrl, plant_kind, model, design, arm, inserts, torque_limits=torque_limits)
     return MakeClosedLoopDiagram(MakeStateFeedbackController(design, x0, u0, "state_feedback"), plant_kind, model,
                                  design, arm, inserts, affine_u=True, torque_limits=torque_limits)
 
@@ -363,6 +371,8 @@ def MakeObserverCompensatorDiagram(model, design, L, plant_kind: str = "linear",
     """
     from .controllers import MakeObserverBasedController
 
+    if getattr(design, "Ki", None) is not None:
+        raise ModelError("diagram: integral action runs on the measured state (diagram sf); expected --diagram sf")
     x0, u0 = _operating_point(model, plant_kind)
     ctrl = MakeObserverBasedController(design, L, model, x0, u0, "observer_compensator")
     return MakeClosedLoopDiagram(ctrl, plant_kind, model, design, arm, inserts, L=L, affine_u=True,

@@ -128,3 +128,52 @@ def MakeObserverBasedController(design: StateFeedbackDesign, L, model, x0, u0,
     diagram = builder.Build()
     diagram.set_name(name)
     return diagram
+
+
+def MakeIntegralController(design, C, x0, u0, name: str = "integral_action") -> Diagram:
+    """u = u0 + G r - K (x - x0) + Ki z, with z' = r - (y - y0) (Drake's ``Integrator``).
+
+    Parameters
+    ----------
+    design : IntegralDesign
+        K, G and Ki.
+    C : array_like (3, 6)
+        y = C x.
+    x0, u0 : array_like
+        Operating point; y0 = C x0.
+
+    Returns
+    -------
+    Diagram
+        Inputs ``reference`` [rad], ``state`` [rad, rad/s]; output ``u`` [N m].
+        Its continuous state is z [rad s], zero at the start.
+    """
+    from pydrake.systems.primitives import Integrator
+
+    builder = DiagramBuilder()
+    C = np.asarray(C, dtype=float)
+    x0 = np.asarray(x0, dtype=float)
+    offset = np.asarray(u0, dtype=float) + design.K @ x0
+    prescaler = builder.AddNamedSystem("prescaler_G", MatrixGain(design.G))
+    feedback = builder.AddNamedSystem("feedback_minus_K", MatrixGain(-design.K))
+    minus_y = builder.AddNamedSystem("minus_C", MatrixGain(-C))
+    y0_source = builder.AddNamedSystem("y0", ConstantVectorSource(C @ x0))
+    error = builder.AddNamedSystem("tracking_error", Adder(3, C.shape[0]))
+    integrator = builder.AddNamedSystem("error_integrator", Integrator(C.shape[0]))
+    integral_gain = builder.AddNamedSystem("integral_gain_Ki", MatrixGain(design.Ki))
+    u0_source = builder.AddNamedSystem("u0_feedforward", ConstantVectorSource(offset))
+    control_sum = builder.AddNamedSystem("control_sum", Adder(4, design.G.shape[0]))
+    builder.Connect(minus_y.get_output_port(), error.get_input_port(1))
+    builder.Connect(y0_source.get_output_port(), error.get_input_port(2))
+    builder.Connect(error.get_output_port(), integrator.get_input_port())
+    builder.Connect(integrator.get_output_port(), integral_gain.get_input_port())
+    for k, src in enumerate((prescaler, feedback, integral_gain, u0_source)):
+        builder.Connect(src.get_output_port(), control_sum.get_input_port(k))
+    builder.ExportInput(prescaler.get_input_port(), "reference")
+    builder.ConnectInput("reference", error.get_input_port(0))
+    builder.ExportInput(feedback.get_input_port(), "state")
+    builder.ConnectInput("state", minus_y.get_input_port())
+    builder.ExportOutput(control_sum.get_output_port(), "u")
+    diagram = builder.Build()
+    diagram.set_name(name)
+    return diagram

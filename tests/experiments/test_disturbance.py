@@ -24,7 +24,7 @@ def test_step_leaves_the_linear_prediction_under_plain_state_feedback(step_run):
 def test_json_contract_and_kinds(step_run):
     assert step_run["experiment"] == "disturbance" and step_run["plant"] == "nonlinear"
     assert set(step_run["model"]) == {"A", "B", "C", "x0", "u0"}
-    assert [d["kind"] for d in step_run["designs"]] == ["pole_placement", "lqr", "decoupling"]
+    assert [d["kind"] for d in step_run["designs"]] == ["pole_placement", "lqr", "decoupling", "integral"]
     for d in step_run["designs"]:
         assert {"K", "G", "closed_loop_poles", "disturbance"} <= set(d)
         assert all(re < 0 for re, _ in d["closed_loop_poles"])

@@ -26,3 +26,8 @@ CoarseSearch:
 Decoupling:
   design:
     controller: !Decoupling {alpha: [5.0, 7.5, 7.3]}
+
+# The report's pole placement plus the integral of the tracking error.
+Integral:
+  design:
+    controller: !Integral {alpha: [5.0, 7.5, 7.3], integrator_poles: [-2.0, -2.5, -3.0]}

@@ -1,0 +1,55 @@
+"""Integral action: the report's state feedback plus the integral of the tracking error.
+
+As python-control's ``integral_action``: augment the plant with z' = r - y,
+place the report's poles and three integrator poles on the augmented system,
+split the gain into K (on x) and Ki (on z). The prescaler G of the report's
+design stays as a feed-forward, so on the nominal linear model the integrator
+state settles at zero and the step responses keep the report's shape; what
+the integrator removes is the offset a disturbance, a parameter error or the
+nonlinear arm leaves.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .placement import StateFeedbackDesign, place_gain, prescaler
+
+
+@dataclass(frozen=True)
+class IntegralDesign(StateFeedbackDesign):
+    """u = G r - K x + Ki z, z' = r - y (deviation coordinates).
+
+    Attributes
+    ----------
+    Ki : ndarray (3, 3)
+        Gain on the integrator states.
+    integrator_poles : ndarray
+    """
+
+    Ki: np.ndarray = None
+    integrator_poles: np.ndarray = None
+
+
+def design_integral(A, B, C, poles, integrator_poles, alpha=None) -> IntegralDesign:
+    """Place ``poles`` and ``integrator_poles`` on the augmented system [[A, 0], [-C, 0]], [[B], [0]].
+
+    Raises
+    ------
+    DesignError
+        See :func:`~arm_drake.design.placement.place_gain` (the augmented
+        system must be controllable: no plant zero at s = 0).
+    """
+    A, B, C = (np.asarray(v, dtype=float) for v in (A, B, C))
+    n, m = B.shape
+    p = C.shape[0]
+    Aa = np.block([[A, np.zeros((n, p))], [-C, np.zeros((p, p))]])
+    Ba = np.vstack([B, np.zeros((p, m))])
+    ip = np.asarray(integrator_poles, dtype=complex)
+    Ka = place_gain(Aa, Ba, np.concatenate([np.asarray(poles, dtype=complex), ip]), what="poles and integrator poles")
+    K, Ki = Ka[:, :n], -Ka[:, n:]
+    G = prescaler(A - B @ K, B, C)
+    return IntegralDesign(K, G, np.linalg.eigvals(Aa - Ba @ Ka), None if alpha is None else tuple(alpha),
+                          "integral action: python-control place (Tits-Yang) on the augmented system", Ki, ip)
