@@ -17,7 +17,7 @@ operating_point:
   q: [-1.5707963267948966, 1.5707963267948966, 0.0]  # theta_1..3 [rad]; -pi/2, pi/2, 0
   tau: [0.0, 0.0, 0.0]                                 # joint torques [N m]
 design:
-  controller: !PolePlacement               # or !Lqr {Q: [6 weights], R: [3 weights]}
+  controller: !PolePlacement               # or !Lqr {Q, R}, !Decoupling {alpha}, !Integral {alpha, integrator_poles}
     alpha: [5.0, 7.5, 7.3]                 # poles -alpha_k +- j w_k [1/s] (Eq19's printed best)
     allow_unstable: false                  # accept poles with Re > 0
   observer:                                # Luenberger: poles at factor x the controller poles
