@@ -160,18 +160,18 @@ def cmd_compare(args) -> int:
     return 0
 
 
-EXPERIMENTS = ("disturbance",)
+EXPERIMENTS = ("disturbance", "compare-designs")
 
 
 def cmd_experiment(args) -> int:
-    from .experiments.disturbance import run_disturbance
+    from .experiments.disturbance import run_compare_designs, run_disturbance
     from .fileio import check_output_dir, write_text_atomic
     from .report.tables import format_table, to_json
 
     if args.out:
         check_output_dir(args.out, "--out")
     cfg = _scenario(args)
-    payload = run_disturbance(cfg, args.plant)
+    payload = (run_disturbance if args.name == "disturbance" else run_compare_designs)(cfg, args.plant)
     if args.out:
         write_text_atomic(Path(args.out) / f"{args.name}.json", to_json(payload) + "\n")
     if args.json:
@@ -179,6 +179,20 @@ def cmd_experiment(args) -> int:
         return 0
     d = cfg.disturbance
     print(f"disturbance: {d.shape} of {d.torque_Nm} N m on joint {d.joint} from t = {d.start_s} s, {args.plant} plant")
+    if args.name == "compare-designs":
+        rows = []
+        for des in payload["designs"]:
+            pairs, e = des["pairs"], des["disturbance"]
+            worst_ts = max((p["settling_time_s"] for p in pairs if p["settled"]), default=None)
+            rows.append([des["name"], f"{des['meets_spec']}/9", worst_ts if all(p["settled"] for p in pairs) else "not settled",
+                         max(p["overshoot_pct"] for p in pairs),
+                         max(p["steady_state_error"] for p in pairs if p["input"] == p["output"]),
+                         max(p["peak_abs_u_Nm"] for p in pairs), max(e["peak_deviation_rad"]),
+                         max(e["steady_state_error_rad"])])
+        print(format_table(["design", "pairs meeting spec", "worst settling s", "worst overshoot %",
+                            "worst ss error", "peak |u| N m/rad", "disturbance peak rad", "disturbance offset rad"],
+                           rows))
+        return 0
     rows = []
     for des in payload["designs"]:
         e = des["disturbance"]
@@ -265,7 +279,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_reproduce)
 
     p = sub.add_parser("experiment", help="run an experiment beyond the report (each design side by side)")
-    p.add_argument("name", choices=EXPERIMENTS, help="disturbance: a joint-torque disturbance (scenario's disturbance)")
+    p.add_argument("name", choices=EXPERIMENTS,
+                   help="disturbance: the scenario's joint-torque disturbance; compare-designs: every design through "
+                        "the steps, the disturbance and the torque limits")
     _common(p)
     p.add_argument("--plant", choices=("linear", "nonlinear"), default="nonlinear")
     p.add_argument("--out", metavar="DIR", help="also write <name>.json here")

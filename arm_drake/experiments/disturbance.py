@@ -100,6 +100,39 @@ def design_of_kind(model, scenario, kind: str):
     return design_controller(model, Design(controller=controller, observer=scenario.design.observer)).sf
 
 
+def disturbance_entry(model, sf, scenario, plant_kind: str):
+    """Run the scenario's disturbance on ``sf``'s loop; returns (the ``disturbance`` object, the ControlDiagram)."""
+    d, sim = scenario.disturbance, scenario.simulation
+    cd = MakeDisturbedLoop(model, sf, plant_kind, scenario.arm, d, sim.t_final,
+                           scenario.arm.effort_limits if plant_kind == "nonlinear" else None)
+    run = run_step(cd, 1, 0.0, sim.t_final, simulator_config=sim.simulator, log_period=sim.log_period,
+                   divergence_bound=sim.divergence_bound)
+    met = disturbance_metrics(run, d.start_s, d.shape)
+    entry = {"joint": d.joint, "shape": d.shape, "torque_Nm": d.torque_Nm, "start_s": d.start_s,
+             "peak_deviation_rad": met.peak_deviation_rad, "recovery_time_s": met.recovery_time_s,
+             "recovered": met.recovered, "steady_state_error_rad": met.steady_state_error_rad}
+    if d.shape == "step":
+        # integral action: no offset on the linear model; else -C (A - B K)^-1 B d
+        offset = predicted_steady_state(model, sf, d)
+        entry["predicted_steady_state_rad"] = (0.0 * offset if getattr(sf, "Ki", None) is not None
+                                               else np.abs(offset)).tolist()
+    return entry, cd
+
+
+def design_entry(kind: str, sf, cd) -> dict:
+    """The JSON of one design: name, kind, gains (Ki for integral action) and closed-loop poles."""
+    poles = cd.linear_closed_loop_poles()
+    out = {"name": kind, "kind": kind, "K": sf.K, "G": sf.G, "placement": sf.placement,
+           "closed_loop_poles": [[float(p.real), float(p.imag)] for p in poles]}
+    if getattr(sf, "Ki", None) is not None:
+        out["Ki"] = sf.Ki
+    return out
+
+
+def model_entry(model) -> dict:
+    return {"A": model.A, "B": model.B, "C": model.C, "x0": model.x0, "u0": model.u0}
+
+
 def run_disturbance(scenario, plant_kind: str = "nonlinear", kinds=DESIGN_KINDS) -> dict:
     """The disturbance experiment for each design kind; the ``--json`` object.
 
@@ -114,32 +147,43 @@ def run_disturbance(scenario, plant_kind: str = "nonlinear", kinds=DESIGN_KINDS)
     """
     from ..model.linearize import linear_model
 
-    at = "equilibrium" if plant_kind == "nonlinear" else "report"
-    model = linear_model(scenario, "drake", at)
-    d, sim = scenario.disturbance, scenario.simulation
+    model = linear_model(scenario, "drake", "equilibrium" if plant_kind == "nonlinear" else "report")
     designs = []
     for kind in kinds:
         sf = design_of_kind(model, scenario, kind)
-        cd = MakeDisturbedLoop(model, sf, plant_kind, scenario.arm, d, sim.t_final,
-                               scenario.arm.effort_limits if plant_kind == "nonlinear" else None)
-        run = run_step(cd, 1, 0.0, sim.t_final, simulator_config=sim.simulator, log_period=sim.log_period,
-                       divergence_bound=sim.divergence_bound)
-        met = disturbance_metrics(run, d.start_s, d.shape)
-        entry = {"joint": d.joint, "shape": d.shape, "torque_Nm": d.torque_Nm, "start_s": d.start_s,
-                 "peak_deviation_rad": met.peak_deviation_rad, "recovery_time_s": met.recovery_time_s,
-                 "recovered": met.recovered, "steady_state_error_rad": met.steady_state_error_rad}
-        if d.shape == "step":
-            # integral action: no offset on the linear model; else -C (A - B K)^-1 B d
-            offset = 0.0 * predicted_steady_state(model, sf, d) if getattr(sf, "Ki", None) is not None \
-                else predicted_steady_state(model, sf, d)
-            entry["predicted_steady_state_rad"] = np.abs(offset).tolist()
-        poles = cd.linear_closed_loop_poles()
-        entry_design = {"name": kind, "kind": kind, "K": sf.K, "G": sf.G, "placement": sf.placement,
-                        "closed_loop_poles": [[float(p.real), float(p.imag)] for p in poles],
-                        "disturbance": entry}
-        if getattr(sf, "Ki", None) is not None:
-            entry_design["Ki"] = sf.Ki
-        designs.append(entry_design)
-    return {"experiment": "disturbance", "plant": plant_kind,
-            "model": {"A": model.A, "B": model.B, "C": model.C, "x0": model.x0, "u0": model.u0},
+        entry, cd = disturbance_entry(model, sf, scenario, plant_kind)
+        designs.append({**design_entry(kind, sf, cd), "disturbance": entry})
+    return {"experiment": "disturbance", "plant": plant_kind, "model": model_entry(model), "designs": designs}
+
+
+def run_compare_designs(scenario, plant_kind: str = "nonlinear", kinds=DESIGN_KINDS) -> dict:
+    """Every design through the same set: the 3 steps (9 pairs), the disturbance, the torque limits.
+
+    Returns
+    -------
+    dict
+        As :func:`run_disturbance`, each design also with ``pairs`` (input,
+        output, ``overshoot_pct``, ``settling_time_s``, ``settled``,
+        ``steady_state_error``, ``peak_abs_u_Nm``, ...), ``meets_spec`` (pairs
+        meeting the search's spec) and, with ``arm.effort_limits``, ``limits``.
+    """
+    from ..model.linearize import linear_model
+    from ..systems.closed_loop import MakeStateFeedbackDiagram
+    from .simulate import simulate_steps
+
+    model = linear_model(scenario, "drake", "equilibrium" if plant_kind == "nonlinear" else "report")
+    limits = scenario.arm.effort_limits if plant_kind == "nonlinear" else None
+    spec = scenario.search
+    designs = []
+    for kind in kinds:
+        sf = design_of_kind(model, scenario, kind)
+        cd = MakeStateFeedbackDiagram(model, sf, plant_kind, scenario.arm, torque_limits=limits)
+        steps = simulate_steps(cd, scenario)
+        pay = steps.payload()
+        meets = sum(1 for p in pay["pairs"] if p["settled"] and p["settling_time_s"] <= spec.max_settling_time_s
+                    and p["overshoot_pct"] <= spec.max_overshoot_pct)
+        entry, _ = disturbance_entry(model, sf, scenario, plant_kind)
+        designs.append({**design_entry(kind, sf, cd), **pay, "meets_spec": meets, "disturbance": entry})
+    return {"experiment": "compare-designs", "plant": plant_kind, "model": model_entry(model),
+            "spec": {"max_overshoot_pct": spec.max_overshoot_pct, "max_settling_time_s": spec.max_settling_time_s},
             "designs": designs}

@@ -257,3 +257,10 @@ def test_experiment_disturbance_cli(tmp_path, capsys):
     assert json.loads((tmp_path / "exp" / "disturbance.json").read_text()) == payload
     assert main(["experiment", "disturbance", "--set", "disturbance: {joint: 0}"]) == 2
     assert "disturbance.joint: expected 1, 2 or 3" in capsys.readouterr().err
+
+
+def test_experiment_compare_designs_cli(capsys):
+    assert main(["experiment", "compare-designs"]) == 0
+    out = capsys.readouterr().out
+    for name in ("pole_placement", "lqr", "decoupling", "integral"):
+        assert name in out

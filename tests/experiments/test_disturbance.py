@@ -93,3 +93,25 @@ def test_source_values_and_a_start_at_zero(shape):
             v = at(t)
             assert v[0] == v[2] == 0.0
             assert abs(v[1] - expected(t - start)) < 3e-4 * 3.0, (shape, start, t, v)
+
+
+def test_compare_designs_json_contract_with_limits():
+    from arm_drake.experiments.disturbance import run_compare_designs
+
+    r = run_compare_designs(load_scenario(text="arm: {effort_limits: [40, 40, 20]}"),
+                            kinds=("pole_placement", "decoupling", "integral"))
+    assert r["experiment"] == "compare-designs" and set(r["model"]) == {"A", "B", "C", "x0", "u0"}
+    for d in r["designs"]:
+        assert {"name", "kind", "K", "G", "closed_loop_poles", "pairs", "meets_spec", "disturbance", "limits"} <= set(d)
+        assert len(d["pairs"]) == 9
+        for p in d["pairs"]:
+            assert {"input", "output", "overshoot_pct", "settling_time_s", "settled", "steady_state_error",
+                    "peak_abs_u_Nm"} <= set(p)
+        assert 0 <= d["meets_spec"] <= 9
+        assert d["limits"]["effort_Nm"] == [40.0, 40.0, 20.0]
+        assert all(max(run) <= lim + 1e-9 for run in d["limits"]["peak_applied_Nm"]
+                   for lim in [max(d["limits"]["effort_Nm"])])
+    by = {d["kind"]: d for d in r["designs"]}
+    assert "Ki" in by["integral"] and "Ki" not in by["pole_placement"]
+    # the report's pole placement meets the spec on all 9 pairs on the nonlinear arm
+    assert by["pole_placement"]["meets_spec"] == 9
