@@ -2,11 +2,12 @@
 
 As python-control's ``integral_action``: augment the plant with z' = r - y,
 place the report's poles and three integrator poles on the augmented system,
-split the gain into K (on x) and Ki (on z). The prescaler G of the report's
-design stays as a feed-forward, so on the nominal linear model the integrator
-state settles at zero and the step responses keep the report's shape; what
-the integrator removes is the offset a disturbance, a parameter error or the
-nonlinear arm leaves.
+split the gain into K (on x) and Ki (on z). The prescaler G stays as a
+feed-forward, so on the nominal linear model the integrator state is zero in
+steady state; during a step it integrates the transient error, which adds
+overshoot (about 21 % with the default integrator poles on the nonlinear arm:
+``arm-drake simulate --scenario Integral --plant nonlinear``). What it removes
+is the offset a disturbance, a parameter error or the nonlinear arm leaves.
 """
 
 from __future__ import annotations

@@ -67,16 +67,12 @@ def MakeDisturbedLoop(model, design, plant_kind: str, arm, disturbance, t_final:
         AddTorqueDisturbanceSource,
         ControlDiagram,
     )
-    from ..systems.controllers import (
-        MakeIntegralController,
-        MakeStateFeedbackController,
-    )
+    from ..systems.controllers import MakeStateFeedbackControllerFor
 
     linear = plant_kind == "linear"
     x0 = np.zeros(6) if linear else model.x0
     u0 = np.zeros(3) if linear else model.u0
-    integral = getattr(design, "Ki", None) is not None
-    ctrl = MakeIntegralController(design, model.C, x0, u0) if integral else MakeStateFeedbackController(design, x0, u0)
+    ctrl, affine = MakeStateFeedbackControllerFor(design, model.C, x0, u0)
     builder = DiagramBuilder()
     loop = AddClosedLoop(builder, ctrl, plant_kind, model, arm, torque_limits=torque_limits)
     builder.Connect(AddTorqueDisturbanceSource(builder, disturbance, t_final), loop.torque_disturbance)
@@ -85,7 +81,7 @@ def MakeDisturbedLoop(model, design, plant_kind: str, arm, disturbance, t_final:
         builder.ExportOutput(getattr(loop, name), name)
     diagram = builder.Build()
     diagram.set_name(f"{ctrl.get_name()}_{plant_kind}_disturbed")
-    return ControlDiagram(diagram, loop, model, design, affine_u=not integral)
+    return ControlDiagram(diagram, loop, model, design, affine_u=affine)
 
 
 def design_of_kind(model, scenario, kind: str):

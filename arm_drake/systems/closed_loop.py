@@ -353,14 +353,12 @@ def MakeStateFeedbackDiagram(model, design, plant_kind: str = "linear", arm=None
     arm : Arm
         For the nonlinear plant.
     """
-    from .controllers import MakeIntegralController, MakeStateFeedbackController
+    from .controllers import MakeStateFeedbackControllerFor
 
     x0, u0 = _operating_point(model, plant_kind)
-    if getattr(design, "Ki", None) is not None:
-        ctrl = MakeIntegralController(design, model.C, x0, u0, "integral_action")
-        return MakeClosedLoopDiagram(ctrl, plant_kind, model, design, arm, inserts, torque_limits=torque_limits)
-    return MakeClosedLoopDiagram(MakeStateFeedbackController(design, x0, u0, "state_feedback"), plant_kind, model,
-                                 design, arm, inserts, affine_u=True, torque_limits=torque_limits)
+    ctrl, affine = MakeStateFeedbackControllerFor(design, model.C, x0, u0)
+    return MakeClosedLoopDiagram(ctrl, plant_kind, model, design, arm, inserts, affine_u=affine,
+                                 torque_limits=torque_limits)
 
 
 def MakeObserverCompensatorDiagram(model, design, L, plant_kind: str = "linear", arm=None,

@@ -130,6 +130,21 @@ def MakeObserverBasedController(design: StateFeedbackDesign, L, model, x0, u0,
     return diagram
 
 
+def MakeStateFeedbackControllerFor(design, C, x0, u0) -> tuple[Diagram, bool]:
+    """The state-feedback controller a design needs: with integral action when it has ``Ki``.
+
+    Returns
+    -------
+    controller : Diagram
+        Inputs ``reference``, ``state``; output ``u``.
+    affine : bool
+        Whether u is the report's affine ``u0 + G r - K (x - x0)`` (no state of its own).
+    """
+    if getattr(design, "Ki", None) is not None:
+        return MakeIntegralController(design, C, x0, u0), False
+    return MakeStateFeedbackController(design, x0, u0), True
+
+
 def MakeIntegralController(design, C, x0, u0, name: str = "integral_action") -> Diagram:
     """u = u0 + G r - K (x - x0) + Ki z, with z' = r - (y - y0) (Drake's ``Integrator``).
 
