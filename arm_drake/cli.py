@@ -210,7 +210,7 @@ def cmd_reproduce(args) -> int:
 
     check_output_dir(args.out, "--out")
     reproduce(args.config, Path(args.out), progress=not args.quiet, scenario_name=args.scenario,
-              overrides=args.set)
+              overrides=args.set, allow_large=args.allow_large)
     return 0
 
 
@@ -276,6 +276,8 @@ def build_parser() -> argparse.ArgumentParser:
     _common(p)
     p.add_argument("--out", default="arm_drake_report", help="output folder (default ./arm_drake_report)")
     p.add_argument("--quiet", action="store_true", help="no progress output")
+    p.add_argument("--allow-large", action="store_true",
+                   help="run a search grid of more than 1,000,000 combinations (refused otherwise)")
     p.set_defaults(func=cmd_reproduce)
 
     p = sub.add_parser("experiment", help="run an experiment beyond the report (each design side by side)")

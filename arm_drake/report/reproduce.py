@@ -90,7 +90,7 @@ def model_section(cfg, progress) -> tuple[list[str], dict]:
     return lines, {"models": results}
 
 
-def control_section(cfg, progress, out: Path) -> tuple[list[str], dict]:
+def control_section(cfg, progress, out: Path, allow_large: bool = False) -> tuple[list[str], dict]:
     """Search, Fig2, Fig5, the nonlinear arm, figures and graphviz."""
     from ..design.controller import design_controller, design_report_controller
     from ..design.placement import PLACEMENT, pole_imaginary_parts
@@ -113,7 +113,8 @@ def control_section(cfg, progress, out: Path) -> tuple[list[str], dict]:
     searches = {}
     for label, model in (("eq15", eq15), ("drake", drake_rep)):
         progress(f"alpha search on {label} ({scfg.alpha1}, {scfg.alpha2}, {scfg.alpha3})")
-        searches[label] = search(model, scfg, out / f"search_{label}.csv", progress=progress.enabled)
+        searches[label] = search(model, scfg, out / f"search_{label}.csv", progress=progress.enabled,
+                                 allow_large=allow_large)
         results[f"search_{label}"] = searches[label].payload()
     s15 = searches["eq15"]
     lines += [
@@ -268,7 +269,7 @@ def control_section(cfg, progress, out: Path) -> tuple[list[str], dict]:
 
 
 def reproduce(config_path, out: Path, progress: bool = True, sections=("model", "control"),
-              scenario_name: str | None = None, overrides=None) -> dict:
+              scenario_name: str | None = None, overrides=None, allow_large: bool = False) -> dict:
     """Run every section and write ``report.md``, ``results.json`` and the figures into ``out``.
 
     The folder is built beside ``out`` and swapped in at the end
@@ -278,15 +279,19 @@ def reproduce(config_path, out: Path, progress: bool = True, sections=("model", 
     """
     say = _Progress(progress)
     cfg = load_scenario(config_path, scenario_name, overrides)
+    if "control" in sections:
+        from ..search import check_size
+
+        check_size(cfg.search, allow_large)  # before any work
     say(f"configuration: {cfg.name}")
     out = Path(out)
     with atomic_folder(out) as work:
-        results = _write_report(cfg, work, say, sections)
+        results = _write_report(cfg, work, say, sections, allow_large)
     say(f"wrote {out / 'report.md'} and {out / 'results.json'}")
     return results
 
 
-def _write_report(cfg, out: Path, say, sections) -> dict:
+def _write_report(cfg, out: Path, say, sections, allow_large: bool = False) -> dict:
     lines = [
         "# arm_drake: the report reproduced",
         "",
@@ -300,7 +305,7 @@ def _write_report(cfg, out: Path, say, sections) -> dict:
         lines += text
         results.update(data)
     if "control" in sections:
-        text, data = control_section(cfg, say, out)
+        text, data = control_section(cfg, say, out, allow_large)
         lines += text
         results.update(data)
     write_text_atomic(out / "results.json", to_json(results) + "\n")

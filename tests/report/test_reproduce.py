@@ -70,3 +70,11 @@ def test_swap_cut_short_is_repaired(tmp_path):
     # killed between "old aside" and "new in place": the next run restores, then replaces
     reproduce(None, out, progress=False, sections=("model",))
     assert (out / "report.md").read_text().startswith("# arm_drake") and not aside.exists()
+
+
+def test_large_grid_refused_before_any_work(tmp_path):
+    out = tmp_path / "rep"
+    with pytest.raises(ConfigError, match=r"search: 32321001 combinations .* or --allow-large"):
+        reproduce(None, out, progress=False,
+                  overrides="search: {alpha1: [3, 5, 0.01], alpha2: [6, 8, 0.005], alpha3: [6, 8, 0.005]}")
+    assert not out.exists()
