@@ -23,14 +23,14 @@ from .placement import StateFeedbackDesign, place_gain, prescaler
 class IntegralDesign(StateFeedbackDesign):
     """u = G r - K x + Ki z, z' = r - y (deviation coordinates).
 
+    ``Ki`` (a field of every StateFeedbackDesign) is set; ``poles`` are the
+    augmented closed loop's eigenvalues.
+
     Attributes
     ----------
-    Ki : ndarray (3, 3)
-        Gain on the integrator states.
     integrator_poles : ndarray
     """
 
-    Ki: np.ndarray = None
     integrator_poles: np.ndarray = None
 
 

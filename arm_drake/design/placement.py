@@ -183,6 +183,8 @@ class StateFeedbackDesign:
         The report's alphas, when the poles follow its pattern.
     placement : str
         The algorithm (E6).
+    Ki : ndarray (3, 3) or None
+        Gain on the tracking-error integrator (integral action), else None.
     """
 
     K: np.ndarray
@@ -190,6 +192,7 @@ class StateFeedbackDesign:
     poles: np.ndarray
     alpha: tuple | None = None
     placement: str = PLACEMENT
+    Ki: np.ndarray | None = None
 
     def closed_loop(self, A, B):
         """(A - B K, B G): the reference-to-state closed loop."""

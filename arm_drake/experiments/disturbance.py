@@ -109,9 +109,8 @@ def disturbance_entry(model, sf, scenario, plant_kind: str):
              "recovered": met.recovered, "steady_state_error_rad": met.steady_state_error_rad}
     if d.shape == "step":
         # integral action: no offset on the linear model; else -C (A - B K)^-1 B d
-        offset = predicted_steady_state(model, sf, d)
-        entry["predicted_steady_state_rad"] = (0.0 * offset if getattr(sf, "Ki", None) is not None
-                                               else np.abs(offset)).tolist()
+        entry["predicted_steady_state_rad"] = (np.zeros(3) if sf.Ki is not None
+                                               else np.abs(predicted_steady_state(model, sf, d))).tolist()
     return entry, cd
 
 
@@ -120,7 +119,7 @@ def design_entry(kind: str, sf, cd) -> dict:
     poles = cd.linear_closed_loop_poles()
     out = {"name": kind, "kind": kind, "K": sf.K, "G": sf.G, "placement": sf.placement,
            "closed_loop_poles": [[float(p.real), float(p.imag)] for p in poles]}
-    if getattr(sf, "Ki", None) is not None:
+    if sf.Ki is not None:
         out["Ki"] = sf.Ki
     return out
 

@@ -299,10 +299,8 @@ class ControlDiagram:
     def linear_closed_loop_poles(self) -> np.ndarray:
         """Poles of the loop on its design model: eig(A - B K), and eig(A - L C) with an observer."""
         A, B, C = (np.asarray(v, dtype=float) for v in (self.model.A, self.model.B, self.model.C))
-        Ki = getattr(self.design, "Ki", None)
-        if Ki is not None:  # integral action: the loop is the augmented one
-            p = C.shape[0]
-            poles = np.linalg.eigvals(np.block([[A - B @ self.design.K, B @ Ki], [-C, np.zeros((p, p))]]))
+        if self.design.Ki is not None:  # integral action: the augmented loop's, computed by its design
+            poles = np.asarray(self.design.poles)
         else:
             poles = np.linalg.eigvals(A - B @ self.design.K)
         if self.L is not None:
@@ -369,7 +367,7 @@ def MakeObserverCompensatorDiagram(model, design, L, plant_kind: str = "linear",
     """
     from .controllers import MakeObserverBasedController
 
-    if getattr(design, "Ki", None) is not None:
+    if design.Ki is not None:
         raise ModelError("diagram: integral action runs on the measured state (diagram sf); expected --diagram sf")
     x0, u0 = _operating_point(model, plant_kind)
     ctrl = MakeObserverBasedController(design, L, model, x0, u0, "observer_compensator")

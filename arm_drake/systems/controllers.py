@@ -140,7 +140,7 @@ def MakeStateFeedbackControllerFor(design, C, x0, u0) -> tuple[Diagram, bool]:
     affine : bool
         Whether u is the report's affine ``u0 + G r - K (x - x0)`` (no state of its own).
     """
-    if getattr(design, "Ki", None) is not None:
+    if design.Ki is not None:
         return MakeIntegralController(design, C, x0, u0), False
     return MakeStateFeedbackController(design, x0, u0), True
 
