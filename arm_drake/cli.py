@@ -311,6 +311,9 @@ def build_parser() -> argparse.ArgumentParser:
         prog="arm-drake",
         description="Model, linearize and control a geared 3-DOF planar arm with Drake.",
     )
+    from . import __version__
+
+    parser.add_argument("--version", action="version", version=f"arm-drake {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("model", help="print the linear model, its operating point and analysis")

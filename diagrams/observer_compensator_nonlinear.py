@@ -38,7 +38,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
 
     scenario = load_scenario(args.config, args.scenario)
-    # the nonlinear arm needs a design at an equilibrium, u0 = g(q0) (seed-review E3)
+    # the nonlinear arm needs a design at an equilibrium, u0 = g(q0) (report erratum E3, docs/report-errata.md)
     model = linear_model(scenario, "drake", "equilibrium")
     x0, u0 = model.x0, model.u0
     comp = design_controller(model, scenario.design)

@@ -85,7 +85,7 @@ class Arm:
     def link_izz_full(self) -> tuple[float, float, float]:
         """Izz of each link body about its centre of mass for the ``full`` rotor model.
 
-        Derivation (seed-review E5): rotor i spins at ``w_prev + k qdot_i``; its
+        Derivation (report erratum E5, docs/report-errata.md): rotor i spins at ``w_prev + k qdot_i``; its
         kinetic energy ``1/2 I_m (w_prev + k qdot_i)^2`` equals
         ``1/2 [k (k - 1) I_m qdot_i^2 + k I_m w_i^2 + (1 - k) I_m w_prev^2]`` with
         ``w_i = w_prev + qdot_i``.  The first term is Drake's reflected inertia
@@ -603,7 +603,7 @@ def validate_arm(arm: Arm, p: str = "arm") -> None:
     if arm.rotor_model not in ROTOR_MODELS:
         raise ConfigError(f"{p}.rotor_model: expected one of {', '.join(ROTOR_MODELS)}, got {arm.rotor_model!r}")
     if arm.rotor_model == "full":
-        # The exact rotor representation (seed-review E5) moves (1 - k) I_m of
+        # The exact rotor representation (report erratum E5, docs/report-errata.md) moves (1 - k) I_m of
         # rotor i onto the body that carries motor i.  That body must stay
         # physically valid, so check it here rather than let Drake reject it.
         for i, izz in enumerate(arm.link_izz_full()):

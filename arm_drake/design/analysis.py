@@ -5,7 +5,7 @@ report's MATLAB ``rank`` does the same with a default tolerance).  Stability is
 classified with a stated tolerance on the real parts and, for eigenvalues on
 the imaginary axis, a check of the Jordan structure: a repeated imaginary-axis
 eigenvalue whose geometric multiplicity is below its algebraic one (a Jordan
-block) grows like t and is unstable (seed-review E4).
+block) grows like t and is unstable (report erratum E4, docs/report-errata.md).
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Pole placement: the report's pole pattern, state feedback K and prescaler G.
 
-Pole placement is not unique for a multi-input system (seed-review E6):
+Pole placement is not unique for a multi-input system (report erratum E6, docs/report-errata.md):
 MATLAB's ``place`` uses Kautsky-Nichols-Van Dooren, python-control's
 ``place`` calls scipy's ``place_poles`` with the robust Tits-Yang method.  The
 same poles give a different K, hence different cross-coupling responses, so
@@ -201,7 +201,7 @@ class StateFeedbackDesign:
     alpha : tuple of float or None
         The report's alphas, when the poles follow its pattern.
     placement : str
-        The algorithm (E6).
+        The algorithm (report erratum E6).
     Ki : ndarray (3, 3) or None
         Gain on the tracking-error integrator (integral action), else None.
     """

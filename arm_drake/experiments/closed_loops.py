@@ -14,7 +14,7 @@ def build_for(scenario, diagram: str, plant: str, source: str = "drake", alpha=N
 
     By default (``at=None``) the linear plant uses ``source`` at the report's
     point and the nonlinear plant is designed at the gravity-compensated
-    equilibrium (seed-review E3).  ``alpha`` overrides a pole-placement
+    equilibrium (report erratum E3, docs/report-errata.md).  ``alpha`` overrides a pole-placement
     controller's alpha.
 
     Parameters

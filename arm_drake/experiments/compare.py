@@ -13,7 +13,7 @@ Four responses per input-output pair:
     error decays at the observer poles and shows the observer's real cost.
 ``obc_report_code``
     The report's code matrix ``A_aug = [[A - BK, -BK], [LC, A - LC]]``,
-    ``B_aug = [B; 0] inv(dcgain)`` as plain linear algebra (seed-review E2):
+    ``B_aug = [B; 0] inv(dcgain)`` as plain linear algebra (report erratum E2, docs/report-errata.md):
     neither Eq20 nor its (x, e) form, and the source of the printed 1.5x
     slowdown.
 """

@@ -1,6 +1,6 @@
 """Step-response metrics, MATLAB-compatible, from samples or from an exact response.
 
-Definitions (MATLAB R2021a ``stepinfo(y, t)``, seed-review E7), for a response
+Definitions (MATLAB R2021a ``stepinfo(y, t)``, report erratum E7, docs/report-errata.md), for a response
 ``y`` starting at 0 with final value ``yfinal``:
 
 * settling time: the time after which ``|y - yfinal|`` stays within 2 % of the
@@ -12,7 +12,7 @@ Definitions (MATLAB R2021a ``stepinfo(y, t)``, seed-review E7), for a response
 * rise time: 10 % to 90 % of ``yfinal`` (undefined, ``None``, for a zero final).
 
 Written by hand because python-control's ``step_info`` divides the settling
-band by the final value, which is meaningless for zero-final channels (E7),
+band by the final value, which is meaningless for zero-final channels (report erratum E7),
 and because the settling time here is interpolated between samples (from logs)
 or refined to the root of the band crossing (exact response) rather than
 quantized to a time grid.

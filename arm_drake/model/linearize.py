@@ -4,13 +4,13 @@
     The URDF's ``MultibodyPlant``, linearized alone in its own context with
     explicit port indices.  At the report's point (tau = tau0 from the
     configuration, 0 in the report) the point is not an equilibrium
-    (seed-review E3), so ``FirstOrderTaylorApproximation`` is used and the
+    (report erratum E3, docs/report-errata.md), so ``FirstOrderTaylorApproximation`` is used and the
     drift ``f0 = f(x0, u0)`` is returned; at ``equilibrium`` the input is
     ``u0 = g(q0)`` and Drake's ``Linearize`` runs with its equilibrium check on.
 ``symbolic``
     The sympy derivation with the corrected Jacobian.
 ``symbolic-as-printed``
-    The sympy derivation with the report's J_PM(:,:,3) (E1); reproduces Eq15.
+    The sympy derivation with the report's J_PM(:,:,3) (report erratum E1); reproduces Eq15.
 ``eq15``
     The report's printed matrices (only at the report's point).
 

@@ -18,7 +18,7 @@ Two Jacobian variants:
     (-a2 sin theta12, a2 cos theta12, 0).
 ``as_printed``
     the report's J_PM(:,:,3) column 2, (-a1 sin theta1, a1 cos theta1, 0)
-    (seed-review E1); reproduces Eq15.
+    (report erratum E1, docs/report-errata.md); reproduces Eq15.
 """
 
 from __future__ import annotations
@@ -84,7 +84,7 @@ def forward_kinematics() -> dict[str, sp.Matrix]:
 
     Uses the code's convention x = a cos(theta), y = a sin(theta), angles from
     +x (the text of Eq1 swaps sin and cos; the code's ``P1 = [l1*c1; l2*s1; 0]``
-    has l2 for l1, seed-review E8; both are corrected here).
+    has l2 for l1, report erratum E8, docs/report-errata.md; both are corrected here).
 
     Returns
     -------
@@ -146,7 +146,7 @@ def jacobians(variant: str = "corrected", rotor_model: str = "full") -> dict[str
         sp.Matrix([[0, 0, 0], [0, 0, 0], [1, 1, 1]]),
     ]
     if variant == "as_printed":
-        # seed-review E1: the report's second column repeats motor 2's lever a1.
+        # report erratum E1, docs/report-errata.md: the report's second column repeats motor 2's lever a1.
         col2 = (-a1 * s1, a1 * c1)
     else:
         col2 = (-a2 * s12, a2 * c12)
@@ -320,7 +320,7 @@ def derive(variant: str = "corrected", rotor_model: str = "full", *, use_cache: 
     Parameters
     ----------
     variant : {"corrected", "as_printed"}
-        Jacobian J_PM(:,:,3) as corrected or as printed in the report (E1).
+        Jacobian J_PM(:,:,3) as corrected or as printed in the report (report erratum E1).
     rotor_model : {"full", "reflected"}
     use_cache : bool
         Reuse this process's earlier derivation.  ``False`` always derives

@@ -12,7 +12,7 @@ horizontal: the arm swings in a vertical plane under Drake's default gravity
 with the link along +x, so joint angles follow the report (theta1 = -pi/2 hangs
 link 1 straight down).
 
-Rotors (seed-review E5).  ``reflected``: each joint gets Drake's reflected
+Rotors (report erratum E5, docs/report-errata.md).  ``reflected``: each joint gets Drake's reflected
 inertia ``k^2 I_m`` (``drake:rotor_inertia`` = I_m, ``drake:gear_ratio`` = k).
 ``full``: the report's rotor kinetic energy ``1/2 I_m (w_prev + k qdot_i)^2``
 is represented exactly as ``k (k - 1) I_m`` reflected on joint i

@@ -55,7 +55,7 @@ def model_section(cfg, progress) -> tuple[list[str], dict]:
         f"Configuration: `{cfg.name}`, rotor model `{cfg.arm.rotor_model}`, q0 = "
         f"{np.round(cfg.operating_point.q, 6).tolist()} rad, tau0 = {list(cfg.operating_point.tau)} N m.",
         "",
-        "With the report's Jacobian as printed (seed-review E1) our sympy derivation reproduces Eq15: "
+        "With the report's Jacobian as printed (report erratum E1, docs/report-errata.md) our sympy derivation reproduces Eq15: "
         f"largest relative difference {rel_A:.2e} in A and {rel_B:.2e} in B, within the 6 printed "
         "significant figures. With the corrected J_PM(:,:,3) it equals Drake's linearization of the URDF "
         f"(largest |A_symbolic - A_drake| = {d_sd:.1e}). The two differ as follows "
@@ -77,13 +77,13 @@ def model_section(cfg, progress) -> tuple[list[str], dict]:
         "",
         "Printed Eq18: " + ", ".join(f"{w:+.4f}j" for w in report_data.EQ18_IMAG) + ".",
         "",
-        "* The report's point (tau = 0) is not an equilibrium (E3): gravity drives f0 != 0, "
+        "* The report's point (tau = 0) is not an equilibrium (report erratum E3): gravity drives f0 != 0, "
         "shown in the last column; Eq15 is the Jacobian at a drifting point. At the "
         "gravity-compensated equilibrium u0 = g(q0) = "
         f"{np.round(models['drake@equilibrium'].u0, 6).tolist()} N m, links 2 and 3 are horizontal, "
         "their gravity torque has zero slope, and A has a fourfold zero eigenvalue with Jordan blocks: "
-        "unstable, not marginally stable (E4).",
-        "* The report's text says 'Marginally Stable'; its code printed 'Unstable' from rounding noise (E4). "
+        "unstable, not marginally stable (report erratum E4).",
+        "* The report's text says 'Marginally Stable'; its code printed 'Unstable' from rounding noise (report erratum E4). "
         "We classify with a stated tolerance and a Jordan-structure check.",
         "",
     ]
@@ -192,8 +192,8 @@ def control_section(cfg, progress, out: Path, allow_large: bool = False) -> tupl
         "",
         f"Placement: {PLACEMENT}. The report used MATLAB's `place` (Kautsky-Nichols-Van Dooren). With 3 "
         "inputs a pole set does not fix K: the same poles through scipy's YT and KNV0 give different gains and "
-        "different cross-coupling responses (seed-review E6; tested), so the best alphas need not agree with "
-        "the printed ones. Settling times are MATLAB R2021a `stepinfo` definitions (E7) on the exact "
+        "different cross-coupling responses (report erratum E6, docs/report-errata.md; tested), so the best alphas need not agree with "
+        "the printed ones. Settling times are MATLAB R2021a `stepinfo` definitions (report erratum E7) on the exact "
         "closed-loop response.",
         "",
         format_table(
@@ -229,9 +229,9 @@ def control_section(cfg, progress, out: Path, allow_large: bool = False) -> tupl
                      rows, markdown=True),
         "",
         f"Diagonal settling times are within {diag_dev:.1f} % of the printed ones (a test holds them within "
-        f"5 %); off-diagonal ones differ by up to {off_dev:.0f} %. Placement is not unique (E6), but this run "
-        "does not show what produced the printed off-diagonal values (the seed review, E9, reports that no "
-        "placement it tried reproduces them; MATLAB's own step time grid is an unchecked alternative).",
+        f"5 %); off-diagonal ones differ by up to {off_dev:.0f} %. Placement is not unique (report erratum E6), but this run "
+        "does not show what produced the printed off-diagonal values (report erratum E9, docs/report-errata.md: "
+        "no placement tried reproduces them; MATLAB's own step time grid is an unchecked alternative).",
         "",
         "![Fig2](fig2_step_grid.png)",
         "",
@@ -254,7 +254,7 @@ def control_section(cfg, progress, out: Path, allow_large: bool = False) -> tupl
         "",
         "Settling times [s]. `OBC Eq20` is Drake's LuenbergerObserver in the diagram with x_hat(0) = x(0); "
         f"`OBC Eq20 + error` starts with x_hat(0) - x(0) = {list(dcfg.estimation_error)}; `report code` is the "
-        "code's A_aug (E2) as plain linear algebra.",
+        "code's A_aug (report erratum E2) as plain linear algebra.",
         "",
         format_table(["pair", "SF (ours)", "SF printed", "OBC Eq20", "OBC Eq20 + error", "report code", "OBC printed"],
                      rows, markdown=True),

@@ -494,7 +494,7 @@ def _metrics_on_grid(coef, lam, yf, T, s, threshold):
         cg[live, kc] = False
     ts = np.where(inside_h, np.where(any_out, root, 0.0), np.inf).reshape(N, 3, 3)
     settled = np.all(inside_h.reshape(N, 9), axis=1)
-    # overshoot of the diagonal pairs (off-diagonal ones are zero-final, E7):
+    # overshoot of the diagonal pairs (off-diagonal ones are zero-final, report erratum E7):
     # the maximum of sign(yf) y, refined where interior
     di = np.arange(3)
     drow = (np.arange(N)[:, None] * 9 + np.array([0, 4, 8])[None, :]).ravel()

@@ -222,13 +222,13 @@ def AddClosedLoop(builder: DiagramBuilder, controller: Diagram, plant_kind: str,
     ------
     ModelError
         For an unknown plant kind, a missing arm, a nonlinear plant with a
-        controller designed away from an equilibrium (seed-review E3), or an
+        controller designed away from an equilibrium (report erratum E3, docs/report-errata.md), or an
         estimator with a controller that has no ``state`` input.
     """
     if plant_kind == "nonlinear" and not model.is_equilibrium():
         raise ModelError(
             f"model: the nonlinear plant needs a controller designed at an equilibrium (|f0| = "
-            f"{np.max(np.abs(model.f0)):.3g}); use the model at='equilibrium' (seed-review E3)"
+            f"{np.max(np.abs(model.f0)):.3g}); use the model at='equilibrium' (report erratum E3, docs/report-errata.md)"
         )
     if estimator is not None and not controller.HasInputPort("state"):
         raise ModelError("estimator: needs a state-feedback controller (an input 'state')")

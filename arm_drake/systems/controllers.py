@@ -18,7 +18,7 @@ order).  What it measures differs:
 
 The operating point (x0, u0) is zero for a linear plant in deviation
 coordinates and the gravity-compensated equilibrium on the nonlinear arm
-(seed-review E3).  Only Drake systems are used (``MatrixGain``, ``Adder``,
+(report erratum E3, docs/report-errata.md).  Only Drake systems are used (``MatrixGain``, ``Adder``,
 ``ConstantVectorSource``, ``LinearSystem``, ``LuenbergerObserver``, ``Integrator``,
 ``Saturation``), each named.
 """

@@ -298,3 +298,12 @@ def test_experiment_bad_input_one_line_status_2(text, match, capsys):
     assert main(["experiment", "lqr", "--set", text]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and re.search(match, err), err
+
+
+def test_version_is_the_installed_distributions(capsys):
+    from importlib.metadata import version
+
+    with pytest.raises(SystemExit) as exc:
+        main(["--version"])
+    assert exc.value.code == 0
+    assert capsys.readouterr().out.strip() == f"arm-drake {version('arm_drake')}"
