@@ -15,26 +15,56 @@ from importlib import import_module
 __version__ = "0.1.0"
 
 _API = {
-    # config
-    "Scenario": "config", "Arm": "config", "ArmParameters": "config", "OperatingPoint": "config",
-    "load_scenario": "config", "default_scenario": "config", "scenario_from_mapping": "config",
+    # config: the scenario and its parts, the controller and observer kinds' schemas
+    **dict.fromkeys(("Scenario", "Arm", "ArmParameters", "OperatingPoint", "Design", "PolePlacement", "Lqr",
+                     "Decoupling", "Integral", "Luenberger", "Kalman", "Noise", "Disturbance", "Simulation",
+                     "Search", "Robustness", "Uncertainty", "load_scenario", "default_scenario",
+                     "scenario_from_mapping", "scenario_names", "validate", "check_alpha", "check_finite",
+                     "check_list", "check_lqr_weights", "check_positive"), "config"),
     # errors
-    "ArmDrakeError": "errors", "ConfigError": "errors", "ModelError": "errors", "DesignError": "errors",
-    "SimulationError": "errors",
+    **dict.fromkeys(("ArmDrakeError", "ConfigError", "ModelError", "DesignError", "SimulationError"), "errors"),
     # model
     "make_urdf": "model.urdf", "MakeArmPlant": "model.plant", "AddArmPlant": "model.plant",
-    "arm_indexing": "model.plant", "derive": "model.symbolic", "LinearModel": "model.linearize",
-    "linear_model": "model.linearize", "linearize_drake": "model.linearize",
-    "linearize_symbolic": "model.linearize", "gravity_torque": "model.linearize",
+    "arm_indexing": "model.plant", "SetArmParameters": "model.plant", "derive": "model.symbolic",
+    **dict.fromkeys(("LinearModel", "linear_model", "linearize_drake", "linearize_symbolic", "gravity_torque"),
+                    "model.linearize"),
     # design
-    "analyze": "design.analysis", "classify_stability": "design.analysis", "Analysis": "design.analysis",
-    "StabilityResult": "design.analysis", "sorted_eigenvalues": "design.analysis",
-    "design_controller": "design.controller",
-    # systems
-    "MakeStateFeedbackController": "systems.controllers", "MakeObserverBasedController": "systems.controllers",
-    "AddClosedLoop": "systems.closed_loop",
-    # experiments and search
-    "simulate_steps": "experiments.simulate", "search": "search",
+    **dict.fromkeys(("analyze", "classify_stability", "Analysis", "StabilityResult", "sorted_eigenvalues"),
+                    "design.analysis"),
+    **dict.fromkeys(("StateFeedbackDesign", "design_state_feedback", "report_poles", "pole_imaginary_parts",
+                     "place_gain", "prescaler"), "design.placement"),
+    "IntegralDesign": "design.integral", "lqr_gain": "design.lqr", "kalman_gain": "design.kalman",
+    **dict.fromkeys(("Compensator", "ObserverDesign", "observer_gain", "closed_loop_poles",
+                     "design_report_controller"), "design.controller"),
+    # systems: the controller kinds, controllers, plant, sources, wiring, whole diagrams
+    **dict.fromkeys(("ControllerKind", "register_controller_kind", "unregister_controller_kind", "controller_kinds",
+                     "controller_kind", "spec_for", "design_controller", "design_state_feedback_of",
+                     "MakeControllerFor"), "systems.kinds"),
+    **dict.fromkeys(("MakeStateFeedbackController", "MakeObserverBasedController", "MakeIntegralController",
+                     "MakeStateEstimator"), "systems.controllers"),
+    **dict.fromkeys(("AddPlant", "PlantPorts", "operating_point"), "systems.plants"),
+    **dict.fromkeys(("AddTorqueSaturation", "AddTorqueDisturbanceSource", "AddWhiteNoiseSource", "MeasurementNoise",
+                     "AddLoggers"), "systems.sources"),
+    **dict.fromkeys(("AddClosedLoop", "ClosedLoop", "ExportClosedLoopPorts"), "systems.closed_loop"),
+    **dict.fromkeys(("MakeClosedLoopDiagram", "MakeReportDiagram", "ControlDiagram"), "systems.diagrams"),
+    "export_graphviz": "systems.graphviz",
+    # experiments
+    **dict.fromkeys(("simulate_steps", "simulate_all", "run_step", "StepRun", "DiagramMetrics"),
+                    "experiments.simulate"),
+    **dict.fromkeys(("step_metrics", "exact_step_metrics", "StepMetrics"), "experiments.metrics"),
+    **dict.fromkeys(("run_experiment", "ExperimentResult"), "experiments.suite"),
+    "build_for": "experiments.closed_loops", "run_noise": "experiments.noise", "NoiseRun": "experiments.noise",
+    "disturbance_metrics": "experiments.disturbance", "record_animation": "experiments.animation",
+    **dict.fromkeys(("make_job", "run_sweep", "summarize", "evaluate_block", "evaluate_sample", "sample_arm", "Sweep",
+                     "SweepJob"), "experiments.robustness"),
+    **dict.fromkeys(("InlineExecutor", "DaskExecutor", "default_executor"), "experiments.parallel"),
+    # search
+    "search": "search",
+    # report: files a script writes
+    **dict.fromkeys(("write_diagram_outputs", "joint_traces", "step_grid"), "report.plotting"),
+    "write_experiment": "report.experiments", "to_json": "report.tables", "write_steps_csv": "report.tables",
+    # scripts: the diagrams/ scripts' argument parser and error handling
+    **dict.fromkeys(("script_parser", "scenario_of", "run_script"), "cli"),
 }
 
 __all__ = sorted(_API)

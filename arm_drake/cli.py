@@ -115,7 +115,7 @@ def cmd_simulate(args) -> int:
     if args.out:
         check_output_dir(args.out, "--out")
     cfg = _scenario(args)
-    cd = build_for(cfg, args.diagram, args.plant, args.source, args.alpha and tuple(args.alpha), args.at)
+    cd = build_for(cfg, args.diagram, args.plant, source=args.source, alpha=args.alpha and tuple(args.alpha), at=args.at)
     res = simulate_steps(cd, cfg)
     amp = res.runs[0].amplitude
     alpha = cd.design.alpha
@@ -123,10 +123,13 @@ def cmd_simulate(args) -> int:
                "alpha": list(alpha) if alpha is not None else None, "step_rad": amp,
                "placement": cd.design.placement, **res.payload()}
     if args.out:
-        from .systems.graphviz import export_graphviz
+        from .report.plotting import write_diagram_outputs
+        from .report.tables import write_steps_csv
 
-        info = export_graphviz(cd.diagram, Path(args.out) / cd.name)
-        payload["graphviz"] = {k: (str(v) if v else None) for k, v in info.items()}
+        out = Path(args.out)
+        written = write_diagram_outputs(cd, res, cfg, out)  # graphviz and the step-response figure
+        written.append(write_steps_csv(res, out / f"{cd.name}_steps.csv"))
+        payload["files"] = [str(p) for p in written]
     if args.json:
         _json(payload)
         return 0
@@ -306,6 +309,59 @@ def cmd_scenarios(args) -> int:
     return 0
 
 
+def script_parser(doc: str) -> argparse.ArgumentParser:
+    """The argument parser of a script in ``diagrams/``: ``--out`` and the scenario options.
+
+    Parameters
+    ----------
+    doc : str
+        The script's docstring; its first line is the description, the rest the epilog.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        With ``--out DIR`` (default ``./out``), ``--config``, ``--scenario``,
+        ``--set``; :func:`scenario_of` turns its result into a Scenario.
+
+    Examples
+    --------
+    >>> import arm_drake as ad
+    >>> args = ad.script_parser("A script.").parse_args(["--out", "here", "--scenario", "Lqr"])
+    >>> args.out, ad.scenario_of(args).name
+    ('here', 'Lqr')
+    """
+    first, _, rest = (doc or "").strip().partition("\n")
+    parser = argparse.ArgumentParser(description=first, epilog=rest.strip() or None,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--out", default="out", metavar="DIR", help="output folder (default ./out)")
+    _common(parser)
+    return parser
+
+
+def scenario_of(args):
+    """The scenario a :func:`script_parser` (or CLI) result names: ``--config``, ``--scenario``, ``--set``."""
+    return _scenario(args)
+
+
+def run_script(main) -> None:
+    """Run a script's ``main()`` the way the CLI runs a command, then exit.
+
+    An :class:`~arm_drake.errors.ArmDrakeError` is one line on stderr and exit
+    status 2; Ctrl-C is one line and 130; otherwise ``main()``'s return value
+    (0 by default) is the exit status.
+    """
+    prog = Path(sys.argv[0]).name
+    try:
+        status = int(main() or 0)
+    except ArmDrakeError as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        status = 2
+    except KeyboardInterrupt:
+        print(f"{prog}: interrupted", file=sys.stderr)
+        status = 130
+    sys.exit(status)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="arm-drake",
@@ -350,7 +406,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--diagram", choices=("sf", "obc"), default="sf", help="state feedback or observer-based")
     p.add_argument("--plant", choices=("linear", "nonlinear"), default="linear")
     p.add_argument("--alpha", type=float, nargs=3, metavar="A", help="override the pole-placement alpha")
-    p.add_argument("--out", metavar="DIR", help="also export the diagram's graphviz here")
+    p.add_argument("--out", metavar="DIR",
+                   help="also write DIR/<diagram>.dot (.svg with graphviz), the step responses as "
+                        "<diagram>_steps.csv and <diagram>_steps.png/.svg")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_simulate)
 

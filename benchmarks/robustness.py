@@ -34,7 +34,7 @@ def main(argv=None) -> int:
     from arm_drake.experiments.parallel import InlineExecutor, default_executor
     from arm_drake.experiments.robustness import make_job, run_sweep, sample_arm
     from arm_drake.experiments.simulate import simulate_steps
-    from arm_drake.systems.closed_loop import MakeStateFeedbackDiagram
+    from arm_drake.systems.diagrams import MakeClosedLoopDiagram
 
     scenario = load_scenario()
     job = make_job(scenario)
@@ -45,7 +45,7 @@ def main(argv=None) -> int:
         out = []
         for k in range(count):
             arm, _, _ = sample_arm(job.arm, job.uncertainty, job.seed, k)
-            cd = MakeStateFeedbackDiagram(job.model, sf, "nonlinear", arm)
+            cd = MakeClosedLoopDiagram(job.model, sf, plant="nonlinear", arm=arm)
             out.append(simulate_steps(cd, scenario))
         return out
 

@@ -54,7 +54,7 @@ def logger_path(scenario, model, comp, diagram_kind):
             ctrl = MakeStateFeedbackController(comp.sf, model.x0, model.u0)
         else:
             ctrl = MakeObserverBasedController(comp.sf, comp.L, model, model.x0, model.u0)
-        loop = AddClosedLoop(builder, ctrl, "nonlinear", model, scenario.arm)
+        loop = AddClosedLoop(builder, ctrl, plant="nonlinear", model=model, arm=scenario.arm)
         builder.ExportInput(loop.reference, "reference")
         builder.ExportInput(loop.torque_disturbance, "torque_disturbance")
         logs = {k: LogVectorOutput(getattr(loop, k), builder, 1e-3) for k in ("y", "u", "x")}
@@ -82,7 +82,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
 
     from arm_drake.config import default_scenario
-    from arm_drake.design.controller import design_controller
+    from arm_drake.systems.kinds import design_controller
     from arm_drake.experiments.closed_loops import build_for
     from arm_drake.experiments.simulate import run_step, simulate_steps
     from arm_drake.model.linearize import linear_model

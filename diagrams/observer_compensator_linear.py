@@ -1,63 +1,33 @@
-"""Observer-based compensator: Drake's LuenbergerObserver on the linear model, u = u0 + G r - K x_hat, on the linear model (the report's Eq15 by default; --source picks another).
+"""The report's observer-based compensator (Eq20) on the linear model: Drake's LuenbergerObserver, u = G r - K x_hat.
 
-Designs the scenario's controller, builds the closed loop explicitly with
-Drake's DiagramBuilder (controller, plant, exported reference and
-torque_disturbance inputs), simulates a step on each reference channel with
-Drake's Simulator, and writes into --out the graphviz export
-(observer_compensator_linear.dot, and .svg when graphviz is installed) and the step
-responses (observer_compensator_linear_steps.png/.svg).
+The observer runs inside the controller on the linear model and is fed the
+controller's own command; the loop is the report's Eq20 (report erratum E2:
+the report's code builds another matrix). Built with
+arm_drake.MakeClosedLoopDiagram (observer_form="compensator"); simulates a step
+on each reference channel and writes into --out the graphviz export
+(observer_compensator_linear.dot, .svg with graphviz) and the step responses
+(observer_compensator_linear_steps.png/.svg), which equal state feedback's
+(the separation principle: the estimate starts exact).
 
     python diagrams/observer_compensator_linear.py --out out/
 """
 
-import argparse
-import sys
-
-import numpy as np
-from pydrake.systems.framework import DiagramBuilder
-
-from arm_drake.config import SOURCES, load_scenario
-from arm_drake.design.controller import design_controller
-from arm_drake.errors import ArmDrakeError
-from arm_drake.experiments.simulate import simulate_steps
-from arm_drake.model.linearize import linear_model
-from arm_drake.report.plotting import write_diagram_outputs
-from arm_drake.systems.closed_loop import (
-    AddClosedLoop,
-    ControlDiagram,
-    ExportClosedLoopPorts,
-)
-from arm_drake.systems.controllers import MakeObserverBasedController
+import arm_drake as ad
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", default="out", help="output folder (default ./out)")
-    parser.add_argument("--config", help="YAML scenario merged over the defaults")
-    parser.add_argument("--scenario", help="a named scenario (of --config, or the packaged ones)")
-    parser.add_argument("--source", default="eq15", choices=SOURCES, help="linear model (default eq15)")
+    parser = ad.script_parser(__doc__)
+    parser.add_argument("--source", default="eq15", help="linear model: eq15, symbolic-as-printed, symbolic, drake")
     args = parser.parse_args(argv)
+    scenario = ad.scenario_of(args)
+    model = ad.linear_model(scenario, args.source, "report")
+    comp = ad.design_controller(model, scenario.design, noise=scenario.noise)
 
-    scenario = load_scenario(args.config, args.scenario)
-    model = linear_model(scenario, args.source, "report")
-    x0, u0 = np.zeros(6), np.zeros(3)  # the linear plant runs in deviation coordinates
-    comp = design_controller(model, scenario.design)
-
-    builder = DiagramBuilder()
-    controller = MakeObserverBasedController(comp.sf, comp.L, model, x0, u0, "observer_compensator")
-    loop = AddClosedLoop(builder, controller, "linear", model, scenario.arm)
-    ExportClosedLoopPorts(builder, loop)  # reference, torque_disturbance -> y, u, x
-    diagram = builder.Build()
-    diagram.set_name("observer_compensator_linear")
-
-    cd = ControlDiagram(diagram, loop, model, comp.sf)
-    paths = write_diagram_outputs(cd, simulate_steps(cd, scenario), scenario, args.out)
+    cd = ad.MakeClosedLoopDiagram(model, comp.sf, plant="linear", L=comp.L, observer_form="compensator")
+    paths = ad.write_diagram_outputs(cd, ad.simulate_steps(cd, scenario), scenario, args.out)
     print("wrote " + ", ".join(map(str, paths)))
     return 0
 
+
 if __name__ == "__main__":
-    try:
-        sys.exit(main())
-    except ArmDrakeError as exc:
-        print(f"{sys.argv[0]}: error: {exc}", file=sys.stderr)
-        sys.exit(2)
+    ad.run_script(main)

@@ -1,63 +1,41 @@
-"""State feedback u = u0 + G r - K (x - x0), on the linear model (the report's Eq15 by default; --source picks another).
+"""State feedback u = G r - K x on the linear model (the report's Eq15 by default; --source picks another).
 
 Designs the scenario's controller, builds the closed loop explicitly with
-Drake's DiagramBuilder (controller, plant, exported reference and
-torque_disturbance inputs), simulates a step on each reference channel with
-Drake's Simulator, and writes into --out the graphviz export
-(state_feedback_linear.dot, and .svg when graphviz is installed) and the step
-responses (state_feedback_linear_steps.png/.svg).
+Drake's DiagramBuilder (the controller, the LinearSystem plant, the exported
+reference and torque_disturbance inputs), simulates a step on each reference
+channel with Drake's Simulator, and writes into --out the graphviz export
+(state_feedback_linear.dot, .svg with graphviz) and the step responses
+(state_feedback_linear_steps.png/.svg).
 
     python diagrams/state_feedback_linear.py --out out/
 """
 
-import argparse
-import sys
-
-import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 
-from arm_drake.config import SOURCES, load_scenario
-from arm_drake.design.controller import design_controller
-from arm_drake.errors import ArmDrakeError
-from arm_drake.experiments.simulate import simulate_steps
-from arm_drake.model.linearize import linear_model
-from arm_drake.report.plotting import write_diagram_outputs
-from arm_drake.systems.closed_loop import (
-    AddClosedLoop,
-    ControlDiagram,
-    ExportClosedLoopPorts,
-)
-from arm_drake.systems.controllers import MakeStateFeedbackController
+import arm_drake as ad
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", default="out", help="output folder (default ./out)")
-    parser.add_argument("--config", help="YAML scenario merged over the defaults")
-    parser.add_argument("--scenario", help="a named scenario (of --config, or the packaged ones)")
-    parser.add_argument("--source", default="eq15", choices=SOURCES, help="linear model (default eq15)")
+    parser = ad.script_parser(__doc__)
+    parser.add_argument("--source", default="eq15", help="linear model: eq15, symbolic-as-printed, symbolic, drake")
     args = parser.parse_args(argv)
-
-    scenario = load_scenario(args.config, args.scenario)
-    model = linear_model(scenario, args.source, "report")
-    x0, u0 = np.zeros(6), np.zeros(3)  # the linear plant runs in deviation coordinates
-    comp = design_controller(model, scenario.design)
+    scenario = ad.scenario_of(args)
+    model = ad.linear_model(scenario, args.source, "report")
+    design = ad.design_controller(model, scenario.design, noise=scenario.noise).sf
+    x0, u0 = ad.operating_point(model, "linear")  # zero: the linear plant runs in deviation coordinates
 
     builder = DiagramBuilder()
-    controller = MakeStateFeedbackController(comp.sf, x0, u0, "state_feedback")
-    loop = AddClosedLoop(builder, controller, "linear", model, scenario.arm)
-    ExportClosedLoopPorts(builder, loop)  # reference, torque_disturbance -> y, u, x
+    controller = ad.MakeStateFeedbackController(design, x0, u0)
+    loop = ad.AddClosedLoop(builder, controller, plant="linear", model=model)
+    ad.ExportClosedLoopPorts(builder, loop)
     diagram = builder.Build()
     diagram.set_name("state_feedback_linear")
 
-    cd = ControlDiagram(diagram, loop, model, comp.sf)
-    paths = write_diagram_outputs(cd, simulate_steps(cd, scenario), scenario, args.out)
+    cd = ad.ControlDiagram(diagram=diagram, loop=loop, model=model, design=design, affine_u=True)
+    paths = ad.write_diagram_outputs(cd, ad.simulate_steps(cd, scenario), scenario, args.out)
     print("wrote " + ", ".join(map(str, paths)))
     return 0
 
+
 if __name__ == "__main__":
-    try:
-        sys.exit(main())
-    except ArmDrakeError as exc:
-        print(f"{sys.argv[0]}: error: {exc}", file=sys.stderr)
-        sys.exit(2)
+    ad.run_script(main)

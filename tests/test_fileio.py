@@ -49,7 +49,7 @@ def test_figures_and_graphviz_are_byte_reproducible(tmp_path, eq15_model, eq15_d
     import matplotlib.pyplot as plt
 
     from arm_drake.report.plotting import save_figure
-    from arm_drake.systems.closed_loop import MakeObserverCompensatorDiagram
+    from arm_drake.systems.diagrams import MakeClosedLoopDiagram
     from arm_drake.systems.graphviz import export_graphviz
 
     for name in ("a", "b"):
@@ -58,7 +58,7 @@ def test_figures_and_graphviz_are_byte_reproducible(tmp_path, eq15_model, eq15_d
         ax.legend()
         save_figure(fig, tmp_path / name)
         # a new diagram each time: Drake's system ids differ between the two
-        cd = MakeObserverCompensatorDiagram(eq15_model, eq15_design.sf, eq15_design.L)
+        cd = MakeClosedLoopDiagram(eq15_model, eq15_design.sf, plant="linear", L=eq15_design.L, observer_form="compensator")
         export_graphviz(cd.diagram, tmp_path / f"{name}_graph")
     assert (tmp_path / "a.svg").read_bytes() == (tmp_path / "b.svg").read_bytes()
     assert (tmp_path / "a.png").read_bytes() == (tmp_path / "b.png").read_bytes()

@@ -3,9 +3,11 @@
 Dataclasses loaded with Drake's ``yaml_load_typed`` (see :mod:`.load`); their
 Python defaults are the report's Eq14 and its experiments, and
 ``arm_drake/config/data/default.yaml`` spells them out with units (a test keeps
-the two equal).  Controller kinds are a tagged union (``!PolePlacement``,
-``!Lqr``): a new kind is a dataclass added to :data:`Controller`, its design in
-``arm_drake.design``.
+the two equal).  Controller kinds are a tagged union of registered schemas
+(``!PolePlacement``, ``!Lqr``, ``!Decoupling``, ``!Integral``, see
+:data:`CONTROLLER_SCHEMAS`), observers one of ``!Luenberger`` and ``!Kalman``;
+each kind's dataclass checks its own values (``validate(path)``).  A new
+controller kind registers through ``arm_drake.systems.kinds``.
 
 Physical validation is one pass, :func:`validate`, raising
 :class:`~arm_drake.errors.ConfigError` whose message starts with the field's
@@ -147,6 +149,10 @@ class PolePlacement:
     alpha: list[float] = _three(5.0, 7.5, 7.3)
     allow_unstable: bool = False
 
+    def validate(self, path: str) -> None:
+        """Check the values; ConfigError naming ``path.field``."""
+        check_alpha(self.alpha, self.allow_unstable, f"{path}.alpha")
+
 
 @dataclass
 class Lqr:
@@ -162,6 +168,10 @@ class Lqr:
 
     Q: list[float] = field(default_factory=lambda: [1.0] * 6)
     R: list[float] = _three(0.1, 0.1, 0.1)
+
+    def validate(self, path: str) -> None:
+        """Check the weights; ConfigError naming ``path.Q[i]`` or ``path.R[i]``."""
+        check_lqr_weights(self.Q, self.R, 2 * NUM_JOINTS, path)
 
 
 @dataclass
@@ -180,6 +190,10 @@ class Decoupling:
     """
 
     alpha: list[float] = _three(5.0, 7.5, 7.3)
+
+    def validate(self, path: str) -> None:
+        """Check the pattern; ConfigError naming ``path.alpha[i]``."""
+        check_alpha(self.alpha, False, f"{path}.alpha")
 
 
 @dataclass
@@ -223,8 +237,31 @@ class Integral:
     Q: list[float] = field(default_factory=lambda: [1.0] * 6 + [10.0] * 3)
     R: list[float] = _three(0.1, 0.1, 0.1)
 
+    def validate(self, path: str) -> None:
+        """Check the values; ConfigError naming ``path.field``."""
+        check_alpha(self.alpha, False, f"{path}.alpha")
+        check_list(self.integrator_poles, NUM_JOINTS, f"{path}.integrator_poles")
+        for i, p in enumerate(self.integrator_poles):
+            if p >= 0:
+                raise ConfigError(f"{path}.integrator_poles[{i}]: expected a pole < 0 [1/s], got {p}")
+        check_positive(self.tracking_time_s, f"{path}.tracking_time_s", "a time constant")
+        if self.method not in INTEGRAL_METHODS:
+            raise ConfigError(f"{path}.method: expected {' or '.join(INTEGRAL_METHODS)}, got {self.method!r}")
+        check_lqr_weights(self.Q, self.R, 3 * NUM_JOINTS, path)
 
-#: Controller kinds, a tagged union in YAML (``controller: !Lqr {}``).
+
+#: Methods of :class:`Integral`.
+INTEGRAL_METHODS = ("place", "lqr")
+
+#: The controller kinds' schemas by name (``pole_placement``: the name in JSON and
+#: ``robustness.designs``; the YAML tag is the class name, ``!PolePlacement``).  The
+#: first is what an untagged mapping means.  :func:`register_controller_schema` adds
+#: one; ``arm_drake.systems.kinds.register_controller_kind`` does that and adds its design
+#: and its controller (the built-in schemas are registered here so that a scenario loads
+#: without importing the layers above).
+CONTROLLER_SCHEMAS: dict = {}
+
+#: Controller kinds, a tagged union in YAML (``controller: !Lqr {}``): the registered schemas.
 Controller = Union[PolePlacement, Lqr, Decoupling, Integral]
 
 
@@ -240,6 +277,10 @@ class Luenberger:
 
     factor: float = 5.0
 
+    def validate(self, path: str) -> None:
+        """Check the factor; ConfigError naming ``path.factor``."""
+        check_positive(self.factor, f"{path}.factor", "a factor")
+
 
 @dataclass
 class Kalman:
@@ -250,6 +291,9 @@ class Kalman:
     observer with that gain.  No fields of its own: the noise the experiment
     injects is the noise the filter is designed for.
     """
+
+    def validate(self, path: str) -> None:
+        """Nothing of its own (``noise`` is checked with the scenario)."""
 
 
 #: Observer kinds, a tagged union (untagged means ``!Luenberger``).
@@ -262,7 +306,9 @@ class Design:
 
     Attributes
     ----------
-    controller : PolePlacement, Lqr, Decoupling or Integral
+    controller : a registered controller kind
+        ``!PolePlacement`` (default), ``!Lqr``, ``!Decoupling``, ``!Integral``,
+        or one registered by a user (see :data:`CONTROLLER_SCHEMAS`).
     observer : Luenberger or Kalman
     estimation_error : list of 6 float
         x_hat(0) - x(0) of the Fig5 variant [rad, rad/s].
@@ -495,9 +541,6 @@ class Robustness:
     simulation: Simulation = field(default_factory=lambda: _robustness_simulation())
 
 
-#: Design kinds a robustness sweep can run.
-ROBUSTNESS_DESIGNS = ("pole_placement", "lqr", "decoupling", "integral")
-
 
 def _robustness_simulation() -> Simulation:
     return Simulation(t_final=4.0, log_period=0.002,
@@ -533,6 +576,62 @@ class Scenario:
     name: str = "default"
 
 
+# --- the controller kinds' schemas ---------------------------------------------------
+def register_controller_schema(name: str, schema: type) -> None:
+    """Make ``schema`` (a dataclass with ``validate(self, path)``) the controller kind ``name``.
+
+    Its YAML tag is its class name; the :data:`Controller` union and the
+    ``Design.controller`` field's type follow, so ``yaml_load_typed`` and the
+    loader's schema walk accept it.  Registering a name again replaces its schema.
+
+    Raises
+    ------
+    TypeError
+        ``schema`` is not a dataclass with a ``validate`` method (a caller's bug).
+    """
+    if not (dataclasses.is_dataclass(schema) and callable(getattr(schema, "validate", None))):
+        raise TypeError(f"{name}: a controller schema is a dataclass with validate(self, path)")
+    for other, cls in CONTROLLER_SCHEMAS.items():
+        if other != name and cls.__name__ == schema.__name__:
+            raise TypeError(f"{name}: the tag !{schema.__name__} is already kind {other!r}")
+    CONTROLLER_SCHEMAS[name] = schema
+    _controller_union_changed()
+
+
+def unregister_controller_schema(name: str) -> None:
+    """Remove the kind ``name`` (a test's kind, say); the built-in ones stay available to re-register."""
+    CONTROLLER_SCHEMAS.pop(name, None)
+    _controller_union_changed()
+
+
+def _controller_union_changed() -> None:
+    global Controller
+    Controller = Union[tuple(CONTROLLER_SCHEMAS.values())]
+    # yaml_load_typed reads dataclasses.fields(); the loader's walk reads the annotations
+    Design.__dataclass_fields__["controller"].type = Controller
+    Design.__annotations__["controller"] = Controller
+
+
+def controller_kind_name(spec) -> str:
+    """The registered name of a controller spec's kind (``pole_placement`` for a ``PolePlacement``).
+
+    Raises
+    ------
+    ConfigError
+        For an object of no registered kind.
+    """
+    for name, cls in CONTROLLER_SCHEMAS.items():
+        if type(spec) is cls:
+            return name
+    raise ConfigError(f"design.controller: unknown kind {type(spec).__name__}; expected one of "
+                      f"{', '.join('!' + c.__name__ for c in CONTROLLER_SCHEMAS.values())}")
+
+
+for _name, _schema in (("pole_placement", PolePlacement), ("lqr", Lqr), ("decoupling", Decoupling),
+                       ("integral", Integral)):
+    register_controller_schema(_name, _schema)
+
+
 # --- validation: one pass, dotted paths ---------------------------------------------
 def colon_range(start: float, stop: float, step: float, name: str):
     """MATLAB's ``start:step:stop`` (values rounded to 12 digits so 3:0.1:5 has 21 exact-looking values).
@@ -554,18 +653,20 @@ def colon_range(start: float, stop: float, step: float, name: str):
     return np.round(start + step * np.arange(n), 12)
 
 
-def _finite(x: float, name: str) -> float:
+def check_finite(x: float, name: str) -> float:
+    """``x`` if finite; else a ConfigError naming ``name``."""
     if not math.isfinite(x):
         raise ConfigError(f"{name}: expected a finite number, got {x!r}")
     return x
 
 
-def _list(values: list, n: int, name: str, what: str = "numbers") -> list:
+def check_list(values: list, n: int, name: str, what: str = "numbers") -> list:
+    """``values`` if it has ``n`` finite entries; else a ConfigError naming ``name`` (or ``name[i]``)."""
     if len(values) != n:
         extra = " (one per joint)" if n == NUM_JOINTS else ""
         raise ConfigError(f"{name}: expected a list of {n} {what}{extra}, got {len(values)}")
     for i, v in enumerate(values):
-        _finite(v, f"{name}[{i}]")
+        check_finite(v, f"{name}[{i}]")
     return values
 
 
@@ -573,13 +674,13 @@ def validate_arm(arm: Arm, p: str = "arm") -> None:
     """Check ``arm``'s physical values (part of :func:`validate`; the URDF generator calls it too)."""
     for f in dataclasses.fields(Arm):
         if f.name not in ("gravity", "rotor_model", "effort_limits"):
-            _list(getattr(arm, f.name), NUM_JOINTS, f"{p}.{f.name}")
+            check_list(getattr(arm, f.name), NUM_JOINTS, f"{p}.{f.name}")
     if arm.effort_limits is not None:
-        _list(arm.effort_limits, NUM_JOINTS, f"{p}.effort_limits")
+        check_list(arm.effort_limits, NUM_JOINTS, f"{p}.effort_limits")
         for i, e in enumerate(arm.effort_limits):
             if e <= 0:
                 raise ConfigError(f"{p}.effort_limits[{i}]: expected a torque limit > 0 N m, got {e}")
-    _finite(arm.gravity, f"{p}.gravity")
+    check_finite(arm.gravity, f"{p}.gravity")
     checks = (
         ("link_lengths", lambda v: v > 0, "expected a length > 0 m"),
         ("link_masses", lambda v: v > 0, "expected a mass > 0 kg"),
@@ -621,25 +722,28 @@ def validate_arm(arm: Arm, p: str = "arm") -> None:
                 )
 
 
-def _lqr_weights(Q: list, R: list, n: int) -> None:
-    _list(Q, n, "design.controller.Q")
-    _list(R, NUM_JOINTS, "design.controller.R")
+def check_lqr_weights(Q: list, R: list, n: int, path: str) -> None:
+    """Diagonal LQR weights: ``n`` entries of Q >= 0, three of R > 0; ConfigError naming ``path.Q[i]``."""
+    check_list(Q, n, f"{path}.Q")
+    check_list(R, NUM_JOINTS, f"{path}.R")
     for i, q in enumerate(Q):
         if q < 0:
-            raise ConfigError(f"design.controller.Q[{i}]: expected a weight >= 0 (Q positive semi-definite), got {q}")
+            raise ConfigError(f"{path}.Q[{i}]: expected a weight >= 0 (Q positive semi-definite), got {q}")
     for i, r in enumerate(R):
         if r <= 0:
-            raise ConfigError(f"design.controller.R[{i}]: expected a weight > 0 (R positive definite), got {r}")
+            raise ConfigError(f"{path}.R[{i}]: expected a weight > 0 (R positive definite), got {r}")
 
 
-def _positive(x: float, name: str, what: str = "a value") -> None:
-    _finite(x, name)
+def check_positive(x: float, name: str, what: str = "a value") -> None:
+    """A finite number > 0; ConfigError naming ``name``."""
+    check_finite(x, name)
     if x <= 0:
         raise ConfigError(f"{name}: expected {what} > 0, got {x}")
 
 
-def _check_alpha(alpha: list, allow_unstable: bool, name: str) -> None:
-    _list(alpha, NUM_JOINTS, name)
+def check_alpha(alpha: list, allow_unstable: bool, name: str) -> None:
+    """Three finite real-part magnitudes [1/s], > 0 unless ``allow_unstable``; ConfigError naming ``name``."""
+    check_list(alpha, NUM_JOINTS, name)
     for i, a in enumerate(alpha):
         if a <= 0 and not allow_unstable:
             raise ConfigError(
@@ -658,11 +762,11 @@ def normalize(s: Scenario) -> Scenario:
     d = s.design
     # messages name the key the user wrote
     if d.alpha is not None:
-        _check_alpha(d.alpha, bool(d.allow_unstable), "design.alpha")
+        check_alpha(d.alpha, bool(d.allow_unstable), "design.alpha")
     if d.observer_factor is not None:
-        _positive(d.observer_factor, "design.observer_factor", "a factor")
+        check_positive(d.observer_factor, "design.observer_factor", "a factor")
     if s.simulation.accuracy is not None:
-        _positive(s.simulation.accuracy, "simulation.accuracy")
+        check_positive(s.simulation.accuracy, "simulation.accuracy")
     if d.alpha is not None or d.allow_unstable is not None:
         pp = d.pole_placement
         if d.alpha is not None:
@@ -681,7 +785,7 @@ def normalize(s: Scenario) -> Scenario:
 
 def _validate_simulation(sim: Simulation, p: str) -> None:
     for name in ("t_final", "log_period", "nonlinear_step", "divergence_bound"):
-        _positive(getattr(sim, name), f"{p}.{name}")
+        check_positive(getattr(sim, name), f"{p}.{name}")
     if sim.log_period > sim.t_final:
         raise ConfigError(f"{p}.log_period: expected a period <= {p}.t_final = {sim.t_final} s, got {sim.log_period}")
     _validate_simulator(sim.simulator, f"{p}.simulator")
@@ -693,8 +797,8 @@ def _validate_simulator(sc: SimulatorConfig, p: str) -> None:
             f"{p}.integration_scheme: expected one of {', '.join(INTEGRATION_SCHEMES)}, "
             f"got {sc.integration_scheme!r}"
         )
-    _positive(sc.accuracy, f"{p}.accuracy")
-    _positive(sc.max_step_size, f"{p}.max_step_size")
+    check_positive(sc.accuracy, f"{p}.accuracy")
+    check_positive(sc.max_step_size, f"{p}.max_step_size")
 
 
 def validate(s: Scenario) -> None:
@@ -706,29 +810,16 @@ def validate(s: Scenario) -> None:
         ``"<dotted.path>: <what was expected>, got <value>"``.
     """
     validate_arm(s.arm)
-    _list(s.operating_point.q, NUM_JOINTS, "operating_point.q")
-    _list(s.operating_point.tau, NUM_JOINTS, "operating_point.tau")
+    check_list(s.operating_point.q, NUM_JOINTS, "operating_point.q")
+    check_list(s.operating_point.tau, NUM_JOINTS, "operating_point.tau")
 
-    c = s.design.controller
-    if isinstance(c, PolePlacement):
-        _check_alpha(c.alpha, c.allow_unstable, "design.controller.alpha")
-    elif isinstance(c, Decoupling):
-        _check_alpha(c.alpha, False, "design.controller.alpha")
-    elif isinstance(c, Integral):
-        _check_alpha(c.alpha, False, "design.controller.alpha")
-        _list(c.integrator_poles, NUM_JOINTS, "design.controller.integrator_poles")
-        for i, p in enumerate(c.integrator_poles):
-            if p >= 0:
-                raise ConfigError(f"design.controller.integrator_poles[{i}]: expected a pole < 0 [1/s], got {p}")
-        _positive(c.tracking_time_s, "design.controller.tracking_time_s", "a time constant")
-        if c.method not in ("place", "lqr"):
-            raise ConfigError(f"design.controller.method: expected place or lqr, got {c.method!r}")
-        _lqr_weights(c.Q, c.R, 3 * NUM_JOINTS)
-    else:
-        _lqr_weights(c.Q, c.R, 2 * NUM_JOINTS)
-    if isinstance(s.design.observer, Luenberger):
-        _positive(s.design.observer.factor, "design.observer.factor", "a factor")
-    _list(s.design.estimation_error, 2 * NUM_JOINTS, "design.estimation_error", "numbers (x_hat(0) - x(0))")
+    controller_kind_name(s.design.controller)  # a kind that is registered ...
+    s.design.controller.validate("design.controller")  # ... checks its own values
+    if type(s.design.observer) not in (Luenberger, Kalman):
+        raise ConfigError(f"design.observer: unknown kind {type(s.design.observer).__name__}; "
+                          "expected !Luenberger or !Kalman")
+    s.design.observer.validate("design.observer")
+    check_list(s.design.estimation_error, 2 * NUM_JOINTS, "design.estimation_error", "numbers (x_hat(0) - x(0))")
 
     for k in (1, 2, 3):
         name = f"search.alpha{k}"
@@ -740,8 +831,8 @@ def validate(s: Scenario) -> None:
             raise ConfigError(
                 f"search.alpha{k}: expected a range of alphas > 0 (poles in the left half-plane), starts at {g[0]:g}"
             )
-    _positive(s.search.max_overshoot_pct, "search.max_overshoot_pct")
-    _positive(s.search.max_settling_time_s, "search.max_settling_time_s")
+    check_positive(s.search.max_overshoot_pct, "search.max_overshoot_pct")
+    check_positive(s.search.max_settling_time_s, "search.max_settling_time_s")
     if s.search.placement not in SEARCH_PLACEMENTS:
         raise ConfigError(f"search.placement: expected one of {', '.join(SEARCH_PLACEMENTS)}, "
                           f"got {s.search.placement!r}")
@@ -754,23 +845,23 @@ def validate(s: Scenario) -> None:
         raise ConfigError(f"disturbance.shape: expected one of {', '.join(DISTURBANCE_SHAPES)}, got {d.shape!r}")
     if d.joint not in (1, 2, 3):
         raise ConfigError(f"disturbance.joint: expected 1, 2 or 3 (a joint of the arm), got {d.joint}")
-    _finite(d.torque_Nm, "disturbance.torque_Nm")
-    _finite(d.start_s, "disturbance.start_s")
+    check_finite(d.torque_Nm, "disturbance.torque_Nm")
+    check_finite(d.start_s, "disturbance.start_s")
     if not 0 <= d.start_s < sim.t_final:
         raise ConfigError(f"disturbance.start_s: expected 0 <= start < simulation.t_final = {sim.t_final} s, "
                           f"got {d.start_s}")
-    _positive(d.duration_s, "disturbance.duration_s")
-    _positive(d.frequency_hz, "disturbance.frequency_hz")
+    check_positive(d.duration_s, "disturbance.duration_s")
+    check_positive(d.frequency_hz, "disturbance.frequency_hz")
 
     nz = s.noise
     kalman = isinstance(s.design.observer, Kalman)
     for name in ("measurement_intensity", "process_intensity"):
-        values = _list(getattr(nz, name), NUM_JOINTS, f"noise.{name}")
+        values = check_list(getattr(nz, name), NUM_JOINTS, f"noise.{name}")
         for i, v in enumerate(values):
             if v < 0 or (kalman and v == 0):
                 need = "> 0 (the Kalman filter's W, V must be definite)" if kalman else ">= 0"
                 raise ConfigError(f"noise.{name}[{i}]: expected an intensity {need}, got {v}")
-    _positive(nz.sample_period_s, "noise.sample_period_s")
+    check_positive(nz.sample_period_s, "noise.sample_period_s")
     if nz.sample_period_s > sim.t_final:
         raise ConfigError(f"noise.sample_period_s: expected a period <= simulation.t_final = {sim.t_final} s, "
                           f"got {nz.sample_period_s}")
@@ -787,7 +878,7 @@ def validate(s: Scenario) -> None:
         raise ConfigError(f"robustness.seed: expected an integer 0 <= seed < 2^32, got {rb.seed}")
     for name in UNCERTAIN_PARAMETERS:
         v = getattr(rb.uncertainty, name)
-        _finite(v, f"robustness.uncertainty.{name}")
+        check_finite(v, f"robustness.uncertainty.{name}")
         if v < 0:
             raise ConfigError(f"robustness.uncertainty.{name}: expected a relative spread >= 0, got {v}")
     if rb.uncertainty.distribution not in UNCERTAINTY_DISTRIBUTIONS:
@@ -796,8 +887,8 @@ def validate(s: Scenario) -> None:
     if not rb.designs:
         raise ConfigError("robustness.designs: expected at least one design kind")
     for i, kind in enumerate(rb.designs):
-        if kind not in ROBUSTNESS_DESIGNS:
-            raise ConfigError(f"robustness.designs[{i}]: expected one of {', '.join(ROBUSTNESS_DESIGNS)}, got {kind!r}")
+        if kind not in CONTROLLER_SCHEMAS:
+            raise ConfigError(f"robustness.designs[{i}]: expected one of {', '.join(CONTROLLER_SCHEMAS)}, got {kind!r}")
     if len(set(rb.designs)) != len(rb.designs):
         raise ConfigError(f"robustness.designs: expected each kind once, got {rb.designs}")
     _validate_simulation(rb.simulation, "robustness.simulation")

@@ -84,6 +84,6 @@ def design_decoupling(A, B, C, poles, alpha=None) -> StateFeedbackDesign:
     """Decoupling K and the prescaler G = inv(dcgain(A - BK, B, C))."""
     K = decoupling_gain(A, B, poles)
     G = prescaler(np.asarray(A) - np.asarray(B) @ K, B, C)
-    return StateFeedbackDesign(K, G, np.asarray(poles, dtype=complex),
-                               None if alpha is None else tuple(float(a) for a in alpha),
-                               "decoupling: each pole pair on its own joint (closed form)")
+    return StateFeedbackDesign(K=K, G=G, poles=np.asarray(poles, dtype=complex),
+                               alpha=None if alpha is None else tuple(float(a) for a in alpha),
+                               placement="decoupling: each pole pair on its own joint (closed form)")

@@ -19,7 +19,7 @@ import numpy as np
 from .placement import StateFeedbackDesign, place_gain, prescaler
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class IntegralDesign(StateFeedbackDesign):
     """u = G r - K x + Ki z, z' = r - y (deviation coordinates).
 
@@ -28,14 +28,27 @@ class IntegralDesign(StateFeedbackDesign):
 
     Attributes
     ----------
-    integrator_poles : ndarray
+    integrator_poles : ndarray or None
+        As placed (None for the LQR method).
     tracking_time_s : float or None
         The anti-windup back-calculation's time constant, used where the
         torque is limited; None: no anti-windup.
+    state_poles : ndarray
+        The report's pole pattern on x: what a Luenberger observer of x scales
+        (the augmented loop's poles do not separate into x and z parts).
     """
 
-    integrator_poles: np.ndarray = None
+    integrator_poles: np.ndarray | None = None
     tracking_time_s: float | None = None
+    state_poles: np.ndarray | None = None
+
+    def loop_poles(self, A, B) -> np.ndarray:
+        """The augmented closed loop's poles, as designed (x and the integrator states)."""
+        return np.asarray(self.poles)
+
+    def estimate_poles(self, A, B) -> np.ndarray:
+        """The report's pattern on x (:attr:`state_poles`)."""
+        return np.asarray(self.state_poles)
 
 
 def augmented(A, B, C) -> tuple[np.ndarray, np.ndarray]:
@@ -45,8 +58,10 @@ def augmented(A, B, C) -> tuple[np.ndarray, np.ndarray]:
     return np.block([[A, np.zeros((n, p))], [-C, np.zeros((p, p))]]), np.vstack([B, np.zeros((p, B.shape[1]))])
 
 
-def design_integral_lqr(A, B, C, Q, R, tracking_time_s=None) -> IntegralDesign:
+def design_integral_lqr(A, B, C, Q, R, *, state_poles, tracking_time_s=None) -> IntegralDesign:
     """LQR on the augmented system (Drake's ``LinearQuadraticRegulator``), the gain split into K and Ki.
+
+    ``state_poles`` is recorded for an observer of x (see :class:`IntegralDesign`).
 
     Raises
     ------
@@ -61,12 +76,13 @@ def design_integral_lqr(A, B, C, Q, R, tracking_time_s=None) -> IntegralDesign:
     Ka, _ = lqr_gain(Aa, Ba, Q, R)
     K, Ki = Ka[:, :n], -Ka[:, n:]
     G = prescaler(A - B @ K, B, C)
-    return IntegralDesign(K, G, np.linalg.eigvals(Aa - Ba @ Ka), None,
-                          "integral action: Drake LinearQuadraticRegulator on the augmented system", Ki, None,
-                          tracking_time_s)
+    return IntegralDesign(K=K, G=G, poles=np.linalg.eigvals(Aa - Ba @ Ka),
+                          placement="integral action: Drake LinearQuadraticRegulator on the augmented system",
+                          Ki=Ki, tracking_time_s=tracking_time_s,
+                          state_poles=np.asarray(state_poles, dtype=complex))
 
 
-def design_integral(A, B, C, poles, integrator_poles, alpha=None, tracking_time_s=None) -> IntegralDesign:
+def design_integral(A, B, C, poles, integrator_poles, *, alpha=None, tracking_time_s=None) -> IntegralDesign:
     """Place ``poles`` and ``integrator_poles`` on the augmented system [[A, 0], [-C, 0]], [[B], [0]].
 
     Raises
@@ -82,6 +98,8 @@ def design_integral(A, B, C, poles, integrator_poles, alpha=None, tracking_time_
     Ka = place_gain(Aa, Ba, np.concatenate([np.asarray(poles, dtype=complex), ip]), what="poles and integrator poles")
     K, Ki = Ka[:, :n], -Ka[:, n:]
     G = prescaler(A - B @ K, B, C)
-    return IntegralDesign(K, G, np.linalg.eigvals(Aa - Ba @ Ka), None if alpha is None else tuple(alpha),
-                          "integral action: python-control place (Tits-Yang) on the augmented system", Ki, ip,
-                          tracking_time_s)
+    return IntegralDesign(K=K, G=G, poles=np.linalg.eigvals(Aa - Ba @ Ka),
+                          alpha=None if alpha is None else tuple(alpha),
+                          placement="integral action: python-control place (Tits-Yang) on the augmented system",
+                          Ki=Ki, integrator_poles=ip, tracking_time_s=tracking_time_s,
+                          state_poles=np.asarray(poles, dtype=complex))

@@ -67,4 +67,12 @@ def design_lqr(A, B, C, Q, R) -> StateFeedbackDesign:
     K, _ = lqr_gain(A, B, Q, R)
     Acl = np.asarray(A) - np.asarray(B) @ K
     G = prescaler(Acl, B, C)
-    return StateFeedbackDesign(K, G, np.linalg.eigvals(Acl), None, "Drake LinearQuadraticRegulator")
+    return StateFeedbackDesign(K=K, G=G, poles=np.linalg.eigvals(Acl), placement="Drake LinearQuadraticRegulator")
+
+
+def riccati_residual(A, B, Q, R) -> float:
+    """max |A'S + SA - S B R^-1 B' S + Q| of the Riccati solution S Drake returns (a check of the solve)."""
+    A, B = np.asarray(A, dtype=float), np.asarray(B, dtype=float)
+    Q, R = np.asarray(Q, dtype=float), np.asarray(R, dtype=float)
+    _, S = lqr_gain(A, B, Q, R)
+    return float(np.max(np.abs(A.T @ S + S @ A - S @ B @ np.linalg.solve(R, B.T @ S) + Q)))

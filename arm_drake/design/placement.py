@@ -189,7 +189,7 @@ def prescaler(A_cl, B, C) -> np.ndarray:
     return np.linalg.inv(dc)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class StateFeedbackDesign:
     """u = -K x + G r with poles ``poles`` (deviation coordinates about x0, u0).
 
@@ -198,12 +198,17 @@ class StateFeedbackDesign:
     K : ndarray (3, 6)
     G : ndarray (3, 3)
     poles : ndarray of complex
+        The closed loop's poles as designed.
     alpha : tuple of float or None
         The report's alphas, when the poles follow its pattern.
     placement : str
         The algorithm (report erratum E6).
     Ki : ndarray (3, 3) or None
         Gain on the tracking-error integrator (integral action), else None.
+    kind : str or None
+        The registered controller kind that made it (``arm_drake.systems.kinds``),
+        which also builds its controller; None for a design made by hand (a
+        plain ``u = u0 + G r - K (x - x0)``).
     """
 
     K: np.ndarray
@@ -212,10 +217,19 @@ class StateFeedbackDesign:
     alpha: tuple | None = None
     placement: str = PLACEMENT
     Ki: np.ndarray | None = None
+    kind: str | None = None
 
     def closed_loop(self, A, B):
         """(A - B K, B G): the reference-to-state closed loop."""
         return np.asarray(A) - np.asarray(B) @ self.K, np.asarray(B) @ self.G
+
+    def loop_poles(self, A, B) -> np.ndarray:
+        """Poles of the loop on the model (A, B): eig(A - B K)."""
+        return np.linalg.eigvals(np.asarray(A, dtype=float) - np.asarray(B, dtype=float) @ self.K)
+
+    def estimate_poles(self, A, B) -> np.ndarray:
+        """The poles on x that a Luenberger observer scales by its factor: eig(A - B K)."""
+        return self.loop_poles(A, B)
 
 
 def design_state_feedback(A, B, C, poles, allow_unstable: bool = False, alpha=None) -> StateFeedbackDesign:
@@ -232,6 +246,7 @@ def design_state_feedback(A, B, C, poles, allow_unstable: bool = False, alpha=No
     """
     K = place_gain(A, B, poles, allow_unstable, "poles")
     G = prescaler(np.asarray(A) - np.asarray(B) @ K, B, C)
-    return StateFeedbackDesign(K, G, np.asarray(poles, dtype=complex), None if alpha is None else tuple(float(a) for a in alpha))
+    return StateFeedbackDesign(K=K, G=G, poles=np.asarray(poles, dtype=complex),
+                               alpha=None if alpha is None else tuple(float(a) for a in alpha))
 
 

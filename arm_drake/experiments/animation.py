@@ -14,6 +14,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import ConfigError, SimulationError, one_line
+from ..model.linearize import linear_model
+from ..systems.diagrams import MakeClosedLoopDiagram
+from ..systems.kinds import design_controller
+
 #: What can be animated.
 ANIMATIONS = ("step", "disturbance")
 #: Frames per second of the recording.
@@ -74,16 +79,10 @@ def record_animation(scenario, experiment: str = "step", input_index: int = 1, a
 
 def _record(scenario, experiment: str, input_index: int, amplitude: float, duration) -> Animation:
     """The recording itself: every Drake object a local of this frame, so all are freed together."""
-    from pydrake.geometry import Meshcat, MeshcatParams, MeshcatVisualizer, MeshcatVisualizerParams
-    from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
-    from pydrake.systems.framework import DiagramBuilder
-    from pydrake.systems.primitives import ConstantVectorSource
+    import logging
 
-    from ..design.controller import design_controller
-    from ..errors import ConfigError, SimulationError, one_line
-    from ..model.linearize import linear_model
-    from ..systems.closed_loop import AddClosedLoop, AddTorqueDisturbanceSource
-    from ..systems.controllers import MakeStateFeedbackControllerFor
+    from pydrake.geometry import Meshcat, MeshcatParams
+    from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
     if experiment not in ANIMATIONS:
         raise ConfigError(f"--experiment: expected one of {', '.join(ANIMATIONS)}, got {experiment!r}")
@@ -94,43 +93,33 @@ def _record(scenario, experiment: str, input_index: int, amplitude: float, durat
         raise ConfigError(f"--duration: expected a time > 0 s, got {duration}")
     model = linear_model(scenario, "drake", "equilibrium")
     sf = design_controller(model, scenario.design, noise=scenario.noise).sf
-    limits = scenario.arm.effort_limits
-    builder = DiagramBuilder()
-    ctrl, _ = MakeStateFeedbackControllerFor(sf, model.C, model.x0, model.u0, limits)
-    loop = AddClosedLoop(builder, ctrl, "nonlinear", model, scenario.arm, torque_limits=limits, with_scene_graph=True)
     r = np.zeros(3)
     if experiment == "step":
         r[input_index - 1] = amplitude
-        zero = builder.AddNamedSystem("no_disturbance", ConstantVectorSource(np.zeros(3)))
-        builder.Connect(zero.get_output_port(), loop.torque_disturbance)
-    else:
-        builder.Connect(AddTorqueDisturbanceSource(builder, scenario.disturbance, duration), loop.torque_disturbance)
-    reference = builder.AddNamedSystem("reference_step", ConstantVectorSource(r))
-    builder.Connect(reference.get_output_port(), loop.reference)
-    import logging
-
     drake_log = logging.getLogger("drake")
     level = drake_log.level
     drake_log.setLevel(logging.WARNING)  # not Meshcat's "listening at" note: the server is internal and closed
     meshcat = Meshcat(MeshcatParams(host="localhost", show_stats_plot=False))
     try:
-        visualizer = MeshcatVisualizer.AddToBuilder(
-            builder, loop.scene_graph, meshcat, MeshcatVisualizerParams(publish_period=1.0 / FRAME_RATE))
-        diagram = builder.Build()
-        diagram.set_name(f"animation_{experiment}")
+        cd = MakeClosedLoopDiagram(model, sf, plant="nonlinear", arm=scenario.arm, reference=r,
+                                   disturbance=scenario.disturbance if experiment == "disturbance" else None,
+                                   t_final=duration, torque_limits=scenario.arm.effort_limits, meshcat=meshcat,
+                                   meshcat_publish_period=1.0 / FRAME_RATE, name=f"animation_{experiment}")
         # the arm swings in the world's x-z plane: look at it along -y, from a little above
         meshcat.SetProperty("/Cameras/default/rotated/<object>", "position", [0.0, 1.0, 3.5])
-        simulator = Simulator(diagram)
+        simulator = Simulator(cd.diagram)
         ApplySimulatorConfig(scenario.simulation.simulator, simulator)
         context = simulator.get_mutable_context()
-        loop.set_initial_state(context)
-        visualizer.StartRecording(False)
+        if cd.diagram.HasInputPort("torque_disturbance"):  # a step: no disturbance
+            cd.diagram.GetInputPort("torque_disturbance").FixValue(context, np.zeros(3))
+        cd.loop.set_initial_state(context)
+        cd.visualizer.StartRecording(False)
         try:
             simulator.AdvanceTo(duration)
         except RuntimeError as exc:
             raise SimulationError(f"animation: the simulation failed ({one_line(exc)})") from None
-        visualizer.StopRecording()
-        visualizer.PublishRecording()
+        cd.visualizer.StopRecording()
+        cd.visualizer.PublishRecording()
         frames = int(round(duration * FRAME_RATE)) + 1
         return Animation(meshcat.StaticHtml(), meshcat.web_url(), frames)
     finally:

@@ -27,7 +27,7 @@ import numpy as np
 from ..design.controller import Compensator
 from ..design.placement import prescaler
 from ..model.linearize import LinearModel
-from ..systems.closed_loop import MakeReportDiagram
+from ..systems.diagrams import MakeReportDiagram
 from .metrics import PAIRS, exact_step_metrics
 from .simulate import DiagramMetrics, simulate_all
 
@@ -83,8 +83,8 @@ class Comparison:
 def compare(model: LinearModel, comp: Compensator, estimation_error, t_final: float = 8.0,
             log_period: float = 1e-3, simulator_config=None) -> Comparison:
     """Run the four variants on the linear ``model`` (see the module docstring)."""
-    sf_d = MakeReportDiagram("sf", "linear", model, comp)
-    obc_d = MakeReportDiagram("obc", "linear", model, comp)
+    sf_d = MakeReportDiagram("sf", model, comp, plant="linear")
+    obc_d = MakeReportDiagram("obc", model, comp, plant="linear")
     kw = dict(simulator_config=simulator_config, log_period=log_period)
     sf = simulate_all(sf_d, 1.0, t_final, **kw)
     obc = simulate_all(obc_d, 1.0, t_final, **kw)

@@ -16,8 +16,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..systems.diagrams import MakeClosedLoopDiagram
 from .metrics import step_metrics
 from .simulate import run_step
+
 
 @dataclass
 class JointDisturbanceMetrics:
@@ -53,38 +55,11 @@ def predicted_steady_state(model, design, disturbance) -> np.ndarray:
     return -np.asarray(model.C) @ np.linalg.solve(Acl, np.asarray(model.B) @ d)
 
 
-def MakeDisturbedLoop(model, design, plant_kind: str, arm, disturbance, t_final: float, torque_limits=None):
-    """State feedback (with integral action for an IntegralDesign) on the plant, the disturbance source
-    connected; only ``reference`` is exported."""
-    from pydrake.systems.framework import DiagramBuilder
-
-    from ..systems.closed_loop import (
-        AddClosedLoop,
-        AddTorqueDisturbanceSource,
-        ControlDiagram,
-    )
-    from ..systems.controllers import MakeStateFeedbackControllerFor
-
-    linear = plant_kind == "linear"
-    x0 = np.zeros(6) if linear else model.x0
-    u0 = np.zeros(3) if linear else model.u0
-    ctrl, affine = MakeStateFeedbackControllerFor(design, model.C, x0, u0, torque_limits)
-    builder = DiagramBuilder()
-    loop = AddClosedLoop(builder, ctrl, plant_kind, model, arm, torque_limits=torque_limits)
-    builder.Connect(AddTorqueDisturbanceSource(builder, disturbance, t_final), loop.torque_disturbance)
-    builder.ExportInput(loop.reference, "reference")
-    for name in ("y", "u", "u_applied", "x"):
-        builder.ExportOutput(getattr(loop, name), name)
-    diagram = builder.Build()
-    diagram.set_name(f"{ctrl.get_name()}_{plant_kind}_disturbed")
-    return ControlDiagram(diagram, loop, model, design, affine_u=affine)
-
-
 def disturbance_entry(model, sf, scenario, plant_kind: str):
     """Run the scenario's disturbance on ``sf``'s loop; returns (the ``disturbance`` object, the StepRun)."""
     d, sim = scenario.disturbance, scenario.simulation
-    cd = MakeDisturbedLoop(model, sf, plant_kind, scenario.arm, d, sim.t_final,
-                           scenario.arm.effort_limits if plant_kind == "nonlinear" else None)
+    cd = MakeClosedLoopDiagram(model, sf, plant=plant_kind, arm=scenario.arm, disturbance=d, t_final=sim.t_final,
+                               torque_limits=scenario.arm.effort_limits if plant_kind == "nonlinear" else None)
     run = run_step(cd, 1, 0.0, sim.t_final, simulator_config=sim.simulator, log_period=sim.log_period,
                    divergence_bound=sim.divergence_bound)
     met = disturbance_metrics(run, d.start_s, d.shape)

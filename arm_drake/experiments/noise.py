@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import SimulationError, one_line
+from ..systems.diagrams import MakeClosedLoopDiagram
 
 
 @dataclass
@@ -59,44 +60,19 @@ class NoiseRun:
 def MakeNoisyLoop(model, sf, L, plant_kind: str, arm, noise, torque_limits=None):
     """A state-feedback design on the estimate of an observer with gain ``L``, under the scenario's noise.
 
-    Returns
-    -------
-    diagram : Diagram
-        No inputs (a zero reference, the noise sources inside); loggers
-        ``log_x``, ``log_x_hat``, ``log_u_applied`` every ``noise.sample_period_s``.
-    loop : ClosedLoop
-    sinks : dict
+    :func:`~arm_drake.systems.diagrams.MakeClosedLoopDiagram` with a zero
+    reference, the noise sources and loggers every ``noise.sample_period_s``
+    (``cd.loggers``: ``x``, ``x_hat``, ``u_applied``, ...).
     """
-    from pydrake.systems.framework import DiagramBuilder
-    from pydrake.systems.primitives import ConstantVectorSource
-
-    from ..systems.closed_loop import AddClosedLoop, AddLoggers, AddWhiteNoiseSource, MeasurementNoise
-    from ..systems.controllers import MakeStateEstimator, MakeStateFeedbackControllerFor
-
-    linear = plant_kind == "linear"
-    x0 = np.zeros(6) if linear else model.x0
-    u0 = np.zeros(3) if linear else model.u0
-    dt = noise.sample_period_s
-    ctrl, _ = MakeStateFeedbackControllerFor(sf, model.C, x0, u0, torque_limits)
-    estimator = MakeStateEstimator(L, model, x0, u0)
-    builder = DiagramBuilder()
-    loop = AddClosedLoop(builder, ctrl, plant_kind, model, arm, torque_limits=torque_limits, estimator=estimator,
-                         measurement_inserts=[MeasurementNoise(noise.measurement_intensity, dt)])
-    builder.Connect(AddWhiteNoiseSource(builder, noise.process_intensity, dt, "process_noise"),
-                    loop.torque_disturbance)
-    zero = builder.AddNamedSystem("zero_reference", ConstantVectorSource(np.zeros(3)))
-    builder.Connect(zero.get_output_port(), loop.reference)
-    sinks = AddLoggers(builder, loop, dt, names=("x", "x_hat", "u_applied"))
-    diagram = builder.Build()
-    diagram.set_name(f"{ctrl.get_name()}_{plant_kind}_noisy")
-    return diagram, loop, sinks
+    return MakeClosedLoopDiagram(model, sf, plant=plant_kind, arm=arm, L=L, noise=noise, torque_limits=torque_limits,
+                                 loggers=noise.sample_period_s, reference=np.zeros(3))
 
 
-def run_noise(diagram, loop, sinks, C, noise, t_final: float, simulator_config=None) -> NoiseRun:
-    """Simulate a :func:`MakeNoisyLoop` diagram from rest at the operating point with ``noise.seed``.
+def run_noise(cd, noise, t_final: float, simulator_config=None) -> NoiseRun:
+    """Simulate a noisy loop (:func:`MakeNoisyLoop`) from rest at the operating point with ``noise.seed``.
 
-    ``C`` (3 x 6) gives the true output deviation C (x - x0); the integrator is
-    ``simulator_config`` or else ``noise.simulator``.
+    The design model's ``C`` gives the true output deviation C (x - x0); the
+    integrator is ``simulator_config`` or else ``noise.simulator``.
 
     Raises
     ------
@@ -106,6 +82,7 @@ def run_noise(diagram, loop, sinks, C, noise, t_final: float, simulator_config=N
     from pydrake.common import RandomGenerator
     from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
+    diagram, loop, sinks = cd.diagram, cd.loop, cd.loggers
     simulator = Simulator(diagram)
     ApplySimulatorConfig(simulator_config or noise.simulator, simulator)
     context = simulator.get_mutable_context()
@@ -122,4 +99,4 @@ def run_noise(diagram, loop, sinks, C, noise, t_final: float, simulator_config=N
     x_hat, du = logs["x_hat"].data(), logs["u_applied"].data() - loop.u0[:, None]
     if not all(np.all(np.isfinite(v)) for v in (dx, x_hat, du)):
         raise SimulationError(f"{diagram.get_name()}: simulation diverged (non-finite state)")
-    return NoiseRun(t, dx, x_hat, np.asarray(C, dtype=float) @ dx, du, int(noise.seed))
+    return NoiseRun(t, dx, x_hat, np.asarray(cd.model.C, dtype=float) @ dx, du, int(noise.seed))

@@ -130,15 +130,15 @@ class _Runner:
     """The designs' closed-loop diagrams for one set of link lengths, built once and reused."""
 
     def __init__(self, job: SweepJob, arm):
-        from ..systems.closed_loop import MakeStateFeedbackDiagram
+        from ..systems.diagrams import MakeClosedLoopDiagram
 
-        self.loops = [(name, MakeStateFeedbackDiagram(job.model, sf, "nonlinear", arm)) for name, sf in job.designs]
+        self.loops = [(name, MakeClosedLoopDiagram(job.model, sf, plant="nonlinear", arm=arm))
+                      for name, sf in job.designs]
         self.disturbed = []
         if job.disturbance is not None:
-            from .disturbance import MakeDisturbedLoop
-
-            self.disturbed = [MakeDisturbedLoop(job.model, sf, "nonlinear", arm, job.disturbance,
-                                                job.simulation["t_final"]) for _, sf in job.designs]
+            self.disturbed = [MakeClosedLoopDiagram(job.model, sf, plant="nonlinear", arm=arm,
+                                                    disturbance=job.disturbance, t_final=job.simulation["t_final"])
+                              for _, sf in job.designs]
 
 
 @lru_cache(maxsize=4)
@@ -198,8 +198,8 @@ def evaluate_sample(job: SweepJob, k: int) -> dict:
     t_trace = np.linspace(0.0, sim["t_final"], TRACE_POINTS)
     for d, (_, cd) in enumerate(runner.loops):
         try:
-            res = simulate_all(cd, amp, sim["t_final"], None, config, sim["log_period"], sim["divergence_bound"],
-                               setup=_setup_for(cd, arm))
+            res = simulate_all(cd, amp, sim["t_final"], simulator_config=config, log_period=sim["log_period"],
+                               divergence_bound=sim["divergence_bound"], setup=_setup_for(cd, arm))
         except SimulationError:
             out["diverged"][d] = True
             out["overshoot"][d] = out["settling"][d] = np.inf
@@ -234,12 +234,12 @@ def evaluate_block(job: SweepJob, ks) -> dict:
 def make_job(scenario) -> SweepJob:
     """Design the scenario's ``robustness.designs`` on the nominal model at the gravity-compensated equilibrium."""
     from ..model.linearize import linear_model
-    from .suite import state_feedback_case
+    from ..systems.kinds import design_state_feedback_of, spec_for
 
     rb = scenario.robustness
     sim = rb.simulation
     model = linear_model(scenario, "drake", "equilibrium")
-    designs = tuple((kind, state_feedback_case(model, scenario, kind).sf) for kind in rb.designs)
+    designs = tuple((kind, design_state_feedback_of(model, spec_for(kind, scenario))) for kind in rb.designs)
     simulation = {"t_final": sim.t_final, "log_period": sim.log_period, "nonlinear_step": sim.nonlinear_step,
                   "divergence_bound": sim.divergence_bound, "simulator": simulator_fields(sim.simulator)}
     # no torque limits in a sweep: they would clamp inside the plant and hide the parameter effect

@@ -15,10 +15,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import SimulationError, one_line
+from ..systems.diagrams import ControlDiagram
 from .metrics import PAIRS, step_metrics
 
 
-@dataclass
+@dataclass(kw_only=True)
 class StepRun:
     """One step on reference channel ``input`` (1-based), sampled every log period.
 
@@ -36,9 +37,9 @@ class StepRun:
     x_hat : ndarray (6, T) or None
     steps : int
         Integrator steps taken.
-    u_applied : ndarray (3, T) or None
-        The torque the plant received (after the torque limits) [N m]; None
-        when the loop has no limits (then it is ``u``).
+    u_applied : ndarray (3, T)
+        The torque the plant received (after the torque limits) [N m]; ``u``
+        itself when the loop has no limits.
     """
 
     input: int
@@ -50,7 +51,7 @@ class StepRun:
     x: np.ndarray
     x_hat: np.ndarray | None
     steps: int = 0
-    u_applied: np.ndarray | None = None
+    u_applied: np.ndarray
 
 
 def _state_maps(cd, context):
@@ -95,7 +96,18 @@ def sample_output(port, root_context, Z, t) -> np.ndarray:
     return out
 
 
-def run_step(cd, input_index: int, amplitude: float = 1.0, t_final: float = 6.0, estimation_error=None,
+def check_control_diagram(cd) -> None:
+    """A SimulationError unless ``cd`` is a :class:`~arm_drake.systems.diagrams.ControlDiagram`.
+
+    A plain Drake ``Diagram`` has no handles to the plant, the operating point
+    or the design that a step response and its metrics need.
+    """
+    if not isinstance(cd, ControlDiagram):
+        raise SimulationError(f"diagram: expected a ControlDiagram (from arm_drake.MakeClosedLoopDiagram), got "
+                              f"{type(cd).__name__}; a plain Diagram has no handles to its plant and design")
+
+
+def run_step(cd, input_index: int, amplitude: float = 1.0, t_final: float = 6.0, *, estimation_error=None,
              x_initial_offset=None, disturbance=None, simulator_config=None, log_period: float = 1e-3,
              divergence_bound: float = 1e3, setup=None) -> StepRun:
     """Simulate a step of ``amplitude`` on reference channel ``input_index`` (1-based).
@@ -140,8 +152,9 @@ def run_step(cd, input_index: int, amplitude: float = 1.0, t_final: float = 6.0,
 
     from ..config.schema import Simulation
 
+    check_control_diagram(cd)
     if input_index not in (1, 2, 3):
-        raise ValueError(f"input_index: expected 1, 2 or 3, got {input_index}")
+        raise SimulationError(f"input_index: expected 1, 2 or 3, got {input_index}")
     diagram, loop = cd.diagram, cd.loop
     simulator = Simulator(diagram)
     ApplySimulatorConfig(simulator_config or Simulation().simulator, simulator)
@@ -195,11 +208,11 @@ def run_step(cd, input_index: int, amplitude: float = 1.0, t_final: float = 6.0,
     else:
         u = sample_output(diagram.GetOutputPort("u"), root, Z, t)
     y = cd.model.C @ x - loop.y0[:, None]
-    u_applied = None
+    u_applied = u
     if loop.torque_limits is not None:
         u_applied = sample_output(diagram.GetOutputPort("u_applied"), root, Z, t)
-    return StepRun(input_index, amplitude, t, np.repeat(r[:, None], t.size, axis=1), y, u, x, x_hat,
-                   int(integrator.get_num_steps_taken()), u_applied)
+    return StepRun(input=input_index, amplitude=amplitude, t=t, r=np.repeat(r[:, None], t.size, axis=1), y=y, u=u,
+                   x=x, x_hat=x_hat, steps=int(integrator.get_num_steps_taken()), u_applied=u_applied)
 
 
 @dataclass
@@ -237,7 +250,7 @@ def limits_summary(runs, limits) -> dict:
             "saturated": any(s > 0 for s in saturated)}
 
 
-def simulate_all(cd, amplitude: float = 1.0, t_final: float = 6.0, estimation_error=None,
+def simulate_all(cd, amplitude: float = 1.0, t_final: float = 6.0, *, estimation_error=None,
                  simulator_config=None, log_period: float = 1e-3, divergence_bound: float = 1e3,
                  setup=None) -> DiagramMetrics:
     """Three runs (a step on each reference channel) and the metrics of all 9 pairs.
@@ -248,6 +261,7 @@ def simulate_all(cd, amplitude: float = 1.0, t_final: float = 6.0, estimation_er
         Before any run, when the loop is unstable on its design model (its step
         response has no settling time or overshoot), or when a run diverges.
     """
+    check_control_diagram(cd)
     poles = cd.linear_closed_loop_poles()
     if np.any(poles.real >= 0):
         bad = poles[np.argmax(poles.real)]
@@ -257,7 +271,7 @@ def simulate_all(cd, amplitude: float = 1.0, t_final: float = 6.0, estimation_er
         )
     metrics, peak_u, runs = {}, {}, []
     for i in (1, 2, 3):
-        run = run_step(cd, i, amplitude, t_final, estimation_error, simulator_config=simulator_config,
+        run = run_step(cd, i, amplitude, t_final, estimation_error=estimation_error, simulator_config=simulator_config,
                        log_period=log_period, divergence_bound=divergence_bound, setup=setup)
         runs.append(run)
         for j in (1, 2, 3):
@@ -269,8 +283,45 @@ def simulate_all(cd, amplitude: float = 1.0, t_final: float = 6.0, estimation_er
 
 
 def simulate_steps(cd, scenario, estimation_error=None, setup=None) -> DiagramMetrics:
-    """:func:`simulate_all` with the scenario's step size, horizon, sampling and integrator."""
+    """:func:`simulate_all` with the scenario's step size, horizon, sampling and integrator.
+
+    Parameters
+    ----------
+    cd : ControlDiagram
+        From :func:`arm_drake.MakeClosedLoopDiagram` (or :func:`arm_drake.build_for`).
+    scenario : Scenario
+        ``simulation``: the step (``nonlinear_step`` [rad] on the nonlinear arm,
+        1 on a linear plant), ``t_final``, ``log_period``, the integrator.
+    estimation_error : array_like (6,), optional
+        x_hat(0) - x(0), for a loop with an observer.
+    setup : callable, optional
+        ``setup(root_context)`` before each run.
+
+    Returns
+    -------
+    DiagramMetrics
+        ``metrics[(i, j)]`` (step on input i, output j, normalized by the
+        step), ``runs[i - 1]`` the time series of step i (``t``, ``x``, ``y``,
+        ``u``, ``u_applied``, ``x_hat``), ``peak_u``.
+
+    Raises
+    ------
+    SimulationError
+        For something other than a ControlDiagram, an unstable loop or a run that diverges.
+
+    Examples
+    --------
+    >>> import arm_drake as ad
+    >>> scenario = ad.default_scenario()
+    >>> res = ad.simulate_steps(ad.build_for(scenario, "sf", "linear", source="eq15"), scenario)
+    >>> run = res.runs[0]
+    >>> run.t.shape == run.y.shape[1:] and run.u.shape == (3, run.t.size)
+    True
+    >>> round(res.metrics[(1, 1)].settling_time_s, 2)
+    0.76
+    """
+    check_control_diagram(cd)
     sim = scenario.simulation
     amp = sim.nonlinear_step if cd.loop.plant_kind == "nonlinear" else 1.0
-    return simulate_all(cd, amp, sim.t_final, estimation_error, sim.simulator, sim.log_period, sim.divergence_bound,
-                        setup)
+    return simulate_all(cd, amp, sim.t_final, estimation_error=estimation_error, simulator_config=sim.simulator,
+                        log_period=sim.log_period, divergence_bound=sim.divergence_bound, setup=setup)

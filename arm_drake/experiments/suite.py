@@ -19,17 +19,25 @@ The experiment functions also return the recorded runs, for the figures.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..config import Kalman, Luenberger
 from ..config.constants import EXPERIMENTS
+from ..design.controller import closed_loop_poles, luenberger_factor, observer_gain
 from ..errors import ConfigError
+from ..model.linearize import linear_model
+from ..model.ratings import SIZING_FACTOR, sized_effort_limits
+from ..systems.diagrams import MakeClosedLoopDiagram
+from ..systems.kinds import controller_kinds, design_state_feedback_of, kind_entries, spec_for
 from .disturbance import disturbance_entry, model_entry
+from .noise import MakeNoisyLoop, run_noise
 from .simulate import simulate_steps
 
 
-@dataclass
+@dataclass(kw_only=True)
 class Case:
     """One design of an experiment.
 
@@ -38,102 +46,59 @@ class Case:
     name : str
         Unique in the experiment (``integral_no_anti_windup``, ``pole_placement+kalman``).
     kind : str
-        ``pole_placement``, ``lqr``, ``decoupling`` or ``integral``.
+        The registered controller kind (``pole_placement``, ``lqr``, ...).
+    spec : object
+        The kind's configuration the design was made from.
     sf : StateFeedbackDesign
     L : ndarray or None
         The observer gain where the experiment has an observer.
     gains : dict
-        Extra gains and checks for the JSON (``Q``, ``R``, ``W``, ``V``, ``riccati_residual``).
+        What the kind and the observer add to the JSON (``Q``, ``R``, ``riccati_residual``, ``Ki``, ``W``, ``V``).
     """
 
     name: str
     kind: str
+    spec: object
     sf: object
     L: np.ndarray | None = None
     gains: dict = field(default_factory=dict)
 
 
-def _alpha(scenario) -> list:
-    """The scenario's pole pattern where its controller has one, else the report's."""
-    from ..config import Decoupling, Integral, PolePlacement
+def state_feedback_case(model, scenario, kind: str, *, spec=None, name: str | None = None) -> Case:
+    """The state feedback of ``kind`` on ``model``, from ``spec`` or else the kind's configuration
+    beside the scenario's (:func:`~arm_drake.systems.kinds.spec_for`: the scenario's own controller if
+    of that kind, else the kind's defaults with the scenario's pole pattern).
 
-    c = scenario.design.controller
-    return list(c.alpha if isinstance(c, (PolePlacement, Decoupling, Integral)) else PolePlacement().alpha)
-
-
-def state_feedback_case(model, scenario, kind: str, anti_windup: bool = True, name: str | None = None) -> Case:
-    """The state feedback of ``kind`` on ``model``: the scenario's alpha (or the report's) where the kind
-    has poles, the scenario's LQR weights if its controller is ``!Lqr`` (else the report's Q = I, R = 0.1 I),
-    the scenario's integrator poles if its controller is ``!Integral``."""
-    from ..config import Decoupling, Design, Integral, Lqr, PolePlacement
-    from ..design.controller import design_controller
-    from ..errors import ArmDrakeError
-
-    c, alpha = scenario.design.controller, _alpha(scenario)
-    if kind == "pole_placement":
-        controller = PolePlacement(alpha=alpha)
-    elif kind == "lqr":
-        controller = c if isinstance(c, Lqr) else Lqr()
-    elif kind == "decoupling":
-        controller = Decoupling(alpha=alpha)
-    elif kind == "integral":
-        import dataclasses
-
-        base = c if isinstance(c, Integral) else Integral(alpha=alpha)
-        controller = dataclasses.replace(base, anti_windup=anti_windup and base.anti_windup)
-    else:  # a caller's bug, not a user's input
-        raise ValueError(f"kind: expected one of pole_placement, lqr, decoupling, integral, got {kind!r}")
-    try:
-        sf = design_controller(model, Design(controller=controller)).sf
-    except ArmDrakeError as exc:
-        raise type(exc)(f"{kind}: {exc}") from None
-    gains = {}
-    if kind == "lqr":
-        Q, R = np.diag(controller.Q), np.diag(controller.R)
-        gains = {"Q": Q, "R": R, "riccati_residual": lqr_residual(model, Q, R)}
-    return Case(name or kind, kind, sf, None, gains)
-
-
-def lqr_residual(model, Q, R) -> float:
-    """max |A'S + SA - S B R^-1 B' S + Q| of the Riccati solution Drake returns."""
-    from ..design.lqr import lqr_gain
-
-    A, B = np.asarray(model.A), np.asarray(model.B)
-    _, S = lqr_gain(A, B, Q, R)
-    return float(np.max(np.abs(A.T @ S + S @ A - S @ B @ np.linalg.solve(R, B.T @ S) + Q)))
+    Raises
+    ------
+    ConfigError
+        For a kind that is not registered.
+    DesignError
+        When the design cannot be done (the message starts with the kind).
+    """
+    spec = spec if spec is not None else spec_for(kind, scenario)
+    sf = design_state_feedback_of(model, spec)
+    return Case(name=name or kind, kind=kind, spec=spec, sf=sf, gains=kind_entries(model, spec, sf))
 
 
 def with_observer(model, case: Case, observer: str, scenario) -> Case:
-    """``case`` with a Luenberger observer (the report's poles x factor) or the Kalman filter of the scenario's noise."""
-    from ..design.controller import luenberger_factor
-    from ..design.kalman import kalman_gain, noise_covariances
-    from ..design.observer import design_observer
-
-    nz = scenario.noise
-    if observer == "kalman":
-        L = kalman_gain(model.A, model.B, model.C, nz.process_intensity, nz.measurement_intensity)
-        W, V = noise_covariances(model.B, nz.process_intensity, nz.measurement_intensity)
-        gains = {**case.gains, "W": W, "V": V}
-    else:
-        # the observer estimates x: the controller's poles on x, times the factor
-        A, B = np.asarray(model.A), np.asarray(model.B)
-        poles = np.linalg.eigvals(A - B @ case.sf.K)
-        L = design_observer(A, model.C, luenberger_factor(scenario.design) * poles)
-        gains = dict(case.gains)
-    return Case(f"{case.name}+{observer}", case.kind, case.sf, L, gains)
+    """``case`` with a Luenberger observer (the controller's poles on x times the scenario's factor, or the
+    report's 5) or the Kalman filter of the scenario's noise; named ``<case>+<observer>``."""
+    specs = {"luenberger": Luenberger(factor=luenberger_factor(scenario.design)), "kalman": Kalman()}
+    if observer not in specs:  # a caller's bug, not a user's input
+        raise ValueError(f"observer: expected one of {', '.join(specs)}, got {observer!r}")
+    obs = observer_gain(model, specs[observer], case.sf, noise=scenario.noise)
+    return Case(name=f"{case.name}+{observer}", kind=case.kind, spec=case.spec, sf=case.sf, L=obs.L,
+                gains={**case.gains, **obs.entries})
 
 
 def design_entry(case: Case, model) -> dict:
-    """The JSON of one design: name, kind, gains and closed-loop poles (controller, then observer)."""
-    from ..design.controller import closed_loop_poles
-
+    """The JSON of one design: name, kind, gains (the kind's own among them) and closed-loop poles
+    (controller, then observer)."""
     sf = case.sf
     poles = closed_loop_poles(model, sf, case.L)
     out = {"name": case.name, "kind": case.kind, "K": sf.K, "G": sf.G, "placement": sf.placement,
            "closed_loop_poles": [[float(p.real), float(p.imag)] for p in poles]}
-    if sf.Ki is not None:
-        out["Ki"] = sf.Ki
-        out["anti_windup"] = sf.tracking_time_s is not None
     if case.L is not None:
         out["L"] = case.L
     out.update(case.gains)
@@ -151,12 +116,8 @@ def steps_entry(case: Case, model, scenario, plant_kind: str, torque_limits=None
     Without ``torque_limits`` the arm has none either (its URDF's effort limits
     would clamp the actuation inside the plant): the unlimited reference run.
     """
-    import dataclasses
-
-    from ..systems.closed_loop import MakeStateFeedbackDiagram
-
     arm = scenario.arm if torque_limits is not None else dataclasses.replace(scenario.arm, effort_limits=None)
-    cd = MakeStateFeedbackDiagram(model, case.sf, plant_kind, arm, torque_limits=torque_limits)
+    cd = MakeClosedLoopDiagram(model, case.sf, plant=plant_kind, arm=arm, torque_limits=torque_limits)
     steps = simulate_steps(cd, scenario)
     pay = steps.payload()
     off = [p["peak"] for p in pay["pairs"] if p["input"] != p["output"]]
@@ -165,8 +126,6 @@ def steps_entry(case: Case, model, scenario, plant_kind: str, torque_limits=None
 
 def experiment_limits(scenario) -> tuple[list, str]:
     """The torque limits [N m] of the limited runs, and where they come from."""
-    from ..model.ratings import SIZING_FACTOR, sized_effort_limits
-
     if scenario.arm.effort_limits is not None:
         return list(scenario.arm.effort_limits), "arm.effort_limits"
     return sized_effort_limits(scenario.arm), (f"sizing rule: {SIZING_FACTOR:g} x the worst-case static holding "
@@ -201,11 +160,8 @@ def _peak_command(runs) -> list:
 
 def noise_entry(case: Case, model, scenario, plant_kind: str):
     """``case`` (with an observer) under the scenario's noise: (``noise`` object, NoiseRun)."""
-    from .noise import MakeNoisyLoop, run_noise
-
-    diagram, loop, sinks = MakeNoisyLoop(model, case.sf, case.L, plant_kind, scenario.arm, scenario.noise)
-    run = run_noise(diagram, loop, sinks, model.C, scenario.noise, scenario.simulation.t_final,
-                    scenario.noise.simulator)
+    cd = MakeNoisyLoop(model, case.sf, case.L, plant_kind, scenario.arm, scenario.noise)
+    run = run_noise(cd, scenario.noise, scenario.simulation.t_final, scenario.noise.simulator)
     nz = scenario.noise
     return {**run.metrics(), "measurement_intensity": list(nz.measurement_intensity),
             "process_intensity": list(nz.process_intensity), "sample_period_s": nz.sample_period_s}, run
@@ -220,8 +176,6 @@ class ExperimentResult:
 
 
 def _model_for(scenario, plant_kind: str):
-    from ..model.linearize import linear_model
-
     return linear_model(scenario, "drake", "equilibrium" if plant_kind == "nonlinear" else "report")
 
 
@@ -283,24 +237,30 @@ def run_experiment(name: str, scenario, plant_kind: str = "nonlinear", only=None
         raise ConfigError("--plant: the torque-limits experiment limits the absolute torque of the nonlinear arm; "
                           "expected --plant nonlinear")
     model = _model_for(scenario, plant_kind)
-    sf = lambda kind, **kw: state_feedback_case(model, scenario, kind, **kw)  # noqa: E731
+
+    def sf(kind, **kw):
+        return state_feedback_case(model, scenario, kind, **kw)
+
     def run(cases, **parts):
         kept = [c for c in cases if only is None or c.name in only]
         return run_cases(name, scenario, plant_kind, model, kept, **parts)
 
+    def no_anti_windup():
+        spec = spec_for("integral", scenario)
+        return sf("integral", spec=dataclasses.replace(spec, anti_windup=False), name="integral_no_anti_windup")
+
+    every = controller_kinds()  # a registered kind runs wherever every design does
     if name == "disturbance":
-        return run([sf(k) for k in ("pole_placement", "lqr", "decoupling", "integral")], disturbance=True)
+        return run([sf(k) for k in every], disturbance=True)
     if name == "integral":
-        cases = [sf("pole_placement"), sf("integral"), sf("integral", anti_windup=False, name="integral_no_anti_windup")]
-        return run(cases, steps=True, disturbance=True, limits=True)
+        return run([sf("pole_placement"), sf("integral"), no_anti_windup()], steps=True, disturbance=True,
+                   limits=True)
     if name == "lqr":
         return run([sf("pole_placement"), sf("lqr")], steps=True)
     if name == "decoupling":
         return run([sf("pole_placement"), sf("decoupling")], steps=True)
     if name == "torque-limits":
-        cases = [sf(k) for k in ("pole_placement", "lqr", "decoupling", "integral")]
-        cases.append(sf("integral", anti_windup=False, name="integral_no_anti_windup"))
-        return run(cases, limits=True)
+        return run([sf(k) for k in every] + [no_anti_windup()], limits=True)
     if name == "kalman":
         pp, lq = sf("pole_placement"), sf("lqr")
         cases = [with_observer(model, pp, "luenberger", scenario), with_observer(model, pp, "kalman", scenario),
@@ -308,7 +268,7 @@ def run_experiment(name: str, scenario, plant_kind: str = "nonlinear", only=None
         return run(cases, noise=True)
     # compare-designs: every design through the steps, the disturbance and the limits on the measured
     # state, and through the noise with the Kalman filter (one observer for all: a design's name is its kind)
-    cases = [with_observer(model, sf(k), "kalman", scenario) for k in ("pole_placement", "lqr", "decoupling", "integral")]
+    cases = [with_observer(model, sf(k), "kalman", scenario) for k in every]
     for c in cases:
         c.name = c.kind
     return run(cases, steps=True, disturbance=True, noise=True, limits=True)

@@ -95,7 +95,7 @@ def torque_grid(limited: dict, effort, stem, title: str):
     styles = ["-", "--", "-.", ":"]
     for k, (label, runs) in enumerate(limited.items()):
         for i, run in enumerate(runs):
-            u = run.u_applied if run.u_applied is not None else run.u
+            u = run.u_applied
             for j in range(3):
                 axes[j, i].plot(run.t, u[j], styles[k % 4], lw=1.4, label=label)
     for i in range(3):
@@ -201,6 +201,8 @@ def write_diagram_outputs(cd, res, scenario, out) -> list[Path]:
     paths = step_grid({cd.name: runs_series(res.runs)}, out / f"{cd.name}_steps",
                       f"{cd.name}: step responses (step {amp} rad, normalized)",
                       scenario.search.max_settling_time_s, scenario.search.max_overshoot_pct, res.metrics)
-    if info["note"]:
-        print(info["note"])
+    if info["note"]:  # graphviz missing: say so, on stderr (stdout may carry JSON)
+        import sys
+
+        print(info["note"], file=sys.stderr)
     return [p for p in (info["dot"], info["svg"]) if p] + list(paths)

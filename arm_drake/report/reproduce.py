@@ -162,13 +162,14 @@ def designs_section(cfg, out: Path, results: dict, progress) -> list[str]:
 
 def control_section(cfg, progress, out: Path, allow_large: bool = False) -> tuple[list[str], dict]:
     """Search, Fig2, Fig5, the nonlinear arm, figures and graphviz."""
-    from ..design.controller import design_controller, design_report_controller, luenberger_factor
+    from ..design.controller import design_report_controller, luenberger_factor
     from ..design.placement import PLACEMENT, pole_imaginary_parts
     from ..experiments.compare import compare, report_code_matrices
     from ..experiments.metrics import PAIRS, exact_step_metrics
     from ..experiments.simulate import simulate_steps
     from ..search import search
-    from ..systems.closed_loop import MakeReportDiagram
+    from ..systems.diagrams import MakeReportDiagram
+    from ..systems.kinds import design_controller
     from ..systems.graphviz import export_graphviz
     from . import plotting
 
@@ -278,8 +279,9 @@ def control_section(cfg, progress, out: Path, allow_large: bool = False) -> tupl
     nl = {}
     diagrams = {
         **cmp.diagrams,  # the linear SF and OBC diagrams Fig5 ran
-        "state_feedback_nonlinear": MakeReportDiagram("sf", "nonlinear", drake_eq, comp_eq, cfg.arm),
-        "observer_compensator_nonlinear": MakeReportDiagram("obc", "nonlinear", drake_eq, comp_eq, cfg.arm),
+        "state_feedback_nonlinear": MakeReportDiagram("sf", drake_eq, comp_eq, plant="nonlinear", arm=cfg.arm),
+        "observer_compensator_nonlinear": MakeReportDiagram("obc", drake_eq, comp_eq, plant="nonlinear",
+                                                            arm=cfg.arm),
     }
     for key in ("state_feedback_nonlinear", "observer_compensator_nonlinear"):
         nl[key] = simulate_steps(diagrams[key], cfg)

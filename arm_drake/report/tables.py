@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 from typing import Any, Iterable, Sequence
 
 import numpy as np
@@ -146,3 +147,44 @@ def versus_rows(a: LinearModel, b: LinearModel) -> list[list[Any]]:
     for i in range(3):
         rows.append([f"f0 accel {i + 1}", a.f0[3 + i], b.f0[3 + i], b.f0[3 + i] - a.f0[3 + i]])
     return rows
+
+
+#: Columns of :func:`write_steps_csv`.
+STEPS_CSV_COLUMNS = ("step", "t", "y1", "y2", "y3", "u1", "u2", "u3", "u_applied1", "u_applied2", "u_applied3")
+
+
+def write_steps_csv(res, path) -> Path:
+    """The time series of a step simulation as CSV, written whole or not at all.
+
+    One row per sample and step: ``step`` names the step (``input1`` ...),
+    ``t`` [s], ``y1..y3`` the output deviation from y0 [rad], ``u1..u3`` the
+    commanded torque [N m] (absolute), ``u_applied1..3`` the torque the plant
+    received (after any torque limit) [N m].
+
+    Parameters
+    ----------
+    res : DiagramMetrics
+        From :func:`arm_drake.simulate_steps`.
+    path : path
+
+    Examples
+    --------
+    >>> import csv, arm_drake as ad
+    >>> s = ad.default_scenario()
+    >>> res = ad.simulate_steps(ad.build_for(s, "sf", "linear", source="eq15"), s)
+    >>> rows = list(csv.DictReader(open(ad.write_steps_csv(res, "steps.csv"))))
+    >>> len(rows) == 3 * res.runs[0].t.size, rows[0]["step"], float(rows[-1]["y3"]) > 0.99
+    (True, 'input1', True)
+    """
+    import csv
+
+    from ..fileio import atomic_open
+
+    with atomic_open(path, "w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        w.writerow(STEPS_CSV_COLUMNS)
+        for run in res.runs:
+            block = np.vstack([run.t[None, :], run.y, run.u, run.u_applied]).T
+            name = f"input{run.input}"
+            w.writerows([name, *(repr(float(v)) for v in row)] for row in block)
+    return Path(path)

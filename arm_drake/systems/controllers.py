@@ -18,7 +18,8 @@ order).  What it measures differs:
 
 The operating point (x0, u0) is zero for a linear plant in deviation
 coordinates and the gravity-compensated equilibrium on the nonlinear arm
-(report erratum E3, docs/report-errata.md).  Only Drake systems are used (``MatrixGain``, ``Adder``,
+(report erratum E3).  Which controller a design runs as is its kind's choice
+(:mod:`arm_drake.systems.kinds`).  Only Drake systems are used (``MatrixGain``, ``Adder``,
 ``ConstantVectorSource``, ``LinearSystem``, ``LuenbergerObserver``, ``Integrator``,
 ``Saturation``), each named.
 """
@@ -106,7 +107,7 @@ def _add_luenberger(builder: DiagramBuilder, L, model, x0, u0):
     return observer, y_dev.get_input_port(0), u_dev.get_input_port(0)
 
 
-def MakeObserverBasedController(design: StateFeedbackDesign, L, model, x0, u0,
+def MakeObserverBasedController(design: StateFeedbackDesign, L, model, x0, u0, *,
                                 name: str = "observer_based_controller") -> Diagram:
     """u = u0 + G r - K x_hat, with Drake's ``LuenbergerObserver`` on ``model``'s (A, B, C).
 
@@ -146,7 +147,7 @@ def MakeObserverBasedController(design: StateFeedbackDesign, L, model, x0, u0,
     return diagram
 
 
-def MakeStateEstimator(L, model, x0, u0, name: str = "state_estimator") -> Diagram:
+def MakeStateEstimator(L, model, x0, u0, *, name: str = "state_estimator") -> Diagram:
     """A Luenberger observer (any gain: pole placement or the Kalman filter's) as a state source.
 
     Parameters
@@ -181,32 +182,7 @@ def MakeStateEstimator(L, model, x0, u0, name: str = "state_estimator") -> Diagr
     return diagram
 
 
-def MakeStateFeedbackControllerFor(design, C, x0, u0, torque_limits=None) -> tuple[Diagram, bool]:
-    """The state-feedback controller a design needs: with integral action when it has ``Ki``.
-
-    Parameters
-    ----------
-    design : StateFeedbackDesign
-    C, x0, u0 : array_like
-        Output matrix and operating point.
-    torque_limits : array_like (3,), optional
-        The loop's torque limits [N m]: integral action with a
-        ``tracking_time_s`` then gets back-calculation anti-windup (see
-        :func:`MakeIntegralController`).
-
-    Returns
-    -------
-    controller : Diagram
-        Inputs ``reference``, ``state``; output ``u``.
-    affine : bool
-        Whether u is the report's affine ``u0 + G r - K (x - x0)`` (no state of its own).
-    """
-    if design.Ki is not None:
-        return MakeIntegralController(design, C, x0, u0, torque_limits, design.tracking_time_s), False
-    return MakeStateFeedbackController(design, x0, u0), True
-
-
-def MakeIntegralController(design, C, x0, u0, torque_limits=None, tracking_time_s: float | None = None,
+def MakeIntegralController(design, C, x0, u0, *, torque_limits=None, tracking_time_s: float | None = None,
                            name: str = "integral_action") -> Diagram:
     """u = u0 + G r - K (x - x0) + Ki z, with z' = r - (y - y0) (Drake's ``Integrator``).
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from arm_drake.config import load_scenario
-from arm_drake.design.controller import design_controller
+from arm_drake.systems.kinds import design_controller
 from arm_drake.design.decoupling import decoupling_gain, design_decoupling
 from arm_drake.design.placement import pole_imaginary_parts, report_poles
 from arm_drake.errors import ConfigError, DesignError

@@ -70,7 +70,7 @@ def test_a_non_converged_tits_yang_is_checked_not_printed(eq15_model):
 def test_integral_action_by_lqr_equals_python_control_on_the_augmented_system(eq15_model):
     import control
 
-    from arm_drake.design.controller import design_controller
+    from arm_drake.systems.kinds import design_controller
     from arm_drake.design.integral import augmented
 
     s = load_scenario(text="design: {controller: !Integral {method: lqr}}")

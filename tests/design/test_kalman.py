@@ -65,7 +65,7 @@ def test_schema_rejections():
 
 
 def test_design_controller_kalman_kind(eq15_model):
-    from arm_drake.design.controller import design_controller
+    from arm_drake.systems.kinds import design_controller
 
     s = load_scenario(text="design: {observer: !Kalman {}}")
     comp = design_controller(eq15_model, s.design, noise=s.noise)

@@ -75,7 +75,7 @@ def test_source_values_and_a_start_at_zero(shape):
     from pydrake.systems.framework import DiagramBuilder
 
     from arm_drake.config import Disturbance
-    from arm_drake.systems.closed_loop import AddTorqueDisturbanceSource
+    from arm_drake.systems.sources import AddTorqueDisturbanceSource
 
     for start in (0.0, 0.5):
         d = Disturbance(shape=shape, joint=2, torque_Nm=3.0, start_s=start, duration_s=0.25, frequency_hz=2.0)

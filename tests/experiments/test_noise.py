@@ -19,8 +19,8 @@ def setup():
 
 def _run(s, model, case, noise=None):
     noise = noise or s.noise
-    diagram, loop, sinks = MakeNoisyLoop(model, case.sf, case.L, "nonlinear", s.arm, noise)
-    return run_noise(diagram, loop, sinks, model.C, noise, s.simulation.t_final)
+    cd = MakeNoisyLoop(model, case.sf, case.L, "nonlinear", s.arm, noise)
+    return run_noise(cd, noise, s.simulation.t_final)
 
 
 def test_kalman_estimates_better_than_the_report_observer_under_the_same_noise(setup):
@@ -52,7 +52,7 @@ def test_noise_samples_have_the_stated_intensity():
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import LogVectorOutput
 
-    from arm_drake.systems.closed_loop import AddWhiteNoiseSource
+    from arm_drake.systems.sources import AddWhiteNoiseSource
 
     dt, S = 1e-3, np.array([1e-9, 4e-9, 1e-8])
     builder = DiagramBuilder()

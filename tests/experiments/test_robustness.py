@@ -71,8 +71,9 @@ def test_zero_spread_reproduces_the_nominal_metrics_exactly():
     s = load_scenario(text=f"robustness: {{uncertainty: {{{zero}}}}}")
     rec = evaluate_sample(make_job(s), 7)
     sim = s.robustness.simulation
-    nominal = simulate_all(build_for(s, "sf", "nonlinear"), sim.nonlinear_step, sim.t_final, None, sim.simulator,
-                           sim.log_period, sim.divergence_bound)
+    nominal = simulate_all(build_for(s, "sf", "nonlinear"), sim.nonlinear_step, sim.t_final,
+                           simulator_config=sim.simulator, log_period=sim.log_period,
+                           divergence_bound=sim.divergence_bound)
     assert np.all(rec["factors"] == 1.0)
     for p, pair in enumerate(PAIRS):
         assert rec["overshoot"][0, p] == nominal.metrics[pair].overshoot_pct
@@ -92,13 +93,13 @@ def test_a_large_mass_error_makes_the_fraction_meeting_the_spec_drop(inline):
 
 def test_context_parameters_give_the_response_of_a_plant_rebuilt_from_the_perturbed_urdf(job):
     from arm_drake.model.plant import SetArmParameters
-    from arm_drake.systems.closed_loop import MakeStateFeedbackDiagram
+    from arm_drake.systems.diagrams import MakeClosedLoopDiagram
     from arm_drake.experiments.simulate import run_step
 
     arm, _, _ = sample_arm(job.arm, job.uncertainty, job.seed, 3)
     sf = job.designs[0][1]
-    shared = MakeStateFeedbackDiagram(job.model, sf, "nonlinear", job.arm)  # the nominal URDF
-    rebuilt = MakeStateFeedbackDiagram(job.model, sf, "nonlinear", arm)  # a URDF of the perturbed arm
+    shared = MakeClosedLoopDiagram(job.model, sf, plant="nonlinear", arm=job.arm)  # the nominal URDF
+    rebuilt = MakeClosedLoopDiagram(job.model, sf, plant="nonlinear", arm=arm)  # a URDF of the perturbed arm
     plant = shared.loop.plant
 
     def setup(root):

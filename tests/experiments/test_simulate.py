@@ -2,10 +2,10 @@ import numpy as np
 import pytest
 
 from arm_drake.config import scenario_from_mapping
-from arm_drake.errors import ConfigError
+from arm_drake.errors import ConfigError, SimulationError
 from arm_drake.experiments.closed_loops import build_for
 from arm_drake.experiments.simulate import run_step, simulate_all
-from arm_drake.systems.closed_loop import MakeStateFeedbackDiagram
+from arm_drake.systems.diagrams import MakeClosedLoopDiagram
 
 
 def test_simulation_config():
@@ -18,13 +18,13 @@ def test_simulation_config():
 
 
 def test_run_step_validates_channel(eq15_model, eq15_design):
-    cd = MakeStateFeedbackDiagram(eq15_model, eq15_design.sf)
-    with pytest.raises(ValueError, match=r"input_index: expected 1, 2 or 3, got 4"):
+    cd = MakeClosedLoopDiagram(eq15_model, eq15_design.sf, plant="linear")
+    with pytest.raises(SimulationError, match=r"input_index: expected 1, 2 or 3, got 4"):
         run_step(cd, 4)
 
 
 def test_step_amplitude_scales_linearly(eq15_model, eq15_design):
-    cd = MakeStateFeedbackDiagram(eq15_model, eq15_design.sf)
+    cd = MakeClosedLoopDiagram(eq15_model, eq15_design.sf, plant="linear")
     a, b = run_step(cd, 2, 1.0, 2.0), run_step(cd, 2, 0.1, 2.0)
     assert np.allclose(b.y, 0.1 * a.y, atol=1e-7)  # to the integrator's accuracy (1e-9 relative, error-controlled)
     assert np.allclose(b.r[:, -1], [0, 0.1, 0])
@@ -33,7 +33,7 @@ def test_step_amplitude_scales_linearly(eq15_model, eq15_design):
 
 
 def test_build_for_rejects_unknown_diagram(cfg):
-    with pytest.raises(ValueError, match=r"diagram: expected 'sf' or 'obc', got 'pid'"):
+    with pytest.raises(ValueError, match=r"diagram: expected one of sf, obc, got 'pid'"):
         build_for(cfg, "pid", "linear")
 
 
@@ -67,7 +67,7 @@ def test_divergence_stops_the_run_early_and_says_so(eq15_model):
 
     poles = report_poles((-1.0, 7.5, 7.3), pole_imaginary_parts(eq15_model.A))
     sf = design_state_feedback(eq15_model.A, eq15_model.B, eq15_model.C, poles, allow_unstable=True)
-    cd = MakeStateFeedbackDiagram(eq15_model, sf)
+    cd = MakeClosedLoopDiagram(eq15_model, sf, plant="linear")
     with pytest.raises(SimulationError, match=r"closed loop is unstable on its design model \(pole 1"):
         simulate_all(cd, 1.0, 60.0)
     with pytest.raises(SimulationError, match=r"diverged: a state left its initial value by more than") as info:

@@ -10,10 +10,7 @@ from arm_drake.experiments.metrics import PAIRS, exact_step_metrics
 from arm_drake.experiments.simulate import run_step, simulate_all
 from arm_drake.model import report_data
 from arm_drake.model.linearize import linear_model
-from arm_drake.systems.closed_loop import (
-    MakeObserverCompensatorDiagram,
-    MakeStateFeedbackDiagram,
-)
+from arm_drake.systems.diagrams import MakeClosedLoopDiagram
 from arm_drake.systems.graphviz import export_graphviz
 
 #: Metrics from 1 ms logs (linear interpolation) vs the exact response.
@@ -45,9 +42,9 @@ def _names(diagram):
 def test_every_system_is_named(eq15, equilibrium, cfg):
     m, c = eq15
     me, ce = equilibrium
-    for cd in (MakeStateFeedbackDiagram(m, c.sf), MakeObserverCompensatorDiagram(m, c.sf, c.L),
-               MakeStateFeedbackDiagram(me, ce.sf, "nonlinear", cfg.arm),
-               MakeObserverCompensatorDiagram(me, ce.sf, ce.L, "nonlinear", cfg.arm)):
+    for cd in (MakeClosedLoopDiagram(m, c.sf, plant="linear"), MakeClosedLoopDiagram(m, c.sf, plant="linear", L=c.L, observer_form="compensator"),
+               MakeClosedLoopDiagram(me, ce.sf, plant="nonlinear", arm=cfg.arm),
+               MakeClosedLoopDiagram(me, ce.sf, plant="nonlinear", arm=cfg.arm, L=ce.L, observer_form="compensator")):
         names = _names(cd.diagram)
         assert all("@" not in n and not n.startswith("drake/") for n in names), names
         assert len(set(names)) == len(names)
@@ -60,7 +57,7 @@ def test_every_system_is_named(eq15, equilibrium, cfg):
 
 def test_state_feedback_logs_match_exact_response(eq15):
     m, c = eq15
-    cd = MakeStateFeedbackDiagram(m, c.sf)
+    cd = MakeClosedLoopDiagram(m, c.sf, plant="linear")
     sim = simulate_all(cd, 1.0, 6.0)
     ex = exact_step_metrics(*c.sf.closed_loop(m.A, m.B), m.C, np.eye(3))
     for p in PAIRS:
@@ -75,7 +72,7 @@ def test_state_feedback_logs_match_exact_response(eq15):
 
 def test_observer_with_exact_initial_estimate_equals_state_feedback(eq15):
     m, c = eq15
-    sf, obc = MakeStateFeedbackDiagram(m, c.sf), MakeObserverCompensatorDiagram(m, c.sf, c.L)
+    sf, obc = MakeClosedLoopDiagram(m, c.sf, plant="linear"), MakeClosedLoopDiagram(m, c.sf, plant="linear", L=c.L, observer_form="compensator")
     for i in (1, 2, 3):
         a, b = run_step(sf, i, 1.0, 4.0), run_step(obc, i, 1.0, 4.0)
         assert np.max(np.abs(a.y - b.y)) < 1e-6
@@ -85,7 +82,7 @@ def test_observer_with_exact_initial_estimate_equals_state_feedback(eq15):
 
 def test_estimation_error_decays_at_observer_poles(eq15):
     m, c = eq15
-    obc = MakeObserverCompensatorDiagram(m, c.sf, c.L)
+    obc = MakeClosedLoopDiagram(m, c.sf, plant="linear", L=c.L, observer_form="compensator")
     e0 = np.array([0.05, -0.03, 0.02, 0.1, 0.0, -0.1])
     run = run_step(obc, 1, 1.0, 1.0, estimation_error=e0)
     e = run.x_hat - run.x
@@ -98,8 +95,8 @@ def test_estimation_error_decays_at_observer_poles(eq15):
 
 def test_nonlinear_zero_reference_holds_equilibrium(equilibrium, cfg):
     m, c = equilibrium
-    for cd in (MakeStateFeedbackDiagram(m, c.sf, "nonlinear", cfg.arm),
-               MakeObserverCompensatorDiagram(m, c.sf, c.L, "nonlinear", cfg.arm)):
+    for cd in (MakeClosedLoopDiagram(m, c.sf, plant="nonlinear", arm=cfg.arm),
+               MakeClosedLoopDiagram(m, c.sf, plant="nonlinear", arm=cfg.arm, L=c.L, observer_form="compensator")):
         run = run_step(cd, 1, 0.0, 2.0)
         assert np.max(np.abs(run.x - cd.loop.x0[:, None])) < 1e-9
         assert np.allclose(run.u, cd.loop.u0[:, None], atol=1e-8)
@@ -108,8 +105,8 @@ def test_nonlinear_zero_reference_holds_equilibrium(equilibrium, cfg):
 def test_nonlinear_steps_settle(equilibrium, cfg):
     m, c = equilibrium
     ex = exact_step_metrics(*c.sf.closed_loop(m.A, m.B), m.C, np.eye(3))
-    for cd in (MakeStateFeedbackDiagram(m, c.sf, "nonlinear", cfg.arm),
-               MakeObserverCompensatorDiagram(m, c.sf, c.L, "nonlinear", cfg.arm)):
+    for cd in (MakeClosedLoopDiagram(m, c.sf, plant="nonlinear", arm=cfg.arm),
+               MakeClosedLoopDiagram(m, c.sf, plant="nonlinear", arm=cfg.arm, L=c.L, observer_form="compensator")):
         sim = simulate_all(cd, 0.05, 5.0)
         for k in (1, 2, 3):
             assert sim.metrics[(k, k)].steady_state_error < 0.01, (cd.name, k)
@@ -121,14 +118,14 @@ def test_nonlinear_steps_settle(equilibrium, cfg):
 def test_nonlinear_plant_needs_equilibrium_design(eq15, cfg):
     m, c = eq15
     with pytest.raises(ModelError, match=r"model: the nonlinear plant needs a controller designed at an equilibrium"):
-        MakeStateFeedbackDiagram(m, c.sf, "nonlinear", cfg.arm)
+        MakeClosedLoopDiagram(m, c.sf, plant="nonlinear", arm=cfg.arm)
     with pytest.raises(ModelError, match=r"plant: expected one of linear, nonlinear"):
-        MakeStateFeedbackDiagram(m, c.sf, "rigid")
+        MakeClosedLoopDiagram(m, c.sf, plant="rigid")
 
 
 def test_torque_disturbance_input_acts(eq15):
     m, c = eq15
-    cd = MakeStateFeedbackDiagram(m, c.sf)
+    cd = MakeClosedLoopDiagram(m, c.sf, plant="linear")
     run = run_step(cd, 1, 0.0, 3.0, disturbance=[0.5, 0.0, 0.0])
     # a constant torque on a proportional loop leaves a steady offset
     assert np.max(np.abs(run.y[:, -1])) > 1e-4
@@ -136,7 +133,7 @@ def test_torque_disturbance_input_acts(eq15):
 
 def test_graphviz_export(eq15, tmp_path, monkeypatch):
     m, c = eq15
-    cd = MakeObserverCompensatorDiagram(m, c.sf, c.L)
+    cd = MakeClosedLoopDiagram(m, c.sf, plant="linear", L=c.L, observer_form="compensator")
     info = export_graphviz(cd.diagram, tmp_path / "obc")
     text = (tmp_path / "obc.dot").read_text()
     assert "luenberger_observer" in text and "prescaler_G" in text
@@ -151,12 +148,13 @@ def test_loggers_on_request_record_what_the_dense_output_gives(eq15_model, eq15_
     from pydrake.systems.analysis import Simulator
     from pydrake.systems.framework import DiagramBuilder
 
-    from arm_drake.systems.closed_loop import AddClosedLoop, AddLoggers
+    from arm_drake.systems.closed_loop import AddClosedLoop
+    from arm_drake.systems.sources import AddLoggers
     from arm_drake.systems.controllers import MakeStateFeedbackController
 
     builder = DiagramBuilder()
     ctrl = MakeStateFeedbackController(eq15_design.sf, np.zeros(6), np.zeros(3))
-    loop = AddClosedLoop(builder, ctrl, "linear", eq15_model)
+    loop = AddClosedLoop(builder, ctrl, plant="linear", model=eq15_model)
     builder.ExportInput(loop.reference, "reference")
     builder.ExportInput(loop.torque_disturbance, "torque_disturbance")
     logs = AddLoggers(builder, loop, 0.01)
@@ -169,7 +167,7 @@ def test_loggers_on_request_record_what_the_dense_output_gives(eq15_model, eq15_
     sim.get_mutable_integrator().set_target_accuracy(1e-10)
     sim.AdvanceTo(2.0)
     log = logs["y"].FindLog(ctx)
-    dense = run_step(MakeStateFeedbackDiagram(eq15_model, eq15_design.sf), 2, 1.0, 2.0, log_period=0.01)
+    dense = run_step(MakeClosedLoopDiagram(eq15_model, eq15_design.sf, plant="linear"), 2, 1.0, 2.0, log_period=0.01)
     assert np.allclose(log.data(), dense.y, atol=1e-7)
     # the reference is an input: u = G r - K x at t = 0 is G r
     assert np.allclose(logs["u"].FindLog(ctx).data()[:, 0], eq15_design.sf.G @ [0.0, 1.0, 0.0])

@@ -1,0 +1,239 @@
+"""Whole closed-loop diagrams: :func:`MakeClosedLoopDiagram`, the one builder every loop comes from.
+
+The experiments, the sweep, the animation, the CLI and the ``diagrams/``
+scripts all build their loops here: the design's kind gives the controller
+(:mod:`arm_drake.systems.kinds`), the plant and the operating point come from
+:mod:`.plants`, the sources and inserts from :mod:`.sources`, the wiring from
+:mod:`.closed_loop`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import Adder, ConstantVectorSource
+
+from ..design.controller import closed_loop_poles
+from ..errors import ModelError
+from .closed_loop import AddClosedLoop, ClosedLoop
+from .controllers import MakeObserverBasedController, MakeStateEstimator
+from .kinds import MakeControllerFor, controller_kind
+from .plants import operating_point
+from .sources import AddLoggers, AddTorqueDisturbanceSource, AddWhiteNoiseSource, MeasurementNoise
+
+#: How an observer gain is used: a state estimator feeding the design's own controller (it sees the
+#: applied torque), or the report's observer-based compensator (Eq20: the observer inside the
+#: controller, fed its own command).
+OBSERVER_FORMS = ("estimator", "compensator")
+
+
+@dataclass(kw_only=True)
+class ControlDiagram:
+    """A built closed-loop diagram with its handles.
+
+    Attributes
+    ----------
+    diagram : Diagram
+        Inputs ``reference`` [rad] and ``torque_disturbance`` [N m] unless a
+        source drives them; outputs ``y`` [rad], ``u`` [N m] (commanded),
+        ``u_applied`` [N m], ``x`` [rad, rad/s] (and ``x_hat``).
+    loop : ClosedLoop
+        The port and subsystem handles.
+    model : LinearModel
+        The model the controller was designed on.
+    design : StateFeedbackDesign
+    L : ndarray or None
+        The observer gain, for a loop with an observer.
+    affine_u : bool
+        The controller is the report's ``u = u0 + G r - K (x - x0 or x_hat)``, so
+        simulations compute u from the sampled states in one product; otherwise
+        they evaluate the diagram's ``u`` port at each sample.
+    loggers : dict
+        Port name -> Drake ``VectorLogSink`` (with ``loggers=`` only).
+    visualizer : MeshcatVisualizer or None
+        With ``meshcat=`` only.
+    """
+
+    diagram: Diagram
+    loop: ClosedLoop
+    model: object
+    design: object
+    L: np.ndarray | None = None
+    affine_u: bool = False
+    loggers: dict = field(default_factory=dict)
+    visualizer: object = None
+
+    def linear_closed_loop_poles(self) -> np.ndarray:
+        """Poles of the loop on its design model: the design's, and eig(A - L C) with an observer."""
+        return closed_loop_poles(self.model, self.design, self.L)
+
+    @property
+    def name(self) -> str:
+        """The diagram's name (``state_feedback_nonlinear``, say)."""
+        return self.diagram.get_name()
+
+
+def _torque_input(builder, loop, noise, disturbance, t_final):
+    """Drive ``torque_disturbance`` from the disturbance and the process noise; False if nothing drives it."""
+    drivers = []
+    if disturbance is not None:
+        if t_final is None:
+            raise ModelError("t_final: a disturbance source needs the run's horizon [s]")
+        drivers.append(AddTorqueDisturbanceSource(builder, disturbance, t_final))
+    if noise is not None:
+        drivers.append(AddWhiteNoiseSource(builder, noise.process_intensity, noise.sample_period_s, "process_noise"))
+    if not drivers:
+        return False
+    if len(drivers) == 1:
+        builder.Connect(drivers[0], loop.torque_disturbance)
+        return True
+    total = builder.AddNamedSystem("external_torque_sum", Adder(len(drivers), 3))
+    for k, port in enumerate(drivers):
+        builder.Connect(port, total.get_input_port(k))
+    builder.Connect(total.get_output_port(), loop.torque_disturbance)
+    return True
+
+
+def MakeClosedLoopDiagram(model, design, *, plant: str, arm=None, L=None, observer_form: str = "estimator",
+                          noise=None, disturbance=None, t_final: float | None = None, torque_limits=None,
+                          loggers: float | None = None, reference=None, inserts=(), meshcat=None,
+                          meshcat_publish_period: float = 1.0 / 30.0, name: str | None = None) -> ControlDiagram:
+    """The closed loop of ``design`` on ``plant``, built and named, with the usual ports.
+
+    Parameters
+    ----------
+    model : LinearModel
+        The design model: the linear plant itself (``plant="linear"``), or a
+        model at an equilibrium (``plant="nonlinear"``: the operating point).
+    design : StateFeedbackDesign
+        Its kind (``design.kind``) gives the controller; a design made by hand
+        runs as the report's ``u = u0 + G r - K (x - x0)``.
+    plant : {"linear", "nonlinear"}
+    arm : Arm
+        The nonlinear arm's parameters.
+    L : array_like (6, 3), optional
+        An observer gain: the controller then acts on an estimate.
+    observer_form : {"estimator", "compensator"}
+        With ``L``: a state estimator feeding the design's controller (any
+        kind; it sees the applied torque), or the report's observer-based
+        compensator (Eq20; affine kinds only).
+    noise : Noise, optional
+        White measurement noise on y and torque noise on the joints (Drake
+        ``RandomSource`` s; seed them with ``diagram.SetRandomContext``).
+    disturbance : Disturbance, optional
+        A joint-torque disturbance source (needs ``t_final``).
+    t_final : float, optional
+        The run's horizon [s], for a disturbance source.
+    torque_limits : array_like (3,), optional
+        Joint torque limits [N m] before the plant (and for integral action's anti-windup).
+    loggers : float, optional
+        A period [s]: Drake ``LogVectorOutput`` sinks on ``x``, ``x_hat``, ``u``,
+        ``u_applied`` and ``y`` (``ControlDiagram.loggers``).  Each publish
+        forces an integrator step; :func:`arm_drake.simulate_steps` needs none.
+    reference : array_like (3,), optional
+        A constant reference [rad] inside the diagram instead of the exported input.
+    inserts : sequence of callables
+        ``insert(builder, port) -> port`` between the command and the torque limits.
+    meshcat : Meshcat, optional
+        Draw the nonlinear arm in it (Drake's ``MeshcatVisualizer``, ``ControlDiagram.visualizer``).
+    meshcat_publish_period : float
+        The visualizer's period [s].
+    name : str, optional
+        Default ``<controller>_<plant>`` (``state_feedback_nonlinear``,
+        ``observer_compensator_linear``), with ``_disturbed`` / ``_noisy``.
+
+    Returns
+    -------
+    ControlDiagram
+
+    Raises
+    ------
+    ModelError
+        For an unknown plant or observer form, a nonlinear plant with a model
+        away from an equilibrium, integral action in the compensator form, or a
+        disturbance without ``t_final``.
+
+    Examples
+    --------
+    >>> import arm_drake as ad
+    >>> scenario = ad.default_scenario()
+    >>> model = ad.linear_model(scenario, "drake", "equilibrium")
+    >>> design = ad.design_controller(model, scenario.design).sf
+    >>> cd = ad.MakeClosedLoopDiagram(model, design, plant="nonlinear", arm=scenario.arm)
+    >>> cd.name, sorted(cd.diagram.GetInputPort(n).get_name() for n in ("reference", "torque_disturbance"))
+    ('state_feedback_nonlinear', ['reference', 'torque_disturbance'])
+    """
+    if observer_form not in OBSERVER_FORMS:
+        raise ModelError(f"observer_form: expected one of {', '.join(OBSERVER_FORMS)}, got {observer_form!r}")
+    x0, u0 = operating_point(model, plant)
+    builder = DiagramBuilder()
+    estimator = None
+    if L is not None and observer_form == "compensator":
+        if design.Ki is not None:
+            raise ModelError("diagram: integral action runs on the measured state or a state estimator "
+                             "(diagram sf, or observer_form='estimator'), not in the report's compensator")
+        controller = MakeObserverBasedController(design, L, model, x0, u0, name="observer_compensator")
+        affine = True if design.kind is None else controller_kind(design.kind).affine
+    else:
+        controller, affine = MakeControllerFor(design, C=model.C, x0=x0, u0=u0, torque_limits=torque_limits)
+        if L is not None:
+            estimator = MakeStateEstimator(L, model, x0, u0)
+    measurement = [] if noise is None else [MeasurementNoise(noise.measurement_intensity, noise.sample_period_s)]
+    loop = AddClosedLoop(builder, controller, plant=plant, model=model, arm=arm, inserts=inserts,
+                         torque_limits=torque_limits, estimator=estimator, measurement_inserts=measurement,
+                         with_scene_graph=meshcat is not None)
+    if reference is None:
+        builder.ExportInput(loop.reference, "reference")
+    else:
+        source = builder.AddNamedSystem("reference", ConstantVectorSource(np.asarray(reference, dtype=float)))
+        builder.Connect(source.get_output_port(), loop.reference)
+    driven = _torque_input(builder, loop, noise, disturbance, t_final)
+    if not driven:
+        builder.ExportInput(loop.torque_disturbance, "torque_disturbance")
+    for port_name in ("y", "u", "u_applied", "x", "x_hat"):
+        port = getattr(loop, port_name)
+        if port is not None:
+            builder.ExportOutput(port, port_name)
+    sinks = {} if loggers is None else AddLoggers(builder, loop, loggers,
+                                                  names=("x", "x_hat", "u", "u_applied", "y"))
+    visualizer = None
+    if meshcat is not None:
+        if plant != "nonlinear":
+            raise ModelError("meshcat: only the nonlinear arm has geometry to draw; expected plant='nonlinear'")
+        from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams
+
+        visualizer = MeshcatVisualizer.AddToBuilder(builder, loop.scene_graph, meshcat,
+                                                    MeshcatVisualizerParams(publish_period=meshcat_publish_period))
+    diagram = builder.Build()
+    suffix = ("_disturbed" if disturbance is not None else "") + ("_noisy" if noise is not None else "")
+    diagram.set_name(name or f"{controller.get_name()}_{plant}{suffix}")
+    return ControlDiagram(diagram=diagram, loop=loop, model=model, design=design,
+                          L=None if L is None else np.asarray(L, dtype=float), affine_u=affine, loggers=sinks,
+                          visualizer=visualizer)
+
+
+#: The report's two loops, by the CLI's ``--diagram`` name.
+REPORT_DIAGRAMS = ("sf", "obc")
+
+
+def MakeReportDiagram(kind: str, model, comp, *, plant: str, arm=None, torque_limits=None) -> ControlDiagram:
+    """The report's two loops by name: ``sf`` (state feedback) or ``obc`` (the observer-based compensator, Eq20).
+
+    ``comp`` is a :class:`~arm_drake.design.controller.Compensator`.
+
+    Raises
+    ------
+    ModelError
+        For another name.
+    """
+    if kind == "sf":
+        return MakeClosedLoopDiagram(model, comp.sf, plant=plant, arm=arm, torque_limits=torque_limits)
+    if kind == "obc":
+        return MakeClosedLoopDiagram(model, comp.sf, plant=plant, arm=arm, L=comp.L, observer_form="compensator",
+                                     torque_limits=torque_limits)
+    raise ModelError(f"diagram: expected one of {', '.join(REPORT_DIAGRAMS)}, got {kind!r}")
+
+
+__all__ = ["OBSERVER_FORMS", "REPORT_DIAGRAMS", "ControlDiagram", "MakeClosedLoopDiagram", "MakeReportDiagram"]

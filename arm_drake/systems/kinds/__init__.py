@@ -1,0 +1,32 @@
+"""Controller kinds: the registry (:mod:`.registry`) and the built-in kinds, one module each.
+
+A new kind is its own module defining a :class:`ControllerKind` plus one
+registration: a line in :data:`BUILTIN` below, or, from a user's code,
+``register_controller_kind(KIND)``.
+"""
+
+from . import decoupling, integral, lqr, pole_placement
+from .registry import (
+    ControllerKind,
+    MakeControllerFor,
+    affine_state_feedback,
+    controller_kinds,
+    design_controller,
+    design_state_feedback_of,
+    controller_kind,
+    kind_entries,
+    register_controller_kind,
+    replace_alpha,
+    spec_for,
+    unregister_controller_kind,
+)
+
+#: The built-in kinds, registered in this order (the order experiments run them in).
+BUILTIN = (pole_placement.KIND, lqr.KIND, decoupling.KIND, integral.KIND)
+
+for _kind in BUILTIN:
+    register_controller_kind(_kind)
+
+__all__ = ["BUILTIN", "ControllerKind", "MakeControllerFor", "affine_state_feedback", "controller_kinds",
+           "controller_kind", "design_controller", "design_state_feedback_of", "kind_entries", "register_controller_kind",
+           "replace_alpha", "spec_for", "unregister_controller_kind"]

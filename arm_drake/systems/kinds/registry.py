@@ -1,0 +1,258 @@
+"""The registry of controller kinds: one :class:`ControllerKind` per kind, everything about it in one place.
+
+A kind declares its schema (a config dataclass with ``validate(path)``; its YAML
+tag is the class name), its design function, the controller it runs as (a
+``Make...Controller`` with the standard ports: inputs ``reference`` [rad] and
+``state`` [rad, rad/s], output ``u`` [N m]) and what it adds to an
+experiment's JSON.  :func:`design_controller`, the experiments, the sweep and
+the CLI take the kinds from here; nothing else tells them apart.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Callable
+
+from ...config import register_controller_schema, unregister_controller_schema
+from ...design.controller import Compensator, observer_gain
+from ...design.placement import StateFeedbackDesign
+from ...errors import ArmDrakeError, ConfigError, DesignError, ModelError
+from ..controllers import MakeStateFeedbackController
+
+
+def affine_state_feedback(design, *, C, x0, u0, torque_limits=None):
+    """The report's controller u = u0 + G r - K (x - x0) (:func:`MakeStateFeedbackController`) for any design.
+
+    The default ``make_controller`` of a kind; ``C`` and ``torque_limits`` are
+    not needed by it (the loop limits the torque after it).
+    """
+    return MakeStateFeedbackController(design, x0, u0)
+
+
+def replace_alpha(spec, alpha):
+    """``spec`` with its pole pattern ``alpha`` replaced (the default ``with_alpha`` of a kind).
+
+    Raises
+    ------
+    DesignError
+        When the kind has no ``alpha`` field.
+    """
+    if "alpha" not in {f.name for f in dataclasses.fields(spec)}:
+        raise DesignError(f"alpha: applies to a kind with a pole pattern "
+                          f"({', '.join('!' + k.schema.__name__ for k in _KINDS.values() if _has_alpha(k))}); "
+                          f"the scenario's is !{type(spec).__name__}")
+    return dataclasses.replace(spec, alpha=[float(a) for a in alpha])
+
+
+def _has_alpha(kind) -> bool:
+    return "alpha" in {f.name for f in dataclasses.fields(kind.schema)}
+
+
+@dataclass(frozen=True, kw_only=True)
+class ControllerKind:
+    """Everything about one controller kind.
+
+    Attributes
+    ----------
+    name : str
+        ``pole_placement``: the ``kind`` in JSON, an entry of ``robustness.designs``.
+    schema : type
+        Its configuration: a dataclass with ``validate(self, path)`` raising a
+        ``ConfigError`` that names ``path.field``; the YAML tag is its class name.
+    design : callable
+        ``design(model, spec) -> StateFeedbackDesign``: K, G (and Ki) on the
+        linear model, deviation coordinates; raises ``DesignError``.
+    make_controller : callable
+        ``make_controller(design, *, C, x0, u0, torque_limits=None) -> Diagram``
+        with inputs ``reference``, ``state`` and output ``u`` (absolute torque
+        about the operating point x0, u0).  Default: the report's affine law.
+    affine : bool
+        The controller is exactly ``u = u0 + G r - K (x - x0)`` with no state of
+        its own, so a simulation computes u from the sampled states in one
+        product (otherwise it evaluates the diagram's ``u`` port per sample).
+    entries : callable, optional
+        ``entries(model, spec, design) -> dict``: what the kind adds to a
+        design's JSON (its weights, its Riccati residual, ...).
+    with_alpha : callable
+        ``with_alpha(spec, alpha) -> spec``: the spec with another pole pattern
+        (``--alpha``); the default replaces an ``alpha`` field or refuses.
+    """
+
+    name: str
+    schema: type
+    design: Callable
+    make_controller: Callable = affine_state_feedback
+    affine: bool = True
+    entries: Callable | None = None
+    with_alpha: Callable = replace_alpha
+
+
+_KINDS: dict[str, ControllerKind] = {}
+
+
+def register_controller_kind(kind: ControllerKind) -> ControllerKind:
+    """Register ``kind`` (its schema too): scenarios, ``design_controller``, the experiments and the sweep know it.
+
+    Registering a name again replaces the kind.
+
+    Returns
+    -------
+    ControllerKind
+        ``kind``.
+
+    Examples
+    --------
+    >>> from dataclasses import dataclass
+    >>> import arm_drake as ad
+    >>> @dataclass
+    ... class HalfLqr:
+    ...     def validate(self, path):
+    ...         pass
+    >>> def design(model, spec):
+    ...     sf = ad.controller_kind("lqr").design(model, ad.Lqr())
+    ...     return ad.StateFeedbackDesign(K=sf.K / 2, G=sf.G, poles=sf.loop_poles(model.A, model.B))
+    >>> _ = ad.register_controller_kind(ad.ControllerKind(name="half_lqr", schema=HalfLqr, design=design))
+    >>> "half_lqr" in ad.controller_kinds()
+    True
+    >>> ad.unregister_controller_kind("half_lqr")
+    """
+    register_controller_schema(kind.name, kind.schema)
+    _KINDS[kind.name] = kind
+    return kind
+
+
+def unregister_controller_kind(name: str) -> None:
+    """Remove the kind ``name`` and its schema (a test's kind, say)."""
+    _KINDS.pop(name, None)
+    unregister_controller_schema(name)
+
+
+def controller_kinds() -> tuple[str, ...]:
+    """The registered kinds' names, in registration order."""
+    return tuple(_KINDS)
+
+
+def controller_kind(name_or_spec) -> ControllerKind:
+    """The kind of a name (``"lqr"``) or of a spec (an ``Lqr()``).
+
+    Raises
+    ------
+    ConfigError
+        For a name or an object of no registered kind.
+    """
+    if isinstance(name_or_spec, str):
+        if name_or_spec not in _KINDS:
+            raise ConfigError(f"kind: expected one of {', '.join(_KINDS)}, got {name_or_spec!r}")
+        return _KINDS[name_or_spec]
+    for k in _KINDS.values():
+        if type(name_or_spec) is k.schema:
+            return k
+    raise ConfigError(f"design.controller: unknown kind {type(name_or_spec).__name__}; expected one of "
+                      f"{', '.join('!' + k.schema.__name__ for k in _KINDS.values())}")
+
+
+def spec_for(name: str, scenario):
+    """The configuration of kind ``name`` an experiment runs beside the scenario's own.
+
+    The scenario's controller if it is of that kind; else the kind's defaults,
+    with the scenario's pole pattern where both have one (``alpha``).
+    """
+    k = controller_kind(name)
+    own = scenario.design.controller
+    if type(own) is k.schema:
+        return own
+    spec = k.schema()
+    if _has_alpha(k) and "alpha" in {f.name for f in dataclasses.fields(own)}:
+        spec = dataclasses.replace(spec, alpha=list(own.alpha))
+    return spec
+
+
+def design_state_feedback_of(model, spec) -> StateFeedbackDesign:
+    """The state feedback of ``spec``'s kind on ``model``, marked with the kind's name.
+
+    Raises
+    ------
+    DesignError
+        When the model or the configuration does not admit the design (the
+        message starts with the kind's name).
+    """
+    k = controller_kind(spec)
+    try:
+        sf = k.design(model, spec)
+    except ArmDrakeError as exc:
+        raise type(exc)(f"{k.name}: {exc}") from None
+    return dataclasses.replace(sf, kind=k.name)
+
+
+def design_controller(model, design, *, alpha=None, noise=None) -> Compensator:
+    """The scenario's controller and observer on ``model``.
+
+    Parameters
+    ----------
+    model : LinearModel
+    design : Design
+        ``design.controller`` picks the kind; ``design.observer`` the observer
+        (``!Luenberger``: poles at ``factor`` x the controller's on x; ``!Kalman``:
+        the steady-state Kalman gain for ``noise``).
+    alpha : sequence of 3 float, optional
+        Replaces the controller's pole pattern (``--alpha``).
+    noise : Noise, optional
+        The scenario's noise; required by a ``!Kalman`` observer.
+
+    Raises
+    ------
+    DesignError
+        When the model or the poles do not admit the design.
+
+    Examples
+    --------
+    >>> import arm_drake as ad
+    >>> scenario = ad.load_scenario(scenario_name="Lqr")
+    >>> model = ad.linear_model(scenario, "drake", "equilibrium")
+    >>> comp = ad.design_controller(model, scenario.design, noise=scenario.noise)
+    >>> comp.sf.kind, comp.sf.K.shape, comp.L.shape
+    ('lqr', (3, 6), (6, 3))
+    """
+    spec = design.controller
+    if alpha is not None:
+        spec = controller_kind(spec).with_alpha(spec, alpha)
+    sf = design_state_feedback_of(model, spec)
+    obs = observer_gain(model, design.observer, sf, noise=noise,
+                        allow_unstable=bool(getattr(spec, "allow_unstable", False)))
+    return Compensator(sf, obs.L, obs.poles, obs)
+
+
+def kind_entries(model, spec, design) -> dict:
+    """What the design's kind adds to its JSON (empty for a kind with no ``entries``)."""
+    k = controller_kind(spec)
+    return dict(k.entries(model, spec, design)) if k.entries is not None else {}
+
+
+def MakeControllerFor(design, *, C, x0, u0, torque_limits=None):
+    """The controller a design runs as: its kind's ``make_controller`` (the affine law for a design made by hand).
+
+    Returns
+    -------
+    controller : Diagram
+        Inputs ``reference``, ``state``; output ``u``.
+    affine : bool
+        See :attr:`ControllerKind.affine`.
+
+    Raises
+    ------
+    ModelError
+        A hand-made design with integral action (no kind to build its controller).
+    """
+    if design.kind is None:
+        if design.Ki is not None:
+            raise ModelError("design.kind: a design with integral action needs its kind to build its controller; "
+                             "design it with design_controller or set kind='integral'")
+        return affine_state_feedback(design, C=C, x0=x0, u0=u0), True
+    k = controller_kind(design.kind)
+    return k.make_controller(design, C=C, x0=x0, u0=u0, torque_limits=torque_limits), k.affine
+
+
+__all__ = ["ControllerKind", "MakeControllerFor", "affine_state_feedback", "controller_kind", "controller_kinds",
+           "design_controller", "design_state_feedback_of", "kind_entries", "register_controller_kind",
+           "replace_alpha", "spec_for", "unregister_controller_kind"]

@@ -1,0 +1,114 @@
+"""The plant with the report's signal order: the linear model or the nonlinear ``MultibodyPlant``.
+
+:func:`AddPlant` adds either behind ports in the report's order (x = [q; qdot],
+u = joint torques 1..3); :func:`operating_point` is the one place that says
+what the controller acts about on each (zero on a linear plant, which runs in
+deviation coordinates; the model's equilibrium on the nonlinear arm).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import Adder, LinearSystem, MatrixGain
+
+from ..errors import ModelError
+from ..model.plant import AddArmPlant, arm_indexing
+
+#: The plants a loop can run on.
+PLANTS = ("linear", "nonlinear")
+
+
+def check_plant(plant: str) -> str:
+    """``plant`` if it is one of :data:`PLANTS`; else a ModelError naming it."""
+    if plant not in PLANTS:
+        raise ModelError(f"plant: expected one of {', '.join(PLANTS)}, got {plant!r}")
+    return plant
+
+
+def operating_point(model, plant: str) -> tuple[np.ndarray, np.ndarray]:
+    """(x0, u0) a controller acts about on ``plant``: zeros on the linear plant, the model's point on the arm.
+
+    Raises
+    ------
+    ModelError
+        For an unknown plant, or the nonlinear arm with a model away from an
+        equilibrium (report erratum E3: a regulator there would hold a point
+        the arm drifts from).
+    """
+    check_plant(plant)
+    if plant == "linear":
+        return np.zeros(model.A.shape[0]), np.zeros(model.B.shape[1])
+    if not model.is_equilibrium():
+        raise ModelError(
+            f"model: the nonlinear plant needs a controller designed at an equilibrium (|f0| = "
+            f"{np.max(np.abs(model.f0)):.3g}); use the model at='equilibrium' (report erratum E3)"
+        )
+    return np.asarray(model.x0, dtype=float), np.asarray(model.u0, dtype=float)
+
+
+@dataclass(kw_only=True)
+class PlantPorts:
+    """A plant added by :func:`AddPlant`, with report-order ports.
+
+    Attributes
+    ----------
+    plant : LinearSystem or MultibodyPlant
+    actuation : InputPort
+        Joint torques the motors apply [N m].  The nonlinear arm clamps them to
+        its actuators' effort limits (Drake 1.51's continuous ``MultibodyPlant``
+        does, tested).
+    external_torque : InputPort
+        Joint torques from outside [N m]: on the nonlinear arm the plant's
+        applied generalized force, which no motor limit touches; on a linear
+        plant an adder in front of ``actuation`` (it has no limits).
+    state : OutputPort
+        x = [q; qdot] [rad, rad/s].
+    selector : ndarray or None
+        x_report = selector x_plant (nonlinear arm).
+    """
+
+    plant: object
+    actuation: object
+    external_torque: object
+    state: object
+    selector: np.ndarray | None = None
+    scene_graph: object = None
+
+
+def AddPlant(builder: DiagramBuilder, plant: str, model, arm=None, *, with_scene_graph: bool = False) -> PlantPorts:
+    """The plant with report-order ports (see :class:`PlantPorts`); the arm with a ``SceneGraph`` if asked
+    (for a visualizer: the URDF's visual geometry).
+
+    Raises
+    ------
+    ModelError
+        For an unknown plant, or the nonlinear arm without its parameters.
+    """
+    check_plant(plant)
+    n, m = model.A.shape[0], model.B.shape[1]
+    if plant == "linear":
+        system = builder.AddNamedSystem("plant_linear", LinearSystem(model.A, model.B, np.eye(n), np.zeros((n, m))))
+        total = builder.AddNamedSystem("torque_disturbance_sum", Adder(2, m))
+        builder.Connect(total.get_output_port(), system.get_input_port())
+        return PlantPorts(plant=system, actuation=total.get_input_port(0), external_torque=total.get_input_port(1),
+                          state=system.get_output_port())
+    if arm is None:
+        raise ModelError("arm: the nonlinear plant needs the arm's parameters")
+    system, scene_graph = AddArmPlant(builder, arm, with_scene_graph=with_scene_graph)
+    index = arm_indexing(system)  # Drake's selector matrices
+    Sx, Su = index.state_selector, index.actuator_selector  # x_report = Sx x_plant, u_plant = Su u_report
+    to_plant = builder.AddNamedSystem("to_plant_actuation", MatrixGain(Su))
+    # generalized forces map like velocities: tau_plant = V^T tau_report
+    to_forces = builder.AddNamedSystem("to_plant_generalized_force", MatrixGain(index.velocity_matrix().T))
+    to_report = builder.AddNamedSystem("plant_state_to_report", MatrixGain(Sx))
+    builder.Connect(to_plant.get_output_port(), system.get_actuation_input_port())
+    builder.Connect(to_forces.get_output_port(), system.get_applied_generalized_force_input_port())
+    builder.Connect(system.get_state_output_port(), to_report.get_input_port())
+    return PlantPorts(plant=system, actuation=to_plant.get_input_port(), external_torque=to_forces.get_input_port(),
+                      state=to_report.get_output_port(), selector=Sx, scene_graph=scene_graph)
+
+
+__all__ = ["PLANTS", "PlantPorts", "AddPlant", "check_plant", "operating_point"]

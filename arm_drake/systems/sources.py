@@ -1,0 +1,123 @@
+"""Sources and inserts of a closed loop: torque limits, a torque disturbance, white noise, loggers.
+
+Each is a small ``Add...(builder, ...) -> port`` (manipulation's ``station.py``
+style): an insert takes the port it follows and returns its own output, a
+source returns the port to connect.  Every system is named.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import Adder, MatrixGain
+
+
+def AddTorqueSaturation(builder: DiagramBuilder, port, limits):
+    """Drake's ``Saturation`` to +-``limits`` [N m] after ``port``, named ``torque_saturation``; returns its output."""
+    from pydrake.systems.primitives import Saturation
+
+    limits = np.asarray(limits, dtype=float)
+    sat = builder.AddNamedSystem("torque_saturation", Saturation(-limits, limits))
+    builder.Connect(port, sat.get_input_port())
+    return sat.get_output_port()
+
+
+def AddLoggers(builder: DiagramBuilder, loop, period: float, names=("y", "u", "x")) -> dict:
+    """``LogVectorOutput`` sinks on the loop's ports, named ``log_<port>`` (only when a caller asks).
+
+    Each publish forces an integrator step boundary: the step responses of
+    :mod:`arm_drake.experiments.simulate` use the integrator's dense output
+    instead, and loggers are for users who want Drake's own logs.
+
+    Returns
+    -------
+    dict
+        Port name -> ``VectorLogSink``.
+    """
+    from pydrake.systems.primitives import LogVectorOutput
+
+    sinks = {}
+    for name in names:
+        port = getattr(loop, name)
+        if port is None:
+            continue
+        sinks[name] = LogVectorOutput(port, builder, period)
+        sinks[name].set_name(f"log_{name}")
+    return sinks
+
+
+def AddTorqueDisturbanceSource(builder: DiagramBuilder, disturbance, t_final: float):
+    """A Drake ``TrajectorySource`` of the joint-torque disturbance [N m] (3 joints), named ``torque_disturbance``.
+
+    Step and pulse are piecewise constant (zero-order hold, exact jumps); a sine
+    starts at ``start_s`` and is piecewise linear through 256 samples a period
+    (within 1e-4 of the sine, relative).
+
+    Returns
+    -------
+    OutputPort
+        Connect it to the loop's ``torque_disturbance`` input.
+    """
+    from pydrake.systems.primitives import TrajectorySource
+    from pydrake.trajectories import PiecewisePolynomial
+
+    d = disturbance
+    e = np.zeros((3, 1))
+    e[d.joint - 1, 0] = d.torque_Nm
+    t_end = max(t_final, d.start_s) + 1.0
+    if d.shape in ("step", "pulse"):
+        # knots where the value changes (a start at 0 has no zero segment before it)
+        stop = d.start_s + d.duration_s if d.shape == "pulse" else None
+        knots = ([0.0] if d.start_s > 0 else []) + [d.start_s] + ([stop] if stop is not None else [])
+        values = ([0 * e] if d.start_s > 0 else []) + [e] + ([0 * e] if stop is not None else [])
+        knots.append(max(t_end, knots[-1] + 1.0))
+        values.append(values[-1])
+        traj = PiecewisePolynomial.ZeroOrderHold(knots, np.hstack(values))
+    else:
+        # piecewise linear through 256 samples a period: within 1e-4 of the sine (relative)
+        n = max(8, int(np.ceil((t_end - d.start_s) * d.frequency_hz * 256)))
+        ts = np.linspace(d.start_s, t_end, n + 1)
+        vals = e * np.sin(2 * np.pi * d.frequency_hz * (ts - d.start_s))[None, :]
+        if d.start_s > 0:
+            ts, vals = np.concatenate([[0.0], ts]), np.hstack([0 * e, vals])
+        traj = PiecewisePolynomial.FirstOrderHold(ts, vals)
+    source = builder.AddNamedSystem("torque_disturbance", TrajectorySource(traj))
+    return source.get_output_port()
+
+
+def AddWhiteNoiseSource(builder: DiagramBuilder, intensity, sample_period_s: float, name: str):
+    """Gaussian white noise of ``intensity`` [unit^2 s] per channel, held for ``sample_period_s``.
+
+    Drake's ``RandomSource`` (standard normal, one sample per period, named
+    ``<name>_random_source``) scaled by sqrt(intensity / dt) (``<name>_scale``):
+    a held sample of variance S / dt has the spectrum S of the white noise
+    below ~1 / (2 dt).  Its samples come from the context's random state: set
+    it with ``diagram.SetRandomContext(context, RandomGenerator(seed))``.
+
+    Returns
+    -------
+    OutputPort
+        The noise [unit].
+    """
+    from pydrake.common import RandomDistribution
+    from pydrake.systems.primitives import RandomSource
+
+    intensity = np.asarray(intensity, dtype=float)
+    source = builder.AddNamedSystem(f"{name}_random_source",
+                                    RandomSource(RandomDistribution.kGaussian, intensity.size, sample_period_s))
+    scale = builder.AddNamedSystem(f"{name}_scale", MatrixGain(np.diag(np.sqrt(intensity / sample_period_s))))
+    builder.Connect(source.get_output_port(), scale.get_input_port())
+    return scale.get_output_port()
+
+
+def MeasurementNoise(intensity, sample_period_s: float):
+    """A measurement insert for :func:`AddClosedLoop`: y + white noise (``measurement_noise_sum``)."""
+
+    def insert(builder: DiagramBuilder, port):
+        noise = AddWhiteNoiseSource(builder, intensity, sample_period_s, "measurement_noise")
+        add = builder.AddNamedSystem("measurement_noise_sum", Adder(2, len(intensity)))
+        builder.Connect(port, add.get_input_port(0))
+        builder.Connect(noise, add.get_input_port(1))
+        return add.get_output_port()
+
+    return insert
