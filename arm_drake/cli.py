@@ -265,7 +265,8 @@ def cmd_robustness(args) -> int:
     else:
         context = default_executor(min(workers, -(-rb.samples // rb.block)))
     with context as executor:
-        sweep = run_sweep(job, rb.samples, rb.block, executor, args.out, progress=not args.no_progress)
+        sweep = run_sweep(job, rb.samples, block=rb.block, executor=executor, out_dir=args.out,
+                          progress=not args.no_progress)
     payload = summarize(sweep)
     if args.out:
         write_robustness(sweep, payload, Path(args.out))

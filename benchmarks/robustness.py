@@ -59,16 +59,16 @@ def main(argv=None) -> int:
         return result
 
     straightforward(2)  # warm up imports and the first plant
-    run_sweep(job, 2, block, InlineExecutor())
+    run_sweep(job, 2, block=block, executor=InlineExecutor())
     base = timed("straightforward: rebuilt per sample, 6 s / 1 ms / 1e-9 (baseline)", lambda: straightforward(n), 1)
-    fast = timed("sweep, 1 worker (inline)", lambda: run_sweep(job, n, block, InlineExecutor()), 1)
+    fast = timed("sweep, 1 worker (inline)", lambda: run_sweep(job, n, block=block, executor=InlineExecutor()), 1)
     with default_executor(2) as ex:
-        timed("sweep, 2 local processes", lambda: run_sweep(job, n, block, ex), 2)
+        timed("sweep, 2 local processes", lambda: run_sweep(job, n, block=block, executor=ex), 2)
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
             Client(cluster) as client:
         ex = client.get_executor()
-        run_sweep(job, 2 * block, block, ex)  # warm the workers (imports, diagrams)
-        timed("sweep, Dask LocalCluster of 2 workers", lambda: run_sweep(job, n, block, ex), 2)
+        run_sweep(job, 2 * block, block=block, executor=ex)  # warm the workers (imports, diagrams)
+        timed("sweep, Dask LocalCluster of 2 workers", lambda: run_sweep(job, n, block=block, executor=ex), 2)
     b = rows[0][1]
     print(f"{'measurement':68s} {'samples/s':>9s} {'per core':>9s} {'ratio':>7s}")
     for label, rate, per_core in rows:

@@ -226,6 +226,14 @@ def load_scenario(filename: str | Path | None = None, scenario_name: str | None 
     ------
     ConfigError
         A one-line message naming the file or field and what was expected.
+
+    Examples
+    --------
+    >>> import arm_drake as ad
+    >>> ad.load_scenario(scenario_name="Moon").arm.gravity
+    1.62
+    >>> ad.load_scenario(text="arm: {gravity: 1.62}").arm.gravity
+    1.62
     """
     scenario = Scenario()
     name = "default"

@@ -127,6 +127,16 @@ def observer_gain(model, observer, sf: StateFeedbackDesign, *, noise=None, allow
     ------
     DesignError
         When the model or the poles do not admit the gain.
+
+    Examples
+    --------
+    >>> import arm_drake as ad
+    >>> s = ad.default_scenario()
+    >>> model = ad.linear_model(s, "drake", "equilibrium")
+    >>> sf = ad.design_controller(model, s.design).sf
+    >>> kalman = ad.observer_gain(model, ad.Kalman(), sf, noise=s.noise)
+    >>> kalman.kind, kalman.L.shape, bool(all(kalman.poles.real < 0))
+    ('kalman', (6, 3), True)
     """
     gain = OBSERVER_GAINS.get(type(observer))
     if gain is None:

@@ -78,6 +78,17 @@ def run_noise(cd, noise, t_final: float, simulator_config=None) -> NoiseRun:
     ------
     SimulationError
         When Drake fails or the response is not finite.
+
+    Examples
+    --------
+    >>> import arm_drake as ad
+    >>> s = ad.load_scenario(text="simulation: {t_final: 1.0}")
+    >>> model = ad.linear_model(s, "drake", "equilibrium")
+    >>> sf = ad.design_controller(model, s.design).sf
+    >>> L = ad.observer_gain(model, ad.Kalman(), sf, noise=s.noise).L
+    >>> run = ad.run_noise(ad.MakeNoisyLoop(model, sf, L, "nonlinear", s.arm, s.noise), s.noise, 1.0)
+    >>> run.x_hat.shape == run.dx.shape, run.seed
+    (True, 1)
     """
     from pydrake.common import RandomGenerator
     from pydrake.systems.analysis import ApplySimulatorConfig, Simulator

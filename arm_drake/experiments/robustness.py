@@ -232,7 +232,15 @@ def evaluate_block(job: SweepJob, ks) -> dict:
 
 
 def make_job(scenario) -> SweepJob:
-    """Design the scenario's ``robustness.designs`` on the nominal model at the gravity-compensated equilibrium."""
+    """Design the scenario's ``robustness.designs`` on the nominal model at the gravity-compensated equilibrium.
+
+    Examples
+    --------
+    >>> import arm_drake as ad
+    >>> job = ad.make_job(ad.default_scenario())
+    >>> [name for name, _ in job.designs], job.simulation["t_final"]
+    (['pole_placement'], 4.0)
+    """
     from ..model.linearize import linear_model
     from ..systems.kinds import design_state_feedback_of, spec_for
 
@@ -292,7 +300,7 @@ class Sweep:
     reused: int
 
 
-def run_sweep(job: SweepJob, samples: int, block: int, executor, out_dir=None, progress: bool = False) -> Sweep:
+def run_sweep(job: SweepJob, samples: int, *, block: int, executor, out_dir=None, progress: bool = False) -> Sweep:
     """Evaluate samples 0..samples-1 in blocks mapped over ``executor`` (results in sample order).
 
     With ``out_dir`` every finished block is written there whole
@@ -305,6 +313,15 @@ def run_sweep(job: SweepJob, samples: int, block: int, executor, out_dir=None, p
     ------
     ConfigError
         ``--out`` holds another configuration's run.
+
+    Examples
+    --------
+    >>> import arm_drake as ad
+    >>> job = ad.make_job(ad.default_scenario())
+    >>> with ad.InlineExecutor() as ex:
+    ...     sweep = ad.run_sweep(job, 2, block=2, executor=ex)
+    >>> sweep.arrays["k"].tolist(), sweep.computed
+    ([0, 1], 2)
     """
     import json
     from pathlib import Path
@@ -390,7 +407,17 @@ def _stats(v: np.ndarray) -> dict:
 
 def summarize(sweep: Sweep) -> dict:
     """The ``--json`` object: per design the fraction meeting the spec, distributions, the worst sample
-    (index, parameters, metrics) and each parameter's Spearman rank correlation with the spec ratio."""
+    (index, parameters, metrics) and each parameter's Spearman rank correlation with the spec ratio.
+
+    Examples
+    --------
+    >>> import arm_drake as ad
+    >>> job = ad.make_job(ad.default_scenario())
+    >>> with ad.InlineExecutor() as ex:
+    ...     summary = ad.summarize(ad.run_sweep(job, 2, block=2, executor=ex))
+    >>> summary["samples"], summary["designs"][0]["name"]
+    (2, 'pole_placement')
+    """
     from scipy.stats import spearmanr
 
     from ..model.plant import CONTEXT_PARAMETERS

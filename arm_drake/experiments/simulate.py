@@ -142,6 +142,14 @@ def run_step(cd, input_index: int, amplitude: float = 1.0, t_final: float = 6.0,
     ------
     SimulationError
         When the loop diverges (a state leaves the bound, or the response is not finite).
+
+    Examples
+    --------
+    >>> import arm_drake as ad
+    >>> s = ad.default_scenario()
+    >>> run = ad.run_step(ad.build_for(s, "sf", "linear", source="eq15"), 2, 1.0, 3.0, log_period=0.01)
+    >>> float(run.t[-1]), round(float(run.y[1, -1]), 3)
+    (3.0, 1.0)
     """
     from pydrake.systems.analysis import (
         ApplySimulatorConfig,

@@ -230,6 +230,13 @@ def run_experiment(name: str, scenario, plant_kind: str = "nonlinear", only=None
         For an unknown name.
     ArmDrakeError
         When a design or a simulation cannot be done.
+
+    Examples
+    --------
+    >>> import arm_drake as ad
+    >>> result = ad.run_experiment("decoupling", ad.default_scenario())
+    >>> [(d["name"], d["meets_spec"]) for d in result.payload["designs"]]
+    [('pole_placement', 9), ('decoupling', 9)]
     """
     if name not in EXPERIMENTS:
         raise ConfigError(f"experiment: expected one of {', '.join(EXPERIMENTS)}, got {name!r}")

@@ -224,6 +224,13 @@ def linear_model(config: Scenario, source: str = "drake", at: str = "report") ->
         For an unknown source or point, ``eq15`` away from the report's point, or
         parameters that pass validation but give no finite linear model (one line,
         naming what was expected).
+
+    Examples
+    --------
+    >>> import arm_drake as ad
+    >>> m = ad.linear_model(ad.default_scenario(), "drake", "equilibrium")
+    >>> m.A.shape, m.is_equilibrium()
+    ((6, 6), True)
     """
     _check(source, at)
     op = config.operating_point

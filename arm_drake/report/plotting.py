@@ -192,6 +192,15 @@ def write_diagram_outputs(cd, res, scenario, out) -> list[Path]:
     """What a ``diagrams/`` script writes into ``out``: the graphviz export and the step grid.
 
     Returns the paths written (``.dot``, ``.svg`` when graphviz is installed, ``.png``, ``.svg``).
+
+    Examples
+    --------
+    >>> import arm_drake as ad
+    >>> s = ad.default_scenario()
+    >>> cd = ad.build_for(s, "sf", "linear", source="eq15")
+    >>> paths = ad.write_diagram_outputs(cd, ad.simulate_steps(cd, s), s, "out")
+    >>> sorted(p.name for p in paths if p.suffix == ".png")
+    ['state_feedback_linear_steps.png']
     """
     from ..systems.graphviz import export_graphviz
 

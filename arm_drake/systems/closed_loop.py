@@ -156,6 +156,20 @@ def AddClosedLoop(builder: DiagramBuilder, controller: Diagram, *, plant: str, m
         For an unknown plant, a missing arm, a nonlinear plant with a
         controller designed away from an equilibrium (report erratum E3), or an
         estimator with a controller that has no ``state`` input.
+
+    Examples
+    --------
+    >>> import numpy as np, arm_drake as ad
+    >>> from pydrake.systems.framework import DiagramBuilder
+    >>> s = ad.default_scenario()
+    >>> model = ad.linear_model(s, "eq15", "report")
+    >>> sf = ad.design_controller(model, s.design).sf
+    >>> builder = DiagramBuilder()
+    >>> loop = ad.AddClosedLoop(builder, ad.MakeStateFeedbackController(sf, np.zeros(6), np.zeros(3)),
+    ...                         plant="linear", model=model)
+    >>> ad.ExportClosedLoopPorts(builder, loop)
+    >>> builder.Build().num_input_ports(), loop.plant_kind
+    (2, 'linear')
     """
     x0, u0 = operating_point(model, plant)
     if estimator is not None and not controller.HasInputPort("state"):
@@ -197,7 +211,24 @@ def AddClosedLoop(builder: DiagramBuilder, controller: Diagram, *, plant: str, m
 
 def ExportClosedLoopPorts(builder: DiagramBuilder, loop: ClosedLoop) -> None:
     """Export the usual ports of ``loop`` under their usual names: the inputs ``reference`` and
-    ``torque_disturbance``, the outputs ``y``, ``u``, ``u_applied``, ``x`` (and ``x_hat``)."""
+    ``torque_disturbance``, the outputs ``y``, ``u``, ``u_applied``, ``x`` (and ``x_hat``).
+
+    Examples
+    --------
+    See :func:`AddClosedLoop`'s example; the exported outputs:
+
+    >>> import numpy as np, arm_drake as ad
+    >>> from pydrake.systems.framework import DiagramBuilder
+    >>> model = ad.linear_model(ad.default_scenario(), "eq15", "report")
+    >>> sf = ad.StateFeedbackDesign(K=np.zeros((3, 6)), G=np.eye(3), poles=np.zeros(6))
+    >>> builder = DiagramBuilder()
+    >>> loop = ad.AddClosedLoop(builder, ad.MakeStateFeedbackController(sf, np.zeros(6), np.zeros(3)),
+    ...                         plant="linear", model=model)
+    >>> ad.ExportClosedLoopPorts(builder, loop)
+    >>> d = builder.Build()
+    >>> [d.get_output_port(i).get_name() for i in range(d.num_output_ports())]
+    ['y', 'u', 'u_applied', 'x']
+    """
     builder.ExportInput(loop.reference, "reference")
     builder.ExportInput(loop.torque_disturbance, "torque_disturbance")
     for name in ("y", "u", "u_applied", "x", "x_hat"):

@@ -80,6 +80,17 @@ def MakeStateFeedbackController(design: StateFeedbackDesign, x0, u0, name: str =
         Inputs ``reference`` [rad], ``state`` [rad, rad/s]; output ``u`` [N m].
         The operating point enters as one constant, ``u0 + K x0`` (the
         ``u0_feedforward`` source): one adder fewer on the simulation's hot path.
+
+    Examples
+    --------
+    >>> import numpy as np, arm_drake as ad
+    >>> sf = ad.StateFeedbackDesign(K=np.ones((3, 6)), G=np.eye(3), poles=np.zeros(6))
+    >>> ctrl = ad.MakeStateFeedbackController(sf, np.zeros(6), [1.0, 2.0, 3.0])
+    >>> ctx = ctrl.CreateDefaultContext()
+    >>> _ = ctrl.GetInputPort("reference").FixValue(ctx, [0.1, 0.0, 0.0])
+    >>> _ = ctrl.GetInputPort("state").FixValue(ctx, np.zeros(6))
+    >>> ctrl.GetOutputPort("u").Eval(ctx).round(3).tolist()
+    [1.1, 2.0, 3.0]
     """
     builder = DiagramBuilder()
     offset = np.asarray(u0, dtype=float) + design.K @ np.asarray(x0, dtype=float)
@@ -132,6 +143,16 @@ def MakeObserverBasedController(design: StateFeedbackDesign, L, model, x0, u0, *
         [rad, rad/s] (estimated deviation from x0).  The observer's continuous
         state is the estimate: set it through the ``luenberger_observer``
         subsystem's context.
+
+    Examples
+    --------
+    >>> import numpy as np, arm_drake as ad
+    >>> s = ad.default_scenario()
+    >>> model = ad.linear_model(s, "eq15", "report")
+    >>> comp = ad.design_controller(model, s.design)
+    >>> ctrl = ad.MakeObserverBasedController(comp.sf, comp.L, model, np.zeros(6), np.zeros(3))
+    >>> sorted(ctrl.get_output_port(i).get_name() for i in range(ctrl.num_output_ports()))
+    ['u', 'x_hat']
     """
     builder = DiagramBuilder()
     r_in, dx_in, u_out = _control_law(builder, design, u0)
@@ -168,6 +189,16 @@ def MakeStateEstimator(L, model, x0, u0, *, name: str = "state_estimator") -> Di
         continuous state, in the ``luenberger_observer`` subsystem, is x_hat.
         No direct feedthrough: the estimate is a state, so feeding it the
         torque its own output produced forms no algebraic loop.
+
+    Examples
+    --------
+    >>> import numpy as np, arm_drake as ad
+    >>> s = ad.default_scenario()
+    >>> model = ad.linear_model(s, "drake", "equilibrium")
+    >>> L = ad.observer_gain(model, ad.Kalman(), ad.design_controller(model, s.design).sf, noise=s.noise).L
+    >>> est = ad.MakeStateEstimator(L, model, model.x0, model.u0)
+    >>> [est.get_input_port(i).get_name() for i in range(2)], est.num_continuous_states()
+    (['y', 'u'], 6)
     """
     builder = DiagramBuilder()
     observer, y_in, u_in = _add_luenberger(builder, L, model, x0, u0)
@@ -211,6 +242,17 @@ def MakeIntegralController(design, C, x0, u0, *, torque_limits=None, tracking_ti
     Diagram
         Inputs ``reference`` [rad], ``state`` [rad, rad/s]; output ``u`` [N m].
         Its continuous state is z [rad s], zero at the start.
+
+    Examples
+    --------
+    >>> import numpy as np, arm_drake as ad
+    >>> s = ad.load_scenario(scenario_name="Integral")
+    >>> model = ad.linear_model(s, "drake", "equilibrium")
+    >>> sf = ad.design_controller(model, s.design).sf
+    >>> ctrl = ad.MakeIntegralController(sf, model.C, model.x0, model.u0, torque_limits=[9, 9, 1.6],
+    ...                                  tracking_time_s=sf.tracking_time_s)
+    >>> ctrl.get_name(), ctrl.num_continuous_states()
+    ('integral_action_anti_windup', 3)
     """
     from pydrake.systems.primitives import Integrator, Saturation
 

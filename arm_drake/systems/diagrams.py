@@ -227,6 +227,14 @@ def MakeReportDiagram(kind: str, model, comp, *, plant: str, arm=None, torque_li
     ------
     ModelError
         For another name.
+
+    Examples
+    --------
+    >>> import arm_drake as ad
+    >>> s = ad.default_scenario()
+    >>> model = ad.linear_model(s, "eq15", "report")
+    >>> ad.MakeReportDiagram("obc", model, ad.design_controller(model, s.design), plant="linear").name
+    'observer_compensator_linear'
     """
     if kind == "sf":
         return MakeClosedLoopDiagram(model, comp.sf, plant=plant, arm=arm, torque_limits=torque_limits)

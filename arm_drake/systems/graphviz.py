@@ -45,6 +45,14 @@ def export_graphviz(diagram, out_stem: str | Path, max_depth: int = 2) -> dict:
     -------
     dict
         ``{"dot": path, "svg": path or None, "note": str}``.
+
+    Examples
+    --------
+    >>> import arm_drake as ad
+    >>> cd = ad.build_for(ad.default_scenario(), "sf", "linear", source="eq15")
+    >>> info = ad.export_graphviz(cd.diagram, "out/state_feedback_linear")
+    >>> info["dot"].name
+    'state_feedback_linear.dot'
     """
     out_stem = Path(out_stem)
     text = stable_graphviz(diagram.GetGraphvizString(max_depth=max_depth))

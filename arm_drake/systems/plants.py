@@ -37,6 +37,16 @@ def operating_point(model, plant: str) -> tuple[np.ndarray, np.ndarray]:
         For an unknown plant, or the nonlinear arm with a model away from an
         equilibrium (report erratum E3: a regulator there would hold a point
         the arm drifts from).
+
+    Examples
+    --------
+    >>> import arm_drake as ad
+    >>> s = ad.default_scenario()
+    >>> x0, u0 = ad.operating_point(ad.linear_model(s, "drake", "equilibrium"), "nonlinear")
+    >>> x0.round(4).tolist(), u0.round(3).tolist()
+    ([-1.5708, 1.5708, 0.0, 0.0, 0.0, 0.0], [7.358, 7.358, 1.226])
+    >>> ad.operating_point(ad.linear_model(s, "eq15", "report"), "linear")[1].tolist()
+    [0.0, 0.0, 0.0]
     """
     check_plant(plant)
     if plant == "linear":

@@ -13,7 +13,20 @@ from pydrake.systems.primitives import Adder, MatrixGain
 
 
 def AddTorqueSaturation(builder: DiagramBuilder, port, limits):
-    """Drake's ``Saturation`` to +-``limits`` [N m] after ``port``, named ``torque_saturation``; returns its output."""
+    """Drake's ``Saturation`` to +-``limits`` [N m] after ``port``, named ``torque_saturation``; returns its output.
+
+    Examples
+    --------
+    >>> from pydrake.systems.framework import DiagramBuilder
+    >>> from pydrake.systems.primitives import ConstantVectorSource
+    >>> import arm_drake as ad
+    >>> builder = DiagramBuilder()
+    >>> u = builder.AddSystem(ConstantVectorSource([10.0, -10.0, 0.5])).get_output_port()
+    >>> _ = builder.ExportOutput(ad.AddTorqueSaturation(builder, u, [8.0, 8.0, 1.3]), "u_applied")
+    >>> d = builder.Build()
+    >>> d.GetOutputPort("u_applied").Eval(d.CreateDefaultContext()).tolist()
+    [8.0, -8.0, 0.5]
+    """
     from pydrake.systems.primitives import Saturation
 
     limits = np.asarray(limits, dtype=float)
@@ -33,6 +46,18 @@ def AddLoggers(builder: DiagramBuilder, loop, period: float, names=("y", "u", "x
     -------
     dict
         Port name -> ``VectorLogSink``.
+
+    Examples
+    --------
+    >>> import numpy as np, arm_drake as ad
+    >>> from pydrake.systems.framework import DiagramBuilder
+    >>> model = ad.linear_model(ad.default_scenario(), "eq15", "report")
+    >>> sf = ad.StateFeedbackDesign(K=np.zeros((3, 6)), G=np.eye(3), poles=np.zeros(6))
+    >>> builder = DiagramBuilder()
+    >>> loop = ad.AddClosedLoop(builder, ad.MakeStateFeedbackController(sf, np.zeros(6), np.zeros(3)),
+    ...                         plant="linear", model=model)
+    >>> sorted(ad.AddLoggers(builder, loop, 0.01, names=("y", "u")))
+    ['u', 'y']
     """
     from pydrake.systems.primitives import LogVectorOutput
 
@@ -57,6 +82,18 @@ def AddTorqueDisturbanceSource(builder: DiagramBuilder, disturbance, t_final: fl
     -------
     OutputPort
         Connect it to the loop's ``torque_disturbance`` input.
+
+    Examples
+    --------
+    >>> from pydrake.systems.framework import DiagramBuilder
+    >>> import arm_drake as ad
+    >>> builder = DiagramBuilder()
+    >>> _ = builder.ExportOutput(ad.AddTorqueDisturbanceSource(builder, ad.Disturbance(joint=2, torque_Nm=0.5), 6.0), "d")
+    >>> d = builder.Build()
+    >>> ctx = d.CreateDefaultContext()
+    >>> ctx.SetTime(1.0)
+    >>> d.GetOutputPort("d").Eval(ctx).tolist()
+    [0.0, 0.5, 0.0]
     """
     from pydrake.systems.primitives import TrajectorySource
     from pydrake.trajectories import PiecewisePolynomial
@@ -98,6 +135,16 @@ def AddWhiteNoiseSource(builder: DiagramBuilder, intensity, sample_period_s: flo
     -------
     OutputPort
         The noise [unit].
+
+    Examples
+    --------
+    >>> from pydrake.systems.framework import DiagramBuilder
+    >>> import arm_drake as ad
+    >>> builder = DiagramBuilder()
+    >>> _ = builder.ExportOutput(ad.AddWhiteNoiseSource(builder, [1e-4, 1e-4, 1e-4], 1e-3, "torque_noise"), "w")
+    >>> d = builder.Build()
+    >>> d.GetOutputPort("w").size(), d.HasSubsystemNamed("torque_noise_random_source")
+    (3, True)
     """
     from pydrake.common import RandomDistribution
     from pydrake.systems.primitives import RandomSource
@@ -111,7 +158,16 @@ def AddWhiteNoiseSource(builder: DiagramBuilder, intensity, sample_period_s: flo
 
 
 def MeasurementNoise(intensity, sample_period_s: float):
-    """A measurement insert for :func:`AddClosedLoop`: y + white noise (``measurement_noise_sum``)."""
+    """A measurement insert for :func:`AddClosedLoop`: y + white noise (``measurement_noise_sum``).
+
+    Examples
+    --------
+    >>> import arm_drake as ad
+    >>> noise = ad.Noise()
+    >>> insert = ad.MeasurementNoise(noise.measurement_intensity, noise.sample_period_s)
+    >>> callable(insert)  # pass it to AddClosedLoop(..., measurement_inserts=[insert])
+    True
+    """
 
     def insert(builder: DiagramBuilder, port):
         noise = AddWhiteNoiseSource(builder, intensity, sample_period_s, "measurement_noise")

@@ -36,7 +36,7 @@ def job():
 
 @pytest.fixture(scope="module")
 def inline(job):
-    return run_sweep(job, 16, 4, InlineExecutor())
+    return run_sweep(job, 16, block=4, executor=InlineExecutor())
 
 
 def test_sixteen_samples_are_identical_inline_on_two_processes_and_on_a_dask_cluster(job, inline, capsys):
@@ -45,11 +45,11 @@ def test_sixteen_samples_are_identical_inline_on_two_processes_and_on_a_dask_clu
     from arm_drake.cli import main
 
     with default_executor(2) as ex:
-        two = run_sweep(job, 16, 4, ex)
+        two = run_sweep(job, 16, block=4, executor=ex)
     assert _equal(inline.arrays, two.arrays)
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
             Client(cluster) as client:
-        dask = run_sweep(job, 16, 4, client.get_executor())
+        dask = run_sweep(job, 16, block=4, executor=client.get_executor())
         # the command line on the same cluster, by its address
         assert main(["robustness", "--samples", "16", "--set", SMALL, "--scheduler", cluster.scheduler_address,
                      "--json", "--no-progress"]) == 0
@@ -57,7 +57,7 @@ def test_sixteen_samples_are_identical_inline_on_two_processes_and_on_a_dask_clu
     assert _equal(inline.arrays, dask.arrays)
     assert by_address == json.loads(_json_text(summarize(inline)))
     # and a different block size changes nothing: sample k depends on (seed, k) alone
-    assert _equal(inline.arrays, run_sweep(job, 16, 5, InlineExecutor()).arrays)
+    assert _equal(inline.arrays, run_sweep(job, 16, block=5, executor=InlineExecutor()).arrays)
     assert inline.arrays["k"].tolist() == list(range(16))
 
 
@@ -83,7 +83,7 @@ def test_zero_spread_reproduces_the_nominal_metrics_exactly():
 def test_a_large_mass_error_makes_the_fraction_meeting_the_spec_drop(inline):
     small = summarize(inline)["designs"][0]
     big = make_job(load_scenario(text="robustness: {uncertainty: {link_masses: 0.9, motor_masses: 0.9}}"))
-    large = summarize(run_sweep(big, 16, 8, InlineExecutor()))["designs"][0]
+    large = summarize(run_sweep(big, 16, block=8, executor=InlineExecutor()))["designs"][0]
     assert small["fraction_meeting_spec"] == 1.0
     assert large["fraction_meeting_spec"] < 0.95
     assert large["most_influential_parameter"].startswith(("link_masses", "motor_masses"))
@@ -123,7 +123,7 @@ def test_rerun_of_one_sample_equals_the_sweeps(job, inline):
 
 def test_a_perturbed_length_rebuilds_and_says_so():
     s = load_scenario(text="robustness: {uncertainty: {link_lengths: 0.1}}")
-    payload = summarize(run_sweep(make_job(s), 2, 2, InlineExecutor()))
+    payload = summarize(run_sweep(make_job(s), 2, block=2, executor=InlineExecutor()))
     assert payload["n_rebuilt"] == 2
     assert payload["parameter_paths"]["link_lengths"] == "rebuild"
     assert payload["parameter_paths"]["link_masses"] == "context"
@@ -131,7 +131,7 @@ def test_a_perturbed_length_rebuilds_and_says_so():
 
 def test_truncation_to_physical_values_is_counted():
     s = load_scenario(text="robustness: {uncertainty: {link_masses: 3.0, distribution: normal}}")
-    payload = summarize(run_sweep(make_job(s), 8, 8, InlineExecutor()))
+    payload = summarize(run_sweep(make_job(s), 8, block=8, executor=InlineExecutor()))
     assert sum(v for k, v in payload["truncated"].items() if k.startswith("link_masses")) > 0
     for k in range(8):
         arm, factors, truncated = sample_arm(s.arm, s.robustness.uncertainty, 0, k)
@@ -151,10 +151,10 @@ def test_bad_robustness_input(text, match):
 
 
 def test_a_folder_of_another_run_is_refused(job, tmp_path):
-    run_sweep(job, 4, 4, InlineExecutor(), tmp_path)
+    run_sweep(job, 4, block=4, executor=InlineExecutor(), out_dir=tmp_path)
     other = make_job(load_scenario(text="robustness: {seed: 5}"))
     with pytest.raises(ConfigError, match=r"--out: .* holds a robustness run of another configuration"):
-        run_sweep(other, 4, 4, InlineExecutor(), tmp_path)
+        run_sweep(other, 4, block=4, executor=InlineExecutor(), out_dir=tmp_path)
 
 
 def _cli(*args):
@@ -217,7 +217,7 @@ def test_cli_sample_rerun_and_bad_options(tmp_path, capsys):
 
 def test_the_disturbance_runs_on_every_sample_when_asked():
     s = load_scenario(text="robustness: {disturbance: true, designs: [pole_placement, integral]}")
-    payload = summarize(run_sweep(make_job(s), 2, 2, InlineExecutor()))
+    payload = summarize(run_sweep(make_job(s), 2, block=2, executor=InlineExecutor()))
     by = {d["name"]: d for d in payload["designs"]}
     plain, integral = (by[k]["disturbance"]["steady_state_error_rad"] for k in ("pole_placement", "integral"))
     # a 1 N m step on joint 1: plain state feedback keeps an offset, integral action removes it (to 1 % of it

@@ -129,7 +129,14 @@ def unregister_controller_kind(name: str) -> None:
 
 
 def controller_kinds() -> tuple[str, ...]:
-    """The registered kinds' names, in registration order."""
+    """The registered kinds' names, in registration order.
+
+    Examples
+    --------
+    >>> import arm_drake as ad
+    >>> ad.controller_kinds()
+    ('pole_placement', 'lqr', 'decoupling', 'integral')
+    """
     return tuple(_KINDS)
 
 
@@ -140,6 +147,12 @@ def controller_kind(name_or_spec) -> ControllerKind:
     ------
     ConfigError
         For a name or an object of no registered kind.
+
+    Examples
+    --------
+    >>> import arm_drake as ad
+    >>> ad.controller_kind("integral").affine, ad.controller_kind(ad.Lqr()).name
+    (False, 'lqr')
     """
     if isinstance(name_or_spec, str):
         if name_or_spec not in _KINDS:
@@ -157,6 +170,13 @@ def spec_for(name: str, scenario):
 
     The scenario's controller if it is of that kind; else the kind's defaults,
     with the scenario's pole pattern where both have one (``alpha``).
+
+    Examples
+    --------
+    >>> import arm_drake as ad
+    >>> s = ad.load_scenario(text="design: {controller: {alpha: [4, 6, 6]}}")
+    >>> ad.spec_for("decoupling", s).alpha, ad.spec_for("lqr", s).R
+    ([4.0, 6.0, 6.0], [0.1, 0.1, 0.1])
     """
     k = controller_kind(name)
     own = scenario.design.controller
@@ -243,6 +263,16 @@ def MakeControllerFor(design, *, C, x0, u0, torque_limits=None):
     ------
     ModelError
         A hand-made design with integral action (no kind to build its controller).
+
+    Examples
+    --------
+    >>> import arm_drake as ad
+    >>> s = ad.load_scenario(scenario_name="Integral")
+    >>> model = ad.linear_model(s, "drake", "equilibrium")
+    >>> sf = ad.design_controller(model, s.design).sf
+    >>> ctrl, affine = ad.MakeControllerFor(sf, C=model.C, x0=model.x0, u0=model.u0)
+    >>> ctrl.get_name(), affine
+    ('integral_action', False)
     """
     if design.kind is None:
         if design.Ki is not None:
