@@ -153,7 +153,8 @@ def cmd_compare(args) -> int:
     alpha = tuple(args.alpha) if args.alpha else pp.alpha
     model = linear_model(cfg, args.source, args.at)
     comp = design_report_controller(model, alpha, luenberger_factor(dcfg), pp.allow_unstable)
-    res = compare(model, comp, dcfg.estimation_error, max(simcfg.t_final, 8.0), simcfg.log_period, simcfg.simulator)
+    res = compare(model, comp, dcfg.estimation_error, max(simcfg.t_final, 8.0), log_period=simcfg.log_period,
+                  simulator_config=simcfg.simulator)
     payload = res.payload()
     if args.json:
         _json(payload)
@@ -239,7 +240,7 @@ def cmd_robustness(args) -> int:
         from .experiments.metrics import PAIRS
 
         payload = {"k": args.sample, "seed": rb.seed, "valid": bool(rec["valid"]), "reason": rec["reason"],
-                   "parameters": dict(zip(parameter_names(job), rec["factors"].ravel().tolist())),
+                   "parameters": dict(zip(parameter_names(), rec["factors"].ravel().tolist())),
                    "designs": [{"name": name, "diverged": bool(rec["diverged"][d]),
                                 "pairs": [{"input": i, "output": j, "overshoot_pct": rec["overshoot"][d, p],
                                            "settling_time_s": rec["settling"][d, p],
@@ -287,7 +288,7 @@ def cmd_animate(args) -> int:
 
     check_output_dir(args.out, "--out")
     cfg = _scenario(args)
-    anim = record_animation(cfg, args.experiment, args.input, args.amplitude, args.duration)
+    anim = record_animation(cfg, args.experiment, args.input, args.amplitude, duration=args.duration)
     path = write_text_atomic(Path(args.out) / f"animation_{args.experiment}.html", anim.html)
     print(f"wrote {path} ({anim.frames} frames; open it in a browser, no server needed)")
     return 0

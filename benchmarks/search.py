@@ -31,7 +31,7 @@ def _loop(model, alphas, imag, dt=1e-3):
     t0 = time.perf_counter()
     rows = {}
     for a in alphas:
-        m = evaluate_straightforward(A, B, C, tuple(a), imag, dt=dt)
+        m = evaluate_straightforward(A, B, C, tuple(a), imag=imag, dt=dt)
         rows[tuple(a)] = ([m[p].overshoot_pct for p in PAIRS], [m[p].settling_time_s for p in PAIRS])
     return time.perf_counter() - t0, rows
 

@@ -53,7 +53,7 @@ def logger_path(scenario, model, comp, diagram_kind):
         if diagram_kind == "sf":
             ctrl = MakeStateFeedbackController(comp.sf, model.x0, model.u0)
         else:
-            ctrl = MakeObserverBasedController(comp.sf, comp.L, model, model.x0, model.u0)
+            ctrl = MakeObserverBasedController(comp.sf, comp.L, model, x0=model.x0, u0=model.u0)
         loop = AddClosedLoop(builder, ctrl, plant="nonlinear", model=model, arm=scenario.arm)
         builder.ExportInput(loop.reference, "reference")
         builder.ExportInput(loop.torque_disturbance, "torque_disturbance")

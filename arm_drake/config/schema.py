@@ -39,7 +39,7 @@ def _three(*values):
     return field(default_factory=lambda: list(values))
 
 
-@dataclass
+@dataclass(kw_only=True)
 class Arm:
     """Physical parameters of the 3-link arm (index i = joint/link i).
 
@@ -196,7 +196,7 @@ class Decoupling:
         check_alpha(self.alpha, False, f"{path}.alpha")
 
 
-@dataclass
+@dataclass(kw_only=True)
 class Integral:
     """The report's pole placement augmented with the integral of the tracking error.
 
@@ -300,7 +300,7 @@ class Kalman:
 Observer = Union[Luenberger, Kalman]
 
 
-@dataclass
+@dataclass(kw_only=True)
 class Design:
     """Controller and observer design.
 
@@ -341,7 +341,7 @@ class Design:
         return self.controller
 
 
-@dataclass
+@dataclass(kw_only=True)
 class Search:
     """The report's alpha search.
 
@@ -378,7 +378,7 @@ SEARCH_PLACEMENTS = ("robust", "decoupling")
 DISTURBANCE_SHAPES = ("step", "pulse", "sine")
 
 
-@dataclass
+@dataclass(kw_only=True)
 class Disturbance:
     """A joint-torque disturbance, added to the applied torque (``torque_disturbance``).
 
@@ -403,7 +403,7 @@ class Disturbance:
     frequency_hz: float = 1.0
 
 
-@dataclass
+@dataclass(kw_only=True)
 class Noise:
     """Gaussian white noise from Drake ``RandomSource`` s (zero-order hold), seeded.
 
@@ -444,7 +444,7 @@ def _default_simulator() -> SimulatorConfig:
     return SimulatorConfig(integration_scheme="runge_kutta5", accuracy=1e-9, max_step_size=0.1)
 
 
-@dataclass
+@dataclass(kw_only=True)
 class Simulation:
     """Simulator runs.
 
@@ -480,7 +480,7 @@ UNCERTAIN_PARAMETERS = ("link_masses", "motor_masses", "link_lengths", "com_dist
                         "rotor_inertias", "gear_ratios")
 
 
-@dataclass
+@dataclass(kw_only=True)
 class Uncertainty:
     """Relative spreads of the arm's parameters (0.1 is 10 % of the nominal value), per joint independently.
 
@@ -507,7 +507,7 @@ class Uncertainty:
     distribution: str = "uniform"
 
 
-@dataclass
+@dataclass(kw_only=True)
 class Robustness:
     """The Monte Carlo robustness sweep (``arm-drake robustness``).
 
@@ -547,7 +547,7 @@ def _robustness_simulation() -> Simulation:
                       simulator=SimulatorConfig(integration_scheme="runge_kutta5", accuracy=1e-7, max_step_size=0.1))
 
 
-@dataclass
+@dataclass(kw_only=True)
 class Scenario:
     """A whole configuration: what to model, design, search and simulate.
 

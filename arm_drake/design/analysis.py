@@ -137,7 +137,7 @@ def classify_stability(A, tol: float = STABILITY_TOL) -> StabilityResult:
     )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Analysis:
     """Results of :func:`analyze`."""
 
@@ -150,7 +150,7 @@ class Analysis:
     rank_rtol: float = RANK_RTOL
 
 
-def analyze(A, B, C, rank_rtol: float = RANK_RTOL, stability_tol: float = STABILITY_TOL) -> Analysis:
+def analyze(A, B, C, rank_rtol: float = RANK_RTOL, *, stability_tol: float = STABILITY_TOL) -> Analysis:
     """Controllability and observability (matrices and ranks), eigenvalues, stability.
 
     Raises
@@ -165,15 +165,10 @@ def analyze(A, B, C, rank_rtol: float = RANK_RTOL, stability_tol: float = STABIL
         with np.errstate(over="raise", invalid="raise"):
             P = controllability_matrix(A, B)
             Q = observability_matrix(A, C)
-            return Analysis(
-                sorted_eigenvalues(A),
-                P,
-                Q,
-                numerical_rank(P, rank_rtol),
-                numerical_rank(Q, rank_rtol),
-                classify_stability(A, stability_tol),
-                rank_rtol,
-            )
+            return Analysis(eigenvalues=sorted_eigenvalues(A), controllability=P, observability=Q,
+                            controllability_rank=numerical_rank(P, rank_rtol),
+                            observability_rank=numerical_rank(Q, rank_rtol),
+                            stability=classify_stability(A, stability_tol), rank_rtol=rank_rtol)
     except (ArithmeticError, np.linalg.LinAlgError) as exc:
         raise DesignError(
             f"model: controllability and observability cannot be computed ({one_line(exc)}); expected a linear "

@@ -85,7 +85,7 @@ def design_report_controller(model, alpha, observer_factor: float = 5.0, allow_u
     allow_unstable : bool
     """
     poles = report_poles(alpha, pole_imaginary_parts(model.A))
-    sf = design_state_feedback(model.A, model.B, model.C, poles, allow_unstable, alpha)
+    sf = design_state_feedback(model.A, model.B, model.C, poles, allow_unstable=allow_unstable, alpha=alpha)
     obs_poles = observer_factor * np.asarray(sf.poles)
     return Compensator(sf, design_observer(model.A, model.C, obs_poles, allow_unstable), obs_poles)
 
@@ -99,7 +99,8 @@ def _luenberger(model, spec: Luenberger, sf: StateFeedbackDesign, noise, allow_u
 def _kalman(model, spec: Kalman, sf: StateFeedbackDesign, noise, allow_unstable: bool) -> ObserverDesign:
     if noise is None:
         raise DesignError("design.observer: a !Kalman observer needs the scenario's noise intensities")
-    L = kalman_gain(model.A, model.B, model.C, noise.process_intensity, noise.measurement_intensity)
+    L = kalman_gain(model.A, model.B, model.C, process_intensity=noise.process_intensity,
+                    measurement_intensity=noise.measurement_intensity)
     W, V = noise_covariances(model.B, noise.process_intensity, noise.measurement_intensity)
     poles = np.linalg.eigvals(np.asarray(model.A) - L @ np.asarray(model.C))
     return ObserverDesign(L, poles, "kalman", {"W": W, "V": V})

@@ -80,7 +80,7 @@ def decoupling_gain(A, B, poles) -> np.ndarray:
     return np.linalg.solve(B2, np.hstack([A[m:, :m] + P, A[m:, m:] - S]))
 
 
-def design_decoupling(A, B, C, poles, alpha=None) -> StateFeedbackDesign:
+def design_decoupling(A, B, C, poles, *, alpha=None) -> StateFeedbackDesign:
     """Decoupling K and the prescaler G = inv(dcgain(A - BK, B, C))."""
     K = decoupling_gain(A, B, poles)
     G = prescaler(np.asarray(A) - np.asarray(B) @ K, B, C)

@@ -58,7 +58,7 @@ def augmented(A, B, C) -> tuple[np.ndarray, np.ndarray]:
     return np.block([[A, np.zeros((n, p))], [-C, np.zeros((p, p))]]), np.vstack([B, np.zeros((p, B.shape[1]))])
 
 
-def design_integral_lqr(A, B, C, Q, R, *, state_poles, tracking_time_s=None) -> IntegralDesign:
+def design_integral_lqr(A, B, C, *, Q, R, state_poles, tracking_time_s=None) -> IntegralDesign:
     """LQR on the augmented system (Drake's ``LinearQuadraticRegulator``), the gain split into K and Ki.
 
     ``state_poles`` is recorded for an observer of x (see :class:`IntegralDesign`).
@@ -82,7 +82,7 @@ def design_integral_lqr(A, B, C, Q, R, *, state_poles, tracking_time_s=None) -> 
                           state_poles=np.asarray(state_poles, dtype=complex))
 
 
-def design_integral(A, B, C, poles, integrator_poles, *, alpha=None, tracking_time_s=None) -> IntegralDesign:
+def design_integral(A, B, C, poles, *, integrator_poles, alpha=None, tracking_time_s=None) -> IntegralDesign:
     """Place ``poles`` and ``integrator_poles`` on the augmented system [[A, 0], [-C, 0]], [[B], [0]].
 
     Raises

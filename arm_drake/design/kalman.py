@@ -23,7 +23,7 @@ def noise_covariances(B, process_intensity, measurement_intensity) -> tuple[np.n
     return 0.5 * (W + W.T), np.diag(np.asarray(measurement_intensity, dtype=float))
 
 
-def kalman_gain(A, B, C, process_intensity, measurement_intensity) -> np.ndarray:
+def kalman_gain(A, B, C, *, process_intensity, measurement_intensity) -> np.ndarray:
     """The steady-state Kalman gain L (n x p) for torque and measurement noise intensities.
 
     Parameters

@@ -62,7 +62,7 @@ def lqr_gain(A, B, Q, R) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(K), np.asarray(S)
 
 
-def design_lqr(A, B, C, Q, R) -> StateFeedbackDesign:
+def design_lqr(A, B, C, *, Q, R) -> StateFeedbackDesign:
     """LQR K and the prescaler G = inv(dcgain(A - BK, B, C)); poles are those of A - BK."""
     K, _ = lqr_gain(A, B, Q, R)
     Acl = np.asarray(A) - np.asarray(B) @ K

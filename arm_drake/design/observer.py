@@ -27,7 +27,7 @@ def design_observer(A, C, poles, allow_unstable: bool = False) -> np.ndarray:
     A = np.asarray(A, dtype=float)
     C = np.asarray(C, dtype=float)
     check_observable(A, C)
-    return place_gain(A.T, C.T, poles, allow_unstable, "observer poles").T
+    return place_gain(A.T, C.T, poles, allow_unstable, what="observer poles").T
 
 
 

@@ -74,7 +74,7 @@ def pattern_poles(alphas, imag) -> np.ndarray:
     return np.stack([first, second], axis=2).reshape(alphas.shape[0], -1)
 
 
-def check_poles(poles, n_states: int, n_inputs: int, allow_unstable: bool = False, what: str = "poles") -> np.ndarray:
+def check_poles(poles, n_states: int, n_inputs: int, allow_unstable: bool = False, *, what: str = "poles") -> np.ndarray:
     """Validate a pole set for placement.
 
     Raises
@@ -119,7 +119,7 @@ def check_controllable(A, B, what: str = "model: (A, B)") -> None:
 PLACED_RTOL = 1e-6
 
 
-def place_gain(A, B, poles, allow_unstable: bool = False, what: str = "poles") -> np.ndarray:
+def place_gain(A, B, poles, allow_unstable: bool = False, *, what: str = "poles") -> np.ndarray:
     """K with eig(A - B K) = poles (python-control ``place``, Tits-Yang).
 
     Raises
@@ -132,7 +132,7 @@ def place_gain(A, B, poles, allow_unstable: bool = False, what: str = "poles") -
     A = np.asarray(A, dtype=float)
     B = np.asarray(B, dtype=float)
     check_controllable(A, B)  # first: an uncontrollable model is the diagnosis, not the pole set
-    p = check_poles(poles, A.shape[0], numerical_rank(B), allow_unstable, what)
+    p = check_poles(poles, A.shape[0], numerical_rank(B), allow_unstable, what=what)
     import warnings
 
     try:
@@ -232,7 +232,7 @@ class StateFeedbackDesign:
         return self.loop_poles(A, B)
 
 
-def design_state_feedback(A, B, C, poles, allow_unstable: bool = False, alpha=None) -> StateFeedbackDesign:
+def design_state_feedback(A, B, C, poles, *, allow_unstable: bool = False, alpha=None) -> StateFeedbackDesign:
     """Place K and compute G = inv(dcgain(A - BK, B, C)).
 
     Parameters
@@ -244,7 +244,7 @@ def design_state_feedback(A, B, C, poles, allow_unstable: bool = False, alpha=No
     alpha : sequence of float, optional
         Recorded for provenance.
     """
-    K = place_gain(A, B, poles, allow_unstable, "poles")
+    K = place_gain(A, B, poles, allow_unstable, what="poles")
     G = prescaler(np.asarray(A) - np.asarray(B) @ K, B, C)
     return StateFeedbackDesign(K=K, G=G, poles=np.asarray(poles, dtype=complex),
                                alpha=None if alpha is None else tuple(float(a) for a in alpha))

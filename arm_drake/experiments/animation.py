@@ -45,7 +45,7 @@ class Animation:
 
 
 def record_animation(scenario, experiment: str = "step", input_index: int = 1, amplitude: float = 0.3,
-                     duration: float | None = None) -> Animation:
+                     *, duration: float | None = None) -> Animation:
     """Simulate the scenario's controller on the nonlinear arm with a visualizer; the static HTML.
 
     Parameters

@@ -32,7 +32,7 @@ from .metrics import PAIRS, exact_step_metrics
 from .simulate import DiagramMetrics, simulate_all
 
 
-def report_code_matrices(A, B, C, K, L):
+def report_code_matrices(A, B, C, *, K, L):
     """The report's (erroneous) augmented system and its prescaled input matrix.
 
     Returns
@@ -48,7 +48,7 @@ def report_code_matrices(A, B, C, K, L):
     return A_aug, B_aug @ G_aug, C_aug
 
 
-def eq20_matrices(A, B, C, K, L, G):
+def eq20_matrices(A, B, C, *, K, L, G):
     """Eq20: [[A, -BK], [LC, A - BK - LC]], input [BG; BG], output [C 0]."""
     A, B, C, K, L, G = (np.asarray(v, dtype=float) for v in (A, B, C, K, L, G))
     A20 = np.block([[A, -B @ K], [L @ C, A - B @ K - L @ C]])
@@ -56,7 +56,7 @@ def eq20_matrices(A, B, C, K, L, G):
     return A20, B20, np.hstack([C, np.zeros_like(C)])
 
 
-@dataclass
+@dataclass(kw_only=True)
 class Comparison:
     sf: DiagramMetrics
     obc: DiagramMetrics
@@ -81,7 +81,7 @@ class Comparison:
 
 
 def compare(model: LinearModel, comp: Compensator, estimation_error, t_final: float = 8.0,
-            log_period: float = 1e-3, simulator_config=None) -> Comparison:
+            *, log_period: float = 1e-3, simulator_config=None) -> Comparison:
     """Run the four variants on the linear ``model`` (see the module docstring)."""
     sf_d = MakeReportDiagram("sf", model, comp, plant="linear")
     obc_d = MakeReportDiagram("obc", model, comp, plant="linear")
@@ -89,7 +89,8 @@ def compare(model: LinearModel, comp: Compensator, estimation_error, t_final: fl
     sf = simulate_all(sf_d, 1.0, t_final, **kw)
     obc = simulate_all(obc_d, 1.0, t_final, **kw)
     obc_err = simulate_all(obc_d, 1.0, t_final, estimation_error=estimation_error, **kw)
-    A_aug, B_aug, C_aug = report_code_matrices(model.A, model.B, model.C, comp.sf.K, comp.L)
+    A_aug, B_aug, C_aug = report_code_matrices(model.A, model.B, model.C, K=comp.sf.K, L=comp.L)
     code = exact_step_metrics(A_aug, B_aug, C_aug, np.eye(3))
-    return Comparison(sf, obc, obc_err, code, np.linalg.eigvals(A_aug), tuple(estimation_error),
-                      {sf_d.name: sf_d, obc_d.name: obc_d})
+    return Comparison(sf=sf, obc=obc, obc_error=obc_err, report_code=code,
+                      report_code_eigenvalues=np.linalg.eigvals(A_aug), estimation_error=tuple(estimation_error),
+                      diagrams={sf_d.name: sf_d, obc_d.name: obc_d})

@@ -36,10 +36,11 @@ ZERO_RESPONSE_TOL = 1e-9
 
 def _zero_response(peak: float, yf: float, target: float | None) -> "StepMetrics":
     tgt = yf if target is None else target
-    return StepMetrics(0.0, 0.0, None, peak, 0.0, yf, abs(yf - tgt), True)
+    return StepMetrics(overshoot_pct=0.0, settling_time_s=0.0, rise_time_s=None, peak=peak, peak_time_s=0.0,
+                       final_value=yf, steady_state_error=abs(yf - tgt), settled=True)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class StepMetrics:
     """Metrics of one input-output step response.
 
@@ -90,7 +91,7 @@ SETTLED_HOLD_FRACTION = 0.1
 
 
 def step_metrics(t, y, target: float | None = None, yfinal: float | None = None,
-                 threshold: float = SETTLING_THRESHOLD, hold_fraction: float = SETTLED_HOLD_FRACTION) -> StepMetrics:
+                 *, threshold: float = SETTLING_THRESHOLD, hold_fraction: float = SETTLED_HOLD_FRACTION) -> StepMetrics:
     """Metrics of a sampled step response (a log), interpolating between samples.
 
     Parameters
@@ -142,7 +143,8 @@ def step_metrics(t, y, target: float | None = None, yfinal: float | None = None,
     else:
         os_pct = max(0.0, 100.0 * (float(np.max(np.sign(yf) * y)) - abs(yf)) / abs(yf))
         tr = _rise_time(t, np.sign(yf) * y, abs(yf))
-    return StepMetrics(os_pct, ts, tr, peak, tpk, yf, abs(yf - target), settled)
+    return StepMetrics(overshoot_pct=os_pct, settling_time_s=ts, rise_time_s=tr, peak=peak, peak_time_s=tpk,
+                       final_value=yf, steady_state_error=abs(yf - target), settled=settled)
 
 
 def _rise_time(t, y, yf):
@@ -218,7 +220,7 @@ class ExactStepResponse:
         return factor / s
 
 
-def exact_step_metrics(A, B, C, targets=None, n_grid: int = 4000, threshold: float = SETTLING_THRESHOLD):
+def exact_step_metrics(A, B, C, targets=None, *, n_grid: int = 4000, threshold: float = SETTLING_THRESHOLD):
     """Metrics of every input-output pair of the exact step response.
 
     The settling time is the root (brentq) of ``|y - yfinal| = band`` after the
@@ -298,4 +300,5 @@ def _refine(t, y, yf, target, y_of, threshold):
         os_pct = max(0.0, 100.0 * (ymax - abs(yf)) / abs(yf))
         tr = _rise_time(t, sgn * y, abs(yf))
     tgt = yf if target is None else target
-    return StepMetrics(os_pct, ts, tr, peak, tpk, yf, abs(yf - tgt), True)
+    return StepMetrics(overshoot_pct=os_pct, settling_time_s=ts, rise_time_s=tr, peak=peak, peak_time_s=tpk,
+                       final_value=yf, steady_state_error=abs(yf - tgt), settled=True)

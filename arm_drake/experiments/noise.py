@@ -24,7 +24,7 @@ from ..errors import SimulationError, one_line
 from ..systems.diagrams import MakeClosedLoopDiagram
 
 
-@dataclass
+@dataclass(kw_only=True)
 class NoiseRun:
     """A recorded noise run: samples every ``noise.sample_period_s``.
 
@@ -57,14 +57,14 @@ class NoiseRun:
                 "seed": self.seed}
 
 
-def MakeNoisyLoop(model, sf, L, plant_kind: str, arm, noise, torque_limits=None):
+def MakeNoisyLoop(model, sf, L, *, plant: str, arm, noise, torque_limits=None):
     """A state-feedback design on the estimate of an observer with gain ``L``, under the scenario's noise.
 
     :func:`~arm_drake.systems.diagrams.MakeClosedLoopDiagram` with a zero
     reference, the noise sources and loggers every ``noise.sample_period_s``
     (``cd.loggers``: ``x``, ``x_hat``, ``u_applied``, ...).
     """
-    return MakeClosedLoopDiagram(model, sf, plant=plant_kind, arm=arm, L=L, noise=noise, torque_limits=torque_limits,
+    return MakeClosedLoopDiagram(model, sf, plant=plant, arm=arm, L=L, noise=noise, torque_limits=torque_limits,
                                  loggers=noise.sample_period_s, reference=np.zeros(3))
 
 
@@ -86,7 +86,7 @@ def run_noise(cd, noise, t_final: float, simulator_config=None) -> NoiseRun:
     >>> model = ad.linear_model(s, "drake", "equilibrium")
     >>> sf = ad.design_controller(model, s.design).sf
     >>> L = ad.observer_gain(model, ad.Kalman(), sf, noise=s.noise).L
-    >>> run = ad.run_noise(ad.MakeNoisyLoop(model, sf, L, "nonlinear", s.arm, s.noise), s.noise, 1.0)
+    >>> run = ad.run_noise(ad.MakeNoisyLoop(model, sf, L, plant="nonlinear", arm=s.arm, noise=s.noise), s.noise, 1.0)
     >>> run.x_hat.shape == run.dx.shape, run.seed
     (True, 1)
     """
@@ -110,4 +110,4 @@ def run_noise(cd, noise, t_final: float, simulator_config=None) -> NoiseRun:
     x_hat, du = logs["x_hat"].data(), logs["u_applied"].data() - loop.u0[:, None]
     if not all(np.all(np.isfinite(v)) for v in (dx, x_hat, du)):
         raise SimulationError(f"{diagram.get_name()}: simulation diverged (non-finite state)")
-    return NoiseRun(t, dx, x_hat, np.asarray(cd.model.C, dtype=float) @ dx, du, int(noise.seed))
+    return NoiseRun(t=t, dx=dx, x_hat=x_hat, dy=np.asarray(cd.model.C, dtype=float) @ dx, du=du, seed=int(noise.seed))

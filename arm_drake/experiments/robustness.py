@@ -38,7 +38,7 @@ TRACE_POINTS = 121
 PAIR_COUNT = 9
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class SweepJob:
     """What every block needs, picklable (no Drake objects): the nominal arm, the designs, the settings.
 
@@ -252,9 +252,9 @@ def make_job(scenario) -> SweepJob:
                   "divergence_bound": sim.divergence_bound, "simulator": simulator_fields(sim.simulator)}
     # no torque limits in a sweep: they would clamp inside the plant and hide the parameter effect
     arm = dataclasses.replace(scenario.arm, effort_limits=None)
-    return SweepJob(arm, rb.uncertainty, rb.seed, model, designs, simulation,
-                    (scenario.search.max_overshoot_pct, scenario.search.max_settling_time_s),
-                    scenario.disturbance if rb.disturbance else None)
+    return SweepJob(arm=arm, uncertainty=rb.uncertainty, seed=rb.seed, model=model, designs=designs,
+                    simulation=simulation, spec=(scenario.search.max_overshoot_pct, scenario.search.max_settling_time_s),
+                    disturbance=scenario.disturbance if rb.disturbance else None)
 
 
 # --- the sweep: blocks over an executor, written whole as they come, resumable --------------------
@@ -375,11 +375,7 @@ def run_sweep(job: SweepJob, samples: int, *, block: int, executor, out_dir=None
 
 
 # --- summaries ---------------------------------------------------------------------------------------
-#: Per-sample metrics summarized per design (worst over the pairs or joints of a sample).
-METRICS = ("max_overshoot_pct", "max_settling_time_s", "max_steady_state_error", "peak_torque_Nm")
-
-
-def parameter_names(job: SweepJob) -> list[str]:
+def parameter_names() -> list[str]:
     """``link_masses[1]``, ... : the 21 scalar parameters in the factors' order."""
     return [f"{p}[{j + 1}]" for p in UNCERTAIN_PARAMETERS for j in range(3)]
 
@@ -425,7 +421,7 @@ def summarize(sweep: Sweep) -> dict:
     job, a = sweep.job, sweep.arrays
     max_os, max_ts = job.spec
     valid = a["valid"].astype(bool)
-    names = parameter_names(job)
+    names = parameter_names()
     factors = a["factors"].reshape(a["factors"].shape[0], -1)
     varied = [i for i in range(factors.shape[1]) if np.ptp(factors[valid, i]) > 0] if valid.any() else []
     truncated = a["truncated"].reshape(a["truncated"].shape[0], -1).sum(axis=0)
@@ -466,5 +462,5 @@ def summarize(sweep: Sweep) -> dict:
             "computed_samples": sweep.computed, "reused_samples": sweep.reused, "designs": designs}
 
 
-__all__ = ["METRICS", "MIN_FACTOR", "Sweep", "SweepJob", "block_ranges", "evaluate_block", "evaluate_sample", "job_fingerprint",
+__all__ = ["MIN_FACTOR", "Sweep", "SweepJob", "block_ranges", "evaluate_block", "evaluate_sample", "job_fingerprint",
            "make_job", "parameter_names", "run_sweep", "sample_arm", "sample_metrics", "simulator_fields", "summarize"]

@@ -110,7 +110,7 @@ def _meets(pairs, spec) -> int:
                and p["overshoot_pct"] <= spec.max_overshoot_pct)
 
 
-def steps_entry(case: Case, model, scenario, plant_kind: str, torque_limits=None):
+def steps_entry(case: Case, model, scenario, plant_kind: str, *, torque_limits=None):
     """The three steps of ``case``'s state feedback: (``pairs``/``meets_spec``/``off_diagonal_peak``, runs).
 
     Without ``torque_limits`` the arm has none either (its URDF's effort limits
@@ -132,7 +132,7 @@ def experiment_limits(scenario) -> tuple[list, str]:
                                                "torque (arm_drake.model.ratings; the report gives no motor rating)")
 
 
-def limits_entry(case: Case, model, scenario, limits, unlimited: dict):
+def limits_entry(case: Case, model, scenario, *, limits, unlimited: dict):
     """The steps with the torques limited: the ``limits`` object and the runs.
 
     ``spec_met_within_limits``: all 9 pairs meet the spec with the torque
@@ -160,7 +160,7 @@ def _peak_command(runs) -> list:
 
 def noise_entry(case: Case, model, scenario, plant_kind: str):
     """``case`` (with an observer) under the scenario's noise: (``noise`` object, NoiseRun)."""
-    cd = MakeNoisyLoop(model, case.sf, case.L, plant_kind, scenario.arm, scenario.noise)
+    cd = MakeNoisyLoop(model, case.sf, case.L, plant=plant_kind, arm=scenario.arm, noise=scenario.noise)
     run = run_noise(cd, scenario.noise, scenario.simulation.t_final, scenario.noise.simulator)
     nz = scenario.noise
     return {**run.metrics(), "measurement_intensity": list(nz.measurement_intensity),
@@ -179,7 +179,7 @@ def _model_for(scenario, plant_kind: str):
     return linear_model(scenario, "drake", "equilibrium" if plant_kind == "nonlinear" else "report")
 
 
-def run_cases(name: str, scenario, plant_kind: str, model, cases, steps=False, disturbance=False, noise=False,
+def run_cases(name: str, scenario, plant_kind: str, model, *, cases, steps=False, disturbance=False, noise=False,
               limits=False) -> ExperimentResult:
     """Run ``cases`` (designed on ``model``) through the chosen parts of the set; the experiment's result."""
     designs, runs = [], {}
@@ -192,7 +192,7 @@ def run_cases(name: str, scenario, plant_kind: str, model, cases, steps=False, d
             if steps:
                 entry.update({k: st[k] for k in ("pairs", "meets_spec", "off_diagonal_peak", "peak_command_Nm")})
             if lim_values is not None:
-                entry["limits"], rec["limited"] = limits_entry(case, model, scenario, lim_values, st)
+                entry["limits"], rec["limited"] = limits_entry(case, model, scenario, limits=lim_values, unlimited=st)
         if disturbance:
             entry["disturbance"], rec["disturbance"] = disturbance_entry(model, case.sf, scenario, plant_kind)
         if noise:
@@ -250,7 +250,7 @@ def run_experiment(name: str, scenario, plant_kind: str = "nonlinear", only=None
 
     def run(cases, **parts):
         kept = [c for c in cases if only is None or c.name in only]
-        return run_cases(name, scenario, plant_kind, model, kept, **parts)
+        return run_cases(name, scenario, plant_kind, model, cases=kept, **parts)
 
     def no_anti_windup():
         spec = spec_for("integral", scenario)

@@ -34,7 +34,7 @@ from . import report_data
 EQUILIBRIUM_TOLERANCE = 1e-6
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class LinearModel:
     """A linearization ``xdot = f0 + A (x - x0) + B (u - u0)``, ``y = C x + D u``.
 
@@ -65,7 +65,6 @@ class LinearModel:
     source: str
     at: str
     note: str = ""
-    extra: dict = field(default_factory=dict)
     f0_of: Optional[Callable[[], np.ndarray]] = field(default=None, repr=False, compare=False)
 
     @cached_property
@@ -157,12 +156,11 @@ def linearize_drake(arm: ArmParameters, q0, tau0=None, at: str = "report") -> Li
     S = idx.actuation_matrix()
     A = P @ sys.A() @ P.T
     B = P @ sys.B() @ S.T
-    return LinearModel(
-        A, B, output_matrix(), np.zeros((3, 3)), q0, np.zeros(3), u0, P @ f0_plant, "drake", at, note
-    )
+    return LinearModel(A=A, B=B, C=output_matrix(), D=np.zeros((3, 3)), q0=q0, v0=np.zeros(3), u0=u0,
+                       f0_=P @ f0_plant, source="drake", at=at, note=note)
 
 
-def linearize_symbolic(arm: ArmParameters, q0, tau0=None, at: str = "report", variant: str = "corrected") -> LinearModel:
+def linearize_symbolic(arm: ArmParameters, q0, tau0=None, at: str = "report", *, variant: str = "corrected") -> LinearModel:
     """Linearize the sympy derivation (exact derivatives) at (q0, 0, tau0)."""
     from .symbolic import derive, param_vector
 
@@ -177,7 +175,8 @@ def linearize_symbolic(arm: ArmParameters, q0, tau0=None, at: str = "report", va
     A, B, f0 = model.linearize(q0, u0, p)
     source = "symbolic" if variant == "corrected" else "symbolic-as-printed"
     note = f"sympy derivation, Jacobian {variant}, rotor model {arm.rotor_model}"
-    return LinearModel(A, B, output_matrix(), np.zeros((3, 3)), q0, np.zeros(3), u0, f0, source, at, note)
+    return LinearModel(A=A, B=B, C=output_matrix(), D=np.zeros((3, 3)), q0=q0, v0=np.zeros(3), u0=u0, f0_=f0,
+                       source=source, at=at, note=note)
 
 
 def eq15_model(config: Scenario | None = None) -> LinearModel:
@@ -190,19 +189,11 @@ def eq15_model(config: Scenario | None = None) -> LinearModel:
     arm = config.arm if config is not None else ArmParameters()
     q0 = np.array([-np.pi / 2, np.pi / 2, 0.0])
     return LinearModel(
-        report_data.EQ15_A.copy(),
-        report_data.EQ15_B.copy(),
-        output_matrix(),
-        np.zeros((3, 3)),
-        q0,
-        np.zeros(3),
-        np.zeros(3),
-        None,
-        "eq15",
-        "report",
-        report_data.PROVENANCE["EQ15_A"] + "; f0 from symbolic-as-printed (the report prints none)",
+        A=report_data.EQ15_A.copy(), B=report_data.EQ15_B.copy(), C=output_matrix(), D=np.zeros((3, 3)), q0=q0,
+        v0=np.zeros(3), u0=np.zeros(3), f0_=None, source="eq15", at="report",
+        note=report_data.PROVENANCE["EQ15_A"] + "; f0 from symbolic-as-printed (the report prints none)",
         # the drift needs sympy; computed only when asked for (the search never does)
-        f0_of=lambda: linearize_symbolic(arm, q0, np.zeros(3), "report", "as_printed").f0,
+        f0_of=lambda: linearize_symbolic(arm, q0, np.zeros(3), "report", variant="as_printed").f0,
     )
 
 
@@ -245,7 +236,7 @@ def linear_model(config: Scenario, source: str = "drake", at: str = "report") ->
                 model = linearize_drake(config.arm, op.q, op.tau, at)
             else:
                 variant = "as_printed" if source == "symbolic-as-printed" else "corrected"
-                model = linearize_symbolic(config.arm, op.q, op.tau, at, variant)
+                model = linearize_symbolic(config.arm, op.q, op.tau, at, variant=variant)
             finite = all(np.all(np.isfinite(v)) for v in (model.A, model.B, model.f0, model.u0))
     except (RuntimeError, ArithmeticError, np.linalg.LinAlgError) as exc:
         # Drake refuses a plant it cannot integrate (a joint whose outboard bodies

@@ -34,16 +34,12 @@ class ArmIndexing:
     actuator_selector: np.ndarray
 
     def to_plant_state(self, x_report) -> np.ndarray:
+        """The plant's state vector of a report-order x = [q; qdot]."""
         return self.state_selector.T @ np.asarray(x_report, dtype=float)
 
-    def from_plant_state(self, x_plant) -> np.ndarray:
-        return self.state_selector @ np.asarray(x_plant, dtype=float)
-
     def to_plant_actuation(self, u_report) -> np.ndarray:
+        """The plant's actuation vector of report-order joint torques."""
         return self.actuator_selector @ np.asarray(u_report, dtype=float)
-
-    def from_plant_actuation(self, u_plant) -> np.ndarray:
-        return self.actuator_selector.T @ np.asarray(u_plant, dtype=float)
 
     def state_matrix(self) -> np.ndarray:
         """P with x_report = P x_plant."""
@@ -169,7 +165,7 @@ def SetArmParameters(plant: MultibodyPlant, context, arm: ArmParameters) -> None
         actuator.SetGearRatio(context, float(arm.gear_ratios[i]))
 
 
-def dynamics_terms(plant: MultibodyPlant, context, q, qdot, index: ArmIndexing | None = None):
+def dynamics_terms(plant: MultibodyPlant, context, q, qdot, *, index: ArmIndexing | None = None):
     """B(q), C(q, qdot) qdot and g(q) from Drake, in the report's joint order.
 
     ``g`` follows the report's sign: B qddot + C qdot + g = tau, so g is minus

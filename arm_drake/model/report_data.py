@@ -19,8 +19,6 @@ PROVENANCE = {
     "FIG5": "Code output 'Settling Time of SF vs OBS' (the code's A_aug, not Eq20)",
 }
 
-EQ15_SIGNIFICANT_DIGITS = 6
-
 EQ15_A = np.array(
     [
         [0, 0, 0, 1, 0, 0],

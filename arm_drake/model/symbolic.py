@@ -222,7 +222,7 @@ def prove_skew_symmetry(B: sp.Matrix, C: sp.Matrix) -> sp.Matrix:
 
 
 # --- numeric model ----------------------------------------------------------
-@dataclass
+@dataclass(kw_only=True)
 class SymbolicModel:
     """Lambdified B(q), C(q, qdot), g(q) and their q-derivatives.
 
@@ -311,7 +311,9 @@ def _derive_cached(variant: str, rotor_model: str) -> SymbolicModel:
     t0 = time.perf_counter()
     exprs = _build_exprs(variant, rotor_model)
     funcs = _lambdify(exprs)
-    return SymbolicModel(variant, rotor_model, exprs, *funcs, time.perf_counter() - t0)
+    fB, fC, fg, fdB, fdg = funcs
+    return SymbolicModel(variant=variant, rotor_model=rotor_model, exprs=exprs, _B=fB, _C=fC, _g=fg, _dB=fdB, _dg=fdg,
+                         derive_seconds=time.perf_counter() - t0)
 
 
 def derive(variant: str = "corrected", rotor_model: str = "full", *, use_cache: bool = True) -> SymbolicModel:

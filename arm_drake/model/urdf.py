@@ -31,7 +31,6 @@ from xml.sax.saxutils import escape
 from ..config import ArmParameters, validate_arm
 
 JOINT_NAMES = ("joint1", "joint2", "joint3")
-LINK_NAMES = ("link1", "link2", "link3")
 ACTUATOR_NAMES = ("motor1", "motor2", "motor3")
 MODEL_NAME = "arm3dof"
 

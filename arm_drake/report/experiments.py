@@ -60,12 +60,12 @@ def experiment_figures(result, scenario, stem_prefix: Path) -> list[Path]:
     steps = {k: plotting.runs_series(v["steps"]) for k, v in runs.items() if "steps" in v}
     if steps:
         written += plotting.step_grid(steps, f"{stem_prefix}_steps", f"{name}: unit-normalized steps",
-                                      spec.max_settling_time_s, spec.max_overshoot_pct)
+                                      settle_max=spec.max_settling_time_s, os_max=spec.max_overshoot_pct)
     limited = {k: v["limited"] for k, v in runs.items() if "limited" in v}
     if limited:
         written += plotting.step_grid({k: plotting.runs_series(v) for k, v in limited.items()},
                                       f"{stem_prefix}_limited_steps", f"{name}: steps with torque limits",
-                                      spec.max_settling_time_s, spec.max_overshoot_pct)
+                                      settle_max=spec.max_settling_time_s, os_max=spec.max_overshoot_pct)
         effort = next(d["limits"]["effort_Nm"] for d in result.payload["designs"] if "limits" in d)
         written += plotting.torque_grid(limited, effort, f"{stem_prefix}_limited_torques",
                                         f"{name}: applied torque with limits")

@@ -36,7 +36,7 @@ def save_figure(fig, stem: str | Path) -> list[Path]:
     return out
 
 
-def spec_band(ax, target, settle_max, os_max, t_end):
+def spec_band(ax, target, settle_max, os_max, *, t_end):
     if target != 0:
         ax.axhspan(target * 0.98, target * 1.02, color="tab:green", alpha=0.15, lw=0)
         ax.axhline(target * (1 + os_max / 100.0), color="tab:red", lw=0.8, ls=":")
@@ -44,7 +44,7 @@ def spec_band(ax, target, settle_max, os_max, t_end):
     ax.set_xlim(0, t_end)
 
 
-def step_grid(series: dict, stem, title: str, settle_max: float = 3.0, os_max: float = 5.0, metrics=None):
+def step_grid(series: dict, stem, title: str, *, settle_max: float = 3.0, os_max: float = 5.0, metrics=None):
     """A 3x3 grid: row = output, column = input.
 
     Parameters
@@ -65,7 +65,7 @@ def step_grid(series: dict, stem, title: str, settle_max: float = 3.0, os_max: f
     for i in range(3):
         for j in range(3):
             ax = axes[j, i]
-            spec_band(ax, 1.0 if i == j else 0.0, settle_max, os_max, t_end)
+            spec_band(ax, 1.0 if i == j else 0.0, settle_max, os_max, t_end=t_end)
             ax.set_title(f"input {i + 1} -> output {j + 1}", fontsize=9)
             ax.grid(alpha=0.3)
             if metrics is not None:
@@ -130,7 +130,7 @@ def joint_traces(series: dict, stem, title: str, ylabel: str):
     return save_figure(fig, stem)
 
 
-def exact_series(A, B, C, t_end: float = 4.0, n: int = 800):
+def exact_series(A, B, C, t_end: float = 4.0, *, n: int = 800):
     t = np.linspace(0, t_end, n)
     return t, ExactStepResponse(A, B, C)(t)
 
@@ -209,7 +209,8 @@ def write_diagram_outputs(cd, res, scenario, out) -> list[Path]:
     amp = res.runs[0].amplitude
     paths = step_grid({cd.name: runs_series(res.runs)}, out / f"{cd.name}_steps",
                       f"{cd.name}: step responses (step {amp} rad, normalized)",
-                      scenario.search.max_settling_time_s, scenario.search.max_overshoot_pct, res.metrics)
+                      settle_max=scenario.search.max_settling_time_s, os_max=scenario.search.max_overshoot_pct,
+                      metrics=res.metrics)
     if info["note"]:  # graphviz missing: say so, on stderr (stdout may carry JSON)
         import sys
 

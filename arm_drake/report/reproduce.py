@@ -90,7 +90,7 @@ def model_section(cfg, progress) -> tuple[list[str], dict]:
     return lines, {"models": results}
 
 
-def decoupling_section(cfg, eq15, comp, results: dict, progress, allow_large: bool = False) -> list[str]:
+def decoupling_section(cfg, eq15, comp, results: dict, *, progress, allow_large: bool = False) -> list[str]:
     """Section 6: the decoupling design at the printed alpha beside the report's, and the decoupled search."""
     import dataclasses
 
@@ -101,7 +101,7 @@ def decoupling_section(cfg, eq15, comp, results: dict, progress, allow_large: bo
 
     progress("decoupling: the 9 pairs at the printed alpha and the decoupled search on eq15")
     alpha = report_data.EQ19_ALPHA
-    dec = design_decoupling(eq15.A, eq15.B, eq15.C, report_poles(alpha, pole_imaginary_parts(eq15.A)), alpha)
+    dec = design_decoupling(eq15.A, eq15.B, eq15.C, report_poles(alpha, pole_imaginary_parts(eq15.A)), alpha=alpha)
     robust = exact_step_metrics(*comp.sf.closed_loop(eq15.A, eq15.B), eq15.C, np.eye(3))
     decoupled = exact_step_metrics(*dec.closed_loop(eq15.A, eq15.B), eq15.C, np.eye(3))
     rows = [[f"{i}-{j}", robust[(i, j)].overshoot_pct, robust[(i, j)].settling_time_s,
@@ -307,21 +307,21 @@ def control_section(cfg, progress, out: Path, allow_large: bool = False) -> tupl
     ]
 
     # --- beyond the report: decoupling and the designs compared -------------------------
-    lines += decoupling_section(cfg, eq15, comp, results, progress, allow_large)
+    lines += decoupling_section(cfg, eq15, comp, results, progress=progress, allow_large=allow_large)
     lines += designs_section(cfg, out, results, progress)
 
     # --- figures and graphviz ------------------------------------------------------------
     progress("figures and graphviz")
     t_end = 4.0
     plotting.step_grid({"SF (exact, eq15)": plotting.exact_series(Acl, Br, eq15.C, t_end)}, out / "fig2_step_grid",
-                       "Fig2: closed loop at alpha = (5, 7.5, 7.3), Eq15", scfg.max_settling_time_s,
-                       scfg.max_overshoot_pct, fig2)
-    A_aug, B_aug, C_aug = report_code_matrices(eq15.A, eq15.B, eq15.C, comp.sf.K, comp.L)
+                       "Fig2: closed loop at alpha = (5, 7.5, 7.3), Eq15", settle_max=scfg.max_settling_time_s,
+                       os_max=scfg.max_overshoot_pct, metrics=fig2)
+    A_aug, B_aug, C_aug = report_code_matrices(eq15.A, eq15.B, eq15.C, K=comp.sf.K, L=comp.L)
     plotting.step_grid(
         {"SF": plotting.runs_series(cmp.sf.runs), "OBC Eq20": plotting.runs_series(cmp.obc.runs),
          "OBC Eq20 + estimation error": plotting.runs_series(cmp.obc_error.runs),
          "report code A_aug": plotting.exact_series(A_aug, B_aug, C_aug, float(cmp.sf.runs[0].t[-1]))},
-        out / "fig5_sf_vs_obc", "Fig5: SF vs OBC", scfg.max_settling_time_s, scfg.max_overshoot_pct)
+        out / "fig5_sf_vs_obc", "Fig5: SF vs OBC", settle_max=scfg.max_settling_time_s, os_max=scfg.max_overshoot_pct)
     plotting.landscape(s15, out / "search_landscape")
     plotting.pole_map({"open loop (eq15)": np.linalg.eigvals(eq15.A), "closed loop": comp.sf.poles,
                        "observer": comp.observer_poles, "report code A_aug": cmp.report_code_eigenvalues},
@@ -345,7 +345,7 @@ def control_section(cfg, progress, out: Path, allow_large: bool = False) -> tupl
 
 
 def reproduce(config_path, out: Path, progress: bool = True, sections=("model", "control"),
-              scenario_name: str | None = None, overrides=None, allow_large: bool = False) -> dict:
+              *, scenario_name: str | None = None, overrides=None, allow_large: bool = False) -> dict:
     """Run every section and write ``report.md``, ``results.json`` and the figures into ``out``.
 
     The folder is built beside ``out`` and swapped in at the end

@@ -78,7 +78,7 @@ def robustness_figures(sweep, payload: dict, folder: Path) -> list[Path]:
                 ax.fill_between(t, np.min(y[ok], axis=0), np.max(y[ok], axis=0), color="tab:blue", alpha=0.25,
                                 lw=0, label="min-max")
                 ax.plot(t, np.median(y[ok], axis=0), color="tab:blue", lw=1.4, label="median")
-            spec_band(ax, 1.0 if i == j else 0.0, max_ts, max_os, float(t[-1]))
+            spec_band(ax, 1.0 if i == j else 0.0, max_ts, max_os, t_end=float(t[-1]))
             ax.set_title(f"input {i + 1} -> output {j + 1}", fontsize=9)
             ax.grid(alpha=0.3)
         axes[0, 0].legend(fontsize=8, loc="center right")
@@ -88,7 +88,7 @@ def robustness_figures(sweep, payload: dict, folder: Path) -> list[Path]:
         corr = entry.get("rank_correlation_with_spec_ratio") or {}
         top = sorted((k for k, v in corr.items() if v is not None), key=lambda k: -abs(corr[k]))[:6]
         if top:
-            names = parameter_names(job)
+            names = parameter_names()
             factors = a["factors"].reshape(a["factors"].shape[0], -1)[valid]
             ratio = np.maximum(m["max_overshoot_pct"] / max_os, m["max_settling_time_s"] / max_ts)[valid]
             fig, axes = plt.subplots(1, len(top), figsize=(3 * len(top), 3.2), squeeze=False)

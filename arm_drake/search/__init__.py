@@ -28,7 +28,7 @@ def check_size(spec: SearchConfig, allow_large: bool = False) -> int:
 
 
 def search(model, spec: SearchConfig | None = None, csv_path: str | Path | None = None, progress: bool = False,
-           fast: bool = True, workers: int | None = None, executor=None, allow_large: bool = False) -> SearchResult:
+           *, fast: bool = True, workers: int | None = None, executor=None, allow_large: bool = False) -> SearchResult:
     """The report's alpha search: the batched path by default, the plain loop with ``fast=False``.
 
     Both use the same placement (scipy's Tits-Yang) and the same metric
@@ -53,7 +53,7 @@ def search(model, spec: SearchConfig | None = None, csv_path: str | Path | None 
     if fast:
         from .batched import run_fast_search
 
-        return run_fast_search(model, spec, csv_path, progress, workers, executor=executor)
+        return run_fast_search(model, spec, csv_path, progress, workers=workers, executor=executor)
     from .reference import run_search
 
     return run_search(model, spec, csv_path, progress)

@@ -186,7 +186,7 @@ def place_yt_batch(A, B, poles_neg, return_valid: bool = False):
     return K, converged
 
 
-def placement_valid(A, B, K, poles, rtol: float = 1e-6) -> np.ndarray:
+def placement_valid(A, B, K, poles, *, rtol: float = 1e-6) -> np.ndarray:
     """(N,) bool: eig(A - B K) equals each row's pole set (nearest-pole distance, both ways, relative)."""
     placed = np.linalg.eigvals(A[None] - B[None] @ K)
     dist = np.abs(placed[:, :, None] - poles[:, None, :])  # (N, placed, asked)
@@ -330,7 +330,7 @@ def _merge_repeated_modes(lam, coef):
     return coef
 
 
-def exact_metrics_batch(A, B, C, K, threshold=SETTLING_THRESHOLD, grid_points=GRID_POINTS,
+def exact_metrics_batch(A, B, C, K, *, threshold=SETTLING_THRESHOLD, grid_points=GRID_POINTS,
                         horizon_factor=HORIZON_FACTOR, max_doublings=6):
     """Overshoot and exact settling time of all 9 pairs for a batch of gains K (N, m, n).
 
@@ -524,7 +524,7 @@ def _metrics_on_grid(coef, lam, yf, T, s, threshold):
 
 
 # --- 3. the search driver --------------------------------------------------------
-def evaluate_block(A, B, C, imag, alphas, max_os=5.0, max_ts=3.0, want_csv=False, placement="robust"):
+def evaluate_block(A, B, C, imag, alphas, *, max_os=5.0, max_ts=3.0, want_csv=False, placement="robust"):
     """Evaluate a block of alpha combinations; a pure function of its arguments.
 
     ``placement`` is ``robust`` (the batched Tits-Yang) or ``decoupling``
@@ -623,11 +623,11 @@ def _exact(A, B, C, alpha, imag, placement="robust"):
         evaluate_exact,  # python-control: only for the rare fallback rows
     )
 
-    return evaluate_exact(A, B, C, alpha, imag, placement)
+    return evaluate_exact(A, B, C, alpha, imag=imag, placement=placement)
 
 
 def run_fast_search(model, spec: SearchConfig | None = None, csv_path=None, progress: bool = False,
-                    workers: int | None = None, block: int = BLOCK, executor=None) -> SearchResult:
+                    *, workers: int | None = None, block: int = BLOCK, executor=None) -> SearchResult:
     """The report's search with the batched placement and exact metrics (same results as the loop).
 
     Combinations the fast path cannot take (real poles in the pattern, a
@@ -739,7 +739,8 @@ def run_fast_search(model, spec: SearchConfig | None = None, csv_path=None, prog
             if bar is not None:
                 bar.update(alphas.shape[0])
     if best_row is None:
-        return finish(spec, None, n, imag, csv_path, {}, None, None, None, skipped=skipped)
+        return finish(spec, None, n, imag, csv_path=csv_path, landscape={}, K=None, G=None, poles=None,
+                      skipped=skipped)
     alpha, os_b, ts_b, count, score, mo, ms = best_row
     # the winner's gain from the same placement (scipy's YT, to ~1e-8), and
     # its full metrics (rise time, peak, ...) only when someone asks for them
@@ -747,7 +748,7 @@ def run_fast_search(model, spec: SearchConfig | None = None, csv_path=None, prog
     if placement == "decoupling":
         from .reference import design_for
 
-        sf = design_for(A, B, C, alpha, imag, placement)
+        sf = design_for(A, B, C, alpha, imag=imag, placement=placement)
         K, G, label = sf.K, sf.G, sf.placement
     else:
         if np.all(imag > 0):
@@ -762,10 +763,11 @@ def run_fast_search(model, spec: SearchConfig | None = None, csv_path=None, prog
 
             K = place_gain(A, B, poles)
         G, label = prescaler(A - B @ K, B, C), PLACEMENT
-    best = Evaluation(alpha, count, score, mo, ms, os_b, ts_b,
-                      metrics_of=partial(_exact, A, B, C, alpha, imag, placement))
+    best = Evaluation(alpha=alpha, count=count, score=score, mean_overshoot=mo, mean_settling=ms, overshoot=os_b,
+                      settling=ts_b, metrics_of=partial(_exact, A, B, C, alpha, imag, placement))
     landscape = {tuple(float(x) for x in grid[k]): (int(land_count[k]), float(land_score[k])) for k in range(n)}
-    res = finish(spec, best, n, imag, csv_path, landscape, K, G, poles, label, skipped=skipped)
+    res = finish(spec, best, n, imag, csv_path=csv_path, landscape=landscape, K=K, G=G, poles=poles, placement=label,
+                 skipped=skipped)
     if fallback:
         res.message += f" ({fallback} combination(s) evaluated by the straightforward exact path)"
     return res

@@ -26,7 +26,7 @@ from ..experiments.metrics import PAIRS
 SearchConfig = Search
 
 
-@dataclass
+@dataclass(kw_only=True)
 class Evaluation:
     """One combination's result.
 
@@ -60,7 +60,8 @@ class Evaluation:
         os_ = np.array([metrics[p].overshoot_pct for p in PAIRS])
         ts = np.array([metrics[p].settling_time_s for p in PAIRS])
         count, score, mo, ms = score_rows(os_, ts, spec.max_overshoot_pct, spec.max_settling_time_s)
-        ev = cls(tuple(alpha), int(count), float(score), float(mo), float(ms), os_, ts)
+        ev = cls(alpha=tuple(alpha), count=int(count), score=float(score), mean_overshoot=float(mo),
+                 mean_settling=float(ms), overshoot=os_, settling=ts)
         ev.__dict__["metrics"] = metrics
         return ev
 
@@ -72,7 +73,7 @@ def score_rows(os_, ts, max_os: float, max_ts: float):
     return count, mo + ms, mo, ms
 
 
-@dataclass
+@dataclass(kw_only=True)
 class SearchResult:
     """The search's outcome.
 
@@ -172,7 +173,7 @@ def skip_reason(exc: Exception) -> str:
     return text
 
 
-def finish(spec, best: Evaluation | None, n: int, imag, csv_path, landscape, K, G, poles,
+def finish(spec, best: Evaluation | None, n: int, imag, *, csv_path, landscape, K, G, poles,
            placement: str = PLACEMENT, skipped: dict | None = None) -> SearchResult:
     """The :class:`SearchResult` of a finished search (boundary check and message).
 
@@ -202,5 +203,6 @@ def finish(spec, best: Evaluation | None, n: int, imag, csv_path, landscape, K, 
                "): the box, not the criteria, chose it"
     if skipped:
         msg += "; " + skipped_text(skipped)
-    return SearchResult(best, meets_all, on_boundary, n, np.asarray(imag), np.asarray(K), np.asarray(G),
-                        np.asarray(poles), csv_path, placement, msg, landscape, skipped)
+    return SearchResult(best=best, meets_all=meets_all, on_boundary=on_boundary, n_combinations=n,
+                        imag=np.asarray(imag), K=np.asarray(K), G=np.asarray(G), poles=np.asarray(poles),
+                        csv_path=csv_path, placement=placement, message=msg, landscape=landscape, skipped=skipped)

@@ -35,7 +35,7 @@ from .grid import (
 )
 
 
-def evaluate_straightforward(A, B, C, alpha, imag, dt: float | None = 1e-3, horizon: float | None = None) -> dict:
+def evaluate_straightforward(A, B, C, alpha, *, imag, dt: float | None = 1e-3, horizon: float | None = None) -> dict:
     """The straightforward loop body: ``control.place``, the closed loop, ``step_response``, metrics.
 
     The reference the fast path is measured against.  The response is sampled
@@ -68,24 +68,24 @@ def evaluate_straightforward(A, B, C, alpha, imag, dt: float | None = 1e-3, hori
     return out
 
 
-def design_for(A, B, C, alpha, imag, placement: str = "robust"):
+def design_for(A, B, C, alpha, *, imag, placement: str = "robust"):
     """The search's state feedback for one combination: robust (Tits-Yang) or decoupling placement."""
     if placement == "decoupling":
         from ..design.decoupling import design_decoupling
 
-        return design_decoupling(A, B, C, report_poles(alpha, imag), alpha)
+        return design_decoupling(A, B, C, report_poles(alpha, imag), alpha=alpha)
     return design_state_feedback(A, B, C, report_poles(alpha, imag), alpha=alpha)
 
 
-def evaluate_exact(A, B, C, alpha, imag, placement: str = "robust") -> dict:
+def evaluate_exact(A, B, C, alpha, *, imag, placement: str = "robust") -> dict:
     """Metrics of one combination from the exact closed-loop response."""
-    sf = design_for(A, B, C, alpha, imag, placement)
+    sf = design_for(A, B, C, alpha, imag=imag, placement=placement)
     Acl, Br = sf.closed_loop(A, B)
     return exact_step_metrics(Acl, Br, C, np.eye(C.shape[0]))
 
 
 def run_search(model, spec: SearchConfig | None = None, csv_path: str | Path | None = None,
-               progress: bool = False, evaluate: Callable | None = None) -> SearchResult:
+               progress: bool = False, *, evaluate: Callable | None = None) -> SearchResult:
     """Search the alpha grid on ``model`` (a LinearModel).
 
     Parameters
@@ -137,7 +137,7 @@ def run_search(model, spec: SearchConfig | None = None, csv_path: str | Path | N
             if bar is not None:
                 bar.update(1)
             try:
-                metrics = evaluate(model.A, model.B, model.C, alpha, imag)
+                metrics = evaluate(model.A, model.B, model.C, alpha, imag=imag)
             except DesignError as exc:  # this pole set cannot be placed: count it, go on
                 reason = skip_reason(exc)
                 skipped[reason] = skipped.get(reason, 0) + 1
@@ -152,8 +152,10 @@ def run_search(model, spec: SearchConfig | None = None, csv_path: str | Path | N
             if best is None or ev.count > best.count or (ev.count == best.count and ev.score < best.score):
                 best = ev
     if best is None:
-        return finish(spec, None, n, imag, csv_path, landscape, None, None, None, skipped=skipped)
-    sf = design_for(model.A, model.B, model.C, best.alpha, imag, placement)
-    return finish(spec, best, n, imag, csv_path, landscape, sf.K, sf.G, sf.poles, sf.placement, skipped=skipped)
+        return finish(spec, None, n, imag, csv_path=csv_path, landscape=landscape, K=None, G=None, poles=None,
+                      skipped=skipped)
+    sf = design_for(model.A, model.B, model.C, best.alpha, imag=imag, placement=placement)
+    return finish(spec, best, n, imag, csv_path=csv_path, landscape=landscape, K=sf.K, G=sf.G, poles=sf.poles,
+                  placement=sf.placement, skipped=skipped)
 
 

@@ -118,7 +118,7 @@ def _add_luenberger(builder: DiagramBuilder, L, model, x0, u0):
     return observer, y_dev.get_input_port(0), u_dev.get_input_port(0)
 
 
-def MakeObserverBasedController(design: StateFeedbackDesign, L, model, x0, u0, *,
+def MakeObserverBasedController(design: StateFeedbackDesign, L, model, *, x0, u0,
                                 name: str = "observer_based_controller") -> Diagram:
     """u = u0 + G r - K x_hat, with Drake's ``LuenbergerObserver`` on ``model``'s (A, B, C).
 
@@ -150,7 +150,7 @@ def MakeObserverBasedController(design: StateFeedbackDesign, L, model, x0, u0, *
     >>> s = ad.default_scenario()
     >>> model = ad.linear_model(s, "eq15", "report")
     >>> comp = ad.design_controller(model, s.design)
-    >>> ctrl = ad.MakeObserverBasedController(comp.sf, comp.L, model, np.zeros(6), np.zeros(3))
+    >>> ctrl = ad.MakeObserverBasedController(comp.sf, comp.L, model, x0=np.zeros(6), u0=np.zeros(3))
     >>> sorted(ctrl.get_output_port(i).get_name() for i in range(ctrl.num_output_ports()))
     ['u', 'x_hat']
     """

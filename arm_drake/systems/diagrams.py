@@ -174,7 +174,7 @@ def MakeClosedLoopDiagram(model, design, *, plant: str, arm=None, L=None, observ
         if design.Ki is not None:
             raise ModelError("diagram: integral action runs on the measured state or a state estimator "
                              "(diagram sf, or observer_form='estimator'), not in the report's compensator")
-        controller = MakeObserverBasedController(design, L, model, x0, u0, name="observer_compensator")
+        controller = MakeObserverBasedController(design, L, model, x0=x0, u0=u0, name="observer_compensator")
         affine = True if design.kind is None else controller_kind(design.kind).affine
     else:
         controller, affine = MakeControllerFor(design, C=model.C, x0=x0, u0=u0, torque_limits=torque_limits)

@@ -17,7 +17,7 @@ from arm_drake.experiments.simulate import simulate_steps
 def test_augmented_poles_are_the_reports_and_the_integrators(eq15_model):
     m = eq15_model
     poles = report_poles((5.0, 7.5, 7.3), pole_imaginary_parts(m.A))
-    d = design_integral(m.A, m.B, m.C, poles, [-2.0, -2.5, -3.0])
+    d = design_integral(m.A, m.B, m.C, poles, integrator_poles=[-2.0, -2.5, -3.0])
     Aa = np.block([[m.A - m.B @ d.K, m.B @ d.Ki], [-m.C, np.zeros((3, 3))]])
     placed = np.linalg.eigvals(Aa)
     wanted = np.concatenate([poles, [-2.0, -2.5, -3.0]])
@@ -62,7 +62,7 @@ def test_a_non_converged_tits_yang_is_checked_not_printed(eq15_model):
     poles = report_poles((5.0, 7.5, 7.3), pole_imaginary_parts(eq15_model.A))
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # any warning fails the test
-        d = design_integral(eq15_model.A, eq15_model.B, eq15_model.C, poles, [-2.0, -2.5, -3.0])
+        d = design_integral(eq15_model.A, eq15_model.B, eq15_model.C, poles, integrator_poles=[-2.0, -2.5, -3.0])
     expected = np.concatenate([poles, [-2.0, -2.5, -3.0]])
     assert np.allclose(np.sort_complex(d.poles), np.sort_complex(expected), atol=1e-6)
 

@@ -20,7 +20,7 @@ def model(request, cfg, eq15_model):
 
 def test_gain_solves_the_filter_riccati_equation(model):
     A, B, C = (np.asarray(v) for v in (model.A, model.B, model.C))
-    L = kalman_gain(A, B, C, WP, VM)
+    L = kalman_gain(A, B, C, process_intensity=WP, measurement_intensity=VM)
     W, V = noise_covariances(B, WP, VM)
     # P from scipy's CARE on the dual problem, independently of Drake
     P = scipy.linalg.solve_continuous_are(A.T, C.T, W, V)
@@ -34,7 +34,7 @@ def test_gain_equals_python_control_lqe(model):
     import control
 
     A, B, C = (np.asarray(v) for v in (model.A, model.B, model.C))
-    L = kalman_gain(A, B, C, WP, VM)
+    L = kalman_gain(A, B, C, process_intensity=WP, measurement_intensity=VM)
     Lc, _, _ = control.lqe(A, B, C, np.diag(WP), np.diag(VM))  # G = B: the noise enters as a torque
     assert np.allclose(L, Lc, rtol=1e-7, atol=1e-9)
 
@@ -42,11 +42,11 @@ def test_gain_equals_python_control_lqe(model):
 def test_rejections(eq15_model):
     A, B, C = eq15_model.A, eq15_model.B, eq15_model.C
     with pytest.raises(DesignError, match=r"noise.measurement_intensity: expected intensities > 0"):
-        kalman_gain(A, B, C, WP, [1e-9, 0.0, 1e-9])
+        kalman_gain(A, B, C, process_intensity=WP, measurement_intensity=[1e-9, 0.0, 1e-9])
     with pytest.raises(DesignError, match=r"noise.process_intensity: expected intensities > 0"):
-        kalman_gain(A, B, C, [-1.0, 1.0, 1.0], VM)
+        kalman_gain(A, B, C, process_intensity=[-1.0, 1.0, 1.0], measurement_intensity=VM)
     with pytest.raises(DesignError, match=r"\(A, C\) is not observable"):
-        kalman_gain(A, B, np.zeros((3, 6)), WP, VM)
+        kalman_gain(A, B, np.zeros((3, 6)), process_intensity=WP, measurement_intensity=VM)
 
 
 def test_schema_rejections():
@@ -69,8 +69,8 @@ def test_design_controller_kalman_kind(eq15_model):
 
     s = load_scenario(text="design: {observer: !Kalman {}}")
     comp = design_controller(eq15_model, s.design, noise=s.noise)
-    expected = kalman_gain(eq15_model.A, eq15_model.B, eq15_model.C, s.noise.process_intensity,
-                           s.noise.measurement_intensity)
+    expected = kalman_gain(eq15_model.A, eq15_model.B, eq15_model.C, process_intensity=s.noise.process_intensity,
+                           measurement_intensity=s.noise.measurement_intensity)
     assert np.array_equal(comp.L, expected)
     with pytest.raises(DesignError, match=r"design.observer: a !Kalman observer needs"):
         design_controller(eq15_model, s.design)

@@ -167,7 +167,7 @@ def test_lqr_equals_python_control_and_stabilizes(eq15_model):
     residual = A.T @ S + S @ A - S @ B @ np.linalg.solve(R, B.T @ S) + Q
     assert np.max(np.abs(residual)) < 1e-8
     assert np.max(np.abs(K - np.linalg.solve(R, B.T @ S))) < 1e-8
-    sf = design_lqr(eq15_model.A, eq15_model.B, eq15_model.C, Q, R)
+    sf = design_lqr(eq15_model.A, eq15_model.B, eq15_model.C, Q=Q, R=R)
     assert np.all(np.linalg.eigvals(eq15_model.A - eq15_model.B @ sf.K).real < 0)
     dc = eq15_model.C @ np.linalg.solve(-(eq15_model.A - eq15_model.B @ sf.K), eq15_model.B @ sf.G)
     assert np.allclose(dc, np.eye(3), atol=1e-10)

@@ -18,7 +18,7 @@ def setup():
 
 def test_eq20_has_controller_and_observer_poles(setup):
     m, c = setup
-    A20, B20, C20 = eq20_matrices(m.A, m.B, m.C, c.sf.K, c.L, c.sf.G)
+    A20, B20, C20 = eq20_matrices(m.A, m.B, m.C, K=c.sf.K, L=c.L, G=c.sf.G)
     union = sort_poles(np.concatenate([c.sf.poles, c.observer_poles]))
     assert np.allclose(sorted_eigenvalues(A20), union, atol=1e-6)
     # and its reference-to-output response equals state feedback (separation)
@@ -30,7 +30,7 @@ def test_eq20_has_controller_and_observer_poles(setup):
 
 def test_report_code_matrix_is_not_eq20(setup):
     m, c = setup
-    A_aug, B_aug, C_aug = report_code_matrices(m.A, m.B, m.C, c.sf.K, c.L)
+    A_aug, B_aug, C_aug = report_code_matrices(m.A, m.B, m.C, K=c.sf.K, L=c.L)
     ev = sorted_eigenvalues(A_aug)
     union = sort_poles(np.concatenate([c.sf.poles, c.observer_poles]))
     assert np.max(np.abs(ev - union)) > 1e-2

@@ -19,7 +19,7 @@ def setup():
 
 def _run(s, model, case, noise=None):
     noise = noise or s.noise
-    cd = MakeNoisyLoop(model, case.sf, case.L, "nonlinear", s.arm, noise)
+    cd = MakeNoisyLoop(model, case.sf, case.L, plant="nonlinear", arm=s.arm, noise=noise)
     return run_noise(cd, noise, s.simulation.t_final)
 
 

@@ -72,7 +72,7 @@ def test_drake_dynamics_equal_symbolic_at_random_states(cfg, rotor_model):
     rng = np.random.default_rng(42)
     for _ in range(60):
         q, qd = rng.uniform(-np.pi, np.pi, 3), rng.uniform(-5, 5, 3)
-        M, Cv, g = dynamics_terms(plant, ctx, q, qd, idx)
+        M, Cv, g = dynamics_terms(plant, ctx, q, qd, index=idx)
         assert rel_err(M, sym.B(q, p)) < 1e-9
         assert rel_err(Cv, sym.C(q, qd, p) @ qd) < 1e-9
         assert rel_err(g, sym.g(q, p)) < 1e-9

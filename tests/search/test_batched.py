@@ -48,7 +48,7 @@ def test_batched_placement_is_scipys_tits_yang():
 
 def _compare(alpha):
     _, _, bm = _fast([alpha])
-    loop = evaluate_straightforward(A, B, C, tuple(alpha), W)
+    loop = evaluate_straightforward(A, B, C, tuple(alpha), imag=W)
     for (i, j) in PAIRS:
         assert abs(bm.settling[0, i - 1, j - 1] - loop[(i, j)].settling_time_s) < SETTLING_TOL_S, (alpha, i, j)
         assert abs(bm.overshoot[0, i - 1, j - 1] - loop[(i, j)].overshoot_pct) < OVERSHOOT_TOL_PP, (alpha, i, j)
@@ -74,7 +74,7 @@ def test_near_the_spec_boundary():
     # alpha1 such that the slowest pair settles in exactly 3 s: the spec decision
     # there must be the loop's.
     def worst(a1):
-        m = evaluate_exact(A, B, C, (a1, 7.0, 7.0), W)
+        m = evaluate_exact(A, B, C, (a1, 7.0, 7.0), imag=W)
         return max(v.settling_time_s for v in m.values()) - 3.0
 
     a1 = brentq(worst, 1.0, 4.0, xtol=1e-10)
@@ -89,9 +89,9 @@ def test_near_the_spec_boundary():
 
 def test_slow_pair_beyond_a_fixed_window_is_not_an_artefact():
     alpha = (0.3, 7.0, 7.0)  # a mode decaying at 0.3 1/s: settles after ~13 s
-    fixed = evaluate_straightforward(A, B, C, alpha, W, horizon=10.0)
+    fixed = evaluate_straightforward(A, B, C, alpha, imag=W, horizon=10.0)
     assert any(not v.settled for v in fixed.values())  # a 10 s window cannot say
-    long = evaluate_straightforward(A, B, C, alpha, W)  # horizon from the slowest mode
+    long = evaluate_straightforward(A, B, C, alpha, imag=W)  # horizon from the slowest mode
     _, _, bm = _fast([alpha])
     assert bm.settled.all()
     for (i, j) in PAIRS:

@@ -71,7 +71,8 @@ def test_interior_best_not_on_boundary():
 
     def fake(A, B, C, alpha, imag):
         d = float(np.sum((np.array(alpha) - np.array([4.5, 7.0, 7.0])) ** 2))
-        m = StepMetrics(0.0, 1.0 + d, None, 1.0, 0.1, 1.0, 0.0, True)
+        m = StepMetrics(overshoot_pct=0.0, settling_time_s=1.0 + d, rise_time_s=None, peak=1.0, peak_time_s=0.1,
+                        final_value=1.0, steady_state_error=0.0, settled=True)
         return {p: m for p in PAIRS}
 
     spec = SearchConfig(alpha1=(4.0, 5.0, 0.5), alpha2=(6.5, 7.5, 0.5), alpha3=(6.5, 7.5, 0.5))
@@ -117,7 +118,7 @@ def test_reference_loop_skips_and_counts_unplaceable(eq15_model):
     def evaluate(A, B, C, alpha, imag):
         if alpha[0] == 5.0:
             raise DesignError("poles: pole -5+0j is repeated 4 times; expected at most 3 (the number of inputs)")
-        return evaluate_exact(A, B, C, alpha, imag)
+        return evaluate_exact(A, B, C, alpha, imag=imag)
 
     res = run_search(eq15_model, spec, evaluate=evaluate)
     assert res.best.alpha == (4.9, 7.0, 7.3)

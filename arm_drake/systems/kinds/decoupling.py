@@ -9,7 +9,7 @@ from .registry import ControllerKind
 def design(model, spec: Decoupling):
     """K cancelling the coupling and placing pair k on joint k; G = inv(dcgain)."""
     poles = report_poles(spec.alpha, pole_imaginary_parts(model.A))
-    return design_decoupling(model.A, model.B, model.C, poles, spec.alpha)
+    return design_decoupling(model.A, model.B, model.C, poles, alpha=spec.alpha)
 
 
 KIND = ControllerKind(name="decoupling", schema=Decoupling, design=design)

@@ -19,9 +19,9 @@ def design(model, spec: Integral):
     poles = report_poles(spec.alpha, pole_imaginary_parts(model.A))
     tracking = spec.tracking_time_s if spec.anti_windup else None
     if spec.method == "lqr":
-        return design_integral_lqr(model.A, model.B, model.C, np.diag(spec.Q), np.diag(spec.R),
+        return design_integral_lqr(model.A, model.B, model.C, Q=np.diag(spec.Q), R=np.diag(spec.R),
                                    state_poles=poles, tracking_time_s=tracking)
-    return design_integral(model.A, model.B, model.C, poles, spec.integrator_poles, alpha=spec.alpha,
+    return design_integral(model.A, model.B, model.C, poles, integrator_poles=spec.integrator_poles, alpha=spec.alpha,
                            tracking_time_s=tracking)
 
 

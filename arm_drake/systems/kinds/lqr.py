@@ -9,7 +9,7 @@ from .registry import ControllerKind
 
 def design(model, spec: Lqr):
     """K of the LQR with diagonal weights ``spec.Q``, ``spec.R`` and G = inv(dcgain)."""
-    return design_lqr(model.A, model.B, model.C, np.diag(spec.Q), np.diag(spec.R))
+    return design_lqr(model.A, model.B, model.C, Q=np.diag(spec.Q), R=np.diag(spec.R))
 
 
 def entries(model, spec: Lqr, sf) -> dict:
