@@ -211,7 +211,13 @@ def cmd_experiment(args) -> int:
 
 def cmd_robustness(args) -> int:
     from .experiments.parallel import DaskExecutor, check_workers, default_executor
-    from .experiments.robustness import evaluate_sample, make_job, parameter_names, run_sweep, summarize
+    from .experiments.robustness import (
+        evaluate_sample,
+        make_job,
+        parameter_names,
+        run_sweep,
+        summarize,
+    )
     from .fileio import check_output_dir
     from .report.robustness import robustness_table, write_robustness
     from .report.tables import format_table, to_json

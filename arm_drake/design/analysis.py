@@ -14,6 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import DesignError, one_line
+
 #: Relative tolerance of the numerical rank: sigma > RANK_RTOL * sigma_max.
 RANK_RTOL = 1e-9
 #: An eigenvalue with |Re| <= STABILITY_TOL * max(1, ||A||) counts as on the axis.
@@ -159,7 +161,6 @@ def analyze(A, B, C, rank_rtol: float = RANK_RTOL, *, stability_tol: float = STA
         When the model's magnitudes overflow the analysis (its Krylov matrices
         [B AB ... A^5 B] leave double precision): no rank would mean anything.
     """
-    from ..errors import DesignError, one_line
 
     try:
         with np.errstate(over="raise", invalid="raise"):

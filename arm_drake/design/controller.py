@@ -19,7 +19,12 @@ from ..config import Design, Kalman, Luenberger
 from ..errors import DesignError
 from .kalman import kalman_gain, noise_covariances
 from .observer import design_observer
-from .placement import StateFeedbackDesign, design_state_feedback, pole_imaginary_parts, report_poles
+from .placement import (
+    StateFeedbackDesign,
+    design_state_feedback,
+    pole_imaginary_parts,
+    report_poles,
+)
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import DesignError
-from .placement import StateFeedbackDesign, check_poles, prescaler
+from .placement import StateFeedbackDesign, check_poles, pattern_poles, prescaler
 
 #: Reciprocal condition number below which the input block B2 counts as singular.
 B2_RCOND = 1e-10
@@ -44,7 +44,6 @@ def decoupling_gains(A, B, alphas, imag) -> np.ndarray:
     :func:`~arm_drake.design.placement.pattern_poles` (a real open-loop mode
     pair included).
     """
-    from .placement import pattern_poles
 
     A, B2, m = _check_form(A, B)
     pairs = pattern_poles(alphas, imag).reshape(-1, m, 2)

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .lqr import lqr_gain
 from .placement import StateFeedbackDesign, place_gain, prescaler
 
 
@@ -68,7 +69,6 @@ def design_integral_lqr(A, B, C, *, Q, R, state_poles, tracking_time_s=None) -> 
     DesignError
         Bad weights or an augmented system Drake refuses.
     """
-    from .lqr import lqr_gain
 
     A, B, C = (np.asarray(v, dtype=float) for v in (A, B, C))
     n = A.shape[0]

@@ -4,7 +4,9 @@ Pole placement is not unique for a multi-input system (report erratum E6, docs/r
 MATLAB's ``place`` uses Kautsky-Nichols-Van Dooren, python-control's
 ``place`` calls scipy's ``place_poles`` with the robust Tits-Yang method.  The
 same poles give a different K, hence different cross-coupling responses, so
-every result records :data:`PLACEMENT` beside it.
+every result records :data:`PLACEMENT` beside it.  :func:`place_gain` calls
+scipy's ``place_poles`` as python-control's ``place`` does (a test holds the two
+equal), without importing python-control and its plotting.
 
 All checks run before any numerics: a bad pole set or model gets a
 :class:`~arm_drake.errors.DesignError` naming what is wrong.
@@ -21,7 +23,7 @@ from ..errors import DesignError
 from .analysis import controllability_matrix, numerical_rank
 
 #: The placement algorithm behind every K and L of this package.
-PLACEMENT = "python-control place -> scipy.signal.place_poles, method 'YT' (Tits-Yang)"
+PLACEMENT = "scipy.signal.place_poles, method 'YT' (Tits-Yang), as python-control's place"
 #: Reciprocal condition number below which a DC gain counts as singular.
 DC_GAIN_RCOND = 1e-10
 #: A real open-loop mode pair gets the poles -alpha and -REAL_MODE_FACTOR alpha (see report_poles).
@@ -120,14 +122,14 @@ PLACED_RTOL = 1e-6
 
 
 def place_gain(A, B, poles, allow_unstable: bool = False, *, what: str = "poles") -> np.ndarray:
-    """K with eig(A - B K) = poles (python-control ``place``, Tits-Yang).
+    """K with eig(A - B K) = poles (scipy's ``place_poles``, Tits-Yang: python-control's ``place``).
 
     Raises
     ------
     DesignError
         See :func:`check_poles` and :func:`check_controllable`.
     """
-    import control  # slow to import: only where a gain is placed
+    from scipy.signal import place_poles  # lazy: scipy.signal is slow to import, only where a gain is placed
 
     A = np.asarray(A, dtype=float)
     B = np.asarray(B, dtype=float)
@@ -138,7 +140,7 @@ def place_gain(A, B, poles, allow_unstable: bool = False, *, what: str = "poles"
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            K = np.asarray(control.place(A, B, p))
+            K = np.asarray(place_poles(A, B, p, method="YT").gain_matrix)
     except ValueError as exc:  # scipy's own refusal, reworded with the field name
         raise DesignError(f"{what}: placement failed ({exc})") from None
     for w in caught:

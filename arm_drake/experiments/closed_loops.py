@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from ..model.linearize import linear_model
 from ..errors import ModelError
+from ..model.linearize import linear_model
 from ..systems.diagrams import REPORT_DIAGRAMS, ControlDiagram, MakeReportDiagram
 from ..systems.kinds import design_controller
 

@@ -24,6 +24,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from ..errors import SimulationError
+
 #: The 9 (input, output) pairs of the 3x3 step responses, numbered from 1, in report order.
 PAIRS = [(i, j) for i in range(1, 4) for j in range(1, 4)]
 SETTLING_THRESHOLD = 0.02
@@ -210,8 +212,6 @@ class ExactStepResponse:
         """A time by which every mode has decayed by e^-factor (~1e-7)."""
         s = self.decay_rate()
         if s <= 0:
-            from ..errors import SimulationError
-
             slow = self.lam[np.argmax(self.lam.real)]
             raise SimulationError(
                 f"closed loop: not asymptotically stable (pole {slow:.6g}); its step response does not settle, "

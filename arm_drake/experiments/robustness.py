@@ -27,8 +27,16 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..config.schema import UNCERTAIN_PARAMETERS
-from ..errors import ArmDrakeError, one_line
+from ..config.schema import UNCERTAIN_PARAMETERS, validate_arm
+from ..errors import ArmDrakeError, ConfigError, SimulationError, one_line
+from ..fileio import write_bytes_atomic, write_text_atomic
+from ..model.linearize import linear_model
+from ..model.plant import CONTEXT_PARAMETERS, SetArmParameters, needs_rebuild
+from ..systems.diagrams import MakeClosedLoopDiagram
+from ..systems.kinds import design_state_feedback_of, spec_for
+from .disturbance import disturbance_metrics
+from .metrics import PAIRS
+from .simulate import run_step, simulate_all
 
 #: Lower truncation of a perturbed mass, length or inertia, as a fraction of its nominal value.
 MIN_FACTOR = 0.05
@@ -130,8 +138,6 @@ class _Runner:
     """The designs' closed-loop diagrams for one set of link lengths, built once and reused."""
 
     def __init__(self, job: SweepJob, arm):
-        from ..systems.diagrams import MakeClosedLoopDiagram
-
         self.loops = [(name, MakeClosedLoopDiagram(job.model, sf, plant="nonlinear", arm=arm))
                       for name, sf in job.designs]
         self.disturbed = []
@@ -149,8 +155,6 @@ def _nominal_runner(job_bytes: bytes) -> _Runner:
 
 
 def _setup_for(cd, arm):
-    from ..model.plant import SetArmParameters
-
     plant = cd.loop.plant
 
     def setup(root):
@@ -169,12 +173,6 @@ def evaluate_sample(job: SweepJob, k: int) -> dict:
         arrays ``overshoot`` (9), ``settling`` (9, inf when not settled), ``sse`` (9), ``peak_u`` (3),
         ``traces`` (9, TRACE_POINTS), ``diverged``; with a disturbance ``dist_peak`` (3), ``dist_sse`` (3).
     """
-    from ..config.schema import validate_arm
-    from ..errors import SimulationError
-    from ..model.plant import needs_rebuild
-    from .disturbance import disturbance_metrics
-    from .metrics import PAIRS
-    from .simulate import run_step, simulate_all
 
     arm, factors, truncated = sample_arm(job.arm, job.uncertainty, job.seed, k)
     D = len(job.designs)
@@ -241,8 +239,6 @@ def make_job(scenario) -> SweepJob:
     >>> [name for name, _ in job.designs], job.simulation["t_final"]
     (['pole_placement'], 4.0)
     """
-    from ..model.linearize import linear_model
-    from ..systems.kinds import design_state_feedback_of, spec_for
 
     rb = scenario.robustness
     sim = rb.simulation
@@ -278,7 +274,6 @@ def _block_name(r: range) -> str:
 def _save_block(path, arrays: dict) -> None:
     import io
 
-    from ..fileio import write_bytes_atomic
 
     buf = io.BytesIO()
     np.savez(buf, **arrays)
@@ -326,8 +321,6 @@ def run_sweep(job: SweepJob, samples: int, *, block: int, executor, out_dir=None
     import json
     from pathlib import Path
 
-    from ..errors import ConfigError
-    from ..fileio import write_text_atomic
 
     ranges = block_ranges(samples, block)
     done: dict = {}
@@ -416,7 +409,6 @@ def summarize(sweep: Sweep) -> dict:
     """
     from scipy.stats import spearmanr
 
-    from ..model.plant import CONTEXT_PARAMETERS
 
     job, a = sweep.job, sweep.arrays
     max_os, max_ts = job.spec

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..config.schema import Simulation
 from ..errors import SimulationError, one_line
 from ..systems.diagrams import ControlDiagram
 from .metrics import PAIRS, step_metrics
@@ -158,7 +159,6 @@ def run_step(cd, input_index: int, amplitude: float = 1.0, t_final: float = 6.0,
     )
     from pydrake.systems.framework import EventStatus
 
-    from ..config.schema import Simulation
 
     check_control_diagram(cd)
     if input_index not in (1, 2, 3):

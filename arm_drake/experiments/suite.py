@@ -31,7 +31,12 @@ from ..errors import ConfigError
 from ..model.linearize import linear_model
 from ..model.ratings import SIZING_FACTOR, sized_effort_limits
 from ..systems.diagrams import MakeClosedLoopDiagram
-from ..systems.kinds import controller_kinds, design_state_feedback_of, kind_entries, spec_for
+from ..systems.kinds import (
+    controller_kinds,
+    design_state_feedback_of,
+    kind_entries,
+    spec_for,
+)
 from .disturbance import disturbance_entry, model_entry
 from .noise import MakeNoisyLoop, run_noise
 from .simulate import simulate_steps

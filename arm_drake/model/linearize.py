@@ -94,6 +94,7 @@ def _check(source: str, at: str) -> None:
 
 def gravity_torque(arm: ArmParameters, q0) -> np.ndarray:
     """u0 = g(q0) [N m] from the Drake plant (holds the arm still at q0)."""
+    # lazy: Drake's multibody (the eq15 model and the search need none)
     from .plant import MakeArmPlant, dynamics_terms
 
     plant = MakeArmPlant(arm)
@@ -115,6 +116,7 @@ def linearize_drake(arm: ArmParameters, q0, tau0=None, at: str = "report") -> Li
     from pydrake.systems.framework import OutputPortSelection
     from pydrake.systems.primitives import FirstOrderTaylorApproximation, Linearize
 
+    # lazy: Drake's multibody (the eq15 model and the search need none)
     from .plant import MakeArmPlant, arm_indexing
 
     _check("drake", at)
@@ -162,6 +164,7 @@ def linearize_drake(arm: ArmParameters, q0, tau0=None, at: str = "report") -> Li
 
 def linearize_symbolic(arm: ArmParameters, q0, tau0=None, at: str = "report", *, variant: str = "corrected") -> LinearModel:
     """Linearize the sympy derivation (exact derivatives) at (q0, 0, tau0)."""
+    # lazy: sympy, only for a symbolic model
     from .symbolic import derive, param_vector
 
     _check("symbolic", at)

@@ -13,7 +13,7 @@ from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, MultibodyPlant
 from pydrake.systems.framework import DiagramBuilder
 
 from ..config import ArmParameters
-from .urdf import ACTUATOR_NAMES, JOINT_NAMES, make_urdf
+from .urdf import ACTUATOR_NAMES, JOINT_NAMES, make_urdf, rotor_terms
 
 
 @dataclass(frozen=True)
@@ -149,7 +149,6 @@ def SetArmParameters(plant: MultibodyPlant, context, arm: ArmParameters) -> None
     """
     from pydrake.multibody.tree import RotationalInertia, SpatialInertia
 
-    from .urdf import rotor_terms
 
     rotor, izz = rotor_terms(arm)
     for i in range(len(JOINT_NAMES)):

@@ -13,6 +13,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..fileio import atomic_folder, write_text_atomic
+from .tables import format_table, to_json
+
 
 def experiment_table(payload: dict) -> tuple[list, list]:
     """(headers, rows): one row per design, the columns of the parts the experiment ran."""
@@ -52,6 +55,7 @@ def experiment_table(payload: dict) -> tuple[list, list]:
 
 def experiment_figures(result, scenario, stem_prefix: Path) -> list[Path]:
     """Write the experiment's figures as ``<stem_prefix>_<figure>.png/.svg``; returns the paths."""
+    # lazy: matplotlib, only for figures
     from . import plotting
 
     runs, spec = result.runs, scenario.search
@@ -86,7 +90,6 @@ def experiment_figures(result, scenario, stem_prefix: Path) -> list[Path]:
 
 def experiment_markdown(payload: dict, figures: list[Path], header: str | None = None) -> str:
     """The table and the figures (PNG) as Markdown."""
-    from .tables import format_table
 
     lines = [header or f"# arm-drake experiment {payload['experiment']} ({payload['plant']} plant)", ""]
     if "limits_source" in payload:
@@ -100,8 +103,6 @@ def experiment_markdown(payload: dict, figures: list[Path], header: str | None =
 
 def write_experiment(result, scenario, out: Path) -> Path:
     """``out/<name>/``: results.json, report.md and the figures, swapped in whole."""
-    from ..fileio import atomic_folder, write_text_atomic
-    from .tables import to_json
 
     name = result.payload["experiment"]
     target = Path(out) / name

@@ -16,6 +16,7 @@ import numpy as np  # noqa: E402
 
 from ..experiments.metrics import ExactStepResponse  # noqa: E402
 from ..fileio import write_bytes_atomic  # noqa: E402
+from ..systems.graphviz import export_graphviz
 
 
 def save_figure(fig, stem: str | Path) -> list[Path]:
@@ -202,7 +203,6 @@ def write_diagram_outputs(cd, res, scenario, out) -> list[Path]:
     >>> sorted(p.name for p in paths if p.suffix == ".png")
     ['state_feedback_linear_steps.png']
     """
-    from ..systems.graphviz import export_graphviz
 
     out = Path(out)
     info = export_graphviz(cd.diagram, out / cd.name)

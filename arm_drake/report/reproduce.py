@@ -15,9 +15,20 @@ import numpy as np
 
 from ..config import load_scenario
 from ..design.analysis import analyze
+from ..design.controller import design_report_controller, luenberger_factor
+from ..design.decoupling import design_decoupling
+from ..design.placement import PLACEMENT, pole_imaginary_parts, report_poles
+from ..experiments.compare import compare, report_code_matrices
+from ..experiments.metrics import PAIRS, exact_step_metrics
+from ..experiments.simulate import simulate_steps
+from ..experiments.suite import run_experiment
 from ..fileio import atomic_folder, write_text_atomic
 from ..model import report_data
 from ..model.linearize import linear_model
+from ..systems.diagrams import MakeReportDiagram
+from ..systems.graphviz import export_graphviz
+from ..systems.kinds import design_controller
+from .experiments import experiment_figures, experiment_table
 from .tables import format_table, model_payload, to_json, versus_rows
 
 
@@ -94,9 +105,7 @@ def decoupling_section(cfg, eq15, comp, results: dict, *, progress, allow_large:
     """Section 6: the decoupling design at the printed alpha beside the report's, and the decoupled search."""
     import dataclasses
 
-    from ..design.decoupling import design_decoupling
-    from ..design.placement import pole_imaginary_parts, report_poles
-    from ..experiments.metrics import PAIRS, exact_step_metrics
+    # lazy: scipy's and python-control's placement, only for a search
     from ..search import search
 
     progress("decoupling: the 9 pairs at the printed alpha and the decoupled search on eq15")
@@ -134,8 +143,6 @@ def decoupling_section(cfg, eq15, comp, results: dict, *, progress, allow_large:
 
 def designs_section(cfg, out: Path, results: dict, progress) -> list[str]:
     """Section 7: every design through the steps, a disturbance, noise and torque limits (``compare-designs``)."""
-    from ..experiments.suite import run_experiment
-    from .experiments import experiment_figures, experiment_table
 
     progress("designs compared on the nonlinear arm: steps, disturbance, noise, torque limits")
     result = run_experiment("compare-designs", cfg, "nonlinear")
@@ -162,15 +169,9 @@ def designs_section(cfg, out: Path, results: dict, progress) -> list[str]:
 
 def control_section(cfg, progress, out: Path, allow_large: bool = False) -> tuple[list[str], dict]:
     """Search, Fig2, Fig5, the nonlinear arm, figures and graphviz."""
-    from ..design.controller import design_report_controller, luenberger_factor
-    from ..design.placement import PLACEMENT, pole_imaginary_parts
-    from ..experiments.compare import compare, report_code_matrices
-    from ..experiments.metrics import PAIRS, exact_step_metrics
-    from ..experiments.simulate import simulate_steps
+    # lazy: scipy's and python-control's placement, only for a search
     from ..search import search
-    from ..systems.diagrams import MakeReportDiagram
-    from ..systems.kinds import design_controller
-    from ..systems.graphviz import export_graphviz
+    # lazy: matplotlib, only for figures
     from . import plotting
 
     dcfg, scfg, simcfg = cfg.design, cfg.search, cfg.simulation
@@ -356,6 +357,7 @@ def reproduce(config_path, out: Path, progress: bool = True, sections=("model", 
     say = _Progress(progress)
     cfg = load_scenario(config_path, scenario_name, overrides)
     if "control" in sections:
+        # lazy: scipy's and python-control's placement, only for a search
         from ..search import check_size
 
         check_size(cfg.search, allow_large)  # before any work

@@ -15,6 +15,10 @@ from pathlib import Path
 
 import numpy as np
 
+from ..experiments.robustness import TRACE_POINTS, parameter_names, sample_metrics
+from ..fileio import atomic_folder, write_text_atomic
+from .tables import format_table, to_json
+
 
 def robustness_table(payload: dict) -> tuple[list, list]:
     """(headers, rows): per design, the fraction meeting the spec and the metrics' median / 95th pct / worst."""
@@ -41,7 +45,7 @@ def robustness_figures(sweep, payload: dict, folder: Path) -> list[Path]:
     """The figures of every design into ``folder``; returns the paths (PNG and SVG)."""
     import matplotlib.pyplot as plt
 
-    from ..experiments.robustness import TRACE_POINTS, parameter_names, sample_metrics
+    # lazy: matplotlib, only for figures
     from .plotting import save_figure, spec_band
 
     a, job = sweep.arrays, sweep.job
@@ -105,8 +109,6 @@ def robustness_figures(sweep, payload: dict, folder: Path) -> list[Path]:
 
 
 def robustness_markdown(payload: dict, figures: list[Path]) -> str:
-    from .tables import format_table
-
     lines = [f"# arm-drake robustness: {payload['samples']} samples, seed {payload['seed']}", "",
              f"Valid samples: {payload['n_valid']}; rebuilt plants: {payload['n_rebuilt']}; parameter paths: "
              + ", ".join(f"{k} ({v})" for k, v in payload["parameter_paths"].items()) + ".",
@@ -118,8 +120,6 @@ def robustness_markdown(payload: dict, figures: list[Path]) -> str:
 
 def write_robustness(sweep, payload: dict, out: Path) -> Path:
     """``out/summary/``: results.json, report.md and the figures, swapped in whole."""
-    from ..fileio import atomic_folder, write_text_atomic
-    from .tables import to_json
 
     target = Path(out) / "summary"
     with atomic_folder(target) as work:

@@ -10,6 +10,7 @@ from typing import Any, Iterable, Sequence
 import numpy as np
 
 from ..design.analysis import Analysis, analyze
+from ..fileio import atomic_open
 from ..model.linearize import LinearModel
 
 
@@ -178,7 +179,6 @@ def write_steps_csv(res, path) -> Path:
     """
     import csv
 
-    from ..fileio import atomic_open
 
     with atomic_open(path, "w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..errors import ConfigError
 from .grid import SearchConfig, SearchResult
 
 #: Above this many combinations a search runs only when asked to (``allow_large``).
@@ -14,7 +15,6 @@ CSV_BYTES_PER_ROW = 200
 
 def check_size(spec: SearchConfig, allow_large: bool = False) -> int:
     """The number of combinations, or a ConfigError above :data:`MAX_COMBINATIONS` unless allowed."""
-    from ..errors import ConfigError
 
     n = 1
     for g in (spec or SearchConfig()).grids():
@@ -51,9 +51,11 @@ def search(model, spec: SearchConfig | None = None, csv_path: str | Path | None 
     """
     check_size(spec, allow_large)
     if fast:
+        # lazy: each path imports scipy's placement and its block machinery
         from .batched import run_fast_search
 
         return run_fast_search(model, spec, csv_path, progress, workers=workers, executor=executor)
+    # lazy: each path imports scipy's placement and its block machinery
     from .reference import run_search
 
     return run_search(model, spec, csv_path, progress)

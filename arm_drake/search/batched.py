@@ -41,10 +41,12 @@ from pathlib import Path
 import numpy as np
 
 from ..design.analysis import numerical_rank
+from ..design.decoupling import decoupling_gains
 from ..design.placement import (
     PLACEMENT,
     check_controllable,
     pattern_poles,
+    place_gain,
     pole_imaginary_parts,
     prescaler,
     report_poles,
@@ -62,6 +64,7 @@ from .grid import (
     score_rows,
     skip_reason,
 )
+from .reference import design_for, evaluate_exact, run_search
 
 log = logging.getLogger(__name__)
 #: From this many combinations on, the search says how long it will take.
@@ -541,8 +544,6 @@ def evaluate_block(A, B, C, imag, alphas, *, max_os=5.0, max_ts=3.0, want_csv=Fa
     """
     alphas = np.asarray(alphas, dtype=float)
     if placement == "decoupling":
-        from ..design.decoupling import decoupling_gains
-
         K = decoupling_gains(A, B, alphas, imag)
         conv = valid = np.ones(alphas.shape[0], dtype=bool)
     elif np.all(np.asarray(imag) > 0):
@@ -619,10 +620,6 @@ def place_rows(A, B, poles) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _exact(A, B, C, alpha, imag, placement="robust"):
-    from .reference import (
-        evaluate_exact,  # python-control: only for the rare fallback rows
-    )
-
     return evaluate_exact(A, B, C, alpha, imag=imag, placement=placement)
 
 
@@ -658,8 +655,6 @@ def run_fast_search(model, spec: SearchConfig | None = None, csv_path=None, prog
     A, B, C = (np.asarray(x, dtype=float) for x in (model.A, model.B, model.C))
     m = B.shape[1]
     if A.shape[0] != 2 * imag.size or m >= A.shape[0] or numerical_rank(B) < m:
-        from .reference import run_search
-
         # the batched placement covers a tall full-rank B only
         res = run_search(model, spec, csv_path, progress)
         res.message += " (outside the batched path's domain: evaluated by the straightforward exact path)"
@@ -746,8 +741,6 @@ def run_fast_search(model, spec: SearchConfig | None = None, csv_path=None, prog
     # its full metrics (rise time, peak, ...) only when someone asks for them
     poles = report_poles(alpha, imag)
     if placement == "decoupling":
-        from .reference import design_for
-
         sf = design_for(A, B, C, alpha, imag=imag, placement=placement)
         K, G, label = sf.K, sf.G, sf.placement
     else:
@@ -759,8 +752,6 @@ def run_fast_search(model, spec: SearchConfig | None = None, csv_path=None, prog
         if valid[0]:
             K = K[0]
         else:
-            from ..design.placement import place_gain
-
             K = place_gain(A, B, poles)
         G, label = prescaler(A - B @ K, B, C), PLACEMENT
     best = Evaluation(alpha=alpha, count=count, score=score, mean_overshoot=mo, mean_settling=ms, overshoot=os_b,

@@ -20,6 +20,7 @@ import numpy as np
 
 from ..config import Search
 from ..design.placement import PLACEMENT
+from ..errors import DesignError
 from ..experiments.metrics import PAIRS
 
 #: The ``search`` section's schema, under its earlier name.
@@ -184,8 +185,6 @@ def finish(spec, best: Evaluation | None, n: int, imag, *, csv_path, landscape, 
     """
     skipped = dict(skipped or {})
     if best is None:
-        from ..errors import DesignError
-
         raise DesignError(f"search: no combination could be evaluated; {skipped_text(skipped)}")
     grids = spec.grids()
     on_boundary = []

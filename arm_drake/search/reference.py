@@ -14,6 +14,7 @@ from typing import Callable
 
 import numpy as np
 
+from ..design.decoupling import design_decoupling
 from ..design.placement import (
     check_controllable,
     design_state_feedback,
@@ -71,8 +72,6 @@ def evaluate_straightforward(A, B, C, alpha, *, imag, dt: float | None = 1e-3, h
 def design_for(A, B, C, alpha, *, imag, placement: str = "robust"):
     """The search's state feedback for one combination: robust (Tits-Yang) or decoupling placement."""
     if placement == "decoupling":
-        from ..design.decoupling import design_decoupling
-
         return design_decoupling(A, B, C, report_poles(alpha, imag), alpha=alpha)
     return design_state_feedback(A, B, C, report_poles(alpha, imag), alpha=alpha)
 

@@ -21,7 +21,12 @@ from .closed_loop import AddClosedLoop, ClosedLoop
 from .controllers import MakeObserverBasedController, MakeStateEstimator
 from .kinds import MakeControllerFor, controller_kind
 from .plants import operating_point
-from .sources import AddLoggers, AddTorqueDisturbanceSource, AddWhiteNoiseSource, MeasurementNoise
+from .sources import (
+    AddLoggers,
+    AddTorqueDisturbanceSource,
+    AddWhiteNoiseSource,
+    MeasurementNoise,
+)
 
 #: How an observer gain is used: a state estimator feeding the design's own controller (it sees the
 #: applied torque), or the report's observer-based compensator (Eq20: the observer inside the

@@ -197,3 +197,15 @@ def test_ctrb_obsv_equal_python_control(eq15_model):
     m = eq15_model
     assert np.allclose(controllability_matrix(m.A, m.B), control.ctrb(m.A, m.B), rtol=1e-14, atol=0)
     assert np.allclose(observability_matrix(m.A, m.C), control.obsv(m.A, m.C), rtol=1e-14, atol=0)
+
+
+def test_place_gain_is_python_controls_place(eq15_model):
+    # place_gain calls scipy's place_poles as python-control's place does; python-control itself decides here
+    import control
+
+    rng = np.random.default_rng(5)
+    A, B = eq15_model.A, eq15_model.B
+    for _ in range(5):
+        alpha = rng.uniform(2.0, 9.0, 3)
+        p = D.report_poles(alpha, D.pole_imaginary_parts(A))
+        assert np.array_equal(D.place_gain(A, B, p), np.asarray(control.place(A, B, p)))

@@ -1,7 +1,11 @@
 """The report's controller: poles -alpha_k +- j w_k (Eq19), w_k from the open loop, K by Tits-Yang."""
 
 from ...config import PolePlacement
-from ...design.placement import design_state_feedback, pole_imaginary_parts, report_poles
+from ...design.placement import (
+    design_state_feedback,
+    pole_imaginary_parts,
+    report_poles,
+)
 from .registry import ControllerKind
 
 
