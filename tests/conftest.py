@@ -29,6 +29,30 @@ def sig_round(x, digits):
     return out
 
 
+#: A small search box (8 combinations) and a shorter horizon: the whole reproduce in seconds.
+SMALL_SEARCH = """
+search:
+  alpha1: [4.8, 5.0, 0.2]
+  alpha2: [7.3, 7.5, 0.2]
+  alpha3: [7.1, 7.3, 0.2]
+simulation:
+  t_final: 5.0
+"""
+
+
+@pytest.fixture(scope="session")
+def reproduced(tmp_path_factory):
+    """``arm-drake reproduce`` of the small configuration, run once per test run: its output folder."""
+    from arm_drake.cli import main
+
+    root = tmp_path_factory.mktemp("reproduce")
+    cfg_file = root / "small.yaml"
+    cfg_file.write_text(SMALL_SEARCH)
+    out = root / "rep"
+    assert main(["reproduce", "--config", str(cfg_file), "--out", str(out), "--quiet"]) == 0
+    return out
+
+
 @pytest.fixture(scope="session")
 def eq15_model():
     """The report's printed Eq15 as a LinearModel (shared by the design, search and systems tests)."""

@@ -425,9 +425,9 @@ class Noise:
         Of Drake's ``RandomGenerator``; the same seed gives the same run, bit for bit.
     simulator : SimulatorConfig
         The noise runs' integrator: the random samples restart it every
-        ``sample_period_s``, so a low-order scheme is enough; RK3 at 1e-6
-        gives the RMS metrics of RK5 at 1e-9 to ~3e-8 relative in half the
-        time (``benchmarks/experiments.py``).
+        ``sample_period_s``, so a low-order scheme is enough (RK3 at 1e-6;
+        ``benchmarks/experiments.py`` compares its RMS metrics and its cost
+        with RK5 at 1e-9, the README quotes the figures).
     """
 
     measurement_intensity: list[float] = _three(1e-9, 1e-9, 1e-9)
@@ -526,10 +526,11 @@ class Robustness:
     block : int
         Samples per unit of parallel work (and per results file); > 0.
     simulation : Simulation
-        The sweep's runs: a 4 s horizon sampled every 2 ms at accuracy 1e-7
-        (``benchmarks/robustness.py``: settling times within 3e-4 s of the
-        6 s / 1 ms / 1e-9 runs, at about 40 % of their cost; a pair that settles
-        after 3.6 s, past the 3 s spec anyway, reads as not settled).
+        The sweep's runs: a 4 s horizon sampled every 2 ms at accuracy 1e-7,
+        cheaper than the 6 s / 1 ms / 1e-9 runs with the same settling times
+        to well within the spec's resolution (``benchmarks/robustness.py``
+        measures both; the README quotes the figures); a pair that settles
+        after 3.6 s, past the 3 s spec anyway, reads as not settled.
     """
 
     samples: int = 64

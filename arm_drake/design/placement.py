@@ -56,8 +56,8 @@ def report_poles(alpha: Sequence[float], imag: Sequence[float]) -> np.ndarray:
     more than the 3 inputs can place.)  With real modes a pole can still appear
     twice (alpha_2 = alpha_3, or alpha_3 = 1.5 alpha_2), which 3 inputs place.
     The factor is moderate on purpose: 2 made the observer (at 5x) fast enough
-    to double the integrator's steps on the nonlinear arm
-    (``benchmarks/simulate.py``) for no gain in the pattern.
+    to multiply the integrator's steps on the nonlinear arm for no gain in the
+    pattern.
     """
     alpha = np.asarray(alpha, dtype=float)
     imag = np.asarray(imag, dtype=float)

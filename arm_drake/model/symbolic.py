@@ -328,9 +328,9 @@ def derive(variant: str = "corrected", rotor_model: str = "full", *, use_cache: 
         Reuse this process's earlier derivation.  ``False`` always derives
         anew, e.g. for the cold benchmark.
 
-    Nothing is cached on disk: a derivation takes well under a second
-    (``benchmarks/model.py``), less than a disk cache would be worth its risks
-    (a corrupt or foreign file, code executed by unpickling).
+    Nothing is cached on disk: a derivation is cheap (``benchmarks/model.py``
+    times it), less than a disk cache would be worth its risks (a corrupt or
+    foreign file, code executed by unpickling).
     """
     _check_choice(variant, rotor_model)
     if not use_cache:

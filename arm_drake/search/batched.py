@@ -1,4 +1,4 @@
-"""The alpha search, vectorized over pole sets: the same algorithm and results, ~100x faster.
+"""The alpha search, vectorized over pole sets: the same algorithm and results, much faster (``benchmarks/search.py``).
 
 Two pieces, each batched over a block of combinations with numpy:
 
@@ -590,7 +590,7 @@ def place_rows(A, B, poles) -> tuple[np.ndarray, np.ndarray]:
 
     The batched re-implementation covers complex pairs only; a pattern with a
     real open-loop mode places through scipy itself (what python-control's
-    ``place`` calls), about 6 ms a set.
+    ``place`` calls), one set at a time.
 
     Returns
     -------

@@ -62,6 +62,7 @@ def test_meshcat_listened_on_localhost_only_and_is_closed(animation):
         socket.create_connection(("localhost", url.port), timeout=2).close()
 
 
+@pytest.mark.slow
 def test_headless_chromium_renders_the_arm_without_javascript_errors(animation, tmp_path):
     page = tmp_path / "anim.html"
     page.write_text(animation.html, encoding="utf-8")

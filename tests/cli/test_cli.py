@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from arm_drake.cli import main
+from conftest import SMALL_SEARCH
 from arm_drake.model import report_data
 
 KEYS = {"A", "B", "C", "D", "q0", "v0", "u0", "f0", "eigenvalues", "controllability_rank",
@@ -62,9 +63,9 @@ def test_console_script_runs_outside_checkout(tmp_path):
     assert json.loads(r.stdout)["source"] == "drake"
 
 
-def test_reproduce_writes_report(tmp_path, small_cfg):
-    out = tmp_path / "rep"
-    assert main(["reproduce", "--config", small_cfg, "--out", str(out), "--quiet"]) == 0
+@pytest.mark.slow
+def test_reproduce_writes_report(reproduced):
+    out = reproduced
     res = json.loads((out / "results.json").read_text())
     assert res["models"]["eq15"]["stability"] == "marginally stable"
     assert res["models"]["drake@equilibrium"]["stability"] == "unstable"
@@ -72,20 +73,10 @@ def test_reproduce_writes_report(tmp_path, small_cfg):
     assert "reproduces Eq15" in text
 
 
-SMALL = """
-search:
-  alpha1: [4.8, 5.0, 0.2]
-  alpha2: [7.3, 7.5, 0.2]
-  alpha3: [7.1, 7.3, 0.2]
-simulation:
-  t_final: 5.0
-"""
-
-
 @pytest.fixture
 def small_cfg(tmp_path):
     f = tmp_path / "small.yaml"
-    f.write_text(SMALL)
+    f.write_text(SMALL_SEARCH)
     return str(f)
 
 
@@ -129,9 +120,9 @@ def test_positive_pole_refused_from_cli(tmp_path, capsys):
     assert "design.alpha[0]: expected alpha > 0" in capsys.readouterr().err
 
 
-def test_reproduce_full_report(small_cfg, tmp_path):
-    out = tmp_path / "rep"
-    assert main(["reproduce", "--config", small_cfg, "--out", str(out), "--quiet"]) == 0
+@pytest.mark.slow
+def test_reproduce_full_report(reproduced):
+    out = reproduced
     res = json.loads((out / "results.json").read_text())
     assert {"models", "search_eq15", "search_drake", "fig2", "compare", "state_feedback_nonlinear",
             "observer_compensator_nonlinear", "search_eq15_decoupling", "compare_designs"} <= set(res)
@@ -141,7 +132,7 @@ def test_reproduce_full_report(small_cfg, tmp_path):
                     "## 8. Figures"):
         assert heading in text
     # the decoupled search's best is the box's largest alphas (the criteria only say 'faster is better')
-    assert tuple(res["search_eq15_decoupling"]["best_alpha"]) == (5.0, 7.5, 7.3)  # SMALL's largest alphas
+    assert tuple(res["search_eq15_decoupling"]["best_alpha"]) == (5.0, 7.5, 7.3)  # SMALL_SEARCH.s largest alphas
     assert [d["kind"] for d in res["compare_designs"]["designs"]] == ["pole_placement", "lqr", "decoupling", "integral"]
     for f in ("fig2_step_grid.png", "fig5_sf_vs_obc.svg", "search_landscape.png", "pole_map.png",
               "search_eq15.csv", "diagrams/state_feedback_nonlinear.dot", "designs_steps.png",
@@ -186,6 +177,7 @@ def _start_search(tmp_path, **popen):
 @pytest.mark.parametrize("sig, status, group", [(signal.SIGTERM, 143, True), (signal.SIGINT, 130, True),
                                                (signal.SIGTERM, 143, False)],
                          ids=["SIGTERM to the group", "Ctrl-C", "SIGTERM to the process (timeout)"])
+@pytest.mark.slow
 def test_interrupted_search_keeps_the_previous_file_and_says_one_line(tmp_path, sig, status, group):
     import os
     import time
@@ -271,6 +263,7 @@ def test_experiment_disturbance_cli(tmp_path, capsys):
     assert "disturbance.joint: expected 1, 2 or 3 (a joint of the arm), got 4" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_experiment_compare_designs_cli(tmp_path, capsys):
     assert main(["experiment", "compare-designs", "--set", "simulation: {t_final: 3.0}", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out

@@ -15,6 +15,7 @@ def test_the_scripts():
                                          "kalman_noisy_nonlinear"}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("script", SCRIPTS, ids=lambda p: p.stem)
 def test_script_writes_outputs(script, tmp_path):
     r = subprocess.run([sys.executable, str(script), "--out", str(tmp_path)], capture_output=True, text=True,

@@ -96,6 +96,7 @@ def test_source_values_and_a_start_at_zero(shape):
             assert abs(v[1] - expected(t - start)) < 3e-4 * 3.0, (shape, start, t, v)
 
 
+@pytest.mark.slow
 def test_compare_designs_json_contract_with_limits():
     r = run_experiment("compare-designs", load_scenario(text="arm: {effort_limits: [40, 40, 20]}"),
                        only=("pole_placement", "decoupling", "integral")).payload

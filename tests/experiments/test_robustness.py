@@ -39,6 +39,7 @@ def inline(job):
     return run_sweep(job, 16, block=4, executor=InlineExecutor())
 
 
+@pytest.mark.slow
 def test_sixteen_samples_are_identical_inline_on_two_processes_and_on_a_dask_cluster(job, inline, capsys):
     from distributed import Client, LocalCluster
 
@@ -161,6 +162,7 @@ def _cli(*args):
     return [sys.executable, "-m", "arm_drake.cli", "robustness", *args]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sig, status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_an_interrupted_sweep_resumes_without_recomputing(tmp_path, sig, status):
     out = tmp_path / "run"
@@ -189,6 +191,7 @@ def test_an_interrupted_sweep_resumes_without_recomputing(tmp_path, sig, status)
     assert json.loads((out / "summary" / "results.json").read_text()) == payload
 
 
+@pytest.mark.slow
 def test_cli_sample_rerun_and_bad_options(tmp_path, capsys):
     from arm_drake.cli import main
 
