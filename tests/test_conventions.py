@@ -1,0 +1,57 @@
+"""Conventions of the code base that a reviewer would otherwise check by hand (docs/architecture.md)."""
+
+import ast
+from pathlib import Path
+
+PACKAGE = Path(__file__).resolve().parents[1] / "arm_drake"
+
+#: Positional beyond four because an executor maps them: ``evaluate_block(A, B, C, imag, alphas)``.
+MAPPED = {("search/batched.py", "evaluate_block")}
+#: Function-local imports of the package's own modules that keep a heavy library lazy.
+LAZY = {("model/linearize.py", ".plant"), ("model/linearize.py", ".symbolic"), ("report/experiments.py", "."),
+        ("report/reproduce.py", "..search"), ("report/reproduce.py", "."), ("report/robustness.py", ".plotting"),
+        ("search/__init__.py", ".reference"), ("search/__init__.py", ".batched")}
+
+
+def _trees():
+    for path in sorted(PACKAGE.rglob("*.py")):
+        yield path.relative_to(PACKAGE).as_posix(), ast.parse(path.read_text(encoding="utf-8"))
+
+
+def test_public_functions_take_parameters_beyond_the_fourth_by_keyword():
+    offenders = []
+    for rel, tree in _trees():
+        for node in ast.walk(tree):
+            if isinstance(node, ast.FunctionDef) and not node.name.startswith("_"):
+                names = [a.arg for a in node.args.posonlyargs + node.args.args if a.arg not in ("self", "cls")]
+                if len(names) > 4 and (rel, node.name) not in MAPPED:
+                    offenders.append(f"{rel}:{node.lineno} {node.name}")
+    assert offenders == []
+
+
+def test_dataclasses_of_more_than_four_fields_are_keyword_only():
+    offenders = []
+    for rel, tree in _trees():
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ClassDef):
+                fields = sum(isinstance(b, ast.AnnAssign) for b in node.body)
+                for d in node.decorator_list:
+                    text = ast.unparse(d)
+                    if text.startswith("dataclass") and fields > 4 and "kw_only=True" not in text:
+                        offenders.append(f"{rel}:{node.lineno} {node.name}")
+    assert offenders == []
+
+
+def test_the_package_imports_its_own_modules_at_the_top_unless_kept_lazy():
+    offenders = []
+    for rel, tree in _trees():
+        if rel == "cli.py":  # each command imports what it needs, so --help stays fast
+            continue
+        for fn in ast.walk(tree):
+            if isinstance(fn, ast.FunctionDef):
+                for node in ast.walk(fn):
+                    if isinstance(node, ast.ImportFrom) and node.level > 0:
+                        mod = "." * node.level + (node.module or "")
+                        if (rel, mod) not in LAZY:
+                            offenders.append(f"{rel}:{node.lineno} from {mod} import ...")
+    assert offenders == []
