@@ -98,6 +98,24 @@ def test_simulate_json(small_cfg, tmp_path, capsys, diagram, plant):
     assert {"overshoot_pct", "settling_time_s", "rise_time_s", "peak", "steady_state_error", "peak_abs_u_Nm"} <= set(out["pairs"][0])
     assert (tmp_path / f"{out['diagram']}.dot").is_file()
     assert out["at"] == ("equilibrium" if plant == "nonlinear" else "report")
+    name = out["diagram"]
+    assert {f"{name}_steps.png", f"{name}_steps.svg", f"{name}_steps.csv"} <= {p.name for p in tmp_path.iterdir()}
+    assert {str(tmp_path / f"{name}_steps.csv"), str(tmp_path / f"{name}.dot")} <= set(out["files"])
+    # the CSV holds the series the metrics were computed from: the settling times recomputed from it agree
+    import csv
+
+    from arm_drake.experiments.metrics import step_metrics
+
+    rows = list(csv.DictReader((tmp_path / f"{name}_steps.csv").open()))
+    assert list(rows[0]) == ["step", "t", "y1", "y2", "y3", "u1", "u2", "u3", "u_applied1", "u_applied2", "u_applied3"]
+    assert [r["step"] for r in rows[:1]] == ["input1"] and {r["step"] for r in rows} == {"input1", "input2", "input3"}
+    amp = out["step_rad"]
+    for p in out["pairs"]:
+        mine = [r for r in rows if r["step"] == f"input{p['input']}"]
+        t = np.array([float(r["t"]) for r in mine])
+        y = np.array([float(r[f"y{p['output']}"]) for r in mine]) / amp
+        m = step_metrics(t, y, target=1.0 if p["input"] == p["output"] else 0.0)
+        assert m.settling_time_s == pytest.approx(p["settling_time_s"], abs=1e-9)
 
 
 def test_compare_json(small_cfg, capsys):
