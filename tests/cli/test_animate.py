@@ -1,6 +1,12 @@
-"""The Meshcat animation: one standalone HTML file, checked in headless Chromium (installed by .ci/run)."""
+"""The Meshcat animation: one standalone HTML file, checked in headless Chromium (installed by .ci/run).
+
+Without a Chromium on the PATH the two browser tests are skipped with the
+reason; with ``ARM_DRAKE_REQUIRE_BROWSER=1`` (which ``.ci/run`` sets after
+installing it) they fail instead, so CI never skips them.
+"""
 
 import base64
+import os
 import re
 import shutil
 import socket
@@ -15,6 +21,18 @@ from arm_drake.config import load_scenario
 from arm_drake.experiments.animation import FRAME_RATE, record_animation
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser") or shutil.which("google-chrome")
+REQUIRE_BROWSER = os.environ.get("ARM_DRAKE_REQUIRE_BROWSER") == "1"
+
+
+@pytest.fixture
+def chromium():
+    """The headless browser, or a skip with the reason (a failure where ARM_DRAKE_REQUIRE_BROWSER=1)."""
+    if CHROMIUM is None:
+        reason = "no chromium, chromium-browser or google-chrome on the PATH (apt-get install chromium)"
+        if REQUIRE_BROWSER:
+            pytest.fail(f"ARM_DRAKE_REQUIRE_BROWSER=1 but {reason}")
+        pytest.skip(reason)
+    return CHROMIUM
 
 
 @pytest.fixture(scope="module")
@@ -22,10 +40,9 @@ def animation():
     return record_animation(load_scenario(), "step", 2, 0.3, duration=2.0)
 
 
-def _headless(html_path, png_path):
+def _headless(chromium, html_path, png_path):
     """Render the page in headless Chromium; returns its console lines."""
-    assert CHROMIUM, "headless Chromium is needed (Debian's chromium; .ci/run installs it)"
-    done = subprocess.run([CHROMIUM, "--headless=new", "--no-sandbox", "--disable-gpu", "--use-gl=swiftshader",
+    done = subprocess.run([chromium, "--headless=new", "--no-sandbox", "--disable-gpu", "--use-gl=swiftshader",
                            "--enable-unsafe-swiftshader", "--window-size=800,600", "--virtual-time-budget=4000",
                            "--enable-logging=stderr", "--v=0", f"--screenshot={png_path}", f"file://{html_path}"],
                           capture_output=True, text=True, timeout=120)
@@ -63,10 +80,10 @@ def test_meshcat_listened_on_localhost_only_and_is_closed(animation):
 
 
 @pytest.mark.slow
-def test_headless_chromium_renders_the_arm_without_javascript_errors(animation, tmp_path):
+def test_headless_chromium_renders_the_arm_without_javascript_errors(animation, tmp_path, chromium):
     page = tmp_path / "anim.html"
     page.write_text(animation.html, encoding="utf-8")
-    console = _headless(page, tmp_path / "shot.png")
+    console = _headless(chromium, page, tmp_path / "shot.png")
     assert _js_errors(console) == [], console
     import matplotlib.image
 
@@ -77,11 +94,11 @@ def test_headless_chromium_renders_the_arm_without_javascript_errors(animation, 
     assert blue.sum() > 200, blue.sum()
 
 
-def test_the_check_would_see_a_javascript_error(tmp_path):
+def test_the_check_would_see_a_javascript_error(tmp_path, chromium):
     # the same check on a page that throws: it must fail there, or the test above proves nothing
     page = tmp_path / "bad.html"
     page.write_text("<html><body><script>undefinedFunction();</script></body></html>", encoding="utf-8")
-    assert _js_errors(_headless(page, tmp_path / "bad.png"))
+    assert _js_errors(_headless(chromium, page, tmp_path / "bad.png"))
 
 
 def test_cli_writes_the_page_and_rejects_bad_input(tmp_path, capsys):
