@@ -311,9 +311,11 @@ def cmd_reproduce(args) -> int:
 
 
 def cmd_scenarios(args) -> int:
-    from .config.load import scenario_names
+    from .config.load import scenario_descriptions
 
-    print("\n".join(scenario_names(args.config)))
+    described = scenario_descriptions(args.config)
+    width = max(len(n) for n in described)
+    print("\n".join(f"{name:{width}s}  {text}".rstrip() for name, text in described.items()))
     return 0
 
 
@@ -384,8 +386,8 @@ def build_parser() -> argparse.ArgumentParser:
     _common(p)
     _source(p)
     p.add_argument("--at", choices=POINTS, default="report",
-                   help="report: configured point and torques (tau=0, not an equilibrium); "
-                        "equilibrium: same q0 with u0 = g(q0)")
+                   help="report: the configured point and torques (tau = 0, not an equilibrium, default); "
+                        "equilibrium: the same q0 with u0 = g(q0)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--versus", choices=SOURCES, help="compare the dynamic blocks with another source")
     p.add_argument("--markdown", action="store_true", help="with --versus: a Markdown table")
@@ -394,7 +396,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("search", help="the report's alpha search over the pole pattern")
     _common(p)
     _source(p, "eq15")
-    p.add_argument("--at", choices=POINTS, default="report")
+    p.add_argument("--at", choices=POINTS, default="report",
+                   help="report: the configured point and torques (tau = 0, not an equilibrium, default); "
+                        "equilibrium: the same q0 with u0 = g(q0)")
     p.add_argument("--csv", metavar="FILE", help="write the full table here")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--slow", action="store_true", help="the straightforward per-combination loop (reference)")
@@ -403,7 +407,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=None, help="processes for the fast search (default: all cores)")
     p.add_argument("--allow-large", action="store_true",
                    help="run a grid of more than 1,000,000 combinations (refused otherwise)")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of the tables")
     p.set_defaults(func=cmd_search)
 
     p = sub.add_parser("simulate", help="simulate one controller diagram (3 step runs) and print its metrics")
@@ -412,20 +416,23 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--at", choices=POINTS, default=None,
                    help="default: report for the linear plant, equilibrium for the nonlinear one")
     p.add_argument("--diagram", choices=("sf", "obc"), default="sf", help="state feedback or observer-based")
-    p.add_argument("--plant", choices=("linear", "nonlinear"), default="linear")
+    p.add_argument("--plant", choices=("linear", "nonlinear"), default="linear",
+                   help="linear: the linear model as the plant (default); nonlinear: Drake's MultibodyPlant of the URDF")
     p.add_argument("--alpha", type=float, nargs=3, metavar="A", help="override the pole-placement alpha")
     p.add_argument("--out", metavar="DIR",
                    help="also write DIR/<diagram>.dot (.svg with graphviz), the step responses as "
                         "<diagram>_steps.csv and <diagram>_steps.png/.svg")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of the tables")
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser("compare", help="state feedback vs observer-based compensator (Fig5), 4 variants")
     _common(p)
     _source(p, "eq15")
-    p.add_argument("--at", choices=POINTS, default="report")
+    p.add_argument("--at", choices=POINTS, default="report",
+                   help="report: the configured point and torques (tau = 0, not an equilibrium, default); "
+                        "equilibrium: the same q0 with u0 = g(q0)")
     p.add_argument("--alpha", type=float, nargs=3, metavar="A", help="override the pole-placement alpha")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of the tables")
     p.set_defaults(func=cmd_compare)
 
     p = sub.add_parser("reproduce", help="reproduce the report into a folder (report.md, results.json)")
@@ -442,10 +449,12 @@ def build_parser() -> argparse.ArgumentParser:
                         "pole placement); compare-designs: every design through the steps, the disturbance, "
                         "noise and the torque limits")
     _common(p)
-    p.add_argument("--plant", choices=("linear", "nonlinear"), default="nonlinear")
+    p.add_argument("--plant", choices=("linear", "nonlinear"), default="nonlinear",
+                   help="nonlinear: Drake's MultibodyPlant of the URDF, designs at the gravity-compensated "
+                        "equilibrium (default); linear: the linear model at the scenario's point")
     p.add_argument("--out", metavar="DIR",
                    help="also write DIR/<name>/ (results.json, report.md, figures; whole or not at all)")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of the tables")
     p.set_defaults(func=cmd_experiment)
 
     p = sub.add_parser("robustness", help="Monte Carlo over parameter errors: nominal designs on perturbed arms")
@@ -459,7 +468,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="DIR",
                    help="keep the samples in DIR/blocks (a rerun resumes) and write DIR/summary/ (results, figures)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of the tables")
     p.set_defaults(func=cmd_robustness)
 
     p = sub.add_parser("animate", help="record a Meshcat animation of the nonlinear arm as one standalone HTML file")
@@ -472,7 +481,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="DIR", required=True, help="writes DIR/animation_<experiment>.html")
     p.set_defaults(func=cmd_animate)
 
-    p = sub.add_parser("scenarios", help="list the named scenarios (packaged, or of --config)")
+    p = sub.add_parser("scenarios", help="list the named scenarios (packaged, or of --config), one line each")
     p.add_argument("--config", metavar="FILE", help="a file of named scenarios")
     p.set_defaults(func=cmd_scenarios)
     return parser

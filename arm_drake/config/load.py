@@ -202,6 +202,32 @@ def scenario_names(filename: str | Path | None = None) -> list[str]:
     return list(parse_yaml(text, str(filename or "scenarios.yaml")))
 
 
+def scenario_descriptions(filename: str | Path | None = None) -> dict[str, str]:
+    """Each scenario of ``filename`` (default: the packaged file) with its description.
+
+    The description is the comment block right above the scenario's name in the
+    file, joined on one line ("" where there is none).
+
+    Examples
+    --------
+    >>> import arm_drake as ad
+    >>> ad.scenario_descriptions()["Moon"]
+    'The same arm on the Moon.'
+    """
+    text = scenarios_text() if filename is None else _read(Path(filename))
+    names = scenario_names(filename)
+    out, comment = {}, []
+    for line in text.splitlines():
+        if line.startswith("#"):
+            comment.append(line.lstrip("#").strip())
+            continue
+        key = line.split(":", 1)[0].strip() if line[:1] not in (" ", "\t", "") and ":" in line else None
+        if key in names and key not in out:
+            out[key] = " ".join(comment)
+        comment = [] if line.strip() == "" or key is not None else comment
+    return {n: out.get(n, "") for n in names}
+
+
 def load_scenario(filename: str | Path | None = None, scenario_name: str | None = None,
                   text: str | Sequence[str] | None = None) -> Scenario:
     """Load a scenario: defaults, then a file or one named scenario, then a YAML override.

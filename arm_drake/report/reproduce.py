@@ -333,6 +333,8 @@ def control_section(cfg, progress, out: Path, allow_large: bool = False) -> tupl
         if info["note"] and info["note"] not in notes:
             notes.append(info["note"])
     results["graphviz_note"] = "; ".join(notes)
+    for note in notes:  # on the console too, not only inside report.md
+        print(f"arm-drake: {note}", file=sys.stderr)
     lines += [
         "## 8. Figures and diagrams",
         "",

@@ -675,7 +675,10 @@ def run_fast_search(model, spec: SearchConfig | None = None, csv_path=None, prog
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=n, desc="alpha search (fast)", unit="comb", mininterval=0.5)
+        # say which path runs: the batched placement covers complex pole pairs only
+        path = ("decoupling, closed form" if spec.placement == "decoupling" else
+                "batched" if np.all(imag > 0) else "one set at a time: real open-loop modes")
+        bar = tqdm(total=n, desc=f"alpha search ({path})", unit="comb", mininterval=0.5)
     placement = spec.placement
     work = partial(evaluate_block, A, B, C, imag, max_os=spec.max_overshoot_pct,
                    max_ts=spec.max_settling_time_s, want_csv=csv_path is not None, placement=placement)

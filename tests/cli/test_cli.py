@@ -318,3 +318,35 @@ def test_version_is_the_installed_distributions(capsys):
         main(["--version"])
     assert exc.value.code == 0
     assert capsys.readouterr().out.strip() == f"arm-drake {version('arm_drake')}"
+
+
+def _help_lines_without_text(text: str) -> list[str]:
+    lines = text.splitlines()
+    bare = []
+    for k, line in enumerate(lines):
+        if line.startswith("  -") and "  " not in line.strip():  # an option alone on its line ...
+            following = lines[k + 1] if k + 1 < len(lines) else ""
+            if not following.startswith(" " * 8) or following.lstrip().startswith("-"):  # ... and no help under it
+                bare.append(line.strip())
+    return bare
+
+
+def test_every_option_of_every_command_has_help(capsys):
+    commands = ["model", "search", "simulate", "compare", "reproduce", "experiment", "robustness", "animate",
+                "scenarios"]
+    for command in commands:
+        with pytest.raises(SystemExit):
+            main([command, "--help"])
+        assert _help_lines_without_text(capsys.readouterr().out) == [], command
+    # the check itself sees an option without help
+    assert _help_lines_without_text("options:\n  --json\n  --out DIR  where\n") == ["--json"]
+
+
+def test_scenarios_lists_each_with_its_description(capsys):
+    from arm_drake.config import scenario_names
+
+    assert main(["scenarios"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert [ln.split()[0] for ln in lines] == scenario_names()
+    assert all(len(ln.split(None, 1)) == 2 for ln in lines)  # a description on every line
+    assert any(ln.startswith("Moon") and ln.endswith("The same arm on the Moon.") for ln in lines)

@@ -1,5 +1,8 @@
 # Named scenarios: `arm-drake ... --scenario NAME`. Each is merged over the
-# defaults (arm_drake/config/data/default.yaml spells them out).
+# defaults (arm_drake/config/data/default.yaml spells them out); the comment
+# right above a scenario is its description (`arm-drake scenarios`).
+
+# The report's arm, operating point, pole placement and observer: every default.
 Default: {}
 
 # The same arm on the Moon.
