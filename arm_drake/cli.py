@@ -203,9 +203,13 @@ def cmd_experiment(args) -> int:
             e = des["disturbance"]
             for j in range(3):
                 rec = e["recovery_time_s"][j]
+                offset = e["steady_state_offset_rad"]
+                predicted = e.get("predicted_steady_state_rad")
                 rows.append([des["name"], j + 1, e["peak_deviation_rad"][j], "-" if rec is None else rec,
-                             e["steady_state_error_rad"][j]])
-        print(format_table(["design", "joint", "peak deviation rad", "recovery s", "steady-state error rad"], rows))
+                             "-" if offset is None else offset[j], "-" if predicted is None else predicted[j],
+                             e["final_deviation_rad"][j]])
+        print(format_table(["design", "joint", "peak deviation rad", "recovery s", "steady offset rad",
+                            "linear prediction rad", "|y| at the end rad"], rows))
     return 0
 
 

@@ -171,7 +171,7 @@ def evaluate_sample(job: SweepJob, k: int) -> dict:
     dict
         ``k``, ``factors`` (7, 3), ``truncated`` (7, 3), ``valid``, ``reason``, ``rebuilt``, and per design
         arrays ``overshoot`` (9), ``settling`` (9, inf when not settled), ``sse`` (9), ``peak_u`` (3),
-        ``traces`` (9, TRACE_POINTS), ``diverged``; with a disturbance ``dist_peak`` (3), ``dist_sse`` (3).
+        ``traces`` (9, TRACE_POINTS), ``diverged``; with a disturbance ``dist_peak`` (3), ``dist_final`` (3).
     """
 
     arm, factors, truncated = sample_arm(job.arm, job.uncertainty, job.seed, k)
@@ -180,7 +180,7 @@ def evaluate_sample(job: SweepJob, k: int) -> dict:
            "overshoot": np.full((D, PAIR_COUNT), np.nan), "settling": np.full((D, PAIR_COUNT), np.nan),
            "sse": np.full((D, PAIR_COUNT), np.nan), "peak_u": np.full((D, 3), np.nan),
            "traces": np.full((D, PAIR_COUNT, TRACE_POINTS), np.nan), "diverged": np.zeros(D, dtype=bool),
-           "dist_peak": np.full((D, 3), np.nan), "dist_sse": np.full((D, 3), np.nan)}
+           "dist_peak": np.full((D, 3), np.nan), "dist_final": np.full((D, 3), np.nan)}
     try:
         validate_arm(arm)
     except ArmDrakeError as exc:  # a non-physical body: counted, not simulated
@@ -219,7 +219,7 @@ def evaluate_sample(job: SweepJob, k: int) -> dict:
             continue
         met = disturbance_metrics(run, job.disturbance.start_s, job.disturbance.shape)
         out["dist_peak"][d] = met.peak_deviation_rad
-        out["dist_sse"][d] = met.steady_state_error_rad
+        out["dist_final"][d] = met.final_deviation_rad
     return out
 
 
@@ -442,7 +442,7 @@ def summarize(sweep: Sweep) -> dict:
             entry["most_influential_parameter"] = ranked[-1][1] if ranked else None
         if job.disturbance is not None:
             entry["disturbance"] = {"peak_deviation_rad": _stats(np.max(a["dist_peak"][valid, d], axis=1)),
-                                    "steady_state_error_rad": _stats(np.max(a["dist_sse"][valid, d], axis=1))}
+                                    "final_deviation_rad": _stats(np.max(a["dist_final"][valid, d], axis=1))}
         designs.append(entry)
     paths = {p: ("context" if p in CONTEXT_PARAMETERS else "rebuild") for p in UNCERTAIN_PARAMETERS}
     return {"experiment": "robustness", "samples": int(a["k"].size), "seed": job.seed,

@@ -29,6 +29,7 @@ from ..config.constants import EXPERIMENTS
 from ..design.controller import closed_loop_poles, luenberger_factor, observer_gain
 from ..errors import ConfigError
 from ..model.linearize import linear_model
+from ..model.plant import MakeArmPlant, dynamics_terms
 from ..model.ratings import SIZING_FACTOR, sized_effort_limits
 from ..systems.diagrams import MakeClosedLoopDiagram
 from ..systems.kinds import (
@@ -137,16 +138,34 @@ def experiment_limits(scenario) -> tuple[list, str]:
                                                "torque (arm_drake.model.ratings; the report gives no motor rating)")
 
 
+def holding_torques_at_targets(model, scenario) -> np.ndarray:
+    """g(q) [N m] at each step's target q0 + step e_i (rows: steps 1..3, columns: joints), from Drake's plant.
+
+    The torque the motors must give to hold the arm still where the step sends it.
+    """
+    plant = MakeArmPlant(scenario.arm)
+    context = plant.CreateDefaultContext()
+    q0 = np.asarray(model.q0, dtype=float)
+    amp = scenario.simulation.nonlinear_step
+    return np.array([dynamics_terms(plant, context, q0 + amp * np.eye(3)[i], np.zeros(3))[2] for i in range(3)])
+
+
 def limits_entry(case: Case, model, scenario, *, limits, unlimited: dict):
     """The steps with the torques limited: the ``limits`` object and the runs.
 
     ``spec_met_within_limits``: all 9 pairs meet the spec with the torque
-    limited; ``spec_met_only_by_exceeding_limits``: they do without the limits,
-    whose run asks for more torque than a limit allows, and not with them.
+    limited; ``statically_infeasible_steps``: the steps whose target needs more
+    holding torque (g at the target, ``holding_torque_at_target_Nm``) than a
+    limit allows, which no design can settle at;
+    ``spec_met_only_by_exceeding_limits``: the pairs meet the spec without the
+    limits, whose run asks for more torque than a limit allows, and not with
+    them, while every target can be held (a transient shortfall, not a static one).
     """
     limited, runs = steps_entry(case, model, scenario, "nonlinear", torque_limits=limits)
     lim = limited["limits"]
     lim_arr = np.asarray(limits)
+    holding = holding_torques_at_targets(model, scenario)
+    infeasible = [i + 1 for i in range(holding.shape[0]) if np.any(np.abs(holding[i]) > lim_arr)]
     # the unlimited run's largest absolute torque per joint (peak_abs_u_Nm is |u - u0| per unit step)
     needed = [max(abs(float(v)) for v in col) for col in zip(*unlimited["peak_command_Nm"])]
     exceeds = bool(np.any(np.asarray(needed) > lim_arr))
@@ -154,7 +173,8 @@ def limits_entry(case: Case, model, scenario, *, limits, unlimited: dict):
     lim.update({"pairs": limited["pairs"], "meets_spec": limited["meets_spec"],
                 "meets_spec_unlimited": unlimited["meets_spec"], "peak_unlimited_Nm": needed,
                 "unlimited_exceeds_limits": exceeds, "spec_met_within_limits": met_limited,
-                "spec_met_only_by_exceeding_limits": bool(met_free and exceeds and not met_limited)})
+                "holding_torque_at_target_Nm": holding.tolist(), "statically_infeasible_steps": infeasible,
+                "spec_met_only_by_exceeding_limits": bool(met_free and exceeds and not met_limited and not infeasible)})
     return lim, runs
 
 

@@ -40,7 +40,8 @@ def experiment_table(payload: dict) -> tuple[list, list]:
         column("peak abs(u - u0) N m/rad", lambda d: max(p["peak_abs_u_Nm"] for p in d["pairs"]))
     if "disturbance" in first:
         column("disturbance peak rad", lambda d: max(d["disturbance"]["peak_deviation_rad"]))
-        column("disturbance offset rad", lambda d: max(d["disturbance"]["steady_state_error_rad"]))
+        column("disturbance offset rad", lambda d: ("-" if d["disturbance"]["steady_state_error_rad"] is None
+                                                    else max(d["disturbance"]["steady_state_error_rad"])))
     if "noise" in first:
         column("rms est. error", lambda d: d["noise"]["rms_estimation_error_total"])
         column("rms y rad", lambda d: max(d["noise"]["rms_output_error"]))
@@ -50,6 +51,8 @@ def experiment_table(payload: dict) -> tuple[list, list]:
         column("limited: worst settling s", lambda d: worst_settling(d["limits"]["pairs"]))
         column("time saturated s", lambda d: max(d["limits"]["time_saturated_s"]))
         column("spec met within limits", lambda d: "yes" if d["limits"]["spec_met_within_limits"] else "no")
+        column("steps no limit can hold", lambda d: ", ".join(map(str, d["limits"]["statically_infeasible_steps"]))
+               or "none")
     return headers, rows
 
 

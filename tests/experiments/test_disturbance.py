@@ -13,12 +13,57 @@ def step_run():
     return run_experiment("disturbance", load_scenario(text="disturbance: {shape: step, joint: 1, torque_Nm: 1.0}")).payload
 
 
-def test_step_leaves_the_linear_prediction_under_plain_state_feedback(step_run):
-    pp = next(d for d in step_run["designs"] if d["name"] == "pole_placement")["disturbance"]
-    measured, predicted = np.array(pp["steady_state_error_rad"]), np.array(pp["predicted_steady_state_rad"])
-    # the nonlinear arm's steady offset is what -C (A - B K)^-1 B d predicts, to 5 % (on the joints it moves)
-    assert np.all(np.abs(measured - predicted) <= 0.05 * predicted + 1e-6), (measured, predicted)
-    assert measured[0] > 1e-3 and all(pp["recovered"])
+def _by_name(run):
+    return {d["name"]: d["disturbance"] for d in run["designs"]}
+
+
+def test_the_steady_offset_is_the_static_balance_solved_independently(step_run):
+    # the closed loop's equilibrium under the constant torque, solved here on the sympy model's gravity (not
+    # Drake's) with scipy's fsolve, equals the experiment's steady_state_offset_rad for every affine design
+    from scipy.optimize import fsolve
+
+    from arm_drake.model import symbolic
+    from arm_drake.model.linearize import linear_model
+
+    s = load_scenario(text="disturbance: {shape: step, joint: 1, torque_Nm: 1.0}")
+    model = linear_model(s, "drake", "equilibrium")
+    g = symbolic.derive("corrected", s.arm.rotor_model).g
+    p = symbolic.param_vector(s.arm)
+    d = np.array([1.0, 0.0, 0.0])
+    for design in step_run["designs"]:
+        e = design["disturbance"]
+        if design["kind"] == "integral":
+            assert e["steady_state_offset_rad"] == [0.0, 0.0, 0.0]
+            continue
+        Kq = np.array(design["K"])[:, :3]
+        q = fsolve(lambda q: model.u0 - Kq @ (q - model.q0) + d - g(q, p), model.q0, xtol=1e-13)
+        assert np.allclose(e["steady_state_offset_rad"], q - model.q0, rtol=0, atol=1e-9), design["name"]
+        assert e["steady_state_error_rad"] == pytest.approx(np.abs(q - model.q0).tolist(), abs=1e-9)
+
+
+def test_where_the_linear_prediction_holds(step_run):
+    by = _by_name(step_run)
+    for name in ("pole_placement", "decoupling"):  # stiff designs: small offsets, the prediction to 5 %
+        offset, predicted = np.array(by[name]["steady_state_offset_rad"]), np.array(by[name]["predicted_steady_state_rad"])
+        assert np.all(np.abs(offset - predicted) <= 0.05 * np.abs(offset) + 1e-6), (name, offset, predicted)
+    # the report's LQR is soft: a 0.09 rad offset, outside the linear range; joints 2 and 3's predictions have the
+    # wrong sign
+    lqr = by["lqr"]
+    assert lqr["steady_state_offset_rad"][0] > 0.05
+    assert all(lqr["steady_state_offset_rad"][j] * lqr["predicted_steady_state_rad"][j] < 0 for j in (1, 2))
+    # integral action: the linear prediction is computed on the augmented loop, zero up to rounding
+    assert max(abs(v) for v in by["integral"]["predicted_steady_state_rad"]) < 1e-12
+
+
+def test_the_record_ends_near_the_offset_and_a_longer_run_reaches_it():
+    # the LQR loop is still moving at 6 s: its last sample is not the offset; at 40 s it is
+    text = "disturbance: {shape: step, joint: 1, torque_Nm: 1.0}"
+    short = _by_name(run_experiment("disturbance", load_scenario(text=text), only=("lqr",)).payload)["lqr"]
+    assert abs(short["final_deviation_rad"][1] - short["steady_state_error_rad"][1]) > 1e-4
+    long = _by_name(run_experiment("disturbance", load_scenario(text=text + "\nsimulation: {t_final: 40.0}"),
+                                   only=("lqr",)).payload)["lqr"]
+    assert np.allclose(long["final_deviation_rad"], long["steady_state_error_rad"], atol=1e-6)
+    assert all(long["settled_by_end"])
 
 
 def test_json_contract_and_kinds(step_run):
@@ -29,8 +74,9 @@ def test_json_contract_and_kinds(step_run):
         assert {"K", "G", "closed_loop_poles", "disturbance"} <= set(d)
         assert all(re < 0 for re, _ in d["closed_loop_poles"])
         e = d["disturbance"]
-        assert {"joint", "shape", "torque_Nm", "peak_deviation_rad", "recovery_time_s",
-                "steady_state_error_rad"} <= set(e)
+        assert {"joint", "shape", "torque_Nm", "peak_deviation_rad", "recovery_time_s", "final_deviation_rad",
+                "steady_state_offset_rad", "steady_state_error_rad", "settled_by_end",
+                "predicted_steady_state_rad"} <= set(e)
         assert len(e["peak_deviation_rad"]) == 3
 
 
@@ -38,11 +84,13 @@ def test_pulse_recovers_to_zero_and_sine_never_recovers():
     pulse = run_experiment("disturbance", load_scenario(text="disturbance: {shape: pulse, duration_s: 0.3}"),
                            only=("pole_placement",)).payload
     e = pulse["designs"][0]["disturbance"]
-    assert all(e["recovered"]) and max(e["steady_state_error_rad"]) < 1e-6 and e["peak_deviation_rad"][0] > 1e-3
+    assert all(e["recovered"]) and e["steady_state_offset_rad"] == [0.0, 0.0, 0.0]
+    assert max(e["final_deviation_rad"]) < 1e-6 and e["peak_deviation_rad"][0] > 1e-3
     sine = run_experiment("disturbance", load_scenario(text="disturbance: {shape: sine, joint: 2, frequency_hz: 2}"),
                           only=("pole_placement",)).payload
     e = sine["designs"][0]["disturbance"]
     assert e["recovery_time_s"] == [None, None, None] and not any(e["recovered"])
+    assert e["steady_state_offset_rad"] is None and e["steady_state_error_rad"] is None
     assert e["peak_deviation_rad"][1] > e["peak_deviation_rad"][2]  # joint 2 is the one pushed
 
 
@@ -53,7 +101,8 @@ def test_on_the_linear_plant_the_offset_is_the_prediction():
         e = d["disturbance"]
         # decoupling separates reference from output, not torque from the joints: B2 = M^-1 couples them,
         # so every joint moves; on the linear plant by exactly the linear prediction
-        assert np.allclose(e["steady_state_error_rad"], e["predicted_steady_state_rad"], rtol=1e-5, atol=1e-9), d["name"]
+        # the record's end (simulated), not the offset (the prediction itself on a linear plant)
+        assert np.allclose(e["final_deviation_rad"], np.abs(e["predicted_steady_state_rad"]), rtol=1e-5, atol=1e-9), d["name"]
         assert e["peak_deviation_rad"][2] > 1e-3
 
 

@@ -222,7 +222,7 @@ def test_the_disturbance_runs_on_every_sample_when_asked():
     s = load_scenario(text="robustness: {disturbance: true, designs: [pole_placement, integral]}")
     payload = summarize(run_sweep(make_job(s), 2, block=2, executor=InlineExecutor()))
     by = {d["name"]: d for d in payload["designs"]}
-    plain, integral = (by[k]["disturbance"]["steady_state_error_rad"] for k in ("pole_placement", "integral"))
+    plain, integral = (by[k]["disturbance"]["final_deviation_rad"] for k in ("pole_placement", "integral"))
     # a 1 N m step on joint 1: plain state feedback keeps an offset, integral action removes it (to 1 % of it
     # 3.5 s after the step, the sweep's horizon: the integrator poles at -2 .. -3 1/s are still decaying)
     assert plain["worst"] > 1e-3 and integral["worst"] < 1e-2 * plain["worst"]

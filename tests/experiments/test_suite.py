@@ -57,9 +57,10 @@ def test_a_limit_below_what_the_step_needs_is_never_exceeded_and_is_reported():
     for run_peak in lim["peak_applied_Nm"]:
         assert all(p <= e * (1 + 1e-12) for p, e in zip(run_peak, [8, 8, 1.3]))
     assert max(lim["peak_unlimited_Nm"][0], 0) > 8 and lim["unlimited_exceeds_limits"]
-    # meets the spec on all 9 pairs without the limits, not with them: met only by exceeding a limit
-    assert lim["meets_spec_unlimited"] == 9 and lim["meets_spec"] < 9
-    assert lim["spec_met_only_by_exceeding_limits"] and not lim["spec_met_within_limits"]
+    # meets the spec on all 9 pairs without the limits, not with them; not a transient shortfall: step 1's
+    # target needs more holding torque than joint 1's limit, which is named
+    assert lim["meets_spec_unlimited"] == 9 and lim["meets_spec"] < 9 and not lim["spec_met_within_limits"]
+    assert lim["statically_infeasible_steps"] == [1] and not lim["spec_met_only_by_exceeding_limits"]
 
 
 def test_anti_windup_recovers_faster_than_without():
@@ -106,3 +107,26 @@ def test_kalman_experiment_designs():
 def test_torque_limits_on_the_linear_plant_is_refused():
     with pytest.raises(ConfigError, match=r"--plant: the torque-limits experiment limits the absolute torque"):
         run_experiment("torque-limits", load_scenario(), "linear")
+
+
+def test_a_step_whose_target_needs_more_holding_torque_than_a_limit_is_named():
+    # limits (8, 8, 1.3) N m and 0.15 rad steps: holding the arm at step 1's target takes more than 8 N m at
+    # joint 1, computed here from the sympy model's gravity (not Drake's): that step is statically infeasible
+    from arm_drake.model import symbolic
+    from arm_drake.model.linearize import linear_model
+
+    s = load_scenario(text="arm: {effort_limits: [8, 8, 1.3]}\nsimulation: {nonlinear_step: 0.15}")
+    model = linear_model(s, "drake", "equilibrium")
+    g = symbolic.derive("corrected", s.arm.rotor_model).g
+    p = symbolic.param_vector(s.arm)
+    holding = np.array([g(model.q0 + 0.15 * np.eye(3)[i], p) for i in range(3)])
+    expected = [i + 1 for i in range(3) if np.any(np.abs(holding[i]) > [8, 8, 1.3])]
+    assert 1 in expected and abs(holding[0][0]) > 8.0
+    out = run_experiment("torque-limits", s, only=("pole_placement",)).payload
+    lim = out["designs"][0]["limits"]
+    assert lim["statically_infeasible_steps"] == expected
+    assert np.allclose(lim["holding_torque_at_target_Nm"], holding, rtol=1e-9, atol=1e-9)
+    assert lim["spec_met_only_by_exceeding_limits"] is False  # not a transient shortfall
+    # at the default limits (the sizing rule: twice the worst static torque) every target can be held
+    free = run_experiment("torque-limits", load_scenario(), only=("pole_placement",)).payload
+    assert free["designs"][0]["limits"]["statically_infeasible_steps"] == []
