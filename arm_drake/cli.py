@@ -134,10 +134,10 @@ def cmd_simulate(args) -> int:
         _json(payload)
         return 0
     print(f"{cd.name}: source {args.source} at {cd.model.at}, alpha {alpha}, step {amp} rad")
-    print(format_table(["pair", "overshoot %", "settling s", "rise s", "ss error", "peak |u| N m/rad"],
+    print(format_table(["pair", "overshoot %", "settling s", "rise s", "ss error", "peak command N m/rad", "peak applied N m/rad"],
                        [[f"{p['input']}-{p['output']}", p["overshoot_pct"], p["settling_time_s"],
                          p["rise_time_s"] if p["rise_time_s"] is not None else "-", p["steady_state_error"],
-                         p["peak_abs_u_Nm"]] for p in payload["pairs"]]))
+                         p["peak_command_Nm_per_rad"], p["peak_applied_Nm_per_rad"]] for p in payload["pairs"]]))
     return 0
 
 

@@ -23,6 +23,21 @@ def noise_covariances(B, process_intensity, measurement_intensity) -> tuple[np.n
     return 0.5 * (W + W.T), np.diag(np.asarray(measurement_intensity, dtype=float))
 
 
+def filter_riccati_check(A, C, W, V, L) -> dict:
+    """Checks of a steady-state Kalman gain against scipy's CARE (an independent solve).
+
+    Returns ``filter_riccati_residual`` (max |A P + P A' - P C' V^-1 C P + W|
+    with scipy's P) and ``filter_gain_vs_scipy`` (max |L - P C' V^-1|).
+    """
+    from scipy.linalg import solve_continuous_are  # lazy: scipy.linalg, only for this check
+
+    A, C, W, V, L = (np.asarray(v, dtype=float) for v in (A, C, W, V, L))
+    P = solve_continuous_are(A.T, C.T, W, V)
+    residual = A @ P + P @ A.T - P @ C.T @ np.linalg.solve(V, C @ P) + W
+    return {"filter_riccati_residual": float(np.max(np.abs(residual))),
+            "filter_gain_vs_scipy": float(np.max(np.abs(L - P @ C.T @ np.linalg.inv(V))))}
+
+
 def kalman_gain(A, B, C, *, process_intensity, measurement_intensity) -> np.ndarray:
     """The steady-state Kalman gain L (n x p) for torque and measurement noise intensities.
 

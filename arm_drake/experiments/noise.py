@@ -51,8 +51,12 @@ class NoiseRun:
         """The ``noise`` object of the JSON contract."""
         rms = lambda v: np.sqrt(np.mean(v**2, axis=1))  # noqa: E731
         e = self.x_hat - self.dx
-        return {"rms_estimation_error": rms(e).tolist(),
+        per_state = rms(e)
+        return {"rms_estimation_error": per_state.tolist(),
+                # sqrt(trace E[e e']): the Kalman filter's own criterion, in mixed units (rad and rad/s)
                 "rms_estimation_error_total": float(np.sqrt(np.sum(np.mean(e**2, axis=1)))),
+                "rms_angle_estimation_error_rad": per_state[:3].tolist(),
+                "rms_velocity_estimation_error_rad_s": per_state[3:].tolist(),
                 "rms_output_error": rms(self.dy).tolist(), "rms_torque_Nm": rms(self.du).tolist(),
                 "seed": self.seed}
 

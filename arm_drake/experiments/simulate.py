@@ -223,19 +223,36 @@ def run_step(cd, input_index: int, amplitude: float = 1.0, t_final: float = 6.0,
                    x=x, x_hat=x_hat, steps=int(integrator.get_num_steps_taken()), u_applied=u_applied)
 
 
-@dataclass
+@dataclass(kw_only=True)
 class DiagramMetrics:
-    """Per-pair step metrics (normalized by the step amplitude) and peak |u - u0| per input."""
+    """Per-pair step metrics (normalized by the step amplitude) and the peak torque changes per input.
 
-    metrics: dict  # (input, output) -> StepMetrics
-    peak_u: dict  # input -> max |u - u0| [N m] per unit of amplitude
+    Attributes
+    ----------
+    metrics : dict
+        (input, output) -> StepMetrics.
+    peak_u : dict
+        input -> max over joints and time of |u - u0| per unit of step [N m/rad]: the command.
+    peak_u_applied : dict
+        The same for the torque the plant received (after any limit).
+    runs : list of StepRun
+    limits : dict or None
+        With torque limits: effort, peak applied and time saturated per input.
+    """
+
+    metrics: dict
+    peak_u: dict
     runs: list
-    limits: dict | None = None  # with torque limits: effort, peak applied and time saturated per input
+    limits: dict | None = None
+    peak_u_applied: dict | None = None
 
     def payload(self) -> dict:
+        """``pairs`` (each with ``peak_command_Nm_per_rad`` and ``peak_applied_Nm_per_rad``) and ``limits``."""
+        applied = self.peak_u_applied or self.peak_u
         out = {
             "pairs": [
-                {"input": i, "output": j, **self.metrics[(i, j)].as_dict(), "peak_abs_u_Nm": self.peak_u[i]}
+                {"input": i, "output": j, **self.metrics[(i, j)].as_dict(), "peak_command_Nm_per_rad": self.peak_u[i],
+                 "peak_applied_Nm_per_rad": applied[i]}
                 for (i, j) in PAIRS
             ]
         }
@@ -277,7 +294,7 @@ def simulate_all(cd, amplitude: float = 1.0, t_final: float = 6.0, *, estimation
             f"{cd.name}: the closed loop is unstable on its design model (pole {bad:.6g}, Re >= 0): its step "
             "response diverges and has no settling time or overshoot"
         )
-    metrics, peak_u, runs = {}, {}, []
+    metrics, peak_u, peak_applied, runs = {}, {}, {}, []
     for i in (1, 2, 3):
         run = run_step(cd, i, amplitude, t_final, estimation_error=estimation_error, simulator_config=simulator_config,
                        log_period=log_period, divergence_bound=divergence_bound, setup=setup)
@@ -286,8 +303,9 @@ def simulate_all(cd, amplitude: float = 1.0, t_final: float = 6.0, *, estimation
             target = 1.0 if i == j else 0.0
             metrics[(i, j)] = step_metrics(run.t, run.y[j - 1] / amplitude, target=target)
         peak_u[i] = float(np.max(np.abs(run.u - cd.loop.u0[:, None])) / amplitude)
+        peak_applied[i] = float(np.max(np.abs(run.u_applied - cd.loop.u0[:, None])) / amplitude)
     limits = None if cd.loop.torque_limits is None else limits_summary(runs, cd.loop.torque_limits)
-    return DiagramMetrics(metrics, peak_u, runs, limits)
+    return DiagramMetrics(metrics=metrics, peak_u=peak_u, runs=runs, limits=limits, peak_u_applied=peak_applied)
 
 
 def simulate_steps(cd, scenario, estimation_error=None, setup=None) -> DiagramMetrics:

@@ -166,7 +166,7 @@ def limits_entry(case: Case, model, scenario, *, limits, unlimited: dict):
     lim_arr = np.asarray(limits)
     holding = holding_torques_at_targets(model, scenario)
     infeasible = [i + 1 for i in range(holding.shape[0]) if np.any(np.abs(holding[i]) > lim_arr)]
-    # the unlimited run's largest absolute torque per joint (peak_abs_u_Nm is |u - u0| per unit step)
+    # the unlimited run's largest absolute torque per joint
     needed = [max(abs(float(v)) for v in col) for col in zip(*unlimited["peak_command_Nm"])]
     exceeds = bool(np.any(np.asarray(needed) > lim_arr))
     met_limited, met_free = limited["meets_spec"] == 9, unlimited["meets_spec"] == 9

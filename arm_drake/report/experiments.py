@@ -37,15 +37,17 @@ def experiment_table(payload: dict) -> tuple[list, list]:
         column("worst overshoot %", lambda d: max(p["overshoot_pct"] for p in d["pairs"]))
         column("worst ss error", lambda d: max(p["steady_state_error"] for p in d["pairs"] if p["input"] == p["output"]))
         column("off-diagonal peak", lambda d: d["off_diagonal_peak"])
-        column("peak abs(u - u0) N m/rad", lambda d: max(p["peak_abs_u_Nm"] for p in d["pairs"]))
+        column("peak command |u - u0| N m/rad", lambda d: max(p["peak_command_Nm_per_rad"] for p in d["pairs"]))
     if "disturbance" in first:
-        column("disturbance peak rad", lambda d: max(d["disturbance"]["peak_deviation_rad"]))
-        column("disturbance offset rad", lambda d: ("-" if d["disturbance"]["steady_state_error_rad"] is None
+        column("disturbance peak rad (worst joint)", lambda d: max(d["disturbance"]["peak_deviation_rad"]))
+        column("disturbance offset rad (worst joint)", lambda d: ("-" if d["disturbance"]["steady_state_error_rad"] is None
                                                     else max(d["disturbance"]["steady_state_error_rad"])))
     if "noise" in first:
-        column("rms est. error", lambda d: d["noise"]["rms_estimation_error_total"])
-        column("rms y rad", lambda d: max(d["noise"]["rms_output_error"]))
-        column("rms u N m", lambda d: max(d["noise"]["rms_torque_Nm"]))
+        column("rms angle est. error rad (worst joint)", lambda d: max(d["noise"]["rms_angle_estimation_error_rad"]))
+        column("rms velocity est. error rad/s (worst joint)",
+               lambda d: max(d["noise"]["rms_velocity_estimation_error_rad_s"]))
+        column("rms y rad (worst joint)", lambda d: max(d["noise"]["rms_output_error"]))
+        column("rms u N m (worst joint)", lambda d: max(d["noise"]["rms_torque_Nm"]))
     if "limits" in first:
         column("limited: meeting spec", lambda d: f"{d['limits']['meets_spec']}/9")
         column("limited: worst settling s", lambda d: worst_settling(d["limits"]["pairs"]))

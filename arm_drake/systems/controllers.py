@@ -222,7 +222,9 @@ def MakeIntegralController(design, C, x0, u0, *, torque_limits=None, tracking_ti
     z' = r - (y - y0) + Ki^-1 (u_sat - u) / T_t: back-calculation anti-windup
     (Astrom and Hagglund), which drives the integral term Ki z towards the value
     at which the command sits at the limit instead of letting it grow while the
-    torque cannot follow.  Its output is then u_sat.
+    torque cannot follow.  Its output ``u`` stays the command before the
+    limits, as every controller's: the loop's own ``torque_saturation`` limits
+    what the plant receives (``u_applied``).
 
     Parameters
     ----------
@@ -294,7 +296,6 @@ def MakeIntegralController(design, C, x0, u0, *, torque_limits=None, tracking_ti
         back = builder.AddNamedSystem("back_calculation", MatrixGain(np.linalg.inv(Ki) / float(tracking_time_s)))
         builder.Connect(excess.get_output_port(), back.get_input_port())
         builder.Connect(back.get_output_port(), error.get_input_port(3))
-        u_out = sat.get_output_port()
     builder.ExportInput(prescaler.get_input_port(), "reference")
     builder.ConnectInput("reference", error.get_input_port(0))
     builder.ExportInput(feedback.get_input_port(), "state")

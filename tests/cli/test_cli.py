@@ -95,7 +95,7 @@ def test_simulate_json(small_cfg, tmp_path, capsys, diagram, plant):
                  "--out", str(tmp_path)]) == 0
     out = json.loads(capsys.readouterr().out)
     assert len(out["pairs"]) == 9
-    assert {"overshoot_pct", "settling_time_s", "rise_time_s", "peak", "steady_state_error", "peak_abs_u_Nm"} <= set(out["pairs"][0])
+    assert {"overshoot_pct", "settling_time_s", "rise_time_s", "peak", "steady_state_error", "peak_command_Nm_per_rad", "peak_applied_Nm_per_rad"} <= set(out["pairs"][0])
     assert (tmp_path / f"{out['diagram']}.dot").is_file()
     assert out["at"] == ("equilibrium" if plant == "nonlinear" else "report")
     name = out["diagram"]

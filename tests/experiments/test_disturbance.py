@@ -155,7 +155,7 @@ def test_compare_designs_json_contract_with_limits():
         assert len(d["pairs"]) == 9
         for p in d["pairs"]:
             assert {"input", "output", "overshoot_pct", "settling_time_s", "settled", "steady_state_error",
-                    "peak_abs_u_Nm"} <= set(p)
+                    "peak_command_Nm_per_rad", "peak_applied_Nm_per_rad"} <= set(p)
         assert 0 <= d["meets_spec"] <= 9
         assert d["limits"]["effort_Nm"] == [40.0, 40.0, 20.0]
         assert all(max(run) <= lim + 1e-9 for run in d["limits"]["peak_applied_Nm"]

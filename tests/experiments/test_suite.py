@@ -10,7 +10,7 @@ from arm_drake.errors import ConfigError
 from arm_drake.experiments.suite import EXPERIMENTS, run_experiment
 from arm_drake.report.tables import to_json
 
-PAIR_KEYS = {"input", "output", "overshoot_pct", "settling_time_s", "settled", "steady_state_error", "peak_abs_u_Nm"}
+PAIR_KEYS = {"input", "output", "overshoot_pct", "settling_time_s", "settled", "steady_state_error", "peak_command_Nm_per_rad", "peak_applied_Nm_per_rad"}
 
 
 @pytest.fixture(scope="module")
@@ -130,3 +130,38 @@ def test_a_step_whose_target_needs_more_holding_torque_than_a_limit_is_named():
     # at the default limits (the sizing rule: twice the worst static torque) every target can be held
     free = run_experiment("torque-limits", load_scenario(), only=("pole_placement",)).payload
     assert free["designs"][0]["limits"]["statically_infeasible_steps"] == []
+
+
+def test_command_and_applied_torque_are_separate_keys_for_every_kind():
+    # under limits, every controller's command (integral action's with anti-windup too) is reported before the
+    # limits and the applied torque after them: applied <= command, and saturated runs show the difference
+    s = load_scenario(text="arm: {effort_limits: [9, 9, 1.6]}\nsimulation: {nonlinear_step: 0.15}")
+    out = run_experiment("torque-limits", s, only=("pole_placement", "integral")).payload
+    amp = s.simulation.nonlinear_step
+    u0 = np.array(out["model"]["u0"])
+    for d in out["designs"]:
+        pairs = d["limits"]["pairs"]
+        for p in pairs:
+            assert p["peak_applied_Nm_per_rad"] <= p["peak_command_Nm_per_rad"] + 1e-12, d["name"]
+            # applied |u - u0| can exceed no limit's distance from u0
+            assert p["peak_applied_Nm_per_rad"] * amp <= np.max(np.array([9, 9, 1.6]) + np.abs(u0)) + 1e-9
+        assert max(p["peak_command_Nm_per_rad"] - p["peak_applied_Nm_per_rad"] for p in pairs) > 1.0, d["name"]
+
+
+def test_each_design_carries_its_own_checks_under_their_own_names():
+    # the Kalman filter's Riccati residual is not the LQR's; integral action says its tracking time;
+    # the estimation error is reported in angles [rad] and velocities [rad/s] apart
+    s = load_scenario(text="simulation: {t_final: 1.0}")
+    out = run_experiment("kalman", s).payload
+    by = {d["name"]: d for d in out["designs"]}
+    lqr_k = by["lqr+kalman"]
+    assert lqr_k["riccati_residual"] < 1e-6 and lqr_k["filter_riccati_residual"] < 1e-9
+    assert lqr_k["filter_gain_vs_scipy"] < 1e-6 * max(abs(v) for row in lqr_k["L"] for v in row)
+    assert "riccati_residual" not in by["pole_placement+kalman"]
+    assert "filter_riccati_residual" not in by["pole_placement+luenberger"]
+    noise = by["pole_placement+kalman"]["noise"]
+    assert noise["rms_angle_estimation_error_rad"] == noise["rms_estimation_error"][:3]
+    assert noise["rms_velocity_estimation_error_rad_s"] == noise["rms_estimation_error"][3:]
+    integral = run_experiment("integral", load_scenario(), only=("integral", "integral_no_anti_windup")).payload
+    ti = {d["name"]: d["tracking_time_s"] for d in integral["designs"]}
+    assert ti == {"integral": 0.1, "integral_no_anti_windup": None}

@@ -32,8 +32,8 @@ def make_controller(design, *, C, x0, u0, torque_limits=None):
 
 
 def entries(model, spec: Integral, sf) -> dict:
-    """The integral gain and whether the controller has anti-windup."""
-    return {"Ki": sf.Ki, "anti_windup": sf.tracking_time_s is not None}
+    """The integral gain, whether the controller has anti-windup and its back-calculation time constant."""
+    return {"Ki": sf.Ki, "anti_windup": sf.tracking_time_s is not None, "tracking_time_s": sf.tracking_time_s}
 
 
 def with_alpha(spec: Integral, alpha):
