@@ -108,7 +108,7 @@ def _kalman(model, spec: Kalman, sf: StateFeedbackDesign, noise, allow_unstable:
                     measurement_intensity=noise.measurement_intensity)
     W, V = noise_covariances(model.B, noise.process_intensity, noise.measurement_intensity)
     poles = np.linalg.eigvals(np.asarray(model.A) - L @ np.asarray(model.C))
-    return ObserverDesign(L, poles, "kalman", {"W": W, "V": V, **filter_riccati_check(model.A, model.C, W, V, L)})
+    return ObserverDesign(L, poles, "kalman", {"W": W, "V": V, **filter_riccati_check(model.A, model.C, W, V, L=L)})
 
 
 #: Observer kinds: schema class -> gain function.

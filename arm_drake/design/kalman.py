@@ -23,7 +23,7 @@ def noise_covariances(B, process_intensity, measurement_intensity) -> tuple[np.n
     return 0.5 * (W + W.T), np.diag(np.asarray(measurement_intensity, dtype=float))
 
 
-def filter_riccati_check(A, C, W, V, L) -> dict:
+def filter_riccati_check(A, C, W, V, *, L) -> dict:
     """Checks of a steady-state Kalman gain against scipy's CARE (an independent solve).
 
     Returns ``filter_riccati_residual`` (max |A P + P A' - P C' V^-1 C P + W|
