@@ -15,6 +15,10 @@ from .config.constants import EXPERIMENTS, POINTS, SOURCES
 from .errors import ArmDrakeError, ConfigError
 
 
+#: Said once above a table of input-output pairs.
+PAIR_NOTE = "pair i-j: a step on reference input i, seen on output j (joint angle j); metrics per unit step"
+
+
 class Terminated(KeyboardInterrupt):
     """SIGTERM, raised in the main thread so every cleanup runs as for Ctrl-C."""
 
@@ -98,6 +102,7 @@ def cmd_search(args) -> int:
 
     print(res.message)
     print(f"placement: {res.placement}")
+    print(PAIR_NOTE)
     print(format_table(["pair", "overshoot %", "settling s"],
                        [[f"{p['input']}-{p['output']}", p["overshoot_pct"], p["settling_time_s"]]
                         for p in res.payload()["pairs"]]))
@@ -134,6 +139,7 @@ def cmd_simulate(args) -> int:
         _json(payload)
         return 0
     print(f"{cd.name}: source {args.source} at {cd.model.at}, alpha {alpha}, step {amp} rad")
+    print(PAIR_NOTE)
     print(format_table(["pair", "overshoot %", "settling s", "rise s", "ss error", "peak command N m/rad", "peak applied N m/rad"],
                        [[f"{p['input']}-{p['output']}", p["overshoot_pct"], p["settling_time_s"],
                          p["rise_time_s"] if p["rise_time_s"] is not None else "-", p["steady_state_error"],
@@ -184,17 +190,24 @@ def cmd_experiment(args) -> int:
     if args.json:
         print(to_json(payload))
         return 0
+    import textwrap
+
+    from .report.tables import terminal_width
+
+    def say(text):
+        print(textwrap.fill(text, terminal_width(), subsequent_indent="  "))
+
     if "disturbance" in payload["designs"][0]:
         d = cfg.disturbance
-        print(f"disturbance: {d.shape} of {d.torque_Nm} N m on joint {d.joint} from t = {d.start_s} s")
+        say(f"disturbance: {d.shape} of {d.torque_Nm} N m on joint {d.joint} from t = {d.start_s} s")
     if "noise" in payload:
         nz = cfg.noise
-        print(f"noise: measurement {nz.measurement_intensity} rad^2 s, torque {nz.process_intensity} N^2 m^2 s, "
-              f"held {nz.sample_period_s} s, seed {nz.seed}")
+        say(f"noise: measurement {nz.measurement_intensity} rad^2 s, torque {nz.process_intensity} N^2 m^2 s, "
+            f"held {nz.sample_period_s} s, seed {nz.seed}")
     if "limits_source" in payload:
         effort = payload["designs"][0]["limits"]["effort_Nm"] if "limits" in payload["designs"][0] else None
-        print(f"torque limits: {effort} N m ({payload['limits_source']})" if effort is not None
-              else f"torque limits: {payload['limits_source']}")
+        say(f"torque limits: {effort} N m ({payload['limits_source']})" if effort is not None
+            else f"torque limits: {payload['limits_source']}")
     print(f"{args.name}, {args.plant} plant:")
     print(format_table(*experiment_table(payload)))
     if args.name == "disturbance":

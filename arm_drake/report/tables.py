@@ -22,19 +22,72 @@ def format_matrix(M, name: str = "", fmt: str = "{:>11.6g}") -> str:
     return "\n".join(head + ["  " + r for r in rows])
 
 
-def format_table(headers: Sequence[str], rows: Iterable[Sequence[Any]], markdown: bool = False) -> str:
-    """A plain-text (aligned) or Markdown table."""
+#: Width of a plain-text table where ``COLUMNS`` does not say (characters).
+DEFAULT_WIDTH = 100
+#: A header wraps onto lines of at least this many characters (or its longest word).
+MIN_HEADER_WIDTH = 10
+
+
+def terminal_width() -> int:
+    """``COLUMNS`` if it is a whole number >= 40, else :data:`DEFAULT_WIDTH`."""
+    import os
+
+    try:
+        width = int(os.environ.get("COLUMNS", ""))
+    except ValueError:
+        return DEFAULT_WIDTH
+    return width if width >= 40 else DEFAULT_WIDTH
+
+
+def format_table(headers: Sequence[str], rows: Iterable[Sequence[Any]], markdown: bool = False, *,
+                 max_width: int | None = None) -> str:
+    """A plain-text (aligned) or Markdown table.
+
+    A plain-text table fits ``max_width`` characters (default
+    :func:`terminal_width`): long headers wrap onto several lines, and a table
+    still too wide is split into column groups, each repeating the first column.
+
+    Examples
+    --------
+    >>> from arm_drake.report.tables import format_table
+    >>> print(format_table(["design", "worst settling time s"], [["lqr", 3.5]], max_width=40))
+    design  worst settling time s
+    ------  ---------------------
+    lqr     3.5
+    """
+    import textwrap
+
     rows = [[_cell(c) for c in r] for r in rows]
     headers = list(headers)
     if markdown:
         out = ["| " + " | ".join(headers) + " |", "|" + "|".join("---" for _ in headers) + "|"]
         out += ["| " + " | ".join(r) + " |" for r in rows]
         return "\n".join(out)
-    widths = [max(len(h), *(len(r[i]) for r in rows)) if rows else len(h) for i, h in enumerate(headers)]
-    line = "  ".join(h.ljust(w) for h, w in zip(headers, widths))
-    out = [line, "  ".join("-" * w for w in widths)]
-    out += ["  ".join(c.ljust(w) for c, w in zip(r, widths)) for r in rows]
-    return "\n".join(out)
+    max_width = max_width or terminal_width()
+    cells = [max((len(r[i]) for r in rows), default=0) for i in range(len(headers))]
+    natural = sum(max(len(h), c) for h, c in zip(headers, cells)) + 2 * (len(headers) - 1)
+    if natural <= max_width:
+        widths = [max(len(h), c) for h, c in zip(headers, cells)]
+    else:  # wrap the headers down to their cells (or their longest word)
+        widths = [max(c, MIN_HEADER_WIDTH if len(h) > MIN_HEADER_WIDTH else len(h), *(len(w) for w in h.split()))
+                  for h, c in zip(headers, cells)]
+    groups, current = [], [0]
+    for i in range(1, len(headers)):
+        if sum(widths[k] for k in current + [i]) + 2 * len(current) > max_width and len(current) > 1:
+            groups.append(current)
+            current = [0]
+        current.append(i)
+    groups.append(current)
+    blocks = []
+    for cols in groups:
+        wrapped = [textwrap.wrap(headers[i], widths[i]) or [""] for i in cols]
+        height = max(len(w) for w in wrapped)
+        lines = ["  ".join((w[k] if k < len(w) else "").ljust(widths[i]) for w, i in zip(wrapped, cols)).rstrip()
+                 for k in range(height)]
+        lines.append("  ".join("-" * widths[i] for i in cols))
+        lines += ["  ".join(r[i].ljust(widths[i]) for i in cols).rstrip() for r in rows]
+        blocks.append("\n".join(lines))
+    return "\n\n".join(blocks)
 
 
 def _cell(c: Any) -> str:

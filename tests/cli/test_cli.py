@@ -288,6 +288,8 @@ def test_experiment_compare_designs_cli(tmp_path, capsys):
     for name in ("pole_placement", "lqr", "decoupling", "integral"):
         assert name in out
     assert "torque limits: [36.7875, 14.715, 2.4525] N m (sizing rule" in out
+    # the table and the lines above it fit 100 characters (COLUMNS unset; the tests run without it)
+    assert max(len(line) for line in out.splitlines()) <= 100
     files = {p.name for p in (tmp_path / "compare-designs").iterdir()}
     for stem in ("steps", "limited_steps", "limited_torques", "disturbance", "estimation_error"):
         assert {f"compare-designs_{stem}.png", f"compare-designs_{stem}.svg"} <= files, stem
