@@ -130,10 +130,28 @@ def steps_entry(case: Case, model, scenario, plant_kind: str, *, torque_limits=N
     return {**pay, "meets_spec": _meets(pay["pairs"], scenario.search), "off_diagonal_peak": max(off)}, steps.runs
 
 
-def experiment_limits(scenario) -> tuple[list, str]:
-    """The torque limits [N m] of the limited runs, and where they come from."""
+#: The integral experiment's default limits: this many times the holding torque at the operating point.
+ANTI_WINDUP_DEMO_FACTOR = 1.2
+
+
+def experiment_limits(scenario, *, model=None, demonstrate_windup: bool = False) -> tuple[list, str]:
+    """The torque limits [N m] of the limited runs, and where they come from.
+
+    ``arm.effort_limits`` where set. Otherwise the sizing rule of
+    :mod:`arm_drake.model.ratings` (twice the worst-case static holding torque),
+    or, with ``demonstrate_windup`` (the integral experiment), limits just
+    above what holds the arm at its operating point
+    (:data:`ANTI_WINDUP_DEMO_FACTOR` x g(q0), from ``model.u0``): the sizing
+    rule's limits are never reached by the 0.05 rad steps, so the integrator
+    would never wind up and anti-windup would show nothing.
+    """
     if scenario.arm.effort_limits is not None:
         return list(scenario.arm.effort_limits), "arm.effort_limits"
+    if demonstrate_windup:
+        values = [float(f"{v:.6g}") for v in ANTI_WINDUP_DEMO_FACTOR * np.abs(np.asarray(model.u0, dtype=float))]
+        return values, (f"{ANTI_WINDUP_DEMO_FACTOR:g} x the holding torque at the operating point (the integral "
+                        "experiment's default: tight enough that the steps saturate and the integrator winds up; "
+                        "arm.effort_limits overrides)")
     return sized_effort_limits(scenario.arm), (f"sizing rule: {SIZING_FACTOR:g} x the worst-case static holding "
                                                "torque (arm_drake.model.ratings; the report gives no motor rating)")
 
@@ -206,9 +224,14 @@ def _model_for(scenario, plant_kind: str):
 
 def run_cases(name: str, scenario, plant_kind: str, model, *, cases, steps=False, disturbance=False, noise=False,
               limits=False) -> ExperimentResult:
-    """Run ``cases`` (designed on ``model``) through the chosen parts of the set; the experiment's result."""
+    """Run ``cases`` (designed on ``model``) through the chosen parts of the set; the experiment's result.
+
+    ``limits``: False, True (the scenario's or the sizing rule's limits) or
+    ``"windup"`` (the integral experiment's, see :func:`experiment_limits`).
+    """
     designs, runs = [], {}
-    lim_values, lim_source = experiment_limits(scenario) if limits and plant_kind == "nonlinear" else (None, None)
+    lim_values, lim_source = (experiment_limits(scenario, model=model, demonstrate_windup=limits == "windup")
+                              if limits and plant_kind == "nonlinear" else (None, None))
     for case in cases:
         entry, rec = design_entry(case, model), {}
         if steps or lim_values is not None:
@@ -286,7 +309,7 @@ def run_experiment(name: str, scenario, plant_kind: str = "nonlinear", only=None
         return run([sf(k) for k in every], disturbance=True)
     if name == "integral":
         return run([sf("pole_placement"), sf("integral"), no_anti_windup()], steps=True, disturbance=True,
-                   limits=True)
+                   limits="windup")
     if name == "lqr":
         return run([sf("pole_placement"), sf("lqr")], steps=True)
     if name == "decoupling":

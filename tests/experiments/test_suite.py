@@ -165,3 +165,21 @@ def test_each_design_carries_its_own_checks_under_their_own_names():
     integral = run_experiment("integral", load_scenario(), only=("integral", "integral_no_anti_windup")).payload
     ti = {d["name"]: d["tracking_time_s"] for d in integral["designs"]}
     assert ti == {"integral": 0.1, "integral_no_anti_windup": None}
+
+
+def test_the_integral_experiment_defaults_show_what_anti_windup_does():
+    # at the sizing rule's limits the 0.05 rad steps never saturate and anti-windup would change nothing; the
+    # integral experiment's default limits (1.2 x the holding torque at q0) make the integrator wind up
+    from arm_drake.model.linearize import linear_model
+
+    s = load_scenario()
+    out = run_experiment("integral", s).payload
+    u0 = linear_model(s, "drake", "equilibrium").u0
+    assert out["limits_source"].startswith("1.2 x the holding torque")
+    by = {d["name"]: d["limits"] for d in out["designs"]}
+    assert np.allclose(by["integral"]["effort_Nm"], 1.2 * np.abs(u0), rtol=1e-5)
+    aw, no_aw = by["integral"], by["integral_no_anti_windup"]
+    assert aw["saturated"] and no_aw["saturated"]
+    assert aw["meets_spec"] > no_aw["meets_spec"] and max(aw["time_saturated_s"]) < max(no_aw["time_saturated_s"])
+    # the other experiments keep the sizing rule
+    assert run_experiment("torque-limits", s, only=("pole_placement",)).payload["limits_source"].startswith("sizing")
