@@ -93,12 +93,34 @@ def experiment_figures(result, scenario, stem_prefix: Path) -> list[Path]:
     return written
 
 
+def settings_lines(payload: dict) -> list[str]:
+    """What an experiment ran with, from its own JSON: the spec, the disturbance, the noise, the torque limits."""
+    out = []
+    spec = payload.get("spec")
+    if spec:
+        out.append(f"* Spec: overshoot <= {spec['max_overshoot_pct']:g} %, 2 % settling time <= "
+                   f"{spec['max_settling_time_s']:g} s, on each of the 9 input-output pairs.")
+    first = payload["designs"][0] if payload.get("designs") else {}
+    if "disturbance" in first:
+        d = first["disturbance"]
+        out.append(f"* Disturbance: {d['shape']} of {d['torque_Nm']:g} N m on joint {d['joint']} from "
+                   f"t = {d['start_s']:g} s.")
+    if "noise" in first:
+        n = first["noise"]
+        out.append(f"* Noise: measurement intensity {n['measurement_intensity']} rad^2 s, torque intensity "
+                   f"{n['process_intensity']} N^2 m^2 s, held {n['sample_period_s']:g} s, seed {n['seed']}.")
+    if "limits_source" in payload:
+        effort = next((d["limits"]["effort_Nm"] for d in payload["designs"] if "limits" in d), None)
+        values = "" if effort is None else f"{[round(v, 4) for v in effort]} N m, "
+        out.append(f"* Torque limits: {values}{payload['limits_source']}.")
+    return out + ([""] if out else [])
+
+
 def experiment_markdown(payload: dict, figures: list[Path], header: str | None = None) -> str:
-    """The table and the figures (PNG) as Markdown."""
+    """The settings, the table and the figures (PNG) as Markdown."""
 
     lines = [header or f"# arm-drake experiment {payload['experiment']} ({payload['plant']} plant)", ""]
-    if "limits_source" in payload:
-        lines += [f"Torque limits: {payload['limits_source']}.", ""]
+    lines += settings_lines(payload)
     lines += [format_table(*experiment_table(payload), markdown=True), ""]
     for f in figures:
         if f.suffix == ".png":

@@ -291,6 +291,12 @@ def test_experiment_compare_designs_cli(tmp_path, capsys):
     # the table and the lines above it fit 100 characters (COLUMNS unset; the tests run without it)
     assert max(len(line) for line in out.splitlines()) <= 100
     files = {p.name for p in (tmp_path / "compare-designs").iterdir()}
+    # the report says what it ran with, from its own JSON
+    report = (tmp_path / "compare-designs" / "report.md").read_text()
+    for said in ("* Spec: overshoot <= 5 %", "* Disturbance: step of 1 N m on joint 1 from t = 0.5 s",
+                 "* Noise: measurement intensity [1e-09, 1e-09, 1e-09] rad^2 s, torque intensity [0.0001, 0.0001, "
+                 "0.0001] N^2 m^2 s, held 0.001 s, seed 1", "* Torque limits: [36.7875, 14.715, 2.4525] N m, sizing rule"):
+        assert said in report, said
     for stem in ("steps", "limited_steps", "limited_torques", "disturbance", "estimation_error"):
         assert {f"compare-designs_{stem}.png", f"compare-designs_{stem}.svg"} <= files, stem
 
