@@ -86,10 +86,11 @@ def experiment_figures(result, scenario, stem_prefix: Path) -> list[Path]:
                                          "deviation [rad]")
     noise = {k: v["noise"] for k, v in runs.items() if "noise" in v}
     if noise:
+        # the same filter on every design: the traces differ by a hair (separation), so they are drawn once
         written += plotting.joint_traces({k: (r.t, (r.x_hat - r.dx)[:3]) for k, r in noise.items()},
                                          f"{stem_prefix}_estimation_error",
                                          f"{name}: estimation error of the joint angles, seed {scenario.noise.seed}",
-                                         "x_hat - x [rad]")
+                                         "x_hat - x [rad]", merge_rtol=0.02)
     return written
 
 

@@ -38,8 +38,12 @@ def save_figure(fig, stem: str | Path) -> list[Path]:
 
 
 def spec_band(ax, target, settle_max, os_max, *, t_end):
+    """The spec on a step panel: the 2 % settling band (shaded, its edges drawn), the overshoot limit and the
+    settling-time limit (red dotted)."""
     if target != 0:
-        ax.axhspan(target * 0.98, target * 1.02, color="tab:green", alpha=0.15, lw=0)
+        ax.axhspan(target * 0.98, target * 1.02, color="tab:green", alpha=0.35, lw=0)
+        for edge in (0.98, 1.02):
+            ax.axhline(target * edge, color="tab:green", lw=0.7)
         ax.axhline(target * (1 + os_max / 100.0), color="tab:red", lw=0.8, ls=":")
     ax.axvline(settle_max, color="tab:red", lw=0.8, ls=":")
     ax.set_xlim(0, t_end)
@@ -55,7 +59,7 @@ def step_grid(series: dict, stem, title: str, *, settle_max: float = 3.0, os_max
     metrics : dict, optional
         (input, output) -> StepMetrics of the first series, annotated per panel.
     """
-    fig, axes = plt.subplots(3, 3, figsize=(11, 8), sharex=True)
+    fig, axes = plt.subplots(3, 3, figsize=(11, 8), sharex=True, layout="constrained")
     styles = ["-", "--", "-.", ":"]
     t_end = 0
     for k, (label, (t, Y)) in enumerate(series.items()):
@@ -76,9 +80,9 @@ def step_grid(series: dict, stem, title: str, *, settle_max: float = 3.0, os_max
             if j == 2:
                 ax.set_xlabel("t [s]")
             if i == 0:
-                ax.set_ylabel("theta [rad]")
+                ax.set_ylabel("output / step [-]")
     axes[0, 0].legend(fontsize=8, loc="center right")
-    fig.suptitle(title + f"  (band: 2 % settling, {os_max:g} % overshoot, {settle_max:g} s)")
+    fig.suptitle(title + f"\n(green: the 2 % settling band; red dotted: {os_max:g} % overshoot and {settle_max:g} s)")
     return save_figure(fig, stem)
 
 
@@ -92,7 +96,7 @@ def torque_grid(limited: dict, effort, stem, title: str):
     effort : sequence of 3 float
         The limits [N m].
     """
-    fig, axes = plt.subplots(3, 3, figsize=(11, 8), sharex=True)
+    fig, axes = plt.subplots(3, 3, figsize=(11, 8), sharex=True, layout="constrained")
     styles = ["-", "--", "-.", ":"]
     for k, (label, runs) in enumerate(limited.items()):
         for i, run in enumerate(runs):
@@ -102,22 +106,61 @@ def torque_grid(limited: dict, effort, stem, title: str):
     for i in range(3):
         for j in range(3):
             ax = axes[j, i]
-            for sign in (1, -1):
-                ax.axhline(sign * effort[j], color="tab:red", lw=0.8, ls=":")
-            ax.set_title(f"step on input {i + 1}: joint {j + 1}", fontsize=9)
+            low, high = ax.get_ylim()
+            span = max(high - low, 1e-9)
+            # the limits where they are near the transient; off scale they would squash it flat
+            limits = (effort[j], -effort[j])
+            shown = [v for v in limits if low - span <= v <= high + span]
+            for value in shown:
+                ax.axhline(value, color="tab:red", lw=0.8, ls=":")
+            off = [f"{v:+.3g}" for v in limits if v not in shown]
+            note = f" (limit {' and '.join(off)} N m off scale)" if off else ""
+            ax.set_title(f"step on input {i + 1}: joint {j + 1}{note}", fontsize=9)
             ax.grid(alpha=0.3)
             if j == 2:
                 ax.set_xlabel("t [s]")
             if i == 0:
                 ax.set_ylabel("applied torque [N m]")
     axes[0, 0].legend(fontsize=8, loc="best")
-    fig.suptitle(title + "  (dotted: the limits)")
+    fig.suptitle(title + "\n(red dotted: the limits)")
     return save_figure(fig, stem)
 
 
-def joint_traces(series: dict, stem, title: str, ylabel: str):
-    """Three panels (one per joint) of ``label -> (t, Y)`` with Y of shape (3, T)."""
-    fig, axes = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
+def merge_close_series(series: dict, rtol: float) -> dict:
+    """``label -> (t, Y)`` with series within ``rtol`` of each other (relative to the largest value) kept once,
+    under all their labels and how far apart they are.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from arm_drake.report.plotting import merge_close_series
+    >>> t, y = np.arange(3.0), np.ones((3, 3))
+    >>> list(merge_close_series({"a": (t, y), "b": (t, y + 1e-9), "c": (t, 2 * y)}, 1e-6))
+    ['a, b (within 1e-09 of each other)', 'c']
+    """
+    merged: dict = {}  # first label -> (t, Y, names, largest difference)
+    for label, (t, Y) in series.items():
+        for first, (t2, Y2, names, diff) in merged.items():
+            scale = max(float(np.max(np.abs(Y2))), 1e-300)
+            gap = float(np.max(np.abs(Y - Y2))) if Y.shape == Y2.shape else np.inf
+            if gap <= rtol * scale:
+                merged[first] = (t2, Y2, names + [label], max(diff, gap))
+                break
+        else:
+            merged[label] = (t, Y, [label], 0.0)
+    return {(names[0] if len(names) == 1 else f"{', '.join(names)} (within {diff:.2g} of each other)"): (t, Y)
+            for t, Y, names, diff in merged.values()}
+
+
+def joint_traces(series: dict, stem, title: str, ylabel: str, *, merge_rtol: float = 1e-12):
+    """Three panels (one per joint) of ``label -> (t, Y)`` with Y of shape (3, T).
+
+    Series within ``merge_rtol`` of each other (relative to the largest value)
+    are drawn once, labelled with all their names and how far apart they are:
+    four traces on top of each other would only hide each other.
+    """
+    series = merge_close_series(series, merge_rtol)
+    fig, axes = plt.subplots(3, 1, figsize=(9, 7), sharex=True, layout="constrained")
     styles = ["-", "--", "-.", ":"]
     for k, (label, (t, Y)) in enumerate(series.items()):
         for j in range(3):

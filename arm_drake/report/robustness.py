@@ -41,6 +41,15 @@ def robustness_table(payload: dict) -> tuple[list, list]:
     return headers, rows
 
 
+#: Titles and axis labels (with units) of the per-sample metric histograms.
+HISTOGRAM_TITLES = {"max_overshoot_pct": "worst overshoot of the 9 pairs",
+                    "max_settling_time_s": "worst 2 % settling time of the 9 pairs",
+                    "max_steady_state_error": "worst steady-state error of the 3 diagonal pairs",
+                    "peak_torque_Nm": "peak |torque| over the joints"}
+HISTOGRAM_AXES = {"max_overshoot_pct": "overshoot [%]", "max_settling_time_s": "settling time [s]",
+                  "max_steady_state_error": "steady-state error [per unit step]", "peak_torque_Nm": "torque [N m]"}
+
+
 def robustness_figures(sweep, payload: dict, folder: Path) -> list[Path]:
     """The figures of every design into ``folder``; returns the paths (PNG and SVG)."""
     import matplotlib.pyplot as plt
@@ -56,7 +65,7 @@ def robustness_figures(sweep, payload: dict, folder: Path) -> list[Path]:
     for d, entry in enumerate(payload["designs"]):
         name = entry["name"]
         m = sample_metrics(a, d)
-        fig, axes = plt.subplots(1, 4, figsize=(14, 3.4))
+        fig, axes = plt.subplots(1, 4, figsize=(14, 3.8), layout="constrained")
         spec = {"max_overshoot_pct": max_os, "max_settling_time_s": max_ts}
         for ax, (key, v) in zip(axes, m.items()):
             v = v[valid]
@@ -66,12 +75,14 @@ def robustness_figures(sweep, payload: dict, folder: Path) -> list[Path]:
                 ax.axvline(spec[key], color="tab:red", ls="--", lw=1.2, label="spec")
                 ax.legend(fontsize=8)
             extra = f" ({v.size - finite.size} not settled)" if finite.size < v.size else ""
-            ax.set_title(key + extra, fontsize=9)
+            ax.set_title(HISTOGRAM_TITLES.get(key, key) + extra, fontsize=9)
+            ax.set_xlabel(HISTOGRAM_AXES.get(key, key))
             ax.grid(alpha=0.3)
+        axes[0].set_ylabel("samples")
         fig.suptitle(f"{name}: per-sample worst metrics over {int(valid.sum())} samples")
         written += save_figure(fig, Path(folder) / f"{name}_histograms")
 
-        fig, axes = plt.subplots(3, 3, figsize=(11, 8), sharex=True)
+        fig, axes = plt.subplots(3, 3, figsize=(11, 8), sharex=True, layout="constrained")
         Y = a["traces"][valid, d]  # (S, 9, T)
         for p in range(9):
             i, j = divmod(p, 3)
@@ -85,6 +96,10 @@ def robustness_figures(sweep, payload: dict, folder: Path) -> list[Path]:
             spec_band(ax, 1.0 if i == j else 0.0, max_ts, max_os, t_end=float(t[-1]))
             ax.set_title(f"input {i + 1} -> output {j + 1}", fontsize=9)
             ax.grid(alpha=0.3)
+            if j == 2:
+                ax.set_xlabel("t [s]")
+            if i == 0:
+                ax.set_ylabel("output / step [-]")
         axes[0, 0].legend(fontsize=8, loc="center right")
         fig.suptitle(f"{name}: envelope of the unit-normalized steps over {int(valid.sum())} samples")
         written += save_figure(fig, Path(folder) / f"{name}_envelope")
@@ -95,7 +110,7 @@ def robustness_figures(sweep, payload: dict, folder: Path) -> list[Path]:
             names = parameter_names()
             factors = a["factors"].reshape(a["factors"].shape[0], -1)[valid]
             ratio = np.maximum(m["max_overshoot_pct"] / max_os, m["max_settling_time_s"] / max_ts)[valid]
-            fig, axes = plt.subplots(1, len(top), figsize=(3 * len(top), 3.2), squeeze=False)
+            fig, axes = plt.subplots(1, len(top), figsize=(3 * len(top), 3.4), squeeze=False, layout="constrained")
             for ax, key in zip(axes[0], top):
                 ax.scatter(factors[:, names.index(key)], np.where(np.isfinite(ratio), ratio, np.nan), s=8)
                 ax.axhline(1.0, color="tab:red", ls="--", lw=1)
