@@ -15,6 +15,9 @@ from .config.constants import EXPERIMENTS, POINTS, SOURCES
 from .errors import ArmDrakeError, ConfigError
 
 
+#: The disturbance ``animate`` shows by default [N m] (the experiment's 1 N m is invisible on screen).
+ANIMATION_TORQUE_NM = 10.0
+
 #: Said once above a table of input-output pairs.
 PAIR_NOTE = "pair i-j: a step on reference input i, seen on output j (joint angle j); metrics per unit step"
 
@@ -311,7 +314,10 @@ def cmd_animate(args) -> int:
 
     check_output_dir(args.out, "--out")
     cfg = _scenario(args)
-    anim = record_animation(cfg, args.experiment, args.input, args.amplitude, duration=args.duration)
+    torque = args.torque
+    if torque is None and args.experiment == "disturbance":
+        torque = ANIMATION_TORQUE_NM
+    anim = record_animation(cfg, args.experiment, args.input, args.amplitude, duration=args.duration, torque_Nm=torque)
     path = write_text_atomic(Path(args.out) / f"animation_{args.experiment}.html", anim.html)
     print(f"wrote {path} ({anim.frames} frames; open it in a browser, no server needed)")
     return 0
@@ -495,6 +501,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--input", type=int, default=1, help="the joint the step commands (1, 2 or 3)")
     p.add_argument("--amplitude", type=float, default=0.3, help="step size [rad] (default 0.3)")
     p.add_argument("--duration", type=float, default=None, help="simulated time [s] (default simulation.t_final)")
+    p.add_argument("--torque", type=float, default=None, metavar="NM",
+                   help=f"with --experiment disturbance: its size [N m] (default {ANIMATION_TORQUE_NM:g}: the "
+                        "scenario's 1 N m moves the stiff arm by 0.6 degrees, too little to see)")
     p.add_argument("--out", metavar="DIR", required=True, help="writes DIR/animation_<experiment>.html")
     p.set_defaults(func=cmd_animate)
 

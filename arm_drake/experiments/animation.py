@@ -16,6 +16,7 @@ import numpy as np
 
 from ..errors import ConfigError, SimulationError, one_line
 from ..model.linearize import linear_model
+from ..model.plant import MakeArmPlant, joint_and_tip_positions
 from ..systems.diagrams import MakeClosedLoopDiagram
 from ..systems.kinds import design_controller
 
@@ -44,8 +45,57 @@ class Animation:
     frames: int
 
 
+#: Where the camera stands off the arm's plane, as a multiple of the arm's reach (its total length).
+CAMERA_DISTANCE = 1.1
+#: Radius of the sphere that marks the target [m] and its colour (red, half transparent).
+TARGET_RADIUS = 0.04
+TARGET_RGBA = (0.85, 0.1, 0.1, 0.6)
+#: Put into the page after the viewer is made: open the controls (play, pause, time) once the scene has loaded.
+OPEN_CONTROLS_JS = """
+    // arm_drake: open the viewer's controls (the animation's play, pause and time) once the scene has loaded
+    window.addEventListener("load", function() {
+      setTimeout(function() {
+        try {
+          viewer.gui.open();
+          var folder = viewer.gui.__folders && viewer.gui.__folders["Animations"];
+          if (folder) { folder.open(); }
+        } catch (e) { console.log("arm_drake: the controls stay closed (" + e + ")"); }
+      }, 300);
+    });
+"""
+
+
+def open_controls(html: str) -> str:
+    """The page with :data:`OPEN_CONTROLS_JS` after the viewer's creation (unchanged if Meshcat's page differs)."""
+    marker = "new MeshCat.Viewer("
+    start = html.find(marker)
+    end = html.find("</script>", start)
+    if start < 0 or end < 0:
+        return html
+    return html[:end] + OPEN_CONTROLS_JS + html[end:]
+
+
+def _frame_the_arm(meshcat, model, arm, q_target) -> None:
+    """Camera on the arm's plane, framing the arm at its operating point and at the target; the target marked."""
+    from pydrake.geometry import Rgba, Sphere
+    from pydrake.math import RigidTransform
+
+    plant = MakeArmPlant(arm)
+    context = plant.CreateDefaultContext()
+    start = joint_and_tip_positions(plant, context, model.q0, arm)
+    target = joint_and_tip_positions(plant, context, q_target, arm)
+    points = np.vstack([start, target])
+    centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
+    reach = float(sum(arm.link_lengths))
+    # the arm swings in the world's x-z plane: look at it along +y, level with its centre
+    meshcat.SetCameraPose(centre + np.array([0.0, -CAMERA_DISTANCE * reach, 0.0]), centre)
+    meshcat.SetProperty("/Grid", "visible", False)  # the floor grid lies in the plane the arm hangs through
+    meshcat.SetObject("/target", Sphere(TARGET_RADIUS), Rgba(*TARGET_RGBA))
+    meshcat.SetTransform("/target", RigidTransform(target[-1]))
+
+
 def record_animation(scenario, experiment: str = "step", input_index: int = 1, amplitude: float = 0.3,
-                     *, duration: float | None = None) -> Animation:
+                     *, duration: float | None = None, torque_Nm: float | None = None) -> Animation:
     """Simulate the scenario's controller on the nonlinear arm with a visualizer; the static HTML.
 
     Parameters
@@ -56,6 +106,10 @@ def record_animation(scenario, experiment: str = "step", input_index: int = 1, a
         scenario's ``disturbance`` on the loop at rest.
     duration : float, optional
         Simulated time [s] (default ``simulation.t_final``).
+    torque_Nm : float, optional
+        With ``disturbance``: the disturbance's size instead of the scenario's
+        (the CLI shows 10 N m by default: the scenario's 1 N m moves the stiff
+        arm by about 0.6 degrees, which no one sees).
 
     Returns
     -------
@@ -67,10 +121,19 @@ def record_animation(scenario, experiment: str = "step", input_index: int = 1, a
     Raises
     ------
     ConfigError
-        For an unknown animation, input or a non-positive duration.
+        For an unknown animation, input or a non-positive duration, or a
+        torque given for a step.
     """
+    import dataclasses
     import gc
 
+    if torque_Nm is not None:
+        if experiment != "disturbance":
+            raise ConfigError("--torque: sizes the disturbance; expected it with --experiment disturbance only")
+        if not np.isfinite(torque_Nm):
+            raise ConfigError(f"--torque: expected a finite torque [N m], got {torque_Nm}")
+        scenario = dataclasses.replace(scenario, disturbance=dataclasses.replace(scenario.disturbance,
+                                                                                  torque_Nm=float(torque_Nm)))
     try:
         return _record(scenario, experiment, input_index, amplitude, duration)
     finally:
@@ -105,8 +168,8 @@ def _record(scenario, experiment: str, input_index: int, amplitude: float, durat
                                    disturbance=scenario.disturbance if experiment == "disturbance" else None,
                                    t_final=duration, torque_limits=scenario.arm.effort_limits, meshcat=meshcat,
                                    meshcat_publish_period=1.0 / FRAME_RATE, name=f"animation_{experiment}")
-        # the arm swings in the world's x-z plane: look at it along -y, from a little above
-        meshcat.SetProperty("/Cameras/default/rotated/<object>", "position", [0.0, 1.0, 3.5])
+        # the target: the step's pose (y = y0 + r: C picks the joint angles), or the operating point to hold
+        _frame_the_arm(meshcat, model, scenario.arm, np.asarray(model.q0, dtype=float) + r)
         simulator = Simulator(cd.diagram)
         ApplySimulatorConfig(scenario.simulation.simulator, simulator)
         context = simulator.get_mutable_context()
@@ -121,7 +184,7 @@ def _record(scenario, experiment: str, input_index: int, amplitude: float, durat
         cd.visualizer.StopRecording()
         cd.visualizer.PublishRecording()
         frames = int(round(duration * FRAME_RATE)) + 1
-        return Animation(meshcat.StaticHtml(), meshcat.web_url(), frames)
+        return Animation(open_controls(meshcat.StaticHtml()), meshcat.web_url(), frames)
     finally:
         drake_log.setLevel(level)
         # the server thread ends with the last reference to the Meshcat instance

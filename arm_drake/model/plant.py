@@ -177,3 +177,19 @@ def dynamics_terms(plant: MultibodyPlant, context, q, qdot, *, index: ArmIndexin
     Cv = V @ plant.CalcBiasTerm(context)
     g = -V @ plant.CalcGravityGeneralizedForces(context)
     return M, Cv, g
+
+
+def joint_and_tip_positions(plant: MultibodyPlant, context, q, arm) -> np.ndarray:
+    """World positions [m] (4, 3) of joints 1..3 and the tip (the end of link 3) at joint angles ``q`` (report order).
+
+    From Drake's kinematics (``CalcPointsPositions``): each link's frame sits at its joint with x along the link.
+    """
+    index = arm_indexing(plant)
+    plant.SetPositions(context, index.to_plant_state(np.concatenate([np.asarray(q, dtype=float), np.zeros(3)]))[:3])
+    world = plant.world_frame()
+    points = [plant.CalcPointsPositions(context, plant.GetBodyByName(f"link{i + 1}").body_frame(),
+                                        np.zeros((3, 1)), world)[:, 0] for i in range(3)]
+    points.append(plant.CalcPointsPositions(context, plant.GetBodyByName("link3").body_frame(),
+                                            np.array([[arm.link_lengths[2]], [0.0], [0.0]]), world)[:, 0])
+    return np.array(points)
+

@@ -91,7 +91,15 @@ def test_headless_chromium_renders_the_arm_without_javascript_errors(animation, 
     assert img.std() > 0.02  # not blank
     # the links are blue (0.2, 0.4, 0.8): a few hundred pixels of them
     blue = (img[..., 2] > img[..., 0] + 0.25) & (img[..., 2] > 0.5)
-    assert blue.sum() > 200, blue.sum()
+    assert blue.sum() > 1500, blue.sum()  # framed: the arm fills a good part of the view (~200 px before)
+    # the target marker (red) is on screen, and the controls opened themselves
+    red = (img[..., 0] > 0.5) & (img[..., 0] > img[..., 2] + 0.3) & (img[..., 1] < 0.3)
+    assert red.sum() > 20, red.sum()
+    dom = subprocess.run([chromium, "--headless=new", "--no-sandbox", "--disable-gpu", "--use-gl=swiftshader",
+                          "--enable-unsafe-swiftshader", "--virtual-time-budget=4000", "--dump-dom",
+                          f"file://{page}"], capture_output=True, text=True, timeout=120).stdout
+    # dat.GUI's button (the page's script holds both words, its button only the current one)
+    assert ">Close Controls<" in dom and ">Open Controls<" not in dom
 
 
 def test_the_check_would_see_a_javascript_error(tmp_path, chromium):
@@ -105,6 +113,10 @@ def test_cli_writes_the_page_and_rejects_bad_input(tmp_path, capsys):
     assert main(["animate", "--experiment", "disturbance", "--duration", "1.0", "--out", str(tmp_path)]) == 0
     page = tmp_path / "animation_disturbance.html"
     assert page.stat().st_size > 100_000 and "set_animation" not in capsys.readouterr().err
+    assert main(["animate", "--torque", "3", "--out", str(tmp_path)]) == 2
+    assert "--torque: sizes the disturbance; expected it with --experiment disturbance only" in capsys.readouterr().err
+    assert main(["animate", "--experiment", "disturbance", "--torque", "nan", "--out", str(tmp_path)]) == 2
+    assert "--torque: expected a finite torque [N m], got nan" in capsys.readouterr().err
     assert main(["animate", "--input", "4", "--out", str(tmp_path)]) == 2
     assert "--input: expected 1, 2 or 3, got 4" in capsys.readouterr().err
     assert main(["animate", "--duration", "0", "--out", str(tmp_path)]) == 2

@@ -157,3 +157,19 @@ def test_context_parameters_equal_a_plant_rebuilt_from_the_perturbed_urdf(cfg):
             assert np.allclose(a, b, rtol=1e-12, atol=1e-12)
         # and the parameters did change something
         assert not np.allclose(dynamics_terms(nominal, untouched, q, v)[0], dynamics_terms(rebuilt, rctx, q, v)[0])
+
+
+def test_drake_kinematics_put_the_joints_and_tip_where_the_report_s_forward_kinematics_does(cfg):
+    # the report's frame is the world's x-z plane (x = a cos theta, y up -> world z)
+    from arm_drake.model.plant import joint_and_tip_positions
+
+    plant = MakeArmPlant(cfg.arm)
+    ctx = plant.CreateDefaultContext()
+    rng = np.random.default_rng(11)
+    for q in [np.array(cfg.operating_point.q)] + [rng.uniform(-np.pi, np.pi, 3) for _ in range(5)]:
+        th = np.cumsum(q)
+        a = np.asarray(cfg.arm.link_lengths)
+        x = np.concatenate([[0.0], np.cumsum(a * np.cos(th))])
+        z = np.concatenate([[0.0], np.cumsum(a * np.sin(th))])
+        P = joint_and_tip_positions(plant, ctx, q, cfg.arm)
+        assert np.allclose(P, np.c_[x, np.zeros(4), z], atol=1e-12)
