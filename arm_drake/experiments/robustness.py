@@ -243,7 +243,8 @@ def make_job(scenario) -> SweepJob:
     rb = scenario.robustness
     sim = rb.simulation
     model = linear_model(scenario, "drake", "equilibrium")
-    designs = tuple((kind, design_state_feedback_of(model, spec_for(kind, scenario))) for kind in rb.designs)
+    designs = tuple((kind, design_state_feedback_of(model, spec_for(kind, scenario), name_errors=True))
+                    for kind in rb.designs)
     simulation = {"t_final": sim.t_final, "log_period": sim.log_period, "nonlinear_step": sim.nonlinear_step,
                   "divergence_bound": sim.divergence_bound, "simulator": simulator_fields(sim.simulator)}
     # no torque limits in a sweep: they would clamp inside the plant and hide the parameter effect

@@ -83,7 +83,7 @@ def state_feedback_case(model, scenario, kind: str, *, spec=None, name: str | No
         When the design cannot be done (the message starts with the kind).
     """
     spec = spec if spec is not None else spec_for(kind, scenario)
-    sf = design_state_feedback_of(model, spec)
+    sf = design_state_feedback_of(model, spec, name_errors=True)
     return Case(name=name or kind, kind=kind, spec=spec, sf=sf, gains=kind_entries(model, spec, sf))
 
 

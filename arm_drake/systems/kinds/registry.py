@@ -188,19 +188,22 @@ def spec_for(name: str, scenario):
     return spec
 
 
-def design_state_feedback_of(model, spec) -> StateFeedbackDesign:
+def design_state_feedback_of(model, spec, *, name_errors: bool = False) -> StateFeedbackDesign:
     """The state feedback of ``spec``'s kind on ``model``, marked with the kind's name.
 
     Raises
     ------
     DesignError
-        When the model or the configuration does not admit the design (the
-        message starts with the kind's name).
+        When the model or the configuration does not admit the design; its
+        message starts with the field, or with ``name_errors`` with the kind's
+        name first (where several kinds are designed side by side).
     """
     k = controller_kind(spec)
     try:
         sf = k.design(model, spec)
     except ArmDrakeError as exc:
+        if not name_errors:
+            raise
         raise type(exc)(f"{k.name}: {exc}") from None
     return dataclasses.replace(sf, kind=k.name)
 
