@@ -26,6 +26,11 @@ from .schema import Scenario, normalize
 
 #: The packaged file of named scenarios.
 SCENARIOS_FILE = "data/scenarios.yaml"
+#: Bounds on what a configuration may be: bytes of a file, values after aliases are expanded, nesting depth
+#: (a scenario is five levels deep; a file beyond these is an accident or an attack, not a scenario).
+MAX_CONFIG_BYTES = 1 << 20
+MAX_VALUES = 100_000
+MAX_DEPTH = 32
 
 
 class _Loader(yaml.SafeLoader):
@@ -49,10 +54,32 @@ class _Tagged(dict):
 def _construct_tagged(loader, suffix, node):
     out = _Tagged(loader.construct_mapping(node, deep=True) if isinstance(node, yaml.MappingNode) else {})
     out.tag = suffix
+    if not isinstance(node, yaml.MappingNode):
+        # a kind's fields come as a mapping; a scalar or list payload would silently mean the defaults
+        kind = "a list" if isinstance(node, yaml.SequenceNode) else f"a scalar {node.value!r}"
+        out.payload_error = f"{kind} (line {node.start_mark.line + 1})"
     return out
 
 
+_LEADING_ZERO = re.compile(r"^[-+]?0[0-9_]+$")
+
+
+def _construct_int(loader, node):
+    # YAML 1.1 reads 0100 as octal 64 and 1:30 as 90 (sexagesimal); YAML 1.2, and every user, would not
+    value = loader.construct_scalar(node)
+    if _LEADING_ZERO.match(value) or ":" in value or "_" in value:
+        raise _BadNumber(value, node.start_mark)
+    return yaml.SafeLoader.construct_yaml_int(loader, node)
+
+
+class _BadNumber(Exception):
+    def __init__(self, value, mark):
+        super().__init__(value)
+        self.value, self.mark = value, mark
+
+
 _Loader.add_multi_constructor("!", _construct_tagged)
+_Loader.add_constructor("tag:yaml.org,2002:int", _construct_int)
 
 
 class _DuplicateKey(Exception):
@@ -80,6 +107,13 @@ def parse_yaml(text: str, origin: str) -> dict:
     """Parse YAML text to a mapping (tags kept), or raise a one-line ConfigError."""
     try:
         data = yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
+    except RecursionError:
+        raise ConfigError(f"{origin}: nested too deeply to read; expected a scenario a few levels deep") from None
+    except _BadNumber as exc:
+        raise ConfigError(
+            f"{origin}: line {exc.mark.line + 1}: {exc.value!r} is a YAML 1.1 octal or sexagesimal number; "
+            "expected a plain decimal number (no leading zeros, no ':' or '_')"
+        ) from None
     except _DuplicateKey as exc:
         raise ConfigError(
             f"{origin}: line {exc.mark.line + 1}: duplicate key {exc.key!r}; expected each key once "
@@ -95,7 +129,27 @@ def parse_yaml(text: str, origin: str) -> dict:
         return {}
     if not isinstance(data, dict):
         raise ConfigError(f"{origin}: expected a mapping at the top level, got {type(data).__name__}")
+    _check_size(data, origin)
     return data
+
+
+def _check_size(data, origin: str) -> None:
+    """At most :data:`MAX_VALUES` values (aliases counted each time they are used) nested at most :data:`MAX_DEPTH`."""
+    count, stack = 0, [(data, 1)]
+    while stack:  # iterative: a deep or self-multiplying file must not recurse or run for long
+        value, depth = stack.pop()
+        count += 1
+        if count > MAX_VALUES:
+            raise ConfigError(f"{origin}: holds (or its aliases expand to) more than {MAX_VALUES} values; "
+                              "expected a scenario of a few hundred")
+        if depth > MAX_DEPTH:
+            raise ConfigError(f"{origin}: nested more than {MAX_DEPTH} levels deep; expected a scenario a few "
+                              "levels deep")
+        if isinstance(value, dict):
+            stack.extend((v, depth + 1) for v in value.values())
+            stack.extend((k, depth + 1) for k in value)
+        elif isinstance(value, list):
+            stack.extend((v, depth + 1) for v in value)
 
 
 def _is_number(v: Any) -> bool:
@@ -123,6 +177,9 @@ def check_against_schema(value: Any, schema: Any, path: str) -> None:
             return check_against_schema(value, options[0], path)
         names = [o.__name__ for o in options]
         tag = getattr(value, "tag", None)
+        if getattr(value, "payload_error", None):
+            raise ConfigError(f"{path}: !{tag} takes a mapping of its fields (e.g. !{tag} {{}}), "
+                              f"got {value.payload_error}")
         if tag is None:
             tag = names[0]  # untagged means the union's first kind, as in yaml_load_typed
         if tag not in names:
@@ -143,6 +200,9 @@ def check_against_schema(value: Any, schema: Any, path: str) -> None:
         else:
             fields = {f.name: f.type for f in schema.__fields__}
         for key, v in value.items():
+            if not isinstance(key, str):
+                raise ConfigError(f"{path or 'the top level'}: keys are field names; expected a string, "
+                                  f"got {type(key).__name__} {key!r}")
             if key not in fields:
                 raise ConfigError(f"{_join(path, str(key))}: unknown key; expected one of {', '.join(fields)}")
             check_against_schema(v, fields[key], _join(path, key))
@@ -172,10 +232,31 @@ class _Dumper(yaml.SafeDumper):
 _Dumper.add_representer(_Tagged, lambda d, v: d.represent_mapping("!" + v.tag, dict(v)))
 
 
+#: Keys of earlier files and where they moved: (section, old key, new mapping, new key).
+LEGACY_KEYS = (("design", "alpha", "controller", "alpha"), ("design", "allow_unstable", "controller", "allow_unstable"),
+               ("design", "observer_factor", "observer", "factor"), ("simulation", "accuracy", "simulator", "accuracy"))
+
+
+def _check_legacy_keys(data: dict) -> None:
+    """An earlier file's key beside its new place, or where it cannot apply, is refused instead of resolved in silence."""
+    for section, old, new, key in LEGACY_KEYS:
+        part = data.get(section)
+        if not isinstance(part, Mapping) or old not in part:
+            continue
+        target = part.get(new)
+        if isinstance(target, Mapping) and key in target:
+            raise ConfigError(f"{section}.{old}: an earlier name of {section}.{new}.{key}; expected one of them, "
+                              "got both")
+        if old == "observer_factor" and getattr(target, "tag", "") == "Kalman":
+            raise ConfigError(f"{section}.{old}: sets the Luenberger observer's factor; the scenario's observer is "
+                              "!Kalman")
+
+
 def _yaml_load_typed(data: dict, defaults: Scenario, origin: str) -> Scenario:
     from pydrake.common.yaml import yaml_load_typed
 
     check_against_schema(data, Scenario, "")
+    _check_legacy_keys(data)
     try:
         return yaml_load_typed(schema=Scenario, data=yaml.dump(data, Dumper=_Dumper), defaults=defaults)
     except Exception as exc:  # the pre-check makes this rare; never let it escape as a traceback
@@ -184,7 +265,12 @@ def _yaml_load_typed(data: dict, defaults: Scenario, origin: str) -> Scenario:
 
 def _read(path: Path) -> str:
     try:
-        return path.read_text(encoding="utf-8")
+        with open(path, "rb") as fh:
+            raw = fh.read(MAX_CONFIG_BYTES + 1)  # bounded: /dev/zero or a huge file is refused, not read
+        if len(raw) > MAX_CONFIG_BYTES:
+            raise ConfigError(f"{path}: larger than {MAX_CONFIG_BYTES} bytes; expected a YAML configuration "
+                              "of a few kilobytes")
+        return raw.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise ConfigError(f"{path}: not a UTF-8 text file (byte {exc.start}); expected a YAML configuration") from None
     except OSError as exc:

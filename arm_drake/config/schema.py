@@ -28,9 +28,10 @@ from pydrake.systems.analysis import SimulatorConfig
 from ..errors import ConfigError
 from .constants import NUM_JOINTS, POINTS, ROTOR_MODELS, SOURCES  # noqa: F401 (re-exported)
 
-#: Integration schemes accepted by Drake's ``ApplySimulatorConfig`` (1.51).
+#: Integration schemes accepted by Drake's ``ApplySimulatorConfig`` (1.51; tested: ``convex`` is named by
+#: Drake's documentation but refused by it for a plain diagram).
 INTEGRATION_SCHEMES = (
-    "bogacki_shampine3", "convex", "explicit_euler", "implicit_euler", "radau1", "radau3",
+    "bogacki_shampine3", "explicit_euler", "implicit_euler", "radau1", "radau3",
     "runge_kutta2", "runge_kutta3", "runge_kutta5", "semi_explicit_euler", "velocity_implicit_euler",
 )
 

@@ -219,3 +219,63 @@ def test_effort_limits_validated():
         load_config(text="arm: {effort_limits: [30, 0, 10]}")
     with pytest.raises(ConfigError, match=r"arm\.effort_limits: expected a list of 3 numbers"):
         load_config(text="arm: {effort_limits: [30, 10]}")
+
+
+@pytest.mark.parametrize("text, match", [
+    ("arm: {gravity: 0100}", r"--set: line 1: '0100' is a YAML 1\.1 octal or sexagesimal number; expected a plain "
+                             r"decimal number"),
+    ("simulation: {t_final: 1:30}", r"'1:30' is a YAML 1\.1 octal or sexagesimal number"),
+    ("design: {controller: !Lqr 7}", r"design\.controller: !Lqr takes a mapping of its fields \(e\.g\. !Lqr \{\}\), "
+                                     r"got a scalar '7'"),
+    ("design: {controller: !Integral [1, 2]}", r"design\.controller: !Integral takes a mapping of its fields .*got a list"),
+    ("design: {alpha: [5, 7, 7], controller: {alpha: [5, 7, 7]}}",
+     r"design\.alpha: an earlier name of design\.controller\.alpha; expected one of them, got both"),
+    ("design: {observer_factor: 4, observer: !Kalman {}}",
+     r"design\.observer_factor: sets the Luenberger observer's factor; the scenario's observer is !Kalman"),
+    ("simulation: {accuracy: 1e-6, simulator: {accuracy: 1e-7}}",
+     r"simulation\.accuracy: an earlier name of simulation\.simulator\.accuracy"),
+    ("{1: 2}", r"the top level: keys are field names; expected a string, got int 1"),
+    ("arm: {1: 2}", r"arm: keys are field names; expected a string, got int 1"),
+    ("simulation: {simulator: {integration_scheme: convex}}",
+     r"simulation\.simulator\.integration_scheme: expected one of bogacki_shampine3, "),
+    ("a: &a [1,1,1,1,1,1,1,1,1,1]\nb: &b [*a,*a,*a,*a,*a,*a,*a,*a,*a,*a]\nc: &c [*b,*b,*b,*b,*b,*b,*b,*b,*b,*b]\n"
+     "d: &d [*c,*c,*c,*c,*c,*c,*c,*c,*c,*c]\ne: &e [*d,*d,*d,*d,*d,*d,*d,*d,*d,*d]\nf: [*e,*e,*e,*e,*e,*e,*e,*e,*e,*e]",
+     r"--set: holds \(or its aliases expand to\) more than 100000 values"),
+    ("x: " + "[" * 40 + "]" * 40, r"--set: nested more than 32 levels deep"),
+    ("x: " + "[" * 100000 + "]" * 100000, r"--set: nested too deeply to read"),
+])
+def test_yaml_that_would_mislead_hang_or_exhaust_is_one_line(text, match):
+    with pytest.raises(ConfigError, match=match):
+        load_config(text=text)
+
+
+def test_a_configuration_file_is_read_bounded(tmp_path):
+    import os
+
+    big = tmp_path / "big.yaml"
+    big.write_text("# " + "x" * (1 << 20) + "\n")
+    with pytest.raises(ConfigError, match=r"big\.yaml: larger than 1048576 bytes; expected a YAML configuration"):
+        load_config(big)
+    if os.path.exists("/dev/zero"):
+        with pytest.raises(ConfigError, match=r"/dev/zero: larger than 1048576 bytes"):
+            load_config("/dev/zero")
+    # legacy keys alone still load, into their new places
+    assert load_config(text="design: {alpha: [5, 7.5, 7.3]}").design.controller.alpha == [5, 7.5, 7.3]
+
+
+def test_every_listed_integration_scheme_is_one_drake_runs():
+    from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
+    from pydrake.systems.primitives import ConstantVectorSource, Integrator
+    from pydrake.systems.framework import DiagramBuilder
+
+    from arm_drake.config.schema import INTEGRATION_SCHEMES
+
+    for scheme in INTEGRATION_SCHEMES:
+        builder = DiagramBuilder()
+        source = builder.AddSystem(ConstantVectorSource([1.0]))
+        integrator = builder.AddSystem(Integrator(1))
+        builder.Connect(source.get_output_port(), integrator.get_input_port())
+        simulator = Simulator(builder.Build())
+        ApplySimulatorConfig(SimulatorConfig(integration_scheme=scheme, max_step_size=0.01), simulator)
+        simulator.AdvanceTo(0.1)
+        assert simulator.get_context().get_time() == pytest.approx(0.1), scheme
