@@ -248,6 +248,14 @@ def cmd_robustness(args) -> int:
         raise ConfigError(f"--samples: expected a number of samples > 0, got {args.samples}")
     if args.sample is not None and args.sample < 0:
         raise ConfigError(f"--sample: expected a sample index >= 0, got {args.sample}")
+    if args.scheduler is not None and not args.scheduler.strip():
+        raise ConfigError("--scheduler: expected a Dask scheduler address (tcp://host:8786), got an empty one")
+    if args.sample is not None:
+        for option, given in (("--samples", args.samples is not None), ("--out", args.out is not None),
+                              ("--scheduler", args.scheduler is not None), ("--workers", args.workers is not None)):
+            if given:
+                raise ConfigError(f"{option}: a sweep's option; --sample K reruns one sample in this process "
+                                  "(expected --sample alone)")
     if args.scheduler and args.workers is not None:
         raise ConfigError("--workers: the Dask scheduler's workers do the work; expected --workers or --scheduler")
     workers, note = check_workers(args.workers)
@@ -312,12 +320,28 @@ def cmd_animate(args) -> int:
     from .experiments.animation import record_animation
     from .fileio import check_output_dir, write_text_atomic
 
+    import math
+
+    for option in ("amplitude", "duration", "torque"):
+        value = getattr(args, option)
+        if value is not None and not math.isfinite(value):
+            raise ConfigError(f"--{option}: expected a finite number, got {value}")
+    if args.experiment == "disturbance":
+        for option in ("input", "amplitude"):
+            if getattr(args, option) is not None:
+                raise ConfigError(f"--{option}: sets the reference step; the disturbance animation holds the arm at "
+                                  "rest (expected it with --experiment step only)")
     check_output_dir(args.out, "--out")
     cfg = _scenario(args)
     torque = args.torque
     if torque is None and args.experiment == "disturbance":
         torque = ANIMATION_TORQUE_NM
-    anim = record_animation(cfg, args.experiment, args.input, args.amplitude, duration=args.duration, torque_Nm=torque)
+    if args.experiment == "disturbance" and args.duration is not None and args.duration <= cfg.disturbance.start_s:
+        raise ConfigError(f"--duration: ends before the disturbance starts (disturbance.start_s = "
+                          f"{cfg.disturbance.start_s} s); expected more than that, got {args.duration}")
+    anim = record_animation(cfg, args.experiment, 1 if args.input is None else args.input,
+                            0.3 if args.amplitude is None else args.amplitude, duration=args.duration,
+                            torque_Nm=torque)
     path = write_text_atomic(Path(args.out) / f"animation_{args.experiment}.html", anim.html)
     print(f"wrote {path} ({anim.frames} frames; open it in a browser, no server needed)")
     return 0
@@ -498,8 +522,8 @@ def build_parser() -> argparse.ArgumentParser:
     _common(p)
     p.add_argument("--experiment", choices=("step", "disturbance"), default="step",
                    help="a reference step (default) or the scenario's disturbance on the loop at rest")
-    p.add_argument("--input", type=int, default=1, help="the joint the step commands (1, 2 or 3)")
-    p.add_argument("--amplitude", type=float, default=0.3, help="step size [rad] (default 0.3)")
+    p.add_argument("--input", type=int, default=None, help="the joint the step commands (1, 2 or 3; default 1)")
+    p.add_argument("--amplitude", type=float, default=None, help="step size [rad] (default 0.3)")
     p.add_argument("--duration", type=float, default=None, help="simulated time [s] (default simulation.t_final)")
     p.add_argument("--torque", type=float, default=None, metavar="NM",
                    help=f"with --experiment disturbance: its size [N m] (default {ANIMATION_TORQUE_NM:g}: the "

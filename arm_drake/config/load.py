@@ -128,7 +128,8 @@ def parse_yaml(text: str, origin: str) -> dict:
     if data is None:
         return {}
     if not isinstance(data, dict):
-        raise ConfigError(f"{origin}: expected a mapping at the top level, got {type(data).__name__}")
+        hint = _colon_hint(data)
+        raise ConfigError(f"{origin}: expected a mapping at the top level, got {type(data).__name__}{hint}")
     _check_size(data, origin)
     return data
 
@@ -150,6 +151,13 @@ def _check_size(data, origin: str) -> None:
             stack.extend((k, depth + 1) for k in value)
         elif isinstance(value, list):
             stack.extend((v, depth + 1) for v in value)
+
+
+def _colon_hint(value) -> str:
+    """A hint for ``arm:{gravity:1.62}``: YAML reads a colon with no space after it as part of a string."""
+    if isinstance(value, str) and re.search(r":[^ ]", value):
+        return " (YAML needs a space after each colon: 'arm: {gravity: 1.62}')"
+    return ""
 
 
 def _is_number(v: Any) -> bool:
@@ -193,7 +201,9 @@ def check_against_schema(value: Any, schema: Any, path: str) -> None:
         return
     if dataclasses.is_dataclass(schema) or hasattr(schema, "__fields__"):
         if not isinstance(value, Mapping):
-            raise ConfigError(f"{path}: expected a mapping, got {type(value).__name__} {value!r}")
+            hint = _colon_hint(value)
+            raise ConfigError(f"{path or 'the top level'}: expected a mapping, got {type(value).__name__} "
+                              f"{value!r}{hint}")
         if dataclasses.is_dataclass(schema):
             hints = typing.get_type_hints(schema)
             fields = {f.name: hints[f.name] for f in dataclasses.fields(schema) if f.name != "name"}
@@ -204,7 +214,8 @@ def check_against_schema(value: Any, schema: Any, path: str) -> None:
                 raise ConfigError(f"{path or 'the top level'}: keys are field names; expected a string, "
                                   f"got {type(key).__name__} {key!r}")
             if key not in fields:
-                raise ConfigError(f"{_join(path, str(key))}: unknown key; expected one of {', '.join(fields)}")
+                raise ConfigError(f"{_join(path, str(key))}: unknown key; expected one of {', '.join(fields)}"
+                                  f"{_colon_hint(key)}")
             check_against_schema(v, fields[key], _join(path, key))
         return
     if schema is float:

@@ -785,9 +785,17 @@ def normalize(s: Scenario) -> Scenario:
     return s
 
 
+#: The smallest reference step [rad]: a smaller one sits at the integrator's error level (accuracy 1e-9 of
+#: states of order 1), and its normalized metrics would be rounding noise divided by the step.
+MIN_STEP_RAD = 1e-6
+
+
 def _validate_simulation(sim: Simulation, p: str) -> None:
     for name in ("t_final", "log_period", "nonlinear_step", "divergence_bound"):
         check_positive(getattr(sim, name), f"{p}.{name}")
+    if sim.nonlinear_step < MIN_STEP_RAD:
+        raise ConfigError(f"{p}.nonlinear_step: expected a step >= {MIN_STEP_RAD:g} rad (smaller ones are at the "
+                          f"integrator's error level), got {sim.nonlinear_step:g}")
     if sim.log_period > sim.t_final:
         raise ConfigError(f"{p}.log_period: expected a period <= {p}.t_final = {sim.t_final} s, got {sim.log_period}")
     _validate_simulator(sim.simulator, f"{p}.simulator")

@@ -152,8 +152,13 @@ def experiment_limits(scenario, *, model=None, demonstrate_windup: bool = False)
         return values, (f"{ANTI_WINDUP_DEMO_FACTOR:g} x the holding torque at the operating point (the integral "
                         "experiment's default: tight enough that the steps saturate and the integrator winds up; "
                         "arm.effort_limits overrides)")
-    return sized_effort_limits(scenario.arm), (f"sizing rule: {SIZING_FACTOR:g} x the worst-case static holding "
-                                               "torque (arm_drake.model.ratings; the report gives no motor rating)")
+    sized = sized_effort_limits(scenario.arm)
+    if min(sized) <= 0:
+        raise ConfigError(f"arm.gravity: the sizing rule sizes the motors for holding the arm against gravity, "
+                          f"which is {scenario.arm.gravity:g} m/s^2 here, so it gives limits {sized} N m; expected "
+                          "arm.effort_limits for a limited run")
+    return sized, (f"sizing rule: {SIZING_FACTOR:g} x the worst-case static holding torque "
+                   "(arm_drake.model.ratings; the report gives no motor rating)")
 
 
 def holding_torques_at_targets(model, scenario) -> np.ndarray:

@@ -128,6 +128,11 @@ def linearize_drake(arm: ArmParameters, q0, tau0=None, at: str = "report") -> Li
     plant.SetPositionsAndVelocities(ctx, idx.to_plant_state(x0))
     if at == "equilibrium":
         u0 = -idx.velocity_matrix() @ plant.CalcGravityGeneralizedForces(ctx)
+        for i, limit in enumerate(arm.effort_limits or ()):
+            # the actuators clamp to their effort limits: no torque within them holds the arm at q0
+            if abs(u0[i]) > limit:
+                raise ModelError(f"arm.effort_limits[{i}]: {limit:g} N m is below the torque that holds the arm at "
+                                 f"its operating point, |g(q0)| = {abs(u0[i]):.6g} N m; expected a limit above it")
     else:
         u0 = np.zeros(3) if tau0 is None else np.asarray(tau0, dtype=float)
     port = plant.get_actuation_input_port()

@@ -116,7 +116,7 @@ def test_cli_writes_the_page_and_rejects_bad_input(tmp_path, capsys):
     assert main(["animate", "--torque", "3", "--out", str(tmp_path)]) == 2
     assert "--torque: sizes the disturbance; expected it with --experiment disturbance only" in capsys.readouterr().err
     assert main(["animate", "--experiment", "disturbance", "--torque", "nan", "--out", str(tmp_path)]) == 2
-    assert "--torque: expected a finite torque [N m], got nan" in capsys.readouterr().err
+    assert "--torque: expected a finite number, got nan" in capsys.readouterr().err
     assert main(["animate", "--input", "4", "--out", str(tmp_path)]) == 2
     assert "--input: expected 1, 2 or 3, got 4" in capsys.readouterr().err
     assert main(["animate", "--duration", "0", "--out", str(tmp_path)]) == 2

@@ -238,6 +238,27 @@ def test_interrupted_search_keeps_the_previous_file_and_says_one_line(tmp_path, 
     (["compare", "--set", "design: {controller: {alpha: [-1, 7.5, 7.3], allow_unstable: true}}"],
      r"closed loop is unstable on its design model"),
     (["simulate", "--set", "simulation: {t_final: 1, log_period: 2}"], r"simulation\.log_period: expected a period <="),
+    # numbers that would only look like results
+    (["simulate", "--set", "simulation: {nonlinear_step: 1e-300}"],
+     r"simulation\.nonlinear_step: expected a step >= 1e-06 rad .*got 1e-300"),
+    (["simulate", "--plant", "nonlinear", "--set", "arm: {effort_limits: [9, 9, 1.2]}"],
+     r"arm\.effort_limits\[2\]: 1\.2 N m is below the torque that holds the arm at its operating point, "
+     r"\|g\(q0\)\| = 1\.22625 N m"),
+    (["experiment", "torque-limits", "--set", "arm: {gravity: 0}"],
+     r"arm\.gravity: the sizing rule sizes the motors for holding the arm against gravity, which is 0 m/s\^2"),
+    # options that would do nothing where they are
+    (["animate", "--experiment", "disturbance", "--amplitude", "5", "--out", "{tmp}/a"],
+     r"--amplitude: sets the reference step; the disturbance animation holds the arm at rest"),
+    (["animate", "--experiment", "disturbance", "--input", "3", "--out", "{tmp}/a"], r"--input: sets the reference step"),
+    (["animate", "--experiment", "disturbance", "--duration", "0.2", "--out", "{tmp}/a"],
+     r"--duration: ends before the disturbance starts \(disturbance\.start_s = 0\.5 s\)"),
+    (["animate", "--amplitude", "nan", "--out", "{tmp}/a"], r"--amplitude: expected a finite number, got nan"),
+    (["robustness", "--sample", "0", "--samples", "5"], r"--samples: a sweep's option; --sample K reruns one sample"),
+    (["robustness", "--sample", "0", "--out", "{tmp}/r"], r"--out: a sweep's option"),
+    (["robustness", "--scheduler", ""], r"--scheduler: expected a Dask scheduler address .*got an empty one"),
+    (["model", "--set", "arm:{gravity:1.62}"], r"expected a mapping at the top level, got str \(YAML needs a space "
+                                                r"after each colon"),
+    (["model", "--set", "arm: {gravity:1.62}"], r"arm\.gravity:1\.62: unknown key; .*YAML needs a space"),
 ])
 def test_bad_input_is_one_line_and_status_2_before_any_work(tmp_path, capsys, argv, match):
     import re
