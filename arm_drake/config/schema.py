@@ -371,6 +371,10 @@ class Search:
         """The three alpha grids (numpy arrays), validated."""
         return tuple(colon_range(*getattr(self, f"alpha{k}"), f"search.alpha{k}") for k in (1, 2, 3))
 
+    def grid_sizes(self) -> tuple[int, int, int]:
+        """How many values each grid has, validated, without making them."""
+        return tuple(colon_range_size(*getattr(self, f"alpha{k}"), f"search.alpha{k}") for k in (1, 2, 3))
+
 
 #: Pole placements of the search.
 SEARCH_PLACEMENTS = ("robust", "decoupling")
@@ -635,6 +639,27 @@ for _name, _schema in (("pole_placement", PolePlacement), ("lqr", Lqr), ("decoup
 
 
 # --- validation: one pass, dotted paths ---------------------------------------------
+def colon_range_size(start: float, stop: float, step: float, name: str) -> int:
+    """How many values MATLAB's ``start:step:stop`` has, without making them (a tiny step must cost nothing).
+
+    Raises
+    ------
+    ConfigError
+        For a non-finite value, a non-positive step or an empty range.
+    """
+    if not (math.isfinite(start) and math.isfinite(stop) and math.isfinite(step)):
+        raise ConfigError(f"{name}: expected finite start, stop, step; got {start}, {stop}, {step}")
+    if step <= 0:
+        raise ConfigError(f"{name}: expected a step > 0, got {step}")
+    if stop < start:
+        raise ConfigError(f"{name}: empty search range {start}:{step}:{stop}; expected stop >= start")
+    span = (stop - start) / step
+    nearest = round(span)
+    # a stop on the grid counts, whatever the rounding of the division (relative: large counts too)
+    steps = nearest if abs(span - nearest) <= 1e-9 * max(1.0, abs(span)) else math.floor(span)
+    return int(steps) + 1
+
+
 def colon_range(start: float, stop: float, step: float, name: str):
     """MATLAB's ``start:step:stop`` (values rounded to 12 digits so 3:0.1:5 has 21 exact-looking values).
 
@@ -645,13 +670,7 @@ def colon_range(start: float, stop: float, step: float, name: str):
     """
     import numpy as np
 
-    if not (math.isfinite(start) and math.isfinite(stop) and math.isfinite(step)):
-        raise ConfigError(f"{name}: expected finite start, stop, step; got {start}, {stop}, {step}")
-    if step <= 0:
-        raise ConfigError(f"{name}: expected a step > 0, got {step}")
-    if stop < start:
-        raise ConfigError(f"{name}: empty search range {start}:{step}:{stop}; expected stop >= start")
-    n = int(math.floor((stop - start) / step + 1e-9)) + 1
+    n = colon_range_size(start, stop, step, name)
     return np.round(start + step * np.arange(n), 12)
 
 
@@ -836,10 +855,12 @@ def validate(s: Scenario) -> None:
         v = getattr(s.search, name.split(".")[1])
         if len(v) != 3:
             raise ConfigError(f"{name}: expected [start, stop, step], got {v!r}")
-    for k, g in enumerate(s.search.grids(), start=1):
-        if g[0] <= 0:
+    s.search.grid_sizes()  # finite, ordered, a step > 0: checked without making the grids
+    for k in (1, 2, 3):
+        start = round(getattr(s.search, f"alpha{k}")[0], 12)
+        if start <= 0:
             raise ConfigError(
-                f"search.alpha{k}: expected a range of alphas > 0 (poles in the left half-plane), starts at {g[0]:g}"
+                f"search.alpha{k}: expected a range of alphas > 0 (poles in the left half-plane), starts at {start:g}"
             )
     check_positive(s.search.max_overshoot_pct, "search.max_overshoot_pct")
     check_positive(s.search.max_settling_time_s, "search.max_settling_time_s")

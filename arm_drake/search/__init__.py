@@ -17,8 +17,8 @@ def check_size(spec: SearchConfig, allow_large: bool = False) -> int:
     """The number of combinations, or a ConfigError above :data:`MAX_COMBINATIONS` unless allowed."""
 
     n = 1
-    for g in (spec or SearchConfig()).grids():
-        n *= g.size
+    for size in (spec or SearchConfig()).grid_sizes():  # counted, not made: a refused grid costs nothing
+        n *= size
     if n > MAX_COMBINATIONS and not allow_large:
         raise ConfigError(
             f"search: {n} combinations (a CSV of about {n * CSV_BYTES_PER_ROW / 1e9:.1f} GB) is above the "

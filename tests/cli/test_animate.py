@@ -40,12 +40,18 @@ def animation():
     return record_animation(load_scenario(), "step", 2, 0.3, duration=2.0)
 
 
+def _chromium(chromium, profile, *args):
+    """One headless Chromium run with its own profile folder (two runs never wait on one profile's lock)."""
+    return subprocess.run([chromium, "--headless=new", "--no-sandbox", "--disable-gpu", "--use-gl=swiftshader",
+                           "--enable-unsafe-swiftshader", "--window-size=800,600", "--virtual-time-budget=4000",
+                           f"--user-data-dir={profile}", "--no-first-run", *args],
+                          capture_output=True, text=True, timeout=120)
+
+
 def _headless(chromium, html_path, png_path):
     """Render the page in headless Chromium; returns its console lines."""
-    done = subprocess.run([chromium, "--headless=new", "--no-sandbox", "--disable-gpu", "--use-gl=swiftshader",
-                           "--enable-unsafe-swiftshader", "--window-size=800,600", "--virtual-time-budget=4000",
-                           "--enable-logging=stderr", "--v=0", f"--screenshot={png_path}", f"file://{html_path}"],
-                          capture_output=True, text=True, timeout=120)
+    done = _chromium(chromium, png_path.with_suffix(".profile"), "--enable-logging=stderr", "--v=0",
+                     f"--screenshot={png_path}", f"file://{html_path}")
     assert png_path.is_file(), done.stderr[-2000:]
     return [ln for ln in done.stderr.splitlines() if ":CONSOLE" in ln]
 
@@ -95,9 +101,7 @@ def test_headless_chromium_renders_the_arm_without_javascript_errors(animation, 
     # the target marker (red) is on screen, and the controls opened themselves
     red = (img[..., 0] > 0.5) & (img[..., 0] > img[..., 2] + 0.3) & (img[..., 1] < 0.3)
     assert red.sum() > 20, red.sum()
-    dom = subprocess.run([chromium, "--headless=new", "--no-sandbox", "--disable-gpu", "--use-gl=swiftshader",
-                          "--enable-unsafe-swiftshader", "--virtual-time-budget=4000", "--dump-dom",
-                          f"file://{page}"], capture_output=True, text=True, timeout=120).stdout
+    dom = _chromium(chromium, tmp_path / "dom.profile", "--dump-dom", f"file://{page}").stdout
     # dat.GUI's button (the page's script holds both words, its button only the current one)
     assert ">Close Controls<" in dom and ">Open Controls<" not in dom
 

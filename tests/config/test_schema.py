@@ -279,3 +279,13 @@ def test_every_listed_integration_scheme_is_one_drake_runs():
         ApplySimulatorConfig(SimulatorConfig(integration_scheme=scheme, max_step_size=0.01), simulator)
         simulator.AdvanceTo(0.1)
         assert simulator.get_context().get_time() == pytest.approx(0.1), scheme
+
+
+def test_a_tiny_search_step_costs_nothing_to_validate_and_is_refused_by_size_before_any_work():
+    from arm_drake.search import check_size
+
+    # 2e9 values: validated by counting them (building the grid would take 15 GiB and minutes)
+    s = load_config(text="search: {alpha1: [3, 5, 1e-9]}")
+    assert s.search.grid_sizes()[0] == 2_000_000_001
+    with pytest.raises(ConfigError, match=r"search: 882000000441 combinations .* expected coarser search steps"):
+        check_size(s.search)
