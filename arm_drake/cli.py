@@ -244,8 +244,10 @@ def cmd_robustness(args) -> int:
 
     if args.out:
         check_output_dir(args.out, "--out")
-    if args.samples is not None and args.samples <= 0:
-        raise ConfigError(f"--samples: expected a number of samples > 0, got {args.samples}")
+    if args.samples is not None:
+        from .config.schema import check_sweep_samples
+
+        check_sweep_samples(args.samples, "--samples")
     if args.sample is not None and args.sample < 0:
         raise ConfigError(f"--sample: expected a sample index >= 0, got {args.sample}")
     if args.scheduler is not None and not args.scheduler.strip():

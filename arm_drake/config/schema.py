@@ -804,6 +804,31 @@ def normalize(s: Scenario) -> Scenario:
     return s
 
 
+#: The most samples a run records, integrator steps its step size forces, or held noise samples it draws: past
+#: this a run allocates gigabytes or takes hours, which no scenario means.
+MAX_RUN_STEPS = 1_000_000
+#: The most samples a robustness sweep keeps (its arrays hold ~9 KB of traces per sample and design).
+MAX_SWEEP_SAMPLES = 100_000
+#: The slowest real-time rate a simulation may be held to (0: as fast as it can).
+MIN_REALTIME_RATE = 0.01
+
+
+def check_sweep_samples(samples: int, name: str) -> None:
+    """``samples`` > 0 and at most :data:`MAX_SWEEP_SAMPLES`; else a ConfigError naming ``name``."""
+    if samples <= 0:
+        raise ConfigError(f"{name}: expected a number of samples > 0, got {samples}")
+    if samples > MAX_SWEEP_SAMPLES:
+        raise ConfigError(f"{name}: expected at most {MAX_SWEEP_SAMPLES} samples (the sweep keeps every sample's "
+                          f"results in memory), got {samples}")
+
+
+def check_run_count(count: float, name: str, what: str) -> None:
+    """A ConfigError naming ``name`` when a run would need more than :data:`MAX_RUN_STEPS` ``what``."""
+    if count > MAX_RUN_STEPS:
+        raise ConfigError(f"{name}: gives {count:.3g} {what} per run; expected at most {MAX_RUN_STEPS} "
+                          "(a coarser value or a shorter t_final)")
+
+
 #: The smallest reference step [rad]: a smaller one sits at the integrator's error level (accuracy 1e-9 of
 #: states of order 1), and its normalized metrics would be rounding noise divided by the step.
 MIN_STEP_RAD = 1e-6
@@ -817,10 +842,11 @@ def _validate_simulation(sim: Simulation, p: str) -> None:
                           f"integrator's error level), got {sim.nonlinear_step:g}")
     if sim.log_period > sim.t_final:
         raise ConfigError(f"{p}.log_period: expected a period <= {p}.t_final = {sim.t_final} s, got {sim.log_period}")
-    _validate_simulator(sim.simulator, f"{p}.simulator")
+    check_run_count(sim.t_final / sim.log_period, f"{p}.log_period", "recorded samples")
+    _validate_simulator(sim.simulator, f"{p}.simulator", sim.t_final)
 
 
-def _validate_simulator(sc: SimulatorConfig, p: str) -> None:
+def _validate_simulator(sc: SimulatorConfig, p: str, t_final: float) -> None:
     if sc.integration_scheme not in INTEGRATION_SCHEMES:
         raise ConfigError(
             f"{p}.integration_scheme: expected one of {', '.join(INTEGRATION_SCHEMES)}, "
@@ -828,6 +854,12 @@ def _validate_simulator(sc: SimulatorConfig, p: str) -> None:
         )
     check_positive(sc.accuracy, f"{p}.accuracy")
     check_positive(sc.max_step_size, f"{p}.max_step_size")
+    check_run_count(t_final / sc.max_step_size, f"{p}.max_step_size", "integrator steps at least")
+    check_finite(sc.target_realtime_rate, f"{p}.target_realtime_rate")
+    if sc.target_realtime_rate != 0 and not sc.target_realtime_rate >= MIN_REALTIME_RATE:
+        raise ConfigError(f"{p}.target_realtime_rate: expected 0 (as fast as it can) or a rate >= "
+                          f"{MIN_REALTIME_RATE:g} (a run would take over {t_final / MIN_REALTIME_RATE:g} s), "
+                          f"got {sc.target_realtime_rate:g}")
 
 
 def validate(s: Scenario) -> None:
@@ -883,6 +915,9 @@ def validate(s: Scenario) -> None:
                           f"got {d.start_s}")
     check_positive(d.duration_s, "disturbance.duration_s")
     check_positive(d.frequency_hz, "disturbance.frequency_hz")
+    if d.shape == "sine":  # its source is piecewise linear through 256 samples a period
+        check_run_count(256 * d.frequency_hz * (max(sim.t_final, d.start_s) + 1.0), "disturbance.frequency_hz",
+                        "source samples")
 
     nz = s.noise
     kalman = isinstance(s.design.observer, Kalman)
@@ -896,13 +931,13 @@ def validate(s: Scenario) -> None:
     if nz.sample_period_s > sim.t_final:
         raise ConfigError(f"noise.sample_period_s: expected a period <= simulation.t_final = {sim.t_final} s, "
                           f"got {nz.sample_period_s}")
+    check_run_count(sim.t_final / nz.sample_period_s, "noise.sample_period_s", "held noise samples")
     if not 0 <= nz.seed < 2**32:
         raise ConfigError(f"noise.seed: expected an integer 0 <= seed < 2^32, got {nz.seed}")
-    _validate_simulator(nz.simulator, "noise.simulator")
+    _validate_simulator(nz.simulator, "noise.simulator", sim.t_final)
 
     rb = s.robustness
-    if rb.samples <= 0:
-        raise ConfigError(f"robustness.samples: expected a number of samples > 0, got {rb.samples}")
+    check_sweep_samples(rb.samples, "robustness.samples")
     if rb.block <= 0:
         raise ConfigError(f"robustness.block: expected samples per block > 0, got {rb.block}")
     if not 0 <= rb.seed < 2**32:

@@ -24,6 +24,8 @@ from ..systems.kinds import design_controller
 ANIMATIONS = ("step", "disturbance")
 #: Frames per second of the recording.
 FRAME_RATE = 30.0
+#: The longest recording [s]: the standalone page inlines every frame.
+MAX_DURATION_S = 600.0
 
 
 @dataclass
@@ -154,6 +156,9 @@ def _record(scenario, experiment: str, input_index: int, amplitude: float, durat
     duration = scenario.simulation.t_final if duration is None else float(duration)
     if not duration > 0:
         raise ConfigError(f"--duration: expected a time > 0 s, got {duration}")
+    if not duration <= MAX_DURATION_S:
+        raise ConfigError(f"--duration: expected at most {MAX_DURATION_S:g} s (the page holds every frame), "
+                          f"got {duration}")
     model = linear_model(scenario, "drake", "equilibrium")
     sf = design_controller(model, scenario.design, noise=scenario.noise).sf
     r = np.zeros(3)

@@ -123,6 +123,8 @@ def test_cli_writes_the_page_and_rejects_bad_input(tmp_path, capsys):
     assert "--torque: expected a finite number, got nan" in capsys.readouterr().err
     assert main(["animate", "--input", "4", "--out", str(tmp_path)]) == 2
     assert "--input: expected 1, 2 or 3, got 4" in capsys.readouterr().err
+    assert main(["animate", "--duration", "1e6", "--out", str(tmp_path)]) == 2
+    assert "--duration: expected at most 600 s (the page holds every frame), got 1000000.0" in capsys.readouterr().err
     assert main(["animate", "--duration", "0", "--out", str(tmp_path)]) == 2
     assert "--duration: expected a time > 0 s, got 0.0" in capsys.readouterr().err
     assert np.isfinite(page.stat().st_size)

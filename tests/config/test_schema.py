@@ -289,3 +289,21 @@ def test_a_tiny_search_step_costs_nothing_to_validate_and_is_refused_by_size_bef
     assert s.search.grid_sizes()[0] == 2_000_000_001
     with pytest.raises(ConfigError, match=r"search: 882000000441 combinations .* expected coarser search steps"):
         check_size(s.search)
+
+
+@pytest.mark.parametrize("text, match", [
+    ("simulation: {log_period: 1e-8}", r"simulation\.log_period: gives 6e\+08 recorded samples per run; expected at "
+                                       r"most 1000000"),
+    ("simulation: {t_final: 1e7}", r"simulation\.log_period: gives 1e\+10 recorded samples per run"),
+    ("simulation: {simulator: {max_step_size: 1e-12}}", r"simulation\.simulator\.max_step_size: gives 6e\+12 "
+                                                        r"integrator steps at least per run"),
+    ("simulation: {simulator: {target_realtime_rate: 1e-6}}",
+     r"simulation\.simulator\.target_realtime_rate: expected 0 \(as fast as it can\) or a rate >= 0\.01"),
+    ("disturbance: {shape: sine, frequency_hz: 1e9}", r"disturbance\.frequency_hz: gives 1\.79e\+12 source samples"),
+    ("noise: {sample_period_s: 1e-7}", r"noise\.sample_period_s: gives 6e\+07 held noise samples per run"),
+    ("robustness: {samples: 1000000000}", r"robustness\.samples: expected at most 100000 samples"),
+    ("robustness: {simulation: {log_period: 1e-9}}", r"robustness\.simulation\.log_period: gives 4e\+09"),
+])
+def test_work_and_memory_are_bounded_before_the_work(text, match):
+    with pytest.raises(ConfigError, match=match):
+        load_config(text=text)
