@@ -173,7 +173,7 @@ def holding_torques_at_targets(model, scenario) -> np.ndarray:
     return np.array([dynamics_terms(plant, context, q0 + amp * np.eye(3)[i], np.zeros(3))[2] for i in range(3)])
 
 
-def limits_entry(case: Case, model, scenario, *, limits, unlimited: dict):
+def limits_entry(case: Case, model, scenario, *, limits, unlimited: dict, holding=None):
     """The steps with the torques limited: the ``limits`` object and the runs.
 
     ``spec_met_within_limits``: all 9 pairs meet the spec with the torque
@@ -187,7 +187,8 @@ def limits_entry(case: Case, model, scenario, *, limits, unlimited: dict):
     limited, runs = steps_entry(case, model, scenario, "nonlinear", torque_limits=limits)
     lim = limited["limits"]
     lim_arr = np.asarray(limits)
-    holding = holding_torques_at_targets(model, scenario)
+    # g at the targets is the same for every design: run_cases computes it once
+    holding = holding_torques_at_targets(model, scenario) if holding is None else np.asarray(holding)
     infeasible = [i + 1 for i in range(holding.shape[0]) if np.any(np.abs(holding[i]) > lim_arr)]
     # the unlimited run's largest absolute torque per joint
     needed = [max(abs(float(v)) for v in col) for col in zip(*unlimited["peak_command_Nm"])]
@@ -237,6 +238,7 @@ def run_cases(name: str, scenario, plant_kind: str, model, *, cases, steps=False
     designs, runs = [], {}
     lim_values, lim_source = (experiment_limits(scenario, model=model, demonstrate_windup=limits == "windup")
                               if limits and plant_kind == "nonlinear" else (None, None))
+    holding = holding_torques_at_targets(model, scenario) if lim_values is not None else None
     for case in cases:
         entry, rec = design_entry(case, model), {}
         if steps or lim_values is not None:
@@ -245,7 +247,8 @@ def run_cases(name: str, scenario, plant_kind: str, model, *, cases, steps=False
             if steps:
                 entry.update({k: st[k] for k in ("pairs", "meets_spec", "off_diagonal_peak", "peak_command_Nm")})
             if lim_values is not None:
-                entry["limits"], rec["limited"] = limits_entry(case, model, scenario, limits=lim_values, unlimited=st)
+                entry["limits"], rec["limited"] = limits_entry(case, model, scenario, limits=lim_values, unlimited=st,
+                                                               holding=holding)
         if disturbance:
             entry["disturbance"], rec["disturbance"] = disturbance_entry(model, case.sf, scenario, plant_kind)
         if noise:

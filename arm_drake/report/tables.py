@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from pathlib import Path
 from typing import Any, Iterable, Sequence
 
@@ -30,8 +31,6 @@ MIN_HEADER_WIDTH = 10
 
 def terminal_width() -> int:
     """``COLUMNS`` if it is a whole number >= 40, else :data:`DEFAULT_WIDTH`."""
-    import os
-
     try:
         width = int(os.environ.get("COLUMNS", ""))
     except ValueError:

@@ -209,9 +209,11 @@ def AddClosedLoop(builder: DiagramBuilder, controller: Diagram, *, plant: str, m
                       estimator=estimator, measured_y=measured, scene_graph=ports.scene_graph)
 
 
-def ExportClosedLoopPorts(builder: DiagramBuilder, loop: ClosedLoop) -> None:
+def ExportClosedLoopPorts(builder: DiagramBuilder, loop: ClosedLoop, *, reference: bool = True,
+                          torque_disturbance: bool = True) -> None:
     """Export the usual ports of ``loop`` under their usual names: the inputs ``reference`` and
-    ``torque_disturbance``, the outputs ``y``, ``u``, ``u_applied``, ``x`` (and ``x_hat``).
+    ``torque_disturbance`` (each unless told not to: a source drives it), the outputs ``y``, ``u``,
+    ``u_applied``, ``x`` (and ``x_hat``).
 
     Examples
     --------
@@ -229,8 +231,10 @@ def ExportClosedLoopPorts(builder: DiagramBuilder, loop: ClosedLoop) -> None:
     >>> [d.get_output_port(i).get_name() for i in range(d.num_output_ports())]
     ['y', 'u', 'u_applied', 'x']
     """
-    builder.ExportInput(loop.reference, "reference")
-    builder.ExportInput(loop.torque_disturbance, "torque_disturbance")
+    if reference:
+        builder.ExportInput(loop.reference, "reference")
+    if torque_disturbance:
+        builder.ExportInput(loop.torque_disturbance, "torque_disturbance")
     for name in ("y", "u", "u_applied", "x", "x_hat"):
         port = getattr(loop, name)
         if port is not None:

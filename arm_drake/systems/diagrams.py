@@ -17,7 +17,7 @@ from pydrake.systems.primitives import Adder, ConstantVectorSource
 
 from ..design.controller import closed_loop_poles
 from ..errors import ModelError
-from .closed_loop import AddClosedLoop, ClosedLoop
+from .closed_loop import AddClosedLoop, ClosedLoop, ExportClosedLoopPorts
 from .controllers import MakeObserverBasedController, MakeStateEstimator
 from .kinds import MakeControllerFor, controller_kind
 from .plants import operating_point
@@ -189,18 +189,11 @@ def MakeClosedLoopDiagram(model, design, *, plant: str, arm=None, L=None, observ
     loop = AddClosedLoop(builder, controller, plant=plant, model=model, arm=arm, inserts=inserts,
                          torque_limits=torque_limits, estimator=estimator, measurement_inserts=measurement,
                          with_scene_graph=meshcat is not None)
-    if reference is None:
-        builder.ExportInput(loop.reference, "reference")
-    else:
+    if reference is not None:
         source = builder.AddNamedSystem("reference", ConstantVectorSource(np.asarray(reference, dtype=float)))
         builder.Connect(source.get_output_port(), loop.reference)
     driven = _torque_input(builder, loop, noise, disturbance, t_final)
-    if not driven:
-        builder.ExportInput(loop.torque_disturbance, "torque_disturbance")
-    for port_name in ("y", "u", "u_applied", "x", "x_hat"):
-        port = getattr(loop, port_name)
-        if port is not None:
-            builder.ExportOutput(port, port_name)
+    ExportClosedLoopPorts(builder, loop, reference=reference is None, torque_disturbance=not driven)
     sinks = {} if loggers is None else AddLoggers(builder, loop, loggers,
                                                   names=("x", "x_hat", "u", "u_applied", "y"))
     visualizer = None
