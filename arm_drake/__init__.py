@@ -22,7 +22,7 @@ _API = {
                      "scenario_from_mapping", "scenario_names", "scenario_descriptions", "validate", "check_alpha", "check_finite",
                      "check_list", "check_lqr_weights", "check_positive"), "config"),
     # errors
-    **dict.fromkeys(("ArmDrakeError", "ConfigError", "ModelError", "DesignError", "SimulationError"), "errors"),
+    **dict.fromkeys(("ArmDrakeError", "ConfigError", "ModelError", "DesignError", "SimulationError", "OutputError"), "errors"),
     # model
     "make_urdf": "model.urdf", "MakeArmPlant": "model.plant", "AddArmPlant": "model.plant",
     "arm_indexing": "model.plant", "SetArmParameters": "model.plant", "derive": "model.symbolic",

@@ -177,12 +177,13 @@ def cmd_compare(args) -> int:
 
 def cmd_experiment(args) -> int:
     from .experiments.suite import run_experiment
-    from .fileio import check_output_dir
+    from .fileio import check_output_dir, check_replaceable_dir
     from .report.experiments import experiment_table
     from .report.tables import format_table, to_json
 
     if args.out:
         check_output_dir(args.out, "--out")
+        check_replaceable_dir(Path(args.out) / args.name, "--out")
     cfg = _scenario(args)
     result = run_experiment(args.name, cfg, args.plant)
     payload = result.payload
@@ -238,12 +239,13 @@ def cmd_robustness(args) -> int:
         run_sweep,
         summarize,
     )
-    from .fileio import check_output_dir
+    from .experiments.robustness import check_sweep_folder
+    from .fileio import writer_lock
     from .report.robustness import robustness_table, write_robustness
     from .report.tables import format_table, to_json
 
     if args.out:
-        check_output_dir(args.out, "--out")
+        check_sweep_folder(args.out, "--out")
     if args.samples is not None:
         from .config.schema import check_sweep_samples
 
@@ -261,6 +263,11 @@ def cmd_robustness(args) -> int:
     if args.scheduler and args.workers is not None:
         raise ConfigError("--workers: the Dask scheduler's workers do the work; expected --workers or --scheduler")
     workers, note = check_workers(args.workers)
+    context = None
+    if args.scheduler:
+        # the address first: a bad or silent scheduler costs nothing but its probe
+        context = DaskExecutor(args.scheduler)
+        context.check()
     cfg = _scenario(args)
     rb = cfg.robustness
     if args.samples is not None:
@@ -297,16 +304,18 @@ def cmd_robustness(args) -> int:
         return 0
     if note:
         print(f"arm-drake: {note}", file=sys.stderr)
-    if args.scheduler:
-        context = DaskExecutor(args.scheduler)
-    else:
+    if context is None:
         context = default_executor(min(workers, -(-rb.samples // rb.block)))
-    with context as executor:
-        sweep = run_sweep(job, rb.samples, block=rb.block, executor=executor, out_dir=args.out,
-                          progress=not args.no_progress)
-    payload = summarize(sweep)
-    if args.out:
-        write_robustness(sweep, payload, Path(args.out))
+    import contextlib
+
+    # the folder's lock from the start to the summary: a second run on it is refused before it computes
+    with writer_lock(Path(args.out) / "blocks") if args.out else contextlib.nullcontext():
+        with context as executor:
+            sweep = run_sweep(job, rb.samples, block=rb.block, executor=executor, out_dir=args.out,
+                              progress=not args.no_progress)
+        payload = summarize(sweep)
+        if args.out:
+            write_robustness(sweep, payload, Path(args.out))
     if args.json:
         print(to_json(payload))
         return 0
@@ -350,10 +359,10 @@ def cmd_animate(args) -> int:
 
 
 def cmd_reproduce(args) -> int:
-    from .fileio import check_output_dir
+    from .fileio import check_replaceable_dir
     from .report.reproduce import reproduce
 
-    check_output_dir(args.out, "--out")
+    check_replaceable_dir(args.out, "--out")
     reproduce(args.config, Path(args.out), progress=not args.quiet, scenario_name=args.scenario,
               overrides=args.set, allow_large=args.allow_large)
     return 0
@@ -539,6 +548,13 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null: what is still buffered for it cannot fail again at exit."""
+    import os
+
+    os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run one command; every error a user can provoke is one line on stderr.
 
@@ -558,7 +574,9 @@ def main(argv: list[str] | None = None) -> int:
     root.setLevel(logging.INFO)
     previous = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
-        return int(args.func(args) or 0)
+        status = int(args.func(args) or 0)
+        sys.stdout.flush()  # a refused write of the output surfaces here, inside the one-line handling
+        return status
     except ArmDrakeError as exc:
         print(f"arm-drake: error: {exc}", file=sys.stderr)
         return 2
@@ -570,10 +588,19 @@ def main(argv: list[str] | None = None) -> int:
         return 130
     except BrokenPipeError:
         # the reader went away (``| head``): nothing more to say, and nothing to say it to
-        import os
-
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        _silence_stdout()
         return 0
+    except OSError as exc:
+        import errno
+
+        if exc.errno not in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EIO):
+            raise
+        # stdout refused its bytes (``> /dev/full``, a full disk behind a redirection); files go through
+        # fileio, whose errors are OutputErrors above
+        _silence_stdout()
+        print(f"arm-drake: error: stdout: cannot write the output ({exc.strerror}); expected room for it on the "
+              "disk it is redirected to", file=sys.stderr)
+        return 2
     finally:
         signal.signal(signal.SIGTERM, previous)
         root.removeHandler(handler)

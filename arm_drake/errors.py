@@ -31,6 +31,13 @@ class SimulationError(ArmDrakeError, RuntimeError):
     """A simulation cannot be run or its result is not a result (diverged, not finite)."""
 
 
+class OutputError(ArmDrakeError, OSError):
+    """An output cannot be written where it was asked (a full disk, a path in the way).
+
+    Whatever was there before is left as it was.
+    """
+
+
 def one_line(exc: BaseException) -> str:
     """A library's message on one line (Drake's span several), for a domain error that wraps it."""
     return " ".join(str(exc).split()) or type(exc).__name__

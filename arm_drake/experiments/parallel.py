@@ -14,7 +14,7 @@ import signal
 import sys
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
 
-from ..errors import ConfigError
+from ..errors import ConfigError, one_line
 
 
 class InlineExecutor(Executor):
@@ -57,29 +57,67 @@ def check_workers(workers: int | None, name: str = "--workers") -> tuple[int, st
     return workers, ""
 
 
+class WorkerStopped(Exception):
+    """A unit of work cut short in its worker because the run is stopping (never reaches a user)."""
+
+
+#: A worker's state: whether it runs a unit of work, and whether the run is stopping.
+_WORKER = {"busy": False, "stopping": False}
+
+
+def _on_worker_sigterm(signum, frame):
+    # SIGTERM cuts the running unit short (it ends as an exception the parent ignores) and every later one;
+    # an idle worker just waits for the pool's end-of-work sentinel. A worker never dies half way through
+    # sending a result, which could leave the pool's manager thread waiting on a half-written message.
+    _WORKER["stopping"] = True
+    if _WORKER["busy"]:
+        raise WorkerStopped("stopped")
+
+
 def _quiet_worker() -> None:
-    # Signals only, no state: Ctrl-C (and a container stop) reaches the whole
-    # process group, and the parent is the one that handles it: it cancels the
-    # queued work, lets the running blocks end, cleans up and prints one line.
-    # A worker that died or printed its own traceback would break that.
+    # Signals only, no state that results depend on: Ctrl-C (and a container stop) reaches the whole process
+    # group, and the parent is the one that handles it: it cancels the queued work, stops the running units
+    # (SIGTERM, see _on_worker_sigterm), cleans up and prints one line.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, _on_worker_sigterm)
+
+
+def _guarded(fn, *args, **kwargs):
+    if _WORKER["stopping"]:
+        raise WorkerStopped("stopped")
+    _WORKER["busy"] = True
+    try:
+        return fn(*args, **kwargs)
+    finally:
+        _WORKER["busy"] = False
 
 
 class ProcessPool(ProcessPoolExecutor):
-    """A process pool whose ``with`` block cancels the pending work when it ends in an exception.
+    """A process pool whose ``with`` block stops its work at once when it ends in an exception.
 
-    (``ProcessPoolExecutor`` would otherwise run every queued block to the end
-    before an interrupted search could exit.)
+    (``ProcessPoolExecutor`` would otherwise run every queued unit to the end
+    before an interrupted search could exit.)  When the block ends in an
+    exception (Ctrl-C, SIGTERM, a worker killed by the out-of-memory killer)
+    the queued units are cancelled and the running ones are cut short in their
+    workers; the pool is gone in well under a second.
     """
 
+    def __init__(self, *args, **kwargs):
+        self._others = set(mp.active_children())
+        super().__init__(*args, **kwargs)
+
+    def submit(self, fn, /, *args, **kwargs):
+        return super().submit(_guarded, fn, *args, **kwargs)
+
     def __exit__(self, exc_type, exc, tb):
-        # Interrupted: cancel the queued blocks and let the running ones end (a
-        # block takes well under a second). The workers ignore SIGINT and SIGTERM
-        # (see _quiet_worker), so none dies half way through writing a result;
-        # killing them instead can leave the executor's manager thread waiting
-        # on a half-written message, and the interpreter hanging at exit.
-        self.shutdown(wait=True, cancel_futures=exc_type is not None)
+        if exc_type is not None:
+            self.shutdown(wait=False, cancel_futures=True)
+            for child in set(mp.active_children()) - self._others:
+                try:
+                    os.kill(child.pid, signal.SIGTERM)
+                except (ProcessLookupError, TypeError):
+                    pass  # already gone
+        self.shutdown(wait=True)
         return False
 
 
@@ -91,8 +129,8 @@ def default_executor(workers: int) -> Executor:
     return ProcessPool(max_workers=workers, mp_context=ctx, initializer=_quiet_worker)
 
 
-#: Seconds to reach a Dask scheduler before giving up (the whole check stays under 10 s).
-SCHEDULER_TIMEOUT_S = 7.0
+#: Seconds to reach a Dask scheduler before giving up (the whole check stays well under 10 s).
+SCHEDULER_TIMEOUT_S = 5.0
 
 
 class DaskExecutor:
@@ -107,14 +145,31 @@ class DaskExecutor:
         self.address = address
         self.timeout_s = timeout_s
         self.client = None
+        self._checked = False
 
-    def __enter__(self):
+    def check(self) -> None:
+        """Raise a ConfigError at once for a malformed address, and within the timeout for one where no
+        scheduler answers; call it before any work (``with`` calls it too, once)."""
         try:
-            from distributed import Client
+            import distributed  # noqa: F401
         except ImportError:
             raise ConfigError("--scheduler: needs Dask's distributed scheduler; expected "
                               "pip install 'arm_drake[distributed]'") from None
-        self._probe()
+        if not self._checked:
+            self._probe()
+            self._checked = True
+
+    def __enter__(self):
+        import logging
+
+        from distributed import Client
+
+        self.check()
+        # a scheduler lost mid-run is one line from the sweep; distributed would add its own tracebacks
+        # (its loggers carry their own levels and propagate to its handlers: quiet the handlers)
+        self._quieted = [(h, h.level) for h in logging.getLogger("distributed").handlers]
+        for handler, _ in self._quieted:
+            handler.setLevel(logging.CRITICAL + 1)
         try:
             self.client = Client(self.address, timeout=f"{self.timeout_s}s", set_as_default=False)
         except Exception as exc:  # noqa: BLE001 - whatever answered there, it is not a scheduler we can use
@@ -137,10 +192,16 @@ class DaskExecutor:
         from distributed.comm import parse_address
         from distributed.comm.addressing import parse_host_port
 
-        try:  # a bad address or a refused connection: say so at once
+        try:
             scheme, loc = parse_address(self.address)
-            if scheme in ("tcp", "tls"):
-                socket.create_connection(parse_host_port(loc), timeout=self.timeout_s).close()
+        except Exception as exc:  # noqa: BLE001 - one line whatever the cause
+            raise ConfigError(f"--scheduler: {self.address!r} is not an address ({one_line(exc)}); expected "
+                              "tcp://host:port") from None
+        if scheme not in ("tcp", "tls") or not loc:
+            raise ConfigError(f"--scheduler: {self.address!r} is not a network address a Dask scheduler listens "
+                              "on; expected tcp://host:port (or tls://host:port)")
+        try:  # a bad host or port, or a refused connection: say so at once
+            socket.create_connection(parse_host_port(loc), timeout=self.timeout_s).close()
         except Exception as exc:  # noqa: BLE001 - one line whatever the cause
             raise self._error(exc) from None
         code = ("import sys\nfrom distributed import Client\n"
@@ -155,6 +216,12 @@ class DaskExecutor:
             raise self._error(RuntimeError(lines[-1] if lines else f"exit status {done.returncode}"))
 
     def __exit__(self, exc_type, exc, tb):
-        if self.client is not None:
-            self.client.close()
+        try:
+            if self.client is not None:
+                self.client.close(timeout=self.timeout_s)
+        except Exception:  # noqa: BLE001 - a lost scheduler cannot be told goodbye; the run's error says why
+            pass
+        finally:
+            for handler, level in self._quieted:
+                handler.setLevel(level)
         return False

@@ -21,15 +21,25 @@ process pool or a Dask client's executor, it gives identical results.
 from __future__ import annotations
 
 import dataclasses
+import json
+import logging
 import pickle
 from dataclasses import dataclass
+from pathlib import Path
 from functools import lru_cache
 
 import numpy as np
 
 from ..config.schema import UNCERTAIN_PARAMETERS, validate_arm
 from ..errors import ArmDrakeError, ConfigError, SimulationError, one_line
-from ..fileio import write_bytes_atomic, write_text_atomic
+from ..fileio import (
+    check_output_dir,
+    check_replaceable_dir,
+    remove_stale_temporaries,
+    write_bytes_atomic,
+    write_text_atomic,
+    writer_lock,
+)
 from ..model.linearize import linear_model
 from ..model.plant import CONTEXT_PARAMETERS, SetArmParameters, needs_rebuild
 from ..systems.diagrams import MakeClosedLoopDiagram
@@ -37,6 +47,8 @@ from ..systems.kinds import design_state_feedback_of, spec_for
 from .disturbance import disturbance_metrics
 from .metrics import PAIRS
 from .simulate import run_step, simulate_all
+
+_log = logging.getLogger("arm_drake.robustness")
 
 #: Lower truncation of a perturbed mass, length or inertia, as a fraction of its nominal value.
 MIN_FACTOR = 0.05
@@ -272,18 +284,60 @@ def _block_name(r: range) -> str:
     return f"block_{r.start:07d}_{r.stop:07d}.npz"
 
 
-def _save_block(path, arrays: dict) -> None:
+def _block_digest(fingerprint: str, arrays: dict) -> str:
+    import hashlib
+
+    h = hashlib.sha256(fingerprint.encode())
+    for key in sorted(arrays):
+        v = np.ascontiguousarray(arrays[key])
+        h.update(f"{key}|{v.dtype.str}|{v.shape}|".encode())
+        h.update(v.tobytes())
+    return h.hexdigest()
+
+
+def _save_block(path, arrays: dict, fingerprint: str) -> None:
+    """A block file whole or not at all, carrying the job's fingerprint and a SHA-256 of its arrays."""
     import io
 
-
     buf = io.BytesIO()
-    np.savez(buf, **arrays)
+    np.savez(buf, **arrays, __fingerprint__=np.array(fingerprint),
+             __sha256__=np.array(_block_digest(fingerprint, arrays)))
     write_bytes_atomic(path, buf.getvalue())
 
 
-def _load_block(path) -> dict:
-    with np.load(path, allow_pickle=False) as z:
-        return {k: z[k] for k in z.files}
+def _load_block(path, fingerprint: str, r: range) -> tuple[dict | None, str]:
+    """(arrays, "") for a sound block of this job and these samples, else (None, why it is not)."""
+    import zipfile
+
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            arrays = {k: z[k] for k in z.files}
+    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as exc:
+        return None, f"not a readable block ({one_line(exc)[:80]})"
+    stored_fp, digest = arrays.pop("__fingerprint__", None), arrays.pop("__sha256__", None)
+    if stored_fp is None or digest is None:
+        return None, "no checksum (an older or foreign file)"
+    if str(stored_fp) != fingerprint:
+        return None, "computed for another configuration"
+    if str(digest) != _block_digest(fingerprint, arrays):
+        return None, "its checksum does not match its contents"
+    k = arrays.get("k")
+    if k is None or k.shape != (len(r),) or k.tolist() != list(r) or any(
+            v.ndim == 0 or v.shape[0] != len(r) for v in arrays.values()):
+        return None, f"does not hold samples {r.start}..{r.stop - 1}"
+    return arrays, ""
+
+
+def check_sweep_folder(out_dir, name: str = "--out"):
+    """Raise a ConfigError unless ``out_dir`` can hold a sweep: ``blocks/`` a folder, ``run.json`` a file,
+    ``summary/`` a folder a run may replace (checked before any work)."""
+    out_dir = check_output_dir(out_dir, name)
+    blocks, run_file = Path(out_dir) / "blocks", Path(out_dir) / "run.json"
+    check_output_dir(blocks, name)
+    if run_file.is_symlink() or (run_file.exists() and not run_file.is_file()):
+        raise ConfigError(f"{name}: {run_file} is not a file; expected the sweep's run.json or nothing there")
+    check_replaceable_dir(Path(out_dir) / "summary", name)
+    return Path(out_dir)
 
 
 @dataclass
@@ -319,34 +373,44 @@ def run_sweep(job: SweepJob, samples: int, *, block: int, executor, out_dir=None
     >>> sweep.arrays["k"].tolist(), sweep.computed
     ([0, 1], 2)
     """
-    import json
-    from pathlib import Path
-
-
     ranges = block_ranges(samples, block)
-    done: dict = {}
-    blocks_dir = None
-    if out_dir is not None:
-        out_dir = Path(out_dir)
-        blocks_dir = out_dir / "blocks"
+    if out_dir is None:
+        return _sweep(job, ranges, {}, executor, None, None, progress)
+    out_dir = check_sweep_folder(out_dir)
+    blocks_dir = out_dir / "blocks"
+    with writer_lock(blocks_dir, "--out"):  # the whole run: a second run on this folder is refused at once
         blocks_dir.mkdir(parents=True, exist_ok=True)
+        remove_stale_temporaries(blocks_dir, ".block_")  # what a killed run was writing
         fp = job_fingerprint(job)
         run_file = out_dir / "run.json"
         if run_file.exists():
             try:
                 previous = json.loads(run_file.read_text(encoding="utf-8"))
             except (OSError, ValueError):
-                previous = {}
+                previous = None
+            if not isinstance(previous, dict):
+                raise ConfigError(f"--out: {run_file} is damaged (not the JSON a sweep writes); expected it "
+                                  "removed to start this folder afresh")
             if previous.get("fingerprint") != fp or previous.get("block") != block:
                 raise ConfigError(f"--out: {out_dir} holds a robustness run of another configuration or block "
                                   "size; expected an empty folder or the same configuration to resume")
         else:
             write_text_atomic(run_file, json.dumps({"fingerprint": fp, "block": block}) + "\n")
+        done: dict = {}
         for r in ranges:
             path = blocks_dir / _block_name(r)
-            if path.exists():
-                done[r.start] = _load_block(path)
+            if path.exists() or path.is_symlink():
+                arrays, why = _load_block(path, fp, r)
+                if arrays is None:
+                    _log.warning("%s: %s; computing its samples again", path, why)
+                else:
+                    done[r.start] = arrays
+        return _sweep(job, ranges, done, executor, blocks_dir, fp, progress)
+
+
+def _sweep(job, ranges, done, executor, blocks_dir, fp, progress) -> Sweep:
     todo = [r for r in ranges if r.start not in done]
+    samples = ranges[-1].stop if ranges else 0
     bar = None
     if progress:
         from tqdm import tqdm
@@ -354,9 +418,9 @@ def run_sweep(job: SweepJob, samples: int, *, block: int, executor, out_dir=None
         bar = tqdm(total=samples, initial=samples - sum(len(r) for r in todo), desc="robustness",
                    unit="sample", mininterval=0.5)
     try:
-        for r, arrays in zip(todo, executor.map(evaluate_block, [job] * len(todo), [list(r) for r in todo])):
+        for r, arrays in zip(todo, _mapped(executor, job, todo, blocks_dir)):
             if blocks_dir is not None:
-                _save_block(blocks_dir / _block_name(r), arrays)
+                _save_block(blocks_dir / _block_name(r), arrays, fp)
             done[r.start] = arrays
             if bar is not None:
                 bar.update(len(r))
@@ -366,6 +430,26 @@ def run_sweep(job: SweepJob, samples: int, *, block: int, executor, out_dir=None
     ordered = [done[r.start] for r in ranges]
     arrays = {k: np.concatenate([b[k] for b in ordered]) for k in ordered[0]}
     return Sweep(job, arrays, sum(len(r) for r in todo), samples - sum(len(r) for r in todo))
+
+
+def _mapped(executor, job, todo, blocks_dir):
+    """The blocks' results in order; a worker or scheduler lost on the way is one line (finished blocks kept)."""
+    from concurrent.futures import BrokenExecutor, CancelledError
+
+    results = executor.map(evaluate_block, [job] * len(todo), [list(r) for r in todo])
+    while True:
+        try:
+            arrays = next(results)
+        except StopIteration:
+            return
+        except (BrokenExecutor, CancelledError, OSError, TimeoutError) as exc:
+            what = ("a worker process died (killed, e.g. by the out-of-memory killer)"
+                    if isinstance(exc, BrokenExecutor) else
+                    f"the Dask scheduler or the connection to it was lost ({type(exc).__name__})")
+            kept = (f"the finished blocks are kept in {blocks_dir} and a rerun computes only the rest"
+                    if blocks_dir is not None else "expected --out DIR to keep finished blocks across runs")
+            raise SimulationError(f"executor: {what}; {kept}") from None
+        yield arrays
 
 
 # --- summaries ---------------------------------------------------------------------------------------
@@ -455,5 +539,5 @@ def summarize(sweep: Sweep) -> dict:
             "computed_samples": sweep.computed, "reused_samples": sweep.reused, "designs": designs}
 
 
-__all__ = ["MIN_FACTOR", "Sweep", "SweepJob", "block_ranges", "evaluate_block", "evaluate_sample", "job_fingerprint",
+__all__ = ["MIN_FACTOR", "Sweep", "SweepJob", "block_ranges", "check_sweep_folder", "evaluate_block", "evaluate_sample", "job_fingerprint",
            "make_job", "parameter_names", "run_sweep", "sample_arm", "sample_metrics", "simulator_fields", "summarize"]

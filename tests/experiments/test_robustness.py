@@ -226,3 +226,199 @@ def test_the_disturbance_runs_on_every_sample_when_asked():
     # a 1 N m step on joint 1: plain state feedback keeps an offset, integral action removes it (to 1 % of it
     # 3.5 s after the step, the sweep's horizon: the integrator poles at -2 .. -3 1/s are still decaying)
     assert plain["worst"] > 1e-3 and integral["worst"] < 1e-2 * plain["worst"]
+
+
+# --- the resume store: sound blocks reused, damaged ones recomputed and named, one writer -------------------
+def _store(job, folder):
+    run_sweep(job, 8, block=4, executor=InlineExecutor(), out_dir=folder)
+    return sorted((folder / "blocks").glob("*.npz"))
+
+
+def _tamper(path):
+    import io
+
+    with np.load(path) as z:
+        arrays = {k: z[k] for k in z.files}
+    arrays["overshoot"] = arrays["overshoot"] * 0.5  # values that would look like a better design
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    path.write_bytes(buf.getvalue())
+
+
+@pytest.mark.parametrize("damage, why", [
+    (lambda p: p.write_bytes(p.read_bytes()[: len(p.read_bytes()) // 2]), "not a readable block"),
+    (lambda p: p.write_bytes(b""), "not a readable block"),
+    (lambda p: p.write_bytes(b"garbage" * 100), "not a readable block"),
+    (lambda p: np.savez(p.open("wb"), k=np.arange(3)), "no checksum"),
+    (_tamper, "its checksum does not match its contents"),
+])
+def test_a_damaged_block_is_recomputed_and_named(job, inline, tmp_path, caplog, damage, why):
+    first, second = _store(job, tmp_path)
+    damage(first)
+    with caplog.at_level("WARNING", logger="arm_drake"):
+        again = run_sweep(job, 8, block=4, executor=InlineExecutor(), out_dir=tmp_path)
+    assert (again.computed, again.reused) == (4, 4)  # only the damaged block
+    import re
+
+    assert [bool(re.fullmatch(re.escape(f"{first}: {why}") + r"( \(.+\))?; computing its samples again",
+                              r.getMessage())) for r in caplog.records] == [True]
+    expected = {k: v[:8] for k, v in inline.arrays.items()}
+    assert _equal(again.arrays, expected)  # the tampered values are not reused
+    assert run_sweep(job, 8, block=4, executor=InlineExecutor(), out_dir=tmp_path).computed == 0  # repaired
+
+
+def test_a_block_of_another_configuration_is_not_reused(job, tmp_path, caplog):
+    import shutil
+
+    other = make_job(load_scenario(text=SMALL.replace("block: 4", "block: 4, seed: 3")))
+    _store(job, tmp_path / "a")
+    _store(other, tmp_path / "b")
+    a, b = sorted((tmp_path / "a" / "blocks").glob("*.npz"))[0], tmp_path / "b" / "blocks"
+    shutil.copy(a, b / a.name)  # a block moved between folders: its checksum is sound, its configuration is not
+    with caplog.at_level("WARNING", logger="arm_drake"):
+        assert run_sweep(other, 8, block=4, executor=InlineExecutor(), out_dir=tmp_path / "b").computed == 4
+    assert "computed for another configuration" in caplog.text
+
+
+@pytest.mark.parametrize("make, match", [
+    (lambda d: (d / "blocks").write_text("x"), r"--out: .*blocks is a file; expected a folder"),
+    (lambda d: (d / "run.json").mkdir(), r"--out: .*run\.json is not a file"),
+    (lambda d: (d / "run.json").write_text("{not json"), r"--out: .*run\.json is damaged"),
+])
+def test_a_store_in_the_wrong_shape_is_one_line(job, tmp_path, make, match):
+    make(tmp_path)
+    with pytest.raises(ConfigError, match=match):
+        run_sweep(job, 8, block=4, executor=InlineExecutor(), out_dir=tmp_path)
+
+
+def test_a_second_run_on_the_folder_is_refused_at_the_start_and_stale_temporaries_are_cleaned(job, tmp_path):
+    from arm_drake.fileio import writer_lock
+
+    _store(job, tmp_path)
+    stale = [tmp_path / "blocks" / ".block_0000000_0000004.npzab12.tmp", tmp_path / ".summary.x1y2.tmp"]
+    stale[0].write_bytes(b"half a block")
+    stale[1].mkdir()
+    (stale[1] / ".arm_drake_output").write_text("a summary killed half way\n")
+    (tmp_path / ".blocks.lock").write_text(f"{os.getppid()}\n")  # a live writer (the test runner's parent)
+    with pytest.raises(ConfigError, match=r"--out: another run \(pid \d+\) is writing .*blocks; expected one"):
+        run_sweep(job, 8, block=4, executor=InlineExecutor(), out_dir=tmp_path)
+    (tmp_path / ".blocks.lock").unlink()
+    with writer_lock(tmp_path / "blocks"):  # re-entrant in its process: the CLI holds it around the sweep
+        sweep = run_sweep(job, 12, block=4, executor=InlineExecutor(), out_dir=tmp_path)
+    assert (sweep.computed, sweep.reused) == (4, 8)
+    from arm_drake.report.robustness import write_robustness
+
+    write_robustness(sweep, summarize(sweep), tmp_path)
+    assert not any(p.exists() for p in stale)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["blocks", "run.json", "summary"]
+
+
+# --- workers that die, and stopping in time ------------------------------------------------------------------
+def _children(pid):
+    out = subprocess.run(["pgrep", "-P", str(pid)], capture_output=True, text=True).stdout.split()
+    return [int(p) for p in out]
+
+
+@pytest.mark.slow
+def test_a_killed_pool_worker_ends_the_run_in_bounded_time_keeping_the_finished_blocks(tmp_path):
+    out = tmp_path / "run"
+    argv = _cli("--samples", "200", "--set", "robustness: {block: 2}", "--workers", "2", "--out", str(out),
+                "--no-progress", "--json")
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and len(list((out / "blocks").glob("*.npz"))) < 2:
+            time.sleep(0.1)
+        workers = _children(proc.pid)
+        assert len(workers) == 2, workers
+        os.kill(workers[0], signal.SIGKILL)  # what the out-of-memory killer does
+        _, err = proc.communicate(timeout=30)  # it spun forever before
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 2
+    assert err.strip() == (f"arm-drake: error: executor: a worker process died (killed, e.g. by the out-of-memory "
+                           f"killer); the finished blocks are kept in {out / 'blocks'} and a rerun computes only "
+                           "the rest")
+    kept = sorted((out / "blocks").iterdir())
+    assert len(kept) >= 2 and all(p.suffix == ".npz" and not p.name.startswith(".") for p in kept)
+    assert not (out / "summary").exists() and not (out / ".blocks.lock").exists()
+
+
+@pytest.mark.slow
+def test_sigterm_stops_a_two_worker_sweep_within_two_seconds(tmp_path):
+    argv = _cli("--samples", "400", "--workers", "2", "--out", str(tmp_path / "run"), "--no-progress", "--json")
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and not list((tmp_path / "run" / "blocks").glob("*.npz")):
+            time.sleep(0.05)
+        workers = _children(proc.pid)
+        sent = time.monotonic()
+        proc.send_signal(signal.SIGTERM)  # the parent alone, as `kill PID` or a supervisor sends it
+        _, err = proc.communicate(timeout=30)
+        took = time.monotonic() - sent
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 143 and err.strip().endswith("terminated (SIGTERM); earlier outputs are unchanged")
+    assert took < 2.0, f"SIGTERM took {took:.2f} s"  # a behaviour bound the issue sets, not a speed benchmark
+    assert not any(os.path.exists(f"/proc/{pid}") for pid in workers)  # no worker left behind
+
+
+def test_a_silent_scheduler_and_a_malformed_address_fail_fast(tmp_path):
+    import socket
+
+    with socket.socket() as silent:  # accepts connections on loopback, never answers
+        silent.bind(("127.0.0.1", 0))
+        silent.listen(8)
+        port = silent.getsockname()[1]
+        for address, pattern in ((f"tcp://127.0.0.1:{port}", "cannot reach a Dask scheduler at .* within 5 s"),
+                                 ("nonsense://", ".nonsense://. is not a network address a Dask scheduler listens on")):
+            start = time.monotonic()
+            done = subprocess.run(_cli("--scheduler", address, "--samples", "4"), capture_output=True, text=True,
+                                  timeout=60)
+            took = time.monotonic() - start
+            import re
+
+            assert done.returncode == 2 and re.search("arm-drake: error: --scheduler: " + pattern, done.stderr)
+            assert len(done.stderr.strip().splitlines()) == 1, done.stderr
+            assert took < (10.0 if address.startswith("tcp") else 3.0), f"{address}: {took:.1f} s"
+
+
+@pytest.mark.slow
+def test_a_scheduler_lost_mid_run_is_one_line_keeping_the_finished_blocks(tmp_path):
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    address = f"tcp://127.0.0.1:{port}"
+    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+    scheduler = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
+                                  "--port", str(port), "--no-dashboard"], **quiet)
+    worker = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", address, "--nworkers", "1",
+                               "--nthreads", "1", "--no-dashboard", "--host", "127.0.0.1"], **quiet)
+    out = tmp_path / "run"
+    try:
+        proc = subprocess.Popen(_cli("--scheduler", address, "--samples", "400", "--set", "robustness: {block: 2}",
+                                     "--out", str(out), "--no-progress", "--json"),
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and len(list((out / "blocks").glob("*.npz"))) < 2 and proc.poll() is None:
+            time.sleep(0.1)
+        scheduler.kill()
+        _, err = proc.communicate(timeout=60)
+    finally:
+        for p in (scheduler, worker):
+            p.kill()
+            p.wait()
+    assert proc.returncode == 2
+    import re
+
+    # which of the two distributed raises first depends on where the client was when the scheduler died
+    assert re.fullmatch(re.escape("arm-drake: error: executor: the Dask scheduler or the connection to it was lost ")
+                        + r"\((FutureCancelledError|CommClosedError)\)"
+                        + re.escape(f"; the finished blocks are kept in {out / 'blocks'} and a rerun computes only "
+                                    "the rest"), err.strip()), err
+    assert len(list((out / "blocks").glob("*.npz"))) >= 2

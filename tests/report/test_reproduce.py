@@ -1,6 +1,7 @@
 import pytest
 
 from arm_drake.errors import ConfigError
+from arm_drake.fileio import MARKER
 from arm_drake.report.reproduce import reproduce
 
 
@@ -67,6 +68,7 @@ def test_swap_cut_short_is_repaired(tmp_path):
     aside = tmp_path / ".rep.previous"
     aside.mkdir()
     (aside / "report.md").write_text("the old report\n")
+    (aside / MARKER).write_text("written by an earlier run\n")
     # killed between "old aside" and "new in place": the next run restores, then replaces
     reproduce(None, out, progress=False, sections=("model",))
     assert (out / "report.md").read_text().startswith("# arm_drake") and not aside.exists()
