@@ -49,6 +49,19 @@ def _source(p: argparse.ArgumentParser, default: str = "drake") -> None:
     p.add_argument("--source", choices=SOURCES, default=default, help=f"linear model to use (default {default})")
 
 
+def _check_figures() -> None:
+    """Before any work of a command that writes figures: Matplotlib must import (it refuses an invalid
+    ``MPLBACKEND`` at import, which would otherwise fail after the work). The figures themselves need no
+    backend (they are written to files without pyplot)."""
+    import os
+
+    try:
+        import matplotlib  # noqa: F401
+    except ValueError:
+        raise ConfigError(f"MPLBACKEND: {os.environ.get('MPLBACKEND')!r} is not a Matplotlib backend; expected a "
+                          "valid one such as Agg, or MPLBACKEND unset (figures are written to files)") from None
+
+
 def _json(payload) -> None:
     from .report.tables import to_json
 
@@ -122,6 +135,7 @@ def cmd_simulate(args) -> int:
 
     if args.out:
         check_output_dir(args.out, "--out")
+        _check_figures()
     cfg = _scenario(args)
     cd = build_for(cfg, args.diagram, args.plant, source=args.source, alpha=args.alpha and tuple(args.alpha), at=args.at)
     res = simulate_steps(cd, cfg)
@@ -184,6 +198,7 @@ def cmd_experiment(args) -> int:
     if args.out:
         check_output_dir(args.out, "--out")
         check_replaceable_dir(Path(args.out) / args.name, "--out")
+        _check_figures()
     cfg = _scenario(args)
     result = run_experiment(args.name, cfg, args.plant)
     payload = result.payload
@@ -246,6 +261,7 @@ def cmd_robustness(args) -> int:
 
     if args.out:
         check_sweep_folder(args.out, "--out")
+        _check_figures()
     if args.samples is not None:
         from .config.schema import check_sweep_samples
 
@@ -363,6 +379,7 @@ def cmd_reproduce(args) -> int:
     from .report.reproduce import reproduce
 
     check_replaceable_dir(args.out, "--out")
+    _check_figures()
     reproduce(args.config, Path(args.out), progress=not args.quiet, scenario_name=args.scenario,
               overrides=args.set, allow_large=args.allow_large)
     return 0

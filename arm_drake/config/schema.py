@@ -708,7 +708,9 @@ def validate_arm(arm: Arm, p: str = "arm") -> None:
         ("motor_masses", lambda v: v > 0, "expected a mass > 0 kg"),
         ("link_inertias", lambda v: v >= 0, "non-physical inertia; expected >= 0 kg m^2"),
         ("rotor_inertias", lambda v: v >= 0, "non-physical inertia; expected >= 0 kg m^2"),
-        ("gear_ratios", lambda v: v > 0, "expected a gear ratio > 0"),
+        ("gear_ratios", lambda v: 0 < v <= MAX_GEAR_RATIO,
+         f"expected a gear ratio > 0 and at most {MAX_GEAR_RATIO:.0e} (no gearbox reduces more; beyond it the "
+         "rotor's reflected inertia swamps the arm and its dynamics are lost to rounding)"),
     )
     for name, ok, msg in checks:
         for i, v in enumerate(getattr(arm, name)):
@@ -743,6 +745,12 @@ def validate_arm(arm: Arm, p: str = "arm") -> None:
                 )
 
 
+#: The largest ratio of the largest LQR weight to any other positive one.
+MAX_WEIGHT_SPAN = 1e12
+#: The largest gear ratio of a joint (harmonic drives reach about 160:1, stacked planetary stages a few 1000:1).
+MAX_GEAR_RATIO = 1e4
+
+
 def check_lqr_weights(Q: list, R: list, n: int, path: str) -> None:
     """Diagonal LQR weights: ``n`` entries of Q >= 0, three of R > 0; ConfigError naming ``path.Q[i]``."""
     check_list(Q, n, f"{path}.Q")
@@ -753,6 +761,15 @@ def check_lqr_weights(Q: list, R: list, n: int, path: str) -> None:
     for i, r in enumerate(R):
         if r <= 0:
             raise ConfigError(f"{path}.R[{i}]: expected a weight > 0 (R positive definite), got {r}")
+    # The Riccati solution (and the loop it gives) is lost to rounding when the weights span too many decades:
+    # say which weight, rather than let the design fail later on a symptom ("a pole at 0").
+    largest = max(max(Q), max(R))
+    for name, values in (("R", R), ("Q", Q)):
+        for i, w in enumerate(values):
+            if w > 0 and largest / w > MAX_WEIGHT_SPAN:
+                raise ConfigError(f"{path}.{name}[{i}]: {w:g} is {largest / w:.1e} times below the largest weight "
+                                  f"{largest:g}; expected weights within {MAX_WEIGHT_SPAN:.0e} of each other (the "
+                                  "Riccati solution is lost to rounding beyond)")
 
 
 def check_positive(x: float, name: str, what: str = "a value") -> None:

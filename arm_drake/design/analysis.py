@@ -48,6 +48,61 @@ def controllability_matrix(A, B) -> np.ndarray:
     return np.hstack(blocks)
 
 
+#: Relative tolerance of the PBH rank test (smallest singular value of [A - lambda I, B] against its scale).
+PBH_RTOL = 1e-9
+
+
+def _balanced(A, B):
+    """(T^-1 A T, T^-1 B) with T diagonal balancing A, and B scaled to A's norm: the same controllability,
+    with entries of comparable size whatever the units (a gravity of 1e6, a gear ratio of 1e4)."""
+    from scipy.linalg import matrix_balance  # lazy: scipy.linalg, only where controllability is tested
+
+    A, B = np.asarray(A, dtype=float), np.asarray(B, dtype=float)
+    Ab, (scale, _) = matrix_balance(A, permute=False, separate=True)
+    Bb = B / scale[:, None]
+    a, b = np.linalg.norm(Ab, 2), np.linalg.norm(Bb, 2)
+    if b > 0 and a > 0:
+        Bb = Bb * (a / b)
+    return Ab, Bb
+
+
+def uncontrollable_modes(A, B, rtol: float = PBH_RTOL) -> tuple[list, int]:
+    """The eigenvalues of A that (A, B) cannot move, by the PBH test on the balanced pair, and its rank.
+
+    A mode lambda is uncontrollable when the smallest singular value of
+    ``[A - lambda I, B]`` is below ``rtol`` times the pair's norm, after a
+    diagonal balancing of A and a scaling of B to A's norm (neither changes
+    controllability).  The test is scale-aware: a fully actuated arm is
+    controllable at a gravity of 1e6 as at 9.81, where the rank of
+    ``[B AB ...]`` in raw units loses the small blocks to rounding.
+
+    Returns
+    -------
+    modes : list of complex
+        Uncontrollable eigenvalues (empty for a controllable pair).
+    rank : int
+        The rank of the balanced controllability matrix (n when controllable).
+    """
+    Ab, Bb = _balanced(A, B)
+    n = Ab.shape[0]
+    if not (np.all(np.isfinite(Ab)) and np.all(np.isfinite(Bb))):
+        return [complex("nan")], 0
+    scale = max(np.linalg.norm(np.hstack([Ab, Bb]), 2), np.finfo(float).tiny)
+    modes = []
+    for lam in np.linalg.eigvals(Ab):
+        s = np.linalg.svd(np.hstack([Ab - lam * np.eye(n), Bb]), compute_uv=False)
+        if s[-1] <= rtol * scale:
+            modes.append(complex(lam))
+    rank = n if not modes else min(n - 1, numerical_rank(controllability_matrix(Ab / scale, Bb / scale)))
+    return modes, rank
+
+
+def format_mode(lam: complex) -> str:
+    """An eigenvalue for a message: ``-4`` for a real one, ``-0.5+3j`` otherwise."""
+    lam = complex(lam)
+    return f"{lam.real:.4g}" if lam.imag == 0 else f"{lam.real:.4g}{lam.imag:+.4g}j"
+
+
 def observability_matrix(A, C) -> np.ndarray:
     """Q = [C; CA; ...; C A^(n-1)] (Eq17): the transpose of the dual's controllability matrix."""
     return controllability_matrix(np.asarray(A, dtype=float).T, np.asarray(C, dtype=float).T).T

@@ -5,15 +5,16 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import DesignError
-from .analysis import numerical_rank, observability_matrix
+from .analysis import format_mode, uncontrollable_modes
 from .placement import place_gain
 
 
 def check_observable(A, C) -> None:
     n = np.asarray(A).shape[0]
-    r = numerical_rank(observability_matrix(A, C))
-    if r < n:
-        raise DesignError(f"model: (A, C) is not observable (observability rank {r} of {n}); no observer can be placed")
+    modes, r = uncontrollable_modes(np.asarray(A, dtype=float).T, np.asarray(C, dtype=float).T)  # the dual pair
+    if modes:
+        raise DesignError(f"model: (A, C) is not observable (observability rank {r} of {n}, unobservable mode "
+                          f"{format_mode(modes[0])}); no observer can be placed")
 
 
 def design_observer(A, C, poles, allow_unstable: bool = False) -> np.ndarray:

@@ -20,12 +20,14 @@ from typing import Sequence
 import numpy as np
 
 from ..errors import DesignError
-from .analysis import controllability_matrix, numerical_rank
+from .analysis import format_mode, numerical_rank, uncontrollable_modes
 
 #: The placement algorithm behind every K and L of this package.
 PLACEMENT = "scipy.signal.place_poles, method 'YT' (Tits-Yang), as python-control's place"
 #: Reciprocal condition number below which a DC gain counts as singular.
 DC_GAIN_RCOND = 1e-10
+#: A closed-loop pole this close to the origin [rad/s] counts as a pole at 0 (an ill-conditioned A otherwise).
+ZERO_POLE_RAD_S = 1e-8
 #: A real open-loop mode pair gets the poles -alpha and -REAL_MODE_FACTOR alpha (see report_poles).
 REAL_MODE_FACTOR = 1.5
 #: Poles closer than this are one repeated pole (for the multiplicity check).
@@ -110,11 +112,12 @@ def check_poles(poles, n_states: int, n_inputs: int, allow_unstable: bool = Fals
 
 
 def check_controllable(A, B, what: str = "model: (A, B)") -> None:
-    """Raise DesignError when (A, B) is not controllable (SVD rank of [B AB ...])."""
+    """Raise DesignError when (A, B) is not controllable (the scale-aware PBH test, :func:`uncontrollable_modes`)."""
     n = np.asarray(A).shape[0]
-    r = numerical_rank(controllability_matrix(A, B))
-    if r < n:
-        raise DesignError(f"{what} is not controllable (controllability rank {r} of {n}); poles cannot be placed")
+    modes, r = uncontrollable_modes(A, B)
+    if modes:
+        raise DesignError(f"{what} is not controllable (controllability rank {r} of {n}, uncontrollable mode "
+                          f"{format_mode(modes[0])}); poles cannot be placed")
 
 
 #: Relative tolerance of the placed-poles check after a non-converged Tits-Yang iteration.
@@ -166,8 +169,15 @@ def dc_gain(A, B, C, D=None) -> np.ndarray:
         If A is singular (a pole at the origin) or the gain is singular.
     """
     A = np.asarray(A, dtype=float)
+    if not np.all(np.isfinite(A)):
+        raise DesignError("closed loop: A is not finite; the DC gain is undefined")
     if np.linalg.cond(A) > 1.0 / DC_GAIN_RCOND:
-        raise DesignError("closed loop: A is singular (a pole at 0); the DC gain is undefined")
+        ev = np.abs(np.linalg.eigvals(A))
+        if ev.min() <= ZERO_POLE_RAD_S:  # a time constant of years: a pole at 0 for any arm
+            raise DesignError("closed loop: A is singular (a pole at 0); the DC gain is undefined")
+        raise DesignError(f"closed loop: A's condition number {np.linalg.cond(A):.1e} (poles from {ev.min():.3g} to "
+                          f"{ev.max():.3g} rad/s) leaves its DC gain to rounding; expected poles within "
+                          f"{1 / DC_GAIN_RCOND:.0e} of each other")
     D = np.zeros((np.asarray(C).shape[0], np.asarray(B).shape[1])) if D is None else np.asarray(D)
     return D - np.asarray(C) @ np.linalg.solve(A, np.asarray(B))
 

@@ -79,7 +79,7 @@ def predicted_steady_state(model, design, disturbance) -> np.ndarray:
     d = _torque(disturbance, B.shape[1])
     if design.Ki is None:
         return -C @ np.linalg.solve(A - B @ design.K, B @ d)
-    n, p = A.shape[0], C.shape[0]
+    p = C.shape[0]
     Aa = np.block([[A - B @ design.K, B @ design.Ki], [-C, np.zeros((p, p))]])
     Ba = np.vstack([B, np.zeros((p, B.shape[1]))])
     return -np.hstack([C, np.zeros((p, p))]) @ np.linalg.solve(Aa, Ba @ d)

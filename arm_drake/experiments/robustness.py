@@ -519,8 +519,12 @@ def summarize(sweep: Sweep) -> dict:
                 "parameters": {n: float(v) for n, v in zip(names, factors[w])},
                 "metrics": {k: (float(v[w]) if np.isfinite(v[w]) else None) for k, v in m.items()}}
             corr = {}
+            y = np.where(np.isfinite(ratio[valid]), ratio[valid], 1e300)
             for i in varied:
-                rho = spearmanr(factors[valid, i], np.where(np.isfinite(ratio[valid]), ratio[valid], 1e300)).statistic
+                x = factors[valid, i]
+                # a rank correlation with a constant (every sample unsettled, or one sample) is undefined: None,
+                # rather than scipy's ConstantInputWarning on stderr
+                rho = spearmanr(x, y).statistic if np.ptp(x) > 0 and np.ptp(y) > 0 else np.nan
                 corr[names[i]] = None if not np.isfinite(rho) else float(rho)
             entry["rank_correlation_with_spec_ratio"] = corr
             ranked = sorted((abs(v), k) for k, v in corr.items() if v is not None)

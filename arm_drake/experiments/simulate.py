@@ -108,6 +108,20 @@ def check_control_diagram(cd) -> None:
                               f"{type(cd).__name__}; a plain Diagram has no handles to its plant and design")
 
 
+def _fast_loop_note(cd) -> str:
+    """Evidence for a failed run: the designed loop's fastest pole, when it is far beyond the arm's own."""
+    try:
+        poles = np.asarray(cd.design.loop_poles(cd.model.A, cd.model.B))
+        arm = np.abs(np.linalg.eigvals(cd.model.A)).max()
+    except Exception:  # noqa: BLE001 - a note only; the failure itself is the message
+        return ""
+    fastest = float(np.abs(poles).max()) if poles.size else 0.0
+    if not np.isfinite(fastest) or fastest > 1e3 * max(arm, 1.0):
+        return (f"; the loop's fastest pole is {fastest:.3g} rad/s against the arm's {arm:.3g}: expected a design "
+                "with slower poles (smaller gains, larger R) or a smaller simulation.simulator.max_step_size")
+    return ""
+
+
 def run_step(cd, input_index: int, amplitude: float = 1.0, t_final: float = 6.0, *, estimation_error=None,
              x_initial_offset=None, disturbance=None, simulator_config=None, log_period: float = 1e-3,
              divergence_bound: float = 1e3, setup=None) -> StepRun:
@@ -193,7 +207,7 @@ def run_step(cd, input_index: int, amplitude: float = 1.0, t_final: float = 6.0,
     try:
         status = simulator.AdvanceTo(t_final)
     except RuntimeError as exc:
-        raise SimulationError(f"{cd.name}: the simulation failed ({one_line(exc)})") from None
+        raise SimulationError(f"{cd.name}: the simulation failed ({one_line(exc)}){_fast_loop_note(cd)}") from None
     if status.reason() == SimulatorStatus.ReturnReason.kReachedTerminationCondition:
         raise SimulationError(
             f"{cd.name}: diverged: a state left its initial value by more than simulation.divergence_bound = "

@@ -9,14 +9,19 @@ import io
 from pathlib import Path
 
 import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from ..experiments.metrics import ExactStepResponse  # noqa: E402
-from ..fileio import write_bytes_atomic  # noqa: E402
+from ..experiments.metrics import ExactStepResponse
+from ..fileio import write_bytes_atomic
 from ..systems.graphviz import export_graphviz
+
+
+def new_figure(nrows: int = 1, ncols: int = 1, *, figsize, layout=None, **subplot_kw):
+    """(figure, axes) of a figure that is only ever written to files: no pyplot, so no GUI backend is involved
+    (whatever ``MPLBACKEND`` names) and nothing is kept in pyplot's figure registry."""
+    fig = Figure(figsize=figsize, layout=layout)
+    return fig, fig.subplots(nrows, ncols, **subplot_kw)
 
 
 def save_figure(fig, stem: str | Path) -> list[Path]:
@@ -30,10 +35,9 @@ def save_figure(fig, stem: str | Path) -> list[Path]:
     for ext in ("png", "svg"):
         buf = io.BytesIO()
         metadata = {"Date": None, "Creator": None} if ext == "svg" else {"Software": None}
-        with plt.rc_context({"svg.hashsalt": "arm_drake"}):
+        with matplotlib.rc_context({"svg.hashsalt": "arm_drake"}):
             fig.savefig(buf, format=ext, dpi=110, bbox_inches="tight", metadata=metadata)
         out.append(write_bytes_atomic(stem.with_suffix("." + ext), buf.getvalue()))
-    plt.close(fig)
     return out
 
 
@@ -59,7 +63,7 @@ def step_grid(series: dict, stem, title: str, *, settle_max: float = 3.0, os_max
     metrics : dict, optional
         (input, output) -> StepMetrics of the first series, annotated per panel.
     """
-    fig, axes = plt.subplots(3, 3, figsize=(11, 8), sharex=True, layout="constrained")
+    fig, axes = new_figure(3, 3, figsize=(11, 8), sharex=True, layout="constrained")
     styles = ["-", "--", "-.", ":"]
     t_end = 0
     for k, (label, (t, Y)) in enumerate(series.items()):
@@ -96,7 +100,7 @@ def torque_grid(limited: dict, effort, stem, title: str):
     effort : sequence of 3 float
         The limits [N m].
     """
-    fig, axes = plt.subplots(3, 3, figsize=(11, 8), sharex=True, layout="constrained")
+    fig, axes = new_figure(3, 3, figsize=(11, 8), sharex=True, layout="constrained")
     styles = ["-", "--", "-.", ":"]
     for k, (label, runs) in enumerate(limited.items()):
         for i, run in enumerate(runs):
@@ -160,7 +164,7 @@ def joint_traces(series: dict, stem, title: str, ylabel: str, *, merge_rtol: flo
     four traces on top of each other would only hide each other.
     """
     series = merge_close_series(series, merge_rtol)
-    fig, axes = plt.subplots(3, 1, figsize=(9, 7), sharex=True, layout="constrained")
+    fig, axes = new_figure(3, 1, figsize=(9, 7), sharex=True, layout="constrained")
     styles = ["-", "--", "-.", ":"]
     for k, (label, (t, Y)) in enumerate(series.items()):
         for j in range(3):
@@ -197,7 +201,7 @@ def landscape(result, stem):
     for x, y, c, s in pts:
         S[np.searchsorted(a3, y), np.searchsorted(a2, x)] = s
         N[np.searchsorted(a3, y), np.searchsorted(a2, x)] = c
-    fig, ax = plt.subplots(figsize=(7, 5.5))
+    fig, ax = new_figure(figsize=(7, 5.5))
     # pixel edges half a step outside the grid values, so each cell is centred on its alpha
     h2 = (a2[1] - a2[0]) / 2 if a2.size > 1 else 0.05
     h3 = (a3[1] - a3[0]) / 2 if a3.size > 1 else 0.05
@@ -217,7 +221,7 @@ def landscape(result, stem):
 
 def pole_map(sets: dict, stem, title: str = "poles"):
     """Scatter of pole sets in the complex plane: label -> array of complex."""
-    fig, ax = plt.subplots(figsize=(7, 5))
+    fig, ax = new_figure(figsize=(7, 5))
     markers = ["x", "o", "s", "^"]
     for k, (label, p) in enumerate(sets.items()):
         p = np.asarray(p)

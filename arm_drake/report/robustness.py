@@ -52,10 +52,8 @@ HISTOGRAM_AXES = {"max_overshoot_pct": "overshoot [%]", "max_settling_time_s": "
 
 def robustness_figures(sweep, payload: dict, folder: Path) -> list[Path]:
     """The figures of every design into ``folder``; returns the paths (PNG and SVG)."""
-    import matplotlib.pyplot as plt
-
     # lazy: matplotlib, only for figures
-    from .plotting import save_figure, spec_band
+    from .plotting import new_figure, save_figure, spec_band
 
     a, job = sweep.arrays, sweep.job
     max_os, max_ts = job.spec
@@ -65,7 +63,7 @@ def robustness_figures(sweep, payload: dict, folder: Path) -> list[Path]:
     for d, entry in enumerate(payload["designs"]):
         name = entry["name"]
         m = sample_metrics(a, d)
-        fig, axes = plt.subplots(1, 4, figsize=(14, 3.8), layout="constrained")
+        fig, axes = new_figure(1, 4, figsize=(14, 3.8), layout="constrained")
         spec = {"max_overshoot_pct": max_os, "max_settling_time_s": max_ts}
         for ax, (key, v) in zip(axes, m.items()):
             v = v[valid]
@@ -82,7 +80,7 @@ def robustness_figures(sweep, payload: dict, folder: Path) -> list[Path]:
         fig.suptitle(f"{name}: per-sample worst metrics over {int(valid.sum())} samples")
         written += save_figure(fig, Path(folder) / f"{name}_histograms")
 
-        fig, axes = plt.subplots(3, 3, figsize=(11, 8), sharex=True, layout="constrained")
+        fig, axes = new_figure(3, 3, figsize=(11, 8), sharex=True, layout="constrained")
         Y = a["traces"][valid, d]  # (S, 9, T)
         for p in range(9):
             i, j = divmod(p, 3)
@@ -110,7 +108,7 @@ def robustness_figures(sweep, payload: dict, folder: Path) -> list[Path]:
             names = parameter_names()
             factors = a["factors"].reshape(a["factors"].shape[0], -1)[valid]
             ratio = np.maximum(m["max_overshoot_pct"] / max_os, m["max_settling_time_s"] / max_ts)[valid]
-            fig, axes = plt.subplots(1, len(top), figsize=(3 * len(top), 3.4), squeeze=False, layout="constrained")
+            fig, axes = new_figure(1, len(top), figsize=(3 * len(top), 3.4), squeeze=False, layout="constrained")
             for ax, key in zip(axes[0], top):
                 ax.scatter(factors[:, names.index(key)], np.where(np.isfinite(ratio), ratio, np.nan), s=8)
                 ax.axhline(1.0, color="tab:red", ls="--", lw=1)

@@ -148,3 +148,21 @@ def test_stdout_on_a_full_device_is_one_line():
     assert done.returncode == 2
     assert done.stderr.strip() == ("arm-drake: error: stdout: cannot write the output (No space left on device); "
                                    "expected room for it on the disk it is redirected to")
+
+
+def test_an_invalid_mplbackend_is_one_line_before_any_work_and_a_gui_one_is_not_needed(tmp_path):
+    env = {**os.environ, "MPLBACKEND": "nonsense"}
+    for argv in (["experiment", "lqr", "--out", str(tmp_path / "a")], ["simulate", "--out", str(tmp_path / "b")],
+                 ["reproduce", "--quiet", "--out", str(tmp_path / "c")]):
+        done = subprocess.run([sys.executable, "-m", "arm_drake.cli", *argv], capture_output=True, text=True,
+                              env=env, timeout=120)
+        assert done.returncode == 2 and done.stderr.strip() == (
+            "arm-drake: error: MPLBACKEND: 'nonsense' is not a Matplotlib backend; expected a valid one such as "
+            "Agg, or MPLBACKEND unset (figures are written to files)"), done.stderr
+    assert list(tmp_path.iterdir()) == []  # refused before any work
+    # an interactive backend this machine may not even have: the figures are files, no GUI is touched
+    env["MPLBACKEND"] = "tkagg"
+    done = subprocess.run([sys.executable, "-m", "arm_drake.cli", "simulate", "--out", str(tmp_path / "d")],
+                          capture_output=True, text=True, env=env, timeout=120)
+    assert done.returncode == 0 and done.stderr == "", done.stderr  # and no warning of any kind on stderr
+    assert (tmp_path / "d" / "state_feedback_linear_steps.png").stat().st_size > 1000

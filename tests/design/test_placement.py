@@ -102,12 +102,12 @@ def test_uncontrollable_and_unobservable():
     Au = np.diag([-1.0, -2.0, -3.0, -4.0, -5.0, -6.0])
     Bu = np.zeros((6, 3))
     Bu[0, 0] = Bu[1, 1] = Bu[2, 2] = 1.0
-    with pytest.raises(DesignError, match=r"model: \(A, B\) is not controllable \(controllability rank 3 of 6\)"):
+    with pytest.raises(DesignError, match=r"model: \(A, B\) is not controllable \(controllability rank 3 of 6, uncontrollable mode -[456]\)"):
         D.place_gain(Au, Bu, [-1, -2, -3, -4, -5, -7])
     # controllability is the diagnosis even when the pole set is bad too (seed of issue 8.6)
     with pytest.raises(DesignError, match=r"model: \(A, B\) is not controllable"):
         D.place_gain(Au, np.zeros((6, 3)), [-5, -5, -6, -7, -8, -9])
-    with pytest.raises(DesignError, match=r"model: \(A, C\) is not observable \(observability rank 3 of 6\)"):
+    with pytest.raises(DesignError, match=r"model: \(A, C\) is not observable \(observability rank 3 of 6, unobservable mode -[456]\)"):
         design_observer(Au, C, [-10, -11, -12, -13, -14, -15])
 
 

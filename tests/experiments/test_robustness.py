@@ -422,3 +422,18 @@ def test_a_scheduler_lost_mid_run_is_one_line_keeping_the_finished_blocks(tmp_pa
                         + re.escape(f"; the finished blocks are kept in {out / 'blocks'} and a rerun computes only "
                                     "the rest"), err.strip()), err
     assert len(list((out / "blocks").glob("*.npz"))) >= 2
+
+
+def test_a_correlation_with_a_constant_is_none_without_a_warning():
+    import warnings
+
+    # a horizon too short for any sample to settle: every spec ratio is the same (inf)
+    job = make_job(load_scenario(text="robustness: {uncertainty: {link_masses: 0.3}, simulation: {t_final: 0.2}}"))
+    sweep = run_sweep(job, 4, block=4, executor=InlineExecutor())
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # scipy's ConstantInputWarning reached stderr before
+        payload = summarize(sweep)
+    entry = payload["designs"][0]
+    assert entry["fraction_meeting_spec"] == 0.0
+    assert set(entry["rank_correlation_with_spec_ratio"].values()) == {None}
+    assert entry["most_influential_parameter"] is None
