@@ -39,6 +39,7 @@ from ..systems.kinds import (
     spec_for,
 )
 from .disturbance import disturbance_entry, model_entry
+from .margins import frequency_grid, margins_entry, observer_cost
 from .noise import MakeNoisyLoop, run_noise
 from .simulate import simulate_steps
 
@@ -229,7 +230,7 @@ def _model_for(scenario, plant_kind: str):
 
 
 def run_cases(name: str, scenario, plant_kind: str, model, *, cases, steps=False, disturbance=False, noise=False,
-              limits=False) -> ExperimentResult:
+              limits=False, margins=False) -> ExperimentResult:
     """Run ``cases`` (designed on ``model``) through the chosen parts of the set; the experiment's result.
 
     ``limits``: False, True (the scenario's or the sizing rule's limits) or
@@ -253,6 +254,9 @@ def run_cases(name: str, scenario, plant_kind: str, model, *, cases, steps=False
             entry["disturbance"], rec["disturbance"] = disturbance_entry(model, case.sf, scenario, plant_kind)
         if noise:
             entry["noise"], rec["noise"] = noise_entry(case, model, scenario, plant_kind)
+        if margins:
+            entry["loop"] = "observer_based" if case.L is not None else "state_feedback"
+            entry["margins"], rec["sigma"] = margins_entry(model, case)
         designs.append(entry)
         runs[case.name] = rec
     payload = {"experiment": name, "plant": plant_kind, "model": model_entry(model),
@@ -264,6 +268,9 @@ def run_cases(name: str, scenario, plant_kind: str, model, *, cases, steps=False
             "none: torque limits act on the absolute torque of the nonlinear arm (--plant nonlinear)")
     if noise:
         payload["noise"] = {"seed": scenario.noise.seed, "sample_period_s": scenario.noise.sample_period_s}
+    if margins:
+        payload["frequency_grid_rad_s"] = frequency_grid()
+        payload["observer_cost_at_input"] = observer_cost(designs)
     return ExperimentResult(payload, runs)
 
 
@@ -324,6 +331,11 @@ def run_experiment(name: str, scenario, plant_kind: str = "nonlinear", only=None
         return run([sf("pole_placement"), sf("decoupling")], steps=True)
     if name == "torque-limits":
         return run([sf(k) for k in every] + [no_anti_windup()], limits=True)
+    if name == "margins":
+        alone = [sf(k) for k in every]
+        return run([c for sf_case in alone for c in (sf_case, with_observer(model, sf_case, "luenberger", scenario),
+                                                     with_observer(model, sf_case, "kalman", scenario))],
+                   margins=True)
     if name == "kalman":
         pp, lq = sf("pole_placement"), sf("lqr")
         cases = [with_observer(model, pp, "luenberger", scenario), with_observer(model, pp, "kalman", scenario),

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..experiments.margins import OMEGA
 from ..fileio import atomic_folder, write_text_atomic
 from .tables import format_table, to_json
 
@@ -48,6 +49,18 @@ def experiment_table(payload: dict) -> tuple[list, list]:
                lambda d: max(d["noise"]["rms_velocity_estimation_error_rad_s"]))
         column("rms y rad (worst joint)", lambda d: max(d["noise"]["rms_output_error"]))
         column("rms u N m (worst joint)", lambda d: max(d["noise"]["rms_torque_Nm"]))
+    if "margins" in first:
+        def worst(d, point, key):
+            values = [c[key] for c in d["margins"][point]["loop_at_a_time"] if c[key] is not None]
+            return min(values) if values else "unbounded"
+
+        column("loop", lambda d: d["loop"])
+        column("input: disk margin (multivariable)", lambda d: d["margins"]["input"]["multivariable"]["disk_margin"])
+        column("input: disk margin (worst channel)", lambda d: worst(d, "input", "disk_margin"))
+        column("input: phase margin deg (worst channel)", lambda d: worst(d, "input", "phase_margin_deg"))
+        column("input: peak |S|", lambda d: d["margins"]["input"]["peak_sensitivity"])
+        column("output: disk margin (multivariable)", lambda d: d["margins"]["output"]["multivariable"]["disk_margin"])
+        column("output: peak |T|", lambda d: d["margins"]["output"]["peak_complementary_sensitivity"])
     if "limits" in first:
         column("limited: meeting spec", lambda d: f"{d['limits']['meets_spec']}/9")
         column("limited: worst settling s", lambda d: worst_settling(d["limits"]["pairs"]))
@@ -84,6 +97,13 @@ def experiment_figures(result, scenario, stem_prefix: Path) -> list[Path]:
         written += plotting.joint_traces({k: (r.t, r.y) for k, r in dist.items()}, f"{stem_prefix}_disturbance",
                                          f"{name}: {d.shape} of {d.torque_Nm:g} N m on joint {d.joint}",
                                          "deviation [rad]")
+    sigma = {k: v["sigma"] for k, v in runs.items() if "sigma" in v}
+    if sigma:
+        for point in ("input", "output"):
+            written += plotting.singular_value_plot({k: v[point] for k, v in sigma.items()}, OMEGA,
+                                                    f"{stem_prefix}_sigma_{point}",
+                                                    f"{name}: loop broken at the plant {point} (solid: state "
+                                                    "feedback, dashed: Luenberger, dotted: Kalman)")
     noise = {k: v["noise"] for k, v in runs.items() if "noise" in v}
     if noise:
         # the same filter on every design: the traces differ by a hair (separation), so they are drawn once

@@ -236,6 +236,26 @@ def pole_map(sets: dict, stem, title: str = "poles"):
     return save_figure(fig, stem)
 
 
+def singular_value_plot(sigmas: dict, omega, stem, title: str):
+    """Largest singular value of S and of T [dB] against omega [rad/s], one line per design, two panels."""
+    fig, axes = new_figure(1, 2, figsize=(13, 4.8), layout="constrained", sharex=True)
+    styles = {"state_feedback": "-", "luenberger": "--", "kalman": ":"}
+    for k, (name, sv) in enumerate(sigmas.items()):
+        loop = name.partition("+")[2] or "state_feedback"
+        for ax, key in zip(axes, ("S", "T")):
+            ax.semilogx(omega, 20 * np.log10(np.max(sv[key], axis=0)), styles.get(loop, "-"),
+                        color=f"C{k // 3 % 10}", lw=1.2, label=name)
+    for ax, key, what in zip(axes, ("S", "T"), ("sensitivity S", "complementary sensitivity T")):
+        ax.axhline(0.0, color="k", lw=0.6)
+        ax.set_title(f"largest singular value of the {what}", fontsize=10)
+        ax.set_xlabel("omega [rad/s]")
+        ax.set_ylabel("sigma_max [dB]")
+        ax.grid(alpha=0.3, which="both")
+    axes[1].legend(fontsize=7, ncol=2, loc="lower left")
+    fig.suptitle(title)
+    return save_figure(fig, stem)
+
+
 def write_diagram_outputs(cd, res, scenario, out) -> list[Path]:
     """What a ``diagrams/`` script writes into ``out``: the graphviz export and the step grid.
 

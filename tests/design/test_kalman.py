@@ -35,7 +35,10 @@ def test_gain_equals_python_control_lqe(model):
 
     A, B, C = (np.asarray(v) for v in (model.A, model.B, model.C))
     L = kalman_gain(A, B, C, process_intensity=WP, measurement_intensity=VM)
-    Lc, _, _ = control.lqe(A, B, C, np.diag(WP), np.diag(VM))  # G = B: the noise enters as a torque
+    # G = B: the noise enters as a torque. python-control's scipy solver: with slycot installed its default
+    # is SLICOT's SB02MD, whose solution of this badly scaled equation (V = 1e-9) leaves a residual of 5e-9
+    # against scipy's and Drake's 2e-14 (test_gain_solves_the_filter_riccati_equation checks Drake's)
+    Lc, _, _ = control.lqe(A, B, C, np.diag(WP), np.diag(VM), method="scipy")
     assert np.allclose(L, Lc, rtol=1e-7, atol=1e-9)
 
 

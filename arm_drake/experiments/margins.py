@@ -1,0 +1,251 @@
+"""Stability margins of every design, with the loop broken at the plant input and at its output.
+
+The controller of a design, as a linear system from what it measures to the
+torque (``u = -Kn(s) m``, deviation coordinates, reference 0):
+
+* state feedback: ``m = x`` and ``Kn = K``; with integral action
+  ``z' = -C x``, ``u = -K x + Ki z``;
+* observer-based (Luenberger or Kalman gain L): ``m = y`` and
+  ``x_hat' = (A - B K - L C) x_hat + L y``, ``u = -K x_hat`` (with integral
+  action the integrator state ``z' = -y`` joins it).
+
+The plant ``P`` maps u to m. The loop broken at the plant input is
+``L_i = Kn P`` (3 x 3), at the plant output ``L_o = P Kn`` (the measured
+channels: 6 states for state feedback, 3 angles for observer-based). For each
+loop point (python-control throughout; slycot computes the structured value):
+
+* loop at a time, per channel j with the other loops closed
+  (``l_j = feedback(L, E_j)[j, j]``, E_j the identity without its j-th 1):
+  classical gain and phase margins and the balanced (skew 0) disk margin
+  ``alpha_j = 1 / max |S_jj - 1/2|`` with its gain and phase margins;
+* the multivariable disk margin (python-control's ``disk_margins`` of the
+  MIMO loop: simultaneous independent disk perturbations of every channel);
+* the peak singular values of S = (I + L)^-1 and T = L (I + L)^-1.
+
+All are evaluated on :data:`OMEGA` (``1e-2`` to ``1e4`` rad/s) and, for the
+classical gain margin, at omega = 0; a margin with no crossing there is
+unbounded (``null`` in JSON). The classical gain margin is the crossing
+closest to 0 dB, signed (negative: the gain may only fall that far); the phase
+margin is the smallest phase change, lag or lead, that takes a gain crossover
+to -1.  A loop-at-a-
+time value at a point where the broken channel leaves a free double integrator
+(the arm's joint without its own loop) has its phase tend to -180 deg only as
+omega goes to 0: no crossover at a frequency that exists, so no gain margin
+there (python-control's state-space search reports ~1e-16 for it; the grid
+does not).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+#: The frequency grid of every margin and singular-value response [rad/s].
+OMEGA = np.logspace(-2, 4, 1000)
+
+
+def loop_controller(model, design, L=None):
+    """``(Kn, measured)``: the controller as a python-control StateSpace from what it measures to ``-u``.
+
+    Parameters
+    ----------
+    model : LinearModel
+    design : StateFeedbackDesign
+        ``K`` and, for integral action, ``Ki``.
+    L : ndarray, optional
+        An observer gain: the controller then measures y and estimates x.
+
+    Returns
+    -------
+    Kn : control.StateSpace
+        u = -Kn(s) m.
+    measured : str
+        ``"state"`` (m = x) or ``"output"`` (m = y).
+    """
+    import control as ct  # lazy: python-control, only for the frequency domain
+
+    A, B, C = (np.asarray(v, dtype=float) for v in (model.A, model.B, model.C))
+    K, Ki = np.asarray(design.K, dtype=float), design.Ki
+    n, m, p = A.shape[0], B.shape[1], C.shape[0]
+    if L is None:
+        if Ki is None:
+            return ct.ss(np.zeros((0, 0)), np.zeros((0, n)), np.zeros((m, 0)), K), "state"
+        Ki = np.asarray(Ki, dtype=float)
+        return ct.ss(np.zeros((p, p)), -C, -Ki, K), "state"
+    L = np.asarray(L, dtype=float)
+    Ao = A - B @ K - L @ C
+    if Ki is None:
+        return ct.ss(Ao, L, K, np.zeros((m, p))), "output"
+    Ki = np.asarray(Ki, dtype=float)
+    Ac = np.block([[Ao, B @ Ki], [np.zeros((p, n)), np.zeros((p, p))]])
+    Bc = np.vstack([L, -np.eye(p)])
+    return ct.ss(Ac, Bc, np.hstack([K, -Ki]), np.zeros((m, p))), "output"
+
+
+def plant_for(model, measured: str):
+    """The plant from u to what the controller measures (x or y)."""
+    import control as ct
+
+    A, B, C = (np.asarray(v, dtype=float) for v in (model.A, model.B, model.C))
+    out = np.eye(A.shape[0]) if measured == "state" else C
+    return ct.ss(A, B, out, np.zeros((out.shape[0], B.shape[1])))
+
+
+def _finite(x):
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def _disk(alpha: float) -> dict:
+    """A balanced disk margin alpha with the gain range [dB] and phase [deg] it guarantees."""
+    alpha = float(alpha)
+    gain = 20 * math.log10((2 + alpha) / (2 - alpha)) if alpha < 2 else math.inf
+    return {"disk_margin": _finite(alpha), "disk_gain_margin_db": [_finite(-gain), _finite(gain)],
+            "disk_phase_margin_deg": float(math.degrees(2 * math.atan(alpha / 2)))}
+
+
+def channel_names(measured: str, loop_point: str) -> list[str]:
+    """Names of the channels of a loop point: torques at the input, measured signals at the output."""
+    if loop_point == "input":
+        return ["u1", "u2", "u3"]
+    return ["q1", "q2", "q3", "qdot1", "qdot2", "qdot3"] if measured == "state" else ["y1", "y2", "y3"]
+
+
+#: Points of the coarse grid the multivariable disk margin is first evaluated on, and of each refinement.
+COARSE_POINTS, REFINE_POINTS = 200, 30
+#: Loops with more channels than this get the structured value from :func:`mu_upper_bound`, not slycot.
+SLYCOT_MAX_CHANNELS = 3
+
+
+def mu_upper_bound(M: np.ndarray, *, optimize: bool = True) -> float:
+    """The D-scaling upper bound of the structured singular value for independent complex scalar
+    perturbations of each channel: min over positive diagonal D of sigma_max(D M D^-1).
+
+    Written here because slycot's AB13MD (which python-control's ``disk_margins``
+    calls for the same bound) stalls for minutes at some frequencies of the
+    six-channel output loops of state feedback (136 s for the decoupling
+    design's). A start from Osborne's balancing of |M|, then Nelder-Mead on log D;
+    ``tests/experiments/test_margins.py`` checks it against slycot on the
+    three-channel loops.
+    """
+    from scipy.optimize import minimize  # lazy: scipy.optimize, only for these loops
+
+    M = np.asarray(M, dtype=complex)
+    k = M.shape[0]
+    a = np.abs(M) ** 2
+    np.fill_diagonal(a, 0.0)
+    d = np.ones(k)
+    for _ in range(30):  # Osborne: equal off-diagonal row and column norms of D M D^-1
+        for i in range(k):
+            row, col = np.sum(a[i] / d ** 2) * d[i] ** 2, np.sum(a[:, i] * d ** 2) / d[i] ** 2
+            if row > 0 and col > 0:
+                d[i] *= (col / row) ** 0.25
+
+    def sigma(x):
+        e = np.exp(np.concatenate([[0.0], x]))
+        return np.linalg.norm(e[:, None] * M / e[None, :], 2)
+
+    x0 = np.log(d[1:] / d[0])
+    if not optimize:  # Osborne's scaling alone: a valid, slightly looser bound (to locate the worst frequencies)
+        return float(min(sigma(x0), np.linalg.norm(M, 2)))
+    res = minimize(sigma, x0, method="Nelder-Mead", options={"xatol": 1e-7, "fatol": 1e-11, "maxiter": 3000})
+    return float(min(res.fun, sigma(x0), np.linalg.norm(M, 2)))
+
+
+def _structured_disk_margins(Lsys, omega, *, coarse: bool = False) -> np.ndarray:
+    """Balanced multivariable disk margins 1 / mu(S - I/2) at ``omega``."""
+    import control as ct
+
+    k = Lsys.ninputs
+    if k <= SLYCOT_MAX_CHANNELS:
+        return np.atleast_1d(np.asarray(ct.disk_margins(Lsys, omega, skew=0.0, returnall=True)[0], dtype=float))
+    eye = ct.ss(np.zeros((0, 0)), np.zeros((0, k)), np.zeros((k, 0)), np.eye(k))
+    Sw = np.asarray(ct.frequency_response(ct.feedback(eye, Lsys), omega).complex).reshape(k, k, -1)
+    return np.array([1.0 / mu_upper_bound(Sw[:, :, i] - 0.5 * np.eye(k), optimize=not coarse)
+                     for i in range(Sw.shape[2])])
+
+
+def multivariable_disk_margin(Lsys, omega=OMEGA) -> float:
+    """The multivariable balanced disk margin (simultaneous independent disk perturbations of every channel),
+    minimised over ``omega``'s range: on a coarse grid first, then on fine grids around its three lowest
+    local minima. python-control's ``disk_margins`` (slycot's structured singular value) for loops of up to
+    three channels, :func:`mu_upper_bound` beyond."""
+    coarse = np.logspace(np.log10(omega[0]), np.log10(omega[-1]), COARSE_POINTS)
+    dm = _structured_disk_margins(Lsys, coarse, coarse=True)
+    minima = [i for i in range(dm.size) if (i == 0 or dm[i] <= dm[i - 1]) and (i == dm.size - 1 or dm[i] <= dm[i + 1])]
+    best = float(dm.min())
+    for i in sorted(minima, key=lambda i: dm[i])[:3]:
+        lo, hi = coarse[max(i - 1, 0)], coarse[min(i + 1, dm.size - 1)]
+        fine = np.logspace(np.log10(lo), np.log10(hi), REFINE_POINTS)
+        best = min(best, float(_structured_disk_margins(Lsys, fine).min()))
+    return best
+
+
+def loop_margins(Lsys, names, omega=OMEGA) -> dict:
+    """Loop-at-a-time and multivariable margins and the peak singular values of S and T of one loop.
+
+    The loop-at-a-time values come from the diagonal of S = (I + L)^-1 on
+    ``omega``: S_jj is channel j's sensitivity with the other loops closed, its
+    loop is ``l_j = 1 / S_jj - 1`` (classical margins by python-control's
+    ``stability_margins`` of that frequency response) and its balanced disk
+    margin ``1 / max |S_jj - 1/2|`` (python-control's formula for a SISO loop,
+    evaluated here on the response already computed).
+    """
+    import control as ct
+
+    k = Lsys.ninputs
+    eye = ct.ss(np.zeros((0, 0)), np.zeros((0, k)), np.zeros((k, 0)), np.eye(k))
+    S = ct.feedback(eye, Lsys)
+    T = ct.feedback(Lsys, eye)
+    Sw = np.asarray(ct.frequency_response(S, omega).complex).reshape(k, k, -1)
+    S0 = np.asarray(S(0.0), dtype=complex).reshape(k, k)  # the closed loop is stable: S(0) is finite
+    per = []
+    for j, name in enumerate(names):
+        sjj = Sw[j, j]
+        gms, pms, *_ = ct.stability_margins(ct.frd(1.0 / sjj - 1.0, omega), returnall=True)
+        gains = [20 * math.log10(g) for g in np.atleast_1d(gms) if np.isfinite(g) and g > 0]
+        l0 = 1.0 / S0[j, j] - 1.0 if abs(S0[j, j]) > 1e-12 else np.inf
+        if np.isfinite(l0) and abs(l0.imag) <= 1e-9 * max(1.0, abs(l0)) and l0.real < 0:
+            gains.append(-20 * math.log10(-l0.real))  # a phase crossover at omega = 0 (below the grid)
+        # the phase a crossover may lose or gain before l_j reaches -1, whichever way it wraps
+        phases = [abs((p + 180.0) % 360.0 - 180.0) for p in np.atleast_1d(pms) if np.isfinite(p)]
+        per.append({"channel": name, **_disk(1.0 / np.max(np.abs(sjj - 0.5))),
+                    "gain_margin_db": min(gains, key=abs) if gains else None,
+                    "phase_margin_deg": min(phases) if phases else None})
+    sS = np.asarray(ct.singular_values_response(S, omega).magnitude).reshape(k, -1)
+    sT = np.asarray(ct.singular_values_response(T, omega).magnitude).reshape(k, -1)
+    return {"loop_at_a_time": per, "multivariable": _disk(multivariable_disk_margin(Lsys, omega)),
+            "peak_sensitivity": float(sS.max()), "peak_complementary_sensitivity": float(sT.max()),
+            "_sigma": {"S": sS, "T": sT}}
+
+
+def margins_entry(model, case) -> tuple[dict, dict]:
+    """(the JSON of one design's margins, its singular-value responses for the figures)."""
+    Kn, measured = loop_controller(model, case.sf, case.L)
+    P = plant_for(model, measured)
+    out, sigma = {}, {}
+    for point, Lsys in (("input", Kn * P), ("output", P * Kn)):
+        res = loop_margins(Lsys, channel_names(measured, point))
+        sigma[point] = res.pop("_sigma")
+        out[point] = res
+    return out, sigma
+
+
+def observer_cost(designs: list) -> list:
+    """Per kind, the multivariable disk margin at the plant input of its state feedback and of each
+    observer-based loop: what the observer costs where the torque enters."""
+    by_kind: dict = {}
+    for d in designs:
+        loop = d["name"].partition("+")[2] or "state_feedback"
+        by_kind.setdefault(d["kind"], {})[loop] = d["margins"]["input"]["multivariable"]["disk_margin"]
+    return [{"kind": k, **v} for k, v in by_kind.items()]
+
+
+def frequency_grid() -> list:
+    """``[first, last, points]`` of :data:`OMEGA`, for the JSON."""
+    return [float(OMEGA[0]), float(OMEGA[-1]), int(OMEGA.size)]
+
+
+__all__ = ["OMEGA", "channel_names", "mu_upper_bound", "multivariable_disk_margin", "frequency_grid", "loop_controller", "loop_margins", "margins_entry",
+           "observer_cost", "plant_for"]
