@@ -553,6 +553,134 @@ def _robustness_simulation() -> Simulation:
                       simulator=SimulatorConfig(integration_scheme="runge_kutta5", accuracy=1e-7, max_step_size=0.1))
 
 
+#: Where a sampled state-feedback law gets its joint velocities (``implementation.velocity_source``).
+VELOCITY_SOURCES = ("ideal", "difference", "observer")
+#: How a sampled controller gets its gain (``implementation.gain``).
+SAMPLED_GAINS = ("emulation", "discrete")
+
+
+@dataclass(kw_only=True)
+class Implementation:
+    """The controller as it runs on the arm's processor: sampled, delayed, with encoders.
+
+    Attributes
+    ----------
+    sample_period_s : float or None
+        The controller's period T [s]; null: the continuous controller (as everywhere else).
+    delay_samples : int
+        Whole samples between reading the encoders and applying the torque (computation delay); >= 0.
+    encoder_counts_per_rev : int or None
+        Counts per revolution of an encoder on each motor shaft; a joint angle is then known to
+        2 pi / (counts x gear ratio) rad. Null: exact angles.
+    velocity_source : str
+        ``ideal`` (the true joint velocities, sampled), ``difference`` (backward difference of the
+        measured angles) or ``observer`` (a discrete observer on the measured angles, poles at
+        z = exp(s T) of the design's Luenberger poles).
+    velocity_filter_hz : float or None
+        With ``difference``: a first-order low-pass on the differenced velocity [Hz]; null: none.
+    gain : str
+        ``emulation`` (the continuous design's K, G) or ``discrete`` (a design on the
+        zero-order-hold model: the continuous poles mapped by z = exp(s T), or Drake's
+        ``DiscreteTimeLinearQuadraticRegulator`` for LQR).
+    """
+
+    sample_period_s: float | None = None
+    delay_samples: int = 0
+    encoder_counts_per_rev: int | None = None
+    velocity_source: str = "ideal"
+    velocity_filter_hz: float | None = None
+    gain: str = "emulation"
+
+
+def _digital_rates() -> list:
+    return [50.0, 100.0, 250.0, 1000.0, 5000.0]
+
+
+@dataclass(kw_only=True)
+class Digital:
+    """The ``digital`` experiment's sweep.
+
+    Attributes
+    ----------
+    sample_rates_hz : list of float
+        Controller rates [Hz], each > 0 (default 50 Hz to 5 kHz).
+    velocity_sources : list of str
+        Of ``ideal``, ``difference``, ``observer``.
+    designs : list of str
+        Registered controller kinds whose law is affine (state feedback): pole placement, LQR, decoupling.
+    gain : str
+        ``emulation`` or ``discrete`` for every run.
+    coarse_rate_hz, coarse_delay_samples, coarse_encoder_counts_per_rev : float, int, int
+        The one run with a computation delay and a coarse encoder (differenced velocities, the first design).
+    """
+
+    sample_rates_hz: list[float] = field(default_factory=_digital_rates)
+    velocity_sources: list[str] = field(default_factory=lambda: list(VELOCITY_SOURCES))
+    designs: list[str] = field(default_factory=lambda: ["pole_placement", "lqr"])
+    gain: str = "emulation"
+    coarse_rate_hz: float = 1000.0
+    coarse_delay_samples: int = 1
+    coarse_encoder_counts_per_rev: int = 512
+
+
+def validate_implementation(im: Implementation, path: str, t_final: float) -> None:
+    """Check an implementation section; ConfigError naming ``path.<field>``."""
+    if im.sample_period_s is not None:
+        check_positive(im.sample_period_s, f"{path}.sample_period_s", "a sample period [s]")
+        if im.sample_period_s >= t_final:
+            raise ConfigError(f"{path}.sample_period_s: expected a period below simulation.t_final = {t_final} s, "
+                              f"got {im.sample_period_s}")
+        check_run_count(t_final / im.sample_period_s, f"{path}.sample_period_s", "controller samples")
+    if isinstance(im.delay_samples, bool) or not isinstance(im.delay_samples, int) or im.delay_samples < 0:
+        raise ConfigError(f"{path}.delay_samples: expected a whole number of samples >= 0, got {im.delay_samples!r}")
+    if im.delay_samples and im.sample_period_s is None:
+        raise ConfigError(f"{path}.delay_samples: a delay of whole samples needs {path}.sample_period_s")
+    if im.sample_period_s is not None and im.delay_samples * im.sample_period_s >= t_final:
+        raise ConfigError(f"{path}.delay_samples: {im.delay_samples} samples of {im.sample_period_s} s are "
+                          f"longer than the horizon simulation.t_final = {t_final} s; expected a shorter delay")
+    if im.encoder_counts_per_rev is not None and (
+            isinstance(im.encoder_counts_per_rev, bool) or not isinstance(im.encoder_counts_per_rev, int)
+            or im.encoder_counts_per_rev < 1):
+        raise ConfigError(f"{path}.encoder_counts_per_rev: expected a whole number of counts >= 1, got "
+                          f"{im.encoder_counts_per_rev!r}")
+    if im.velocity_source not in VELOCITY_SOURCES:
+        raise ConfigError(f"{path}.velocity_source: expected one of {', '.join(VELOCITY_SOURCES)}, got "
+                          f"{im.velocity_source!r}")
+    if im.velocity_filter_hz is not None:
+        check_positive(im.velocity_filter_hz, f"{path}.velocity_filter_hz", "a cut-off frequency [Hz]")
+    if im.gain not in SAMPLED_GAINS:
+        raise ConfigError(f"{path}.gain: expected one of {', '.join(SAMPLED_GAINS)}, got {im.gain!r}")
+
+
+def validate_digital(dg: Digital, t_final: float) -> None:
+    """Check the digital experiment's section; ConfigError naming ``digital.<field>``."""
+    rates = list(dg.sample_rates_hz)
+    if not rates:
+        raise ConfigError("digital.sample_rates_hz: expected at least one rate")
+    for i, r in enumerate(rates):
+        check_positive(r, f"digital.sample_rates_hz[{i}]", "a rate [Hz]")
+        check_run_count(r * t_final, f"digital.sample_rates_hz[{i}]", "controller samples")
+    if not dg.velocity_sources or any(v not in VELOCITY_SOURCES for v in dg.velocity_sources):
+        raise ConfigError(f"digital.velocity_sources: expected some of {', '.join(VELOCITY_SOURCES)}, got "
+                          f"{dg.velocity_sources!r}")
+    if not dg.designs:
+        raise ConfigError("digital.designs: expected at least one design kind")
+    for i, kind in enumerate(dg.designs):
+        if kind not in CONTROLLER_SCHEMAS:
+            raise ConfigError(f"digital.designs[{i}]: expected one of {', '.join(CONTROLLER_SCHEMAS)}, got {kind!r}")
+    if dg.gain not in SAMPLED_GAINS:
+        raise ConfigError(f"digital.gain: expected one of {', '.join(SAMPLED_GAINS)}, got {dg.gain!r}")
+    check_positive(dg.coarse_rate_hz, "digital.coarse_rate_hz", "a rate [Hz]")
+    coarse = Implementation(sample_period_s=1.0 / dg.coarse_rate_hz, delay_samples=dg.coarse_delay_samples,
+                            encoder_counts_per_rev=dg.coarse_encoder_counts_per_rev)
+    try:
+        validate_implementation(coarse, "digital", t_final)
+    except ConfigError as exc:  # name the digital section's own fields
+        raise ConfigError(str(exc).replace("digital.delay_samples", "digital.coarse_delay_samples")
+                          .replace("digital.encoder_counts_per_rev", "digital.coarse_encoder_counts_per_rev")
+                          .replace("digital.sample_period_s", "digital.coarse_rate_hz")) from None
+
+
 @dataclass(kw_only=True)
 class Scenario:
     """A whole configuration: what to model, design, search and simulate.
@@ -579,6 +707,8 @@ class Scenario:
     disturbance: Disturbance = field(default_factory=Disturbance)
     noise: Noise = field(default_factory=Noise)
     robustness: Robustness = field(default_factory=Robustness)
+    implementation: Implementation = field(default_factory=Implementation)
+    digital: Digital = field(default_factory=Digital)
     name: str = "default"
 
 
@@ -975,3 +1105,5 @@ def validate(s: Scenario) -> None:
     if len(set(rb.designs)) != len(rb.designs):
         raise ConfigError(f"robustness.designs: expected each kind once, got {rb.designs}")
     _validate_simulation(rb.simulation, "robustness.simulation")
+    validate_implementation(s.implementation, "implementation", sim.t_final)
+    validate_digital(s.digital, sim.t_final)

@@ -39,6 +39,7 @@ from ..systems.kinds import (
     spec_for,
 )
 from .disturbance import disturbance_entry, model_entry
+from .digital import run_digital
 from .margins import frequency_grid, margins_entry, observer_cost
 from .noise import MakeNoisyLoop, run_noise
 from .simulate import simulate_steps
@@ -331,6 +332,14 @@ def run_experiment(name: str, scenario, plant_kind: str = "nonlinear", only=None
         return run([sf("pole_placement"), sf("decoupling")], steps=True)
     if name == "torque-limits":
         return run([sf(k) for k in every] + [no_anti_windup()], limits=True)
+    if name == "digital":
+        cases = [sf(k) for k in scenario.digital.designs]
+        parts, runs = run_digital(scenario, plant_kind, model, cases=cases)
+        payload = {"experiment": name, "plant": plant_kind, "model": model_entry(model),
+                   "spec": {"max_overshoot_pct": scenario.search.max_overshoot_pct,
+                            "max_settling_time_s": scenario.search.max_settling_time_s},
+                   "designs": [design_entry(c, model) for c in cases], **parts}
+        return ExperimentResult(payload, runs)
     if name == "margins":
         alone = [sf(k) for k in every]
         return run([c for sf_case in alone for c in (sf_case, with_observer(model, sf_case, "luenberger", scenario),

@@ -18,8 +18,21 @@ from ..fileio import atomic_folder, write_text_atomic
 from .tables import format_table, to_json
 
 
+def digital_table(payload: dict) -> tuple[list, list]:
+    """(headers, rows): one row per run of the digital experiment."""
+    headers = ["design", "velocity", "rate Hz", "delay", "counts/rev", "meeting spec", "worst overshoot %",
+               "worst settling s", "max |z|"]
+    rows = [[r["design"], r["velocity_source"], r["sample_rate_hz"], r["delay_samples"],
+             r["encoder_counts_per_rev"] or "-", f"{r['n_meeting_spec']}/9", r["max_overshoot_pct"],
+             "not settled" if r["max_settling_time_s"] is None else r["max_settling_time_s"],
+             r.get("spectral_radius", "-")] for r in payload["runs"]]
+    return headers, rows
+
+
 def experiment_table(payload: dict) -> tuple[list, list]:
     """(headers, rows): one row per design, the columns of the parts the experiment ran."""
+    if "runs" in payload:
+        return digital_table(payload)
     designs = payload["designs"]
     headers, rows = ["design"], [[d["name"]] for d in designs]
 
@@ -97,6 +110,11 @@ def experiment_figures(result, scenario, stem_prefix: Path) -> list[Path]:
         written += plotting.joint_traces({k: (r.t, r.y) for k, r in dist.items()}, f"{stem_prefix}_disturbance",
                                          f"{name}: {d.shape} of {d.torque_Nm:g} N m on joint {d.joint}",
                                          "deviation [rad]")
+    if "digital" in runs:
+        written += plotting.rate_plot(runs["digital"], runs["continuous"], f"{stem_prefix}_rates",
+                                      f"{name}: the spec against the controller's sample rate",
+                                      settle_max=spec.max_settling_time_s, os_max=spec.max_overshoot_pct)
+        return written
     sigma = {k: v["sigma"] for k, v in runs.items() if "sigma" in v}
     if sigma:
         for point in ("input", "output"):

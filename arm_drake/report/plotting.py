@@ -236,6 +236,37 @@ def pole_map(sets: dict, stem, title: str = "poles"):
     return save_figure(fig, stem)
 
 
+def rate_plot(runs: list, continuous: dict, stem, title: str, *, settle_max: float, os_max: float):
+    """Worst overshoot and worst settling time of each design and velocity source against the sample rate,
+    the continuous loop's as a dotted line, the spec as a red dashed one."""
+    fig, axes = new_figure(1, 2, figsize=(13, 4.6), layout="constrained", sharex=True)
+    designs = list(continuous)
+    sources = sorted({r["velocity_source"] for r in runs})
+    for d, design in enumerate(designs):
+        for s_i, src in enumerate(sources):
+            pts = sorted((r["sample_rate_hz"], r["max_overshoot_pct"], r["max_settling_time_s"]) for r in runs
+                         if r["design"] == design and r["velocity_source"] == src and r["delay_samples"] == 0
+                         and r["encoder_counts_per_rev"] is None)
+            if not pts:
+                continue
+            rate = [p[0] for p in pts]
+            style = dict(color=f"C{d}", ls=["-", "--", ":"][s_i % 3], marker="o", ms=4, label=f"{design}, {src}")
+            axes[0].semilogx(rate, [p[1] for p in pts], **style)
+            axes[1].semilogx(rate, [np.nan if p[2] is None else p[2] for p in pts], **style)
+        for ax, key in zip(axes, ("max_overshoot_pct", "max_settling_time_s")):
+            value = continuous[design][key]
+            if value is not None:
+                ax.axhline(value, color=f"C{d}", lw=0.8, ls=(0, (1, 2)))
+    for ax, limit, label in zip(axes, (os_max, settle_max), ("worst overshoot [%]", "worst settling time [s]")):
+        ax.axhline(limit, color="tab:red", ls="--", lw=1.0)
+        ax.set_xlabel("sample rate [Hz]")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3, which="both")
+    axes[1].legend(fontsize=7)
+    fig.suptitle(title)
+    return save_figure(fig, stem)
+
+
 def singular_value_plot(sigmas: dict, omega, stem, title: str):
     """Largest singular value of S and of T [dB] against omega [rad/s], one line per design, two panels."""
     fig, axes = new_figure(1, 2, figsize=(13, 4.8), layout="constrained", sharex=True)

@@ -59,6 +59,9 @@ class ClosedLoop:
         measurement inserts (measurement noise, say).
     scene_graph : SceneGraph or None
         With ``with_scene_graph``: the arm's geometry, for a visualizer.
+    controller_init : callable or None
+        ``controller_init(root_context, x_initial)`` sets the controller's own state for a run
+        (a sampled controller's hold, delay line, difference and observer).
     x0, u0, y0 : ndarray
         The operating point the controller acts about (zero on a linear plant).
     state_selector : ndarray or None
@@ -83,6 +86,7 @@ class ClosedLoop:
     estimator: Diagram | None = None
     measured_y: object = None
     scene_graph: object = None
+    controller_init: Callable | None = None
 
     def observer(self):
         """The ``LuenbergerObserver`` of the state estimator or of the controller, or None."""
@@ -109,6 +113,8 @@ class ClosedLoop:
             ctx.SetContinuousState(dx0)
         else:
             self.plant.SetPositionsAndVelocities(ctx, self.state_selector.T @ (self.x0 + dx0))
+        if self.controller_init is not None:
+            self.controller_init(root_context, self.x0 + dx0)
         obs = self.observer()
         if obs is not None:
             e0 = np.zeros(6) if estimation_error is None else np.asarray(estimation_error, dtype=float)
@@ -117,7 +123,8 @@ class ClosedLoop:
 
 def AddClosedLoop(builder: DiagramBuilder, controller: Diagram, *, plant: str, model, arm=None,
                   inserts: Sequence[Callable] = (), torque_limits=None, estimator: Diagram | None = None,
-                  measurement_inserts: Sequence[Callable] = (), with_scene_graph: bool = False) -> ClosedLoop:
+                  measurement_inserts: Sequence[Callable] = (), with_scene_graph: bool = False,
+                  controller_init: Callable | None = None) -> ClosedLoop:
     """Add the plant and ``controller`` to ``builder`` and connect them.
 
     Parameters
@@ -149,6 +156,8 @@ def AddClosedLoop(builder: DiagramBuilder, controller: Diagram, *, plant: str, m
         ``insert(builder, port) -> port`` between ``y`` and what measures it.
     with_scene_graph : bool
         The nonlinear arm with a ``SceneGraph`` (``loop.scene_graph``), for a visualizer.
+    controller_init : callable, optional
+        Kept as ``ClosedLoop.controller_init`` (see there).
 
     Raises
     ------
@@ -206,7 +215,8 @@ def AddClosedLoop(builder: DiagramBuilder, controller: Diagram, *, plant: str, m
                       y=output_C.get_output_port(), u=u, x=x_port, x_hat=x_hat, x0=x0, u0=u0,
                       y0=np.asarray(model.C) @ x0, state_selector=ports.selector, u_applied=port,
                       torque_limits=None if torque_limits is None else np.asarray(torque_limits, dtype=float),
-                      estimator=estimator, measured_y=measured, scene_graph=ports.scene_graph)
+                      estimator=estimator, measured_y=measured, scene_graph=ports.scene_graph,
+                      controller_init=controller_init)
 
 
 def ExportClosedLoopPorts(builder: DiagramBuilder, loop: ClosedLoop, *, reference: bool = True,

@@ -21,6 +21,7 @@ from .closed_loop import AddClosedLoop, ClosedLoop, ExportClosedLoopPorts
 from .controllers import MakeObserverBasedController, MakeStateEstimator
 from .kinds import MakeControllerFor, controller_kind
 from .plants import operating_point
+from .sampled import MakeSampledController
 from .sources import (
     AddLoggers,
     AddTorqueDisturbanceSource,
@@ -104,7 +105,8 @@ def _torque_input(builder, loop, noise, disturbance, t_final):
 def MakeClosedLoopDiagram(model, design, *, plant: str, arm=None, L=None, observer_form: str = "estimator",
                           noise=None, disturbance=None, t_final: float | None = None, torque_limits=None,
                           loggers: float | None = None, reference=None, inserts=(), meshcat=None,
-                          meshcat_publish_period: float = 1.0 / 30.0, name: str | None = None) -> ControlDiagram:
+                          meshcat_publish_period: float = 1.0 / 30.0, name: str | None = None,
+                          implementation=None, observer_poles=None) -> ControlDiagram:
     """The closed loop of ``design`` on ``plant``, built and named, with the usual ports.
 
     Parameters
@@ -148,6 +150,13 @@ def MakeClosedLoopDiagram(model, design, *, plant: str, arm=None, L=None, observ
     name : str, optional
         Default ``<controller>_<plant>`` (``state_feedback_nonlinear``,
         ``observer_compensator_linear``), with ``_disturbed`` / ``_noisy``.
+    implementation : Implementation, optional
+        With a ``sample_period_s``: the design runs as a sampled controller
+        (:func:`~arm_drake.systems.sampled.MakeSampledController`: encoders,
+        velocity source, hold or delay); an affine state-feedback kind, no ``L``.
+    observer_poles : array_like, optional
+        The sampled controller's observer poles (``velocity_source: observer``);
+        default the report's 5 x the design's loop poles.
 
     Returns
     -------
@@ -175,7 +184,22 @@ def MakeClosedLoopDiagram(model, design, *, plant: str, arm=None, L=None, observ
     x0, u0 = operating_point(model, plant)
     builder = DiagramBuilder()
     estimator = None
-    if L is not None and observer_form == "compensator":
+    controller_init = None
+    if implementation is not None and implementation.sample_period_s is not None:
+        if L is not None:
+            raise ModelError("implementation: a sampled controller estimates its velocities itself "
+                             "(implementation.velocity_source); expected no L")
+        if design.kind is not None and not controller_kind(design.kind).affine:
+            raise ModelError(f"implementation: the sampled controller runs affine state feedback; the kind "
+                             f"{design.kind!r} is not (expected pole_placement, lqr or decoupling)")
+        if observer_poles is None:
+            observer_poles = 5.0 * np.asarray(design.estimate_poles(model.A, model.B))
+        gears = arm.gear_ratios if arm is not None else [1.0, 1.0, 1.0]
+        controller, controller_init = MakeSampledController(design, model=model, implementation=implementation,
+                                                            x0=x0, u0=u0, gear_ratios=gears,
+                                                            observer_poles=observer_poles)
+        affine = True
+    elif L is not None and observer_form == "compensator":
         if design.Ki is not None:
             raise ModelError("diagram: integral action runs on the measured state or a state estimator "
                              "(diagram sf, or observer_form='estimator'), not in the report's compensator")
@@ -188,7 +212,7 @@ def MakeClosedLoopDiagram(model, design, *, plant: str, arm=None, L=None, observ
     measurement = [] if noise is None else [MeasurementNoise(noise.measurement_intensity, noise.sample_period_s)]
     loop = AddClosedLoop(builder, controller, plant=plant, model=model, arm=arm, inserts=inserts,
                          torque_limits=torque_limits, estimator=estimator, measurement_inserts=measurement,
-                         with_scene_graph=meshcat is not None)
+                         with_scene_graph=meshcat is not None, controller_init=controller_init)
     if reference is not None:
         source = builder.AddNamedSystem("reference", ConstantVectorSource(np.asarray(reference, dtype=float)))
         builder.Connect(source.get_output_port(), loop.reference)

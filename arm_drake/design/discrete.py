@@ -1,0 +1,77 @@
+"""The controller on a processor: the zero-order-hold model and gains designed on it.
+
+A controller that samples every T seconds and holds its torque sees the plant
+``x[k+1] = Ad x[k] + Bd u[k]`` with ``Ad = exp(A T)``, ``Bd = int_0^T exp(A s) ds B``
+(scipy's ``cont2discrete``, zero-order hold). Its gain is either the
+continuous design's (emulation) or one designed on (Ad, Bd): the continuous
+poles mapped by ``z = exp(s T)`` (placement), or Drake's
+``DiscreteTimeLinearQuadraticRegulator`` with the design's weights.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from ..errors import DesignError
+from .placement import place_gain
+
+
+def zoh_model(A, B, T: float) -> tuple[np.ndarray, np.ndarray]:
+    """(Ad, Bd) of the zero-order-hold discretization with period ``T`` [s]."""
+    from scipy.signal import cont2discrete  # lazy: scipy.signal, only for sampled controllers
+
+    A, B = np.asarray(A, dtype=float), np.asarray(B, dtype=float)
+    Ad, Bd, *_ = cont2discrete((A, B, np.eye(A.shape[0]), np.zeros((A.shape[0], B.shape[1]))), T, method="zoh")
+    return np.asarray(Ad), np.asarray(Bd)
+
+
+def discrete_prescaler(Ad, Bd, C, K) -> np.ndarray:
+    """G with unit DC gain of the sampled loop: inv(C (I - Ad + Bd K)^-1 Bd)."""
+    n = Ad.shape[0]
+    dc = np.asarray(C) @ np.linalg.solve(np.eye(n) - Ad + Bd @ K, Bd)
+    if 1.0 / np.linalg.cond(dc) < 1e-12:
+        raise DesignError("implementation.gain: the sampled loop's DC gain is singular; no prescaler exists")
+    return np.linalg.inv(dc)
+
+
+def sampled_design(model, design, *, T: float, gain: str, spec=None):
+    """The design the sampled controller runs: ``design`` itself (``emulation``), or K, G designed on the
+    zero-order-hold model (``discrete``: Drake's discrete LQR where ``spec`` carries weights Q and R,
+    else placement of the continuous loop poles mapped by z = exp(s T)).
+
+    Returns
+    -------
+    StateFeedbackDesign
+        With ``poles`` the discrete loop's eigenvalues (z) for ``discrete``, the continuous ones otherwise.
+    """
+    if gain == "emulation":
+        return design
+    if gain != "discrete":
+        raise DesignError(f"implementation.gain: expected emulation or discrete, got {gain!r}")
+    if design.Ki is not None:
+        raise DesignError("implementation.gain: a discrete design of integral action is not implemented; "
+                          "expected gain: emulation")
+    Ad, Bd = zoh_model(model.A, model.B, T)
+    if spec is not None and hasattr(spec, "Q") and hasattr(spec, "R"):
+        from pydrake.systems.controllers import DiscreteTimeLinearQuadraticRegulator
+
+        K, _ = DiscreteTimeLinearQuadraticRegulator(Ad, Bd, np.diag(spec.Q), np.diag(spec.R))
+        K = np.asarray(K)
+    else:
+        z = np.exp(np.asarray(design.loop_poles(model.A, model.B), dtype=complex) * T)
+        K = place_gain(Ad, Bd, z, allow_unstable=True, what="implementation.gain: mapped poles")
+    G = discrete_prescaler(Ad, Bd, model.C, K)
+    return dataclasses.replace(design, K=K, G=G, poles=np.linalg.eigvals(Ad - Bd @ K))
+
+
+def discrete_observer_gain(model, poles, T: float) -> np.ndarray:
+    """Ld with eig(Ad - Ld C) = exp(poles T): a predictor observer on the sampled angles."""
+    Ad, _ = zoh_model(model.A, model.B, T)
+    z = np.exp(np.asarray(poles, dtype=complex) * T)
+    return place_gain(Ad.T, np.asarray(model.C, dtype=float).T, z, allow_unstable=True,
+                      what="implementation.velocity_source observer poles").T
+
+
+__all__ = ["discrete_observer_gain", "discrete_prescaler", "sampled_design", "zoh_model"]

@@ -1,0 +1,198 @@
+"""The state-feedback law as it runs on a processor: sampled, delayed, with encoders.
+
+::
+
+    state --> [q | v] --q--> [encoder_quantizer] --q_measured--+--------------------------+
+                      |                                        |                          |
+                      +--v (ideal) ------------+   [previous_angles, velocity_difference] (difference)
+                                               |               |                          |
+                                      [measured_state: q_measured, v] <-------------------+
+                                               |            or [discrete_observer] (observer: x_hat from q_measured, u)
+                                               v
+              reference --> [state_feedback: u0 + G r - K (x - x0)] --u_cmd--> [torque_hold] or [computation_delay] --> u
+
+Every discrete part updates at the same instants t_k = k T: the encoder is
+read, the velocity formed, the law evaluated and its torque held until
+t_{k+1} (Drake ``ZeroOrderHold``), or, with a computation delay of d samples,
+until d samples later (Drake ``DiscreteTimeDelay``). The observer is Drake's
+discrete ``AffineSystem`` (a predictor on the angles and the applied torque).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import (
+    AffineSystem,
+    Demultiplexer,
+    DiscreteTimeDelay,
+    LinearSystem,
+    MatrixGain,
+    Multiplexer,
+    ZeroOrderHold,
+)
+
+from ..design.discrete import discrete_observer_gain, zoh_model
+from ..errors import ModelError
+from .controllers import MakeStateFeedbackController
+
+
+class EncoderQuantizer(LeafSystem):
+    """Joint angles as incremental encoders on the motor shafts report them.
+
+    Input port ``q`` [rad] (3); output port ``q_measured`` [rad] (3): each
+    angle rounded to its joint's resolution ``2 pi / (counts x gear ratio)``.
+    Stateless (direct feedthrough); drawn only when a sampled part reads it.
+    """
+
+    def __init__(self, resolution_rad):
+        super().__init__()
+        self.resolution = np.asarray(resolution_rad, dtype=float)
+        self.q = self.DeclareVectorInputPort("q", 3)
+        self.q_measured = self.DeclareVectorOutputPort("q_measured", 3, self._calc)
+
+    def _calc(self, context, output: BasicVector) -> None:
+        q = self.q.Eval(context)
+        output.SetFromVector(np.round(q / self.resolution) * self.resolution)
+
+
+def AddBackwardDifference(builder: DiagramBuilder, q_port, period: float, filter_hz: float | None = None):
+    """Velocity from sampled angles, ``d[k] = (q[k] - q[k-1]) / T``, optionally low-passed; returns its port.
+
+    Drake systems only: a ``ZeroOrderHold`` keeps q[k-1] (its output before the
+    update at t_k), a ``MatrixGain`` forms the difference with direct
+    feedthrough of q[k] (Drake's ``DiscreteDerivative`` has none: in a loop
+    closed through a hold its difference would arrive one sample late), and a
+    discrete ``LinearSystem`` is the first-order low-pass
+    ``v[k] = a v[k-1] + (1 - a) d[k]``, ``a = exp(-2 pi f T)``.
+    Ports: ``q`` [rad] in, ``v`` [rad/s] out (3 each).
+    """
+    T = float(period)
+    previous = builder.AddNamedSystem("previous_angles", ZeroOrderHold(T, 3))
+    builder.Connect(q_port, previous.get_input_port())
+    both = builder.AddNamedSystem("angle_pair", Multiplexer([3, 3]))
+    builder.Connect(q_port, both.get_input_port(0))
+    builder.Connect(previous.get_output_port(), both.get_input_port(1))
+    eye = np.eye(3)
+    difference = builder.AddNamedSystem("velocity_difference", MatrixGain(np.hstack([eye, -eye]) / T))
+    builder.Connect(both.get_output_port(), difference.get_input_port())
+    if filter_hz is None:
+        return difference.get_output_port(), (previous,)
+    a = math.exp(-2.0 * math.pi * filter_hz * T)
+    low_pass = builder.AddNamedSystem("velocity_filter", LinearSystem(A=a * eye, B=(1 - a) * eye, C=a * eye,
+                                                                      D=(1 - a) * eye, time_period=T))
+    builder.Connect(difference.get_output_port(), low_pass.get_input_port())
+    return low_pass.get_output_port(), (previous,)
+
+
+def encoder_resolution(counts_per_rev: int | None, gear_ratios) -> np.ndarray | None:
+    """Joint-angle resolution [rad] of encoders with ``counts_per_rev`` on motors geared by ``gear_ratios``."""
+    if counts_per_rev is None:
+        return None
+    return 2.0 * math.pi / (counts_per_rev * np.asarray(gear_ratios, dtype=float))
+
+
+def MakeSampledController(design, *, model, implementation, x0, u0, gear_ratios, observer_poles=None):
+    """The state-feedback ``design`` as a sampled controller (see the module docstring).
+
+    Parameters
+    ----------
+    design : StateFeedbackDesign
+        The gains it runs (K, G: see :func:`arm_drake.design.discrete.sampled_design`).
+    model : LinearModel
+        For the observer's zero-order-hold model.
+    implementation : Implementation
+        ``sample_period_s`` (required), ``delay_samples``, ``encoder_counts_per_rev``,
+        ``velocity_source``, ``velocity_filter_hz``.
+    x0, u0 : array_like
+        The operating point (absolute on the nonlinear arm, zero on the linear plant).
+    gear_ratios : array_like (3,)
+        The encoders sit on the motor shafts.
+    observer_poles : array_like (6,), optional
+        Continuous poles of the observer (``velocity_source: observer``), mapped by z = exp(s T).
+
+    Returns
+    -------
+    controller : Diagram
+        Inputs ``reference`` [rad], ``state`` [rad, rad/s]; output ``u`` [N m].
+    initialize : callable
+        ``initialize(root_context, x_initial)``: the hold (or the delay line) at u0, the difference
+        at the first angles, the observer at the initial state.
+
+    Raises
+    ------
+    ModelError
+        Without a sample period, or an affine law's kind that is not state feedback (integral action).
+    """
+    im = implementation
+    if im.sample_period_s is None:
+        raise ModelError("implementation.sample_period_s: a sampled controller needs a period")
+    if design.Ki is not None:
+        raise ModelError("implementation: the sampled controller runs state feedback (u0 + G r - K (x - x0)); "
+                         "integral action is not implemented in sampled form")
+    T = float(im.sample_period_s)
+    x0, u0 = np.asarray(x0, dtype=float), np.asarray(u0, dtype=float)
+    builder = DiagramBuilder()
+    split = builder.AddNamedSystem("state_split", Demultiplexer([3, 3]))
+    q_port, v_port = split.get_output_port(0), split.get_output_port(1)
+    resolution = encoder_resolution(im.encoder_counts_per_rev, gear_ratios)
+    quantizer = None
+    if resolution is not None:
+        quantizer = builder.AddNamedSystem("encoder_quantizer", EncoderQuantizer(resolution))
+        builder.Connect(q_port, quantizer.q)
+        q_port = quantizer.q_measured
+    law = builder.AddNamedSystem("state_feedback", MakeStateFeedbackController(design, x0, u0))
+    if im.delay_samples == 0:
+        hold = builder.AddNamedSystem("torque_hold", ZeroOrderHold(T, 3))
+    else:
+        hold = builder.AddNamedSystem("computation_delay", DiscreteTimeDelay(T, im.delay_samples, 3))
+    builder.Connect(law.GetOutputPort("u"), hold.get_input_port())
+    difference = observer = None
+    if im.velocity_source == "observer":
+        if observer_poles is None:
+            raise ModelError("implementation.velocity_source: observer needs the observer's poles")
+        Ad, Bd = zoh_model(model.A, model.B, T)
+        C = np.asarray(model.C, dtype=float)
+        Ld = discrete_observer_gain(model, observer_poles, T)
+        y0 = C @ x0
+        # x_hat[k+1] = (Ad - Ld C) x_hat + Bd (u - u0) + Ld (y - y0); the output x0 + x_hat
+        observer = builder.AddNamedSystem("discrete_observer", AffineSystem(
+            A=Ad - Ld @ C, B=np.hstack([Bd, Ld]), f0=-(Bd @ u0 + Ld @ y0), C=np.eye(6), D=np.zeros((6, 6)),
+            y0=x0, time_period=T))
+        inputs = builder.AddNamedSystem("observer_inputs", Multiplexer([3, 3]))
+        # the torque applied from t_k on: the law's own with no delay, the delay line's output with one
+        applied = law.GetOutputPort("u") if im.delay_samples == 0 else hold.get_output_port()
+        builder.Connect(applied, inputs.get_input_port(0))
+        builder.Connect(q_port, inputs.get_input_port(1))
+        builder.Connect(inputs.get_output_port(), observer.get_input_port())
+        builder.Connect(observer.get_output_port(), law.GetInputPort("state"))
+    else:
+        if im.velocity_source == "difference":
+            v_port, difference = AddBackwardDifference(builder, q_port, T, im.velocity_filter_hz)
+        measured = builder.AddNamedSystem("measured_state", Multiplexer([3, 3]))
+        builder.Connect(q_port, measured.get_input_port(0))
+        builder.Connect(v_port, measured.get_input_port(1))
+        builder.Connect(measured.get_output_port(), law.GetInputPort("state"))
+    builder.ExportInput(split.get_input_port(), "state")
+    builder.ExportInput(law.GetInputPort("reference"), "reference")
+    builder.ExportOutput(hold.get_output_port(), "u")
+    controller = builder.Build()
+    controller.set_name("sampled_state_feedback")
+
+    def initialize(root_context, x_initial) -> None:
+        x_initial = np.asarray(x_initial, dtype=float)
+        ctx = hold.GetMyMutableContextFromRoot(root_context)
+        n = ctx.get_discrete_state_vector().size()
+        ctx.SetDiscreteState(np.tile(u0, n // 3))
+        q_first = x_initial[:3] if resolution is None else np.round(x_initial[:3] / resolution) * resolution
+        if difference is not None:  # at rest at the first angles: no jump at t = 0
+            difference[0].GetMyMutableContextFromRoot(root_context).SetDiscreteState(q_first)
+        if observer is not None:
+            observer.GetMyMutableContextFromRoot(root_context).SetDiscreteState(x_initial - x0)
+
+    return controller, initialize
+
+
+__all__ = ["AddBackwardDifference", "EncoderQuantizer", "MakeSampledController", "encoder_resolution"]
