@@ -593,7 +593,7 @@ class Implementation:
 
 
 def _digital_rates() -> list:
-    return [50.0, 100.0, 250.0, 1000.0, 5000.0]
+    return [5.0, 10.0, 20.0, 50.0, 200.0, 1000.0, 5000.0]
 
 
 @dataclass(kw_only=True)
@@ -603,7 +603,7 @@ class Digital:
     Attributes
     ----------
     sample_rates_hz : list of float
-        Controller rates [Hz], each > 0 (default 50 Hz to 5 kHz).
+        Controller rates [Hz], each > 0 (default 5 Hz to 5 kHz).
     velocity_sources : list of str
         Of ``ideal``, ``difference``, ``observer``.
     designs : list of str

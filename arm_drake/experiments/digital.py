@@ -24,7 +24,7 @@ import numpy as np
 
 from ..config.schema import Implementation
 from ..design.discrete import discrete_observer_gain, sampled_design, zoh_model
-from ..errors import ConfigError
+from ..errors import ConfigError, SimulationError, one_line
 from ..systems.diagrams import MakeClosedLoopDiagram
 from ..systems.kinds import controller_kind
 from .simulate import simulate_steps
@@ -88,6 +88,24 @@ def sampled_loop_matrix(model, K, *, T: float, velocity_source: str, delay_sampl
     return M
 
 
+#: The longest integrator step of a sampled run [s]: the torque is constant within a sample, so a fixed-step
+#: RK3 of at most 1 ms (one step a sample at 1 kHz and above) integrates it to ~1e-9 at the arm's frequencies,
+#: at a third of the cost of restarting RK5's error control at every sample (``benchmarks/digital.py``).
+SAMPLED_MAX_STEP_S = 1e-3
+
+
+def sampled_scenario(scenario, T: float):
+    """``scenario`` with the sampled runs' integrator: fixed-step RK3, steps of at most
+    :data:`SAMPLED_MAX_STEP_S` that land on every sample."""
+    import math
+
+    from pydrake.systems.analysis import SimulatorConfig
+
+    substeps = max(1, math.ceil(T / SAMPLED_MAX_STEP_S - 1e-9))
+    config = SimulatorConfig(integration_scheme="runge_kutta3", use_error_control=False, max_step_size=T / substeps)
+    return dataclasses.replace(scenario, simulation=dataclasses.replace(scenario.simulation, simulator=config))
+
+
 def _spec_metrics(pairs, spec) -> dict:
     settled = all(p["settled"] for p in pairs)
     meets = sum(1 for p in pairs if p["settled"] and p["settling_time_s"] <= spec.max_settling_time_s
@@ -131,7 +149,12 @@ def run_digital(scenario, plant_kind: str, model, *, cases) -> tuple[dict, dict]
                             velocity_source=src, gain=dg.gain)
         cd = MakeClosedLoopDiagram(model, sd, plant=plant_kind, arm=arm, implementation=im,
                                    observer_poles=observer_poles)
-        res = simulate_steps(cd, scenario)
+        try:
+            metrics = _spec_metrics(simulate_steps(cd, sampled_scenario(scenario, T)).payload()["pairs"], spec)
+            metrics["diverged"] = False
+        except SimulationError as exc:  # too slow a rate: the sampled loop is unstable, which is the result
+            metrics = {"n_meeting_spec": 0, "max_overshoot_pct": None, "max_settling_time_s": None,
+                       "diverged": True, "reason": one_line(exc)}
         eig = None
         if counts is None:
             M = sampled_loop_matrix(model, sd.K, T=T, velocity_source=src, delay_samples=delay,
@@ -142,7 +165,7 @@ def run_digital(scenario, plant_kind: str, model, *, cases) -> tuple[dict, dict]
                 eig = [[float(v.real), float(v.imag)] for v in z]
         entry = {"design": case.name, "velocity_source": src, "sample_rate_hz": rate, "delay_samples": delay,
                  "encoder_counts_per_rev": counts, "gain": dg.gain, "K": sd.K, "closed_loop_eigenvalues_z": eig,
-                 **_spec_metrics(res.payload()["pairs"], spec)}
+                 **metrics}
         if eig is not None:
             entry["spectral_radius"] = float(max(np.hypot(*zz) for zz in eig))
         runs.append(entry)
@@ -164,4 +187,4 @@ def run_digital(scenario, plant_kind: str, model, *, cases) -> tuple[dict, dict]
     return payload, {"digital": runs, "continuous": continuous}
 
 
-__all__ = ["run_digital", "sampled_loop_matrix", "update_cost"]
+__all__ = ["SAMPLED_MAX_STEP_S", "run_digital", "sampled_loop_matrix", "sampled_scenario", "update_cost"]

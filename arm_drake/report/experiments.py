@@ -23,7 +23,8 @@ def digital_table(payload: dict) -> tuple[list, list]:
     headers = ["design", "velocity", "rate Hz", "delay", "counts/rev", "meeting spec", "worst overshoot %",
                "worst settling s", "max |z|"]
     rows = [[r["design"], r["velocity_source"], r["sample_rate_hz"], r["delay_samples"],
-             r["encoder_counts_per_rev"] or "-", f"{r['n_meeting_spec']}/9", r["max_overshoot_pct"],
+             r["encoder_counts_per_rev"] or "-", f"{r['n_meeting_spec']}/9",
+             "diverged" if r.get("diverged") else r["max_overshoot_pct"],
              "not settled" if r["max_settling_time_s"] is None else r["max_settling_time_s"],
              r.get("spectral_radius", "-")] for r in payload["runs"]]
     return headers, rows

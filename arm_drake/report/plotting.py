@@ -244,7 +244,8 @@ def rate_plot(runs: list, continuous: dict, stem, title: str, *, settle_max: flo
     sources = sorted({r["velocity_source"] for r in runs})
     for d, design in enumerate(designs):
         for s_i, src in enumerate(sources):
-            pts = sorted((r["sample_rate_hz"], r["max_overshoot_pct"], r["max_settling_time_s"]) for r in runs
+            pts = sorted((r["sample_rate_hz"], np.nan if r["max_overshoot_pct"] is None else r["max_overshoot_pct"],
+                          r["max_settling_time_s"]) for r in runs
                          if r["design"] == design and r["velocity_source"] == src and r["delay_samples"] == 0
                          and r["encoder_counts_per_rev"] is None)
             if not pts:

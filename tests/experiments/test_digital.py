@@ -19,7 +19,7 @@ FAST = 2000.0
 
 @pytest.fixture(scope="module")
 def digital():
-    s = ad.load_scenario(text=f"digital: {{sample_rates_hz: [100, {FAST}], velocity_sources: [ideal, difference], "
+    s = ad.load_scenario(text=f"digital: {{sample_rates_hz: [5, 100, {FAST}], velocity_sources: [ideal, difference], "
                               "designs: [pole_placement], coarse_encoder_counts_per_rev: 1}")
     return json.loads(ad.to_json(run_experiment("digital", s).payload))
 
@@ -39,7 +39,7 @@ def _zoh(A, B, T):
 def test_the_json_keys(digital):
     assert {"sample_rates_hz", "model", "continuous", "runs", "slowest_rate_meeting_spec_hz", "update_cost"} <= set(
         digital)
-    assert digital["sample_rates_hz"] == [100.0, FAST] and {"A", "B", "C"} <= set(digital["model"])
+    assert digital["sample_rates_hz"] == [5.0, 100.0, FAST] and {"A", "B", "C"} <= set(digital["model"])
     for r in digital["runs"]:
         assert {"design", "velocity_source", "sample_rate_hz", "delay_samples", "encoder_counts_per_rev", "K",
                 "closed_loop_eigenvalues_z", "n_meeting_spec", "max_overshoot_pct", "max_settling_time_s"} <= set(r)
@@ -55,6 +55,16 @@ def test_ideal_sampling_has_the_eigenvalues_of_the_zoh_loop(digital, model):
         want = np.linalg.eigvals(Ad - Bd @ np.asarray(r["K"]))
         got = np.array([complex(*z) for z in r["closed_loop_eigenvalues_z"]])
         np.testing.assert_allclose(np.sort_complex(got), np.sort_complex(want), atol=1e-8)
+
+
+def test_a_run_diverges_exactly_where_its_linear_sampled_loop_is_unstable(digital):
+    linear = [r for r in digital["runs"] if r["closed_loop_eigenvalues_z"] is not None]
+    assert any(r["diverged"] for r in linear) and not all(r["diverged"] for r in linear)
+    for r in linear:
+        assert r["diverged"] == (r["spectral_radius"] > 1.0), r
+        if r["diverged"]:  # reported as such: no metric that would look like a result
+            assert r["n_meeting_spec"] == 0 and r["max_overshoot_pct"] is None and r["max_settling_time_s"] is None
+    assert digital["slowest_rate_meeting_spec_hz"]["pole_placement"] == {"ideal": 100.0, "difference": 100.0}
 
 
 def test_at_the_fastest_rate_the_metrics_are_within_two_percent_of_the_continuous_loop(digital):
