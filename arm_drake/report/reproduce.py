@@ -28,6 +28,7 @@ from ..model.linearize import linear_model
 from ..systems.diagrams import MakeReportDiagram
 from ..systems.graphviz import export_graphviz
 from ..systems.kinds import design_controller
+from .conclusions import conclusions_section
 from .experiments import experiment_figures, experiment_table
 from .tables import format_table, model_payload, to_json, versus_rows
 
@@ -344,6 +345,7 @@ def control_section(cfg, progress, out: Path, allow_large: bool = False) -> tupl
         "![landscape](search_landscape.png) ![poles](pole_map.png)",
         "",
     ]
+    lines += conclusions_section(cfg, results, progress)
     return lines, results
 
 
