@@ -18,7 +18,7 @@ _API = {
     # config: the scenario and its parts, the controller and observer kinds' schemas
     **dict.fromkeys(("Scenario", "Arm", "ArmParameters", "OperatingPoint", "Design", "PolePlacement", "Lqr",
                      "Decoupling", "Integral", "Luenberger", "Kalman", "Noise", "Disturbance", "Simulation",
-                     "Search", "Robustness", "Uncertainty", "load_scenario", "default_scenario",
+                     "Search", "Robustness", "Uncertainty", "Implementation", "Digital", "load_scenario", "default_scenario",
                      "scenario_from_mapping", "scenario_names", "scenario_descriptions", "validate", "check_alpha", "check_finite",
                      "check_list", "check_lqr_weights", "check_positive"), "config"),
     # errors
@@ -34,6 +34,7 @@ _API = {
     **dict.fromkeys(("StateFeedbackDesign", "design_state_feedback", "report_poles", "pole_imaginary_parts",
                      "place_gain", "prescaler"), "design.placement"),
     "IntegralDesign": "design.integral", "lqr_gain": "design.lqr", "kalman_gain": "design.kalman",
+    **dict.fromkeys(("zoh_model", "sampled_design", "discrete_observer_gain"), "design.discrete"),
     **dict.fromkeys(("Compensator", "ObserverDesign", "observer_gain", "closed_loop_poles",
                      "design_report_controller"), "design.controller"),
     # systems: the controller kinds, controllers, plant, sources, wiring, whole diagrams
@@ -48,6 +49,7 @@ _API = {
     **dict.fromkeys(("AddClosedLoop", "ClosedLoop", "ExportClosedLoopPorts"), "systems.closed_loop"),
     **dict.fromkeys(("MakeClosedLoopDiagram", "MakeReportDiagram", "ControlDiagram"), "systems.diagrams"),
     "export_graphviz": "systems.graphviz",
+    **dict.fromkeys(("MakeSampledController", "AddBackwardDifference", "EncoderQuantizer"), "systems.sampled"),
     # experiments
     **dict.fromkeys(("simulate_steps", "simulate_all", "run_step", "StepRun", "DiagramMetrics"),
                     "experiments.simulate"),
@@ -56,6 +58,9 @@ _API = {
     "build_for": "experiments.closed_loops",
     **dict.fromkeys(("run_noise", "NoiseRun", "MakeNoisyLoop"), "experiments.noise"),
     "disturbance_metrics": "experiments.disturbance", "record_animation": "experiments.animation",
+    **dict.fromkeys(("loop_controller", "plant_for", "loop_margins", "multivariable_disk_margin"),
+                    "experiments.margins"),
+    **dict.fromkeys(("sampled_loop_matrix", "sampled_scenario"), "experiments.digital"),
     **dict.fromkeys(("make_job", "run_sweep", "summarize", "evaluate_block", "evaluate_sample", "sample_arm", "Sweep",
                      "SweepJob"), "experiments.robustness"),
     **dict.fromkeys(("InlineExecutor", "DaskExecutor", "default_executor"), "experiments.parallel"),
