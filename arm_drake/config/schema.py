@@ -251,6 +251,23 @@ class Integral:
         check_lqr_weights(self.Q, self.R, 3 * NUM_JOINTS, path)
 
 
+@dataclass
+class ComputedTorque:
+    """Computed torque (Drake's ``InverseDynamicsController``) with the report's poles as error dynamics.
+
+    Attributes
+    ----------
+    alpha : list of 3 float
+        Real-part magnitudes [1/s] of joint k's error pole pair (the report's pattern, Eq19).
+    """
+
+    alpha: list[float] = _three(5.0, 7.5, 7.3)
+
+    def validate(self, path: str) -> None:
+        """Check the values; ConfigError naming ``path.alpha``."""
+        check_alpha(self.alpha, False, f"{path}.alpha")
+
+
 #: Methods of :class:`Integral`.
 INTEGRAL_METHODS = ("place", "lqr")
 
@@ -263,7 +280,7 @@ INTEGRAL_METHODS = ("place", "lqr")
 CONTROLLER_SCHEMAS: dict = {}
 
 #: Controller kinds, a tagged union in YAML (``controller: !Lqr {}``): the registered schemas.
-Controller = Union[PolePlacement, Lqr, Decoupling, Integral]
+Controller = Union[PolePlacement, Lqr, Decoupling, Integral, ComputedTorque]
 
 
 @dataclass
@@ -681,6 +698,72 @@ def validate_digital(dg: Digital, t_final: float) -> None:
                           .replace("digital.sample_period_s", "digital.coarse_rate_hz")) from None
 
 
+#: Reference profiles of a trajectory (``trajectory.profile``).
+TRAJECTORY_PROFILES = ("quintic",)
+
+
+@dataclass(kw_only=True)
+class Trajectory:
+    """A large motion for the ``tracking`` experiment: waypoints joined rest to rest.
+
+    Attributes
+    ----------
+    waypoints_rad : list of lists of 3 float
+        Joint angles [rad] (report order), the first where the arm starts. Default: from the design pose
+        (link 1 hanging, link 2 level) to reaching out and up, joint 1 moving 1.17 rad.
+    end_effector_targets_m : list of lists of 3 float or None
+        Instead of ``waypoints_rad``: tool poses (x, y, phi) [m, m, rad] in the report's base frame, turned
+        into joint angles by closed-form inverse kinematics.
+    elbow : str
+        ``down`` (q2 >= 0) or ``up`` (q2 <= 0): the inverse kinematics' branch.
+    duration_s : float
+        Time of each segment [s], > 0.
+    profile : str
+        ``quintic``: minimum jerk, zero velocity and acceleration at every waypoint.
+    hold_s : float
+        Time after the last waypoint [s], >= 0.
+    designs : list of str
+        Registered controller kinds the experiment runs.
+    """
+
+    waypoints_rad: list[list[float]] = field(default_factory=lambda: [[-1.5707963267948966, 1.5707963267948966, 0.0],
+                                                                    [-0.4, 1.2, -0.6]])
+    end_effector_targets_m: list[list[float]] | None = None
+    elbow: str = "down"
+    duration_s: float = 2.0
+    profile: str = "quintic"
+    hold_s: float = 1.0
+    designs: list[str] = field(default_factory=lambda: ["pole_placement", "computed_torque"])
+
+
+def validate_trajectory(tr: Trajectory) -> None:
+    """Check the trajectory section; ConfigError naming ``trajectory.<field>``."""
+    if tr.end_effector_targets_m is not None:
+        # (whether each target is in reach is the model layer's inverse kinematics, asked before any run)
+        if len(tr.end_effector_targets_m) < 2:
+            raise ConfigError("trajectory.end_effector_targets_m: expected at least two targets [x, y, phi]")
+        for i, t in enumerate(tr.end_effector_targets_m):
+            check_list(t, 3, f"trajectory.end_effector_targets_m[{i}]", "numbers [x m, y m, phi rad]")
+    else:
+        if len(tr.waypoints_rad) < 2:
+            raise ConfigError("trajectory.waypoints_rad: expected at least two waypoints of 3 joint angles")
+        for i, w in enumerate(tr.waypoints_rad):
+            check_list(w, NUM_JOINTS, f"trajectory.waypoints_rad[{i}]", "joint angles [rad]")
+    if tr.elbow not in ("up", "down"):
+        raise ConfigError(f"trajectory.elbow: expected up or down, got {tr.elbow!r}")
+    check_positive(tr.duration_s, "trajectory.duration_s", "a segment duration [s]")
+    check_finite(tr.hold_s, "trajectory.hold_s")
+    if tr.hold_s < 0:
+        raise ConfigError(f"trajectory.hold_s: expected a time >= 0 s, got {tr.hold_s}")
+    if tr.profile not in TRAJECTORY_PROFILES:
+        raise ConfigError(f"trajectory.profile: expected one of {', '.join(TRAJECTORY_PROFILES)}, got {tr.profile!r}")
+    if not tr.designs:
+        raise ConfigError("trajectory.designs: expected at least one design kind")
+    for i, kind in enumerate(tr.designs):
+        if kind not in CONTROLLER_SCHEMAS:
+            raise ConfigError(f"trajectory.designs[{i}]: expected one of {', '.join(CONTROLLER_SCHEMAS)}, got {kind!r}")
+
+
 @dataclass(kw_only=True)
 class Scenario:
     """A whole configuration: what to model, design, search and simulate.
@@ -709,6 +792,7 @@ class Scenario:
     robustness: Robustness = field(default_factory=Robustness)
     implementation: Implementation = field(default_factory=Implementation)
     digital: Digital = field(default_factory=Digital)
+    trajectory: Trajectory = field(default_factory=Trajectory)
     name: str = "default"
 
 
@@ -764,7 +848,7 @@ def controller_kind_name(spec) -> str:
 
 
 for _name, _schema in (("pole_placement", PolePlacement), ("lqr", Lqr), ("decoupling", Decoupling),
-                       ("integral", Integral)):
+                       ("integral", Integral), ("computed_torque", ComputedTorque)):
     register_controller_schema(_name, _schema)
 
 
@@ -1107,3 +1191,4 @@ def validate(s: Scenario) -> None:
     _validate_simulation(rb.simulation, "robustness.simulation")
     validate_implementation(s.implementation, "implementation", sim.t_final)
     validate_digital(s.digital, sim.t_final)
+    validate_trajectory(s.trajectory)

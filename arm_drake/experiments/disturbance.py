@@ -161,6 +161,7 @@ def disturbance_entry(model, sf, scenario, plant_kind: str):
              "recovered": met.recovered, "final_deviation_rad": met.final_deviation_rad,
              "steady_state_offset_rad": None if offset is None else offset.tolist(),
              "steady_state_error_rad": None if offset is None else np.abs(offset).tolist()}
+    entry["settled_by_end"] = None  # unknown without the offset it would settle to
     if offset is not None:
         y_end = run.y[:, -1]
         band = 0.02 * np.maximum(np.asarray(met.peak_deviation_rad), 1e-12)

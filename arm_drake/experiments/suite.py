@@ -40,6 +40,7 @@ from ..systems.kinds import (
 )
 from .disturbance import disturbance_entry, model_entry
 from .digital import run_digital
+from .tracking import run_tracking_experiment
 from .margins import frequency_grid, margins_entry, observer_cost
 from .noise import MakeNoisyLoop, run_noise
 from .simulate import simulate_steps
@@ -340,6 +341,13 @@ def run_experiment(name: str, scenario, plant_kind: str = "nonlinear", only=None
                             "max_settling_time_s": scenario.search.max_settling_time_s},
                    "designs": [design_entry(c, model) for c in cases], **parts}
         return ExperimentResult(payload, runs)
+    if name == "tracking":
+        cases = [c for c in (sf(k) for k in scenario.trajectory.designs) if only is None or c.name in only]
+        parts, runs = run_tracking_experiment(scenario, plant_kind, model, cases=cases)
+        tracked = {d["name"]: d["tracking"] for d in parts.pop("tracking_designs")}
+        designs = [{**design_entry(c, model), "tracking": tracked[c.name]} for c in cases]
+        return ExperimentResult({"experiment": name, "plant": plant_kind, "model": model_entry(model), **parts,
+                                 "designs": designs}, runs)
     if name == "margins":
         alone = [sf(k) for k in every]
         return run([c for sf_case in alone for c in (sf_case, with_observer(model, sf_case, "luenberger", scenario),

@@ -63,6 +63,12 @@ def experiment_table(payload: dict) -> tuple[list, list]:
                lambda d: max(d["noise"]["rms_velocity_estimation_error_rad_s"]))
         column("rms y rad (worst joint)", lambda d: max(d["noise"]["rms_output_error"]))
         column("rms u N m (worst joint)", lambda d: max(d["noise"]["rms_torque_Nm"]))
+    if "tracking" in first:
+        column("max error rad (worst joint)", lambda d: max(d["tracking"]["max_error_rad"]))
+        column("rms error rad (worst joint)", lambda d: max(d["tracking"]["rms_error_rad"]))
+        column("tool path error m", lambda d: d["tracking"]["end_effector_max_error_m"])
+        column("final error rad (worst joint)", lambda d: max(d["tracking"]["final_error_rad"]))
+        column("peak torque / sizing limit (worst joint)", lambda d: max(d["tracking"]["peak_applied_over_limit"]))
     if "margins" in first:
         def worst(d, point, key):
             values = [c[key] for c in d["margins"][point]["loop_at_a_time"] if c[key] is not None]
@@ -93,6 +99,16 @@ def experiment_figures(result, scenario, stem_prefix: Path) -> list[Path]:
     runs, spec = result.runs, scenario.search
     name = result.payload["experiment"]
     written = []
+    if "tracking" in runs:
+        written += plotting.tracking_plot(runs["tracking"], runs["trajectory"], f"{stem_prefix}_tracking",
+                                          f"{name}: the large motion", lengths=scenario.arm.link_lengths,
+                                          limits=result.payload["sizing_rule_limits_Nm"])
+        return written
+    if "digital" in runs:
+        written += plotting.rate_plot(runs["digital"], runs["continuous"], f"{stem_prefix}_rates",
+                                      f"{name}: the spec against the controller's sample rate",
+                                      settle_max=spec.max_settling_time_s, os_max=spec.max_overshoot_pct)
+        return written
     steps = {k: plotting.runs_series(v["steps"]) for k, v in runs.items() if "steps" in v}
     if steps:
         written += plotting.step_grid(steps, f"{stem_prefix}_steps", f"{name}: unit-normalized steps",
@@ -111,11 +127,6 @@ def experiment_figures(result, scenario, stem_prefix: Path) -> list[Path]:
         written += plotting.joint_traces({k: (r.t, r.y) for k, r in dist.items()}, f"{stem_prefix}_disturbance",
                                          f"{name}: {d.shape} of {d.torque_Nm:g} N m on joint {d.joint}",
                                          "deviation [rad]")
-    if "digital" in runs:
-        written += plotting.rate_plot(runs["digital"], runs["continuous"], f"{stem_prefix}_rates",
-                                      f"{name}: the spec against the controller's sample rate",
-                                      settle_max=spec.max_settling_time_s, os_max=spec.max_overshoot_pct)
-        return written
     sigma = {k: v["sigma"] for k, v in runs.items() if "sigma" in v}
     if sigma:
         for point in ("input", "output"):

@@ -13,6 +13,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from ..experiments.metrics import ExactStepResponse
+from ..model.kinematics import forward_kinematics
 from ..fileio import write_bytes_atomic
 from ..systems.graphviz import export_graphviz
 
@@ -233,6 +234,42 @@ def pole_map(sets: dict, stem, title: str = "poles"):
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     ax.set_title(title)
+    return save_figure(fig, stem)
+
+
+def tracking_plot(runs: dict, trajectory, stem, title: str, *, lengths, limits):
+    """Desired and actual angles per joint, the tool path in the base frame (desired in black), the errors and
+    the torques with the sizing-rule limits: four panels, every design (line style per design)."""
+    fig, axes = new_figure(2, 2, figsize=(13, 8), layout="constrained")
+    (ax_q, ax_path), (ax_e, ax_u) = axes
+    styles = ["-", "--", ":", "-."]
+    for d, (name, (t, x, u)) in enumerate(runs.items()):
+        ls = styles[d % len(styles)]
+        qd = np.array([np.asarray(trajectory.value(min(tt, trajectory.end_time()))).ravel() for tt in t]).T
+        if d == 0:
+            for j in range(3):
+                ax_q.plot(t, qd[j], color="k", lw=0.7, label="desired" if j == 0 else None)
+            path = np.array([forward_kinematics(qd[:, k], lengths)[:2] for k in range(qd.shape[1])])
+            ax_path.plot(path[:, 0], path[:, 1], color="k", lw=0.8, label="desired")
+        for j in range(3):
+            ax_q.plot(t, x[j], color=f"C{j}", ls=ls, lw=1.2, label=f"q{j + 1}, {name}")
+            ax_e.semilogy(t, np.maximum(np.abs(qd[j] - x[j]), 1e-16), color=f"C{j}", ls=ls, lw=1.0,
+                          label=f"joint {j + 1}, {name}")
+            ax_u.plot(t, u[j], color=f"C{j}", ls=ls, lw=1.0)
+        tool = np.array([forward_kinematics(x[:3, k], lengths)[:2] for k in range(x.shape[1])])
+        ax_path.plot(tool[:, 0], tool[:, 1], ls=ls, lw=1.2, label=name)
+    for j, lim in enumerate(limits):
+        for sign in (1, -1):
+            ax_u.axhline(sign * lim, color=f"C{j}", lw=0.6, ls=(0, (1, 2)))
+    ax_q.set(xlabel="t [s]", ylabel="joint angle [rad]", title="desired (black) and actual angles")
+    ax_e.set(xlabel="t [s]", ylabel="|q_d - q| [rad]", title="tracking error")
+    ax_u.set(xlabel="t [s]", ylabel="torque [N m]", title="applied torque (dotted: sizing-rule limits)")
+    ax_path.set(xlabel="x [m]", ylabel="y [m]", title="tool path in the report's base frame", aspect="equal")
+    for ax in (ax_q, ax_e, ax_u, ax_path):
+        ax.grid(alpha=0.3)
+    ax_q.legend(fontsize=6, ncol=2)
+    ax_path.legend(fontsize=8)
+    fig.suptitle(title)
     return save_figure(fig, stem)
 
 

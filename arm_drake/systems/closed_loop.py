@@ -59,6 +59,8 @@ class ClosedLoop:
         measurement inserts (measurement noise, say).
     scene_graph : SceneGraph or None
         With ``with_scene_graph``: the arm's geometry, for a visualizer.
+    reference_derivatives : InputPort or None
+        The controller's ``reference_derivatives`` input (qdot_d, qddot_d), where it has one (computed torque).
     controller_init : callable or None
         ``controller_init(root_context, x_initial)`` sets the controller's own state for a run
         (a sampled controller's hold, delay line, difference and observer).
@@ -87,6 +89,7 @@ class ClosedLoop:
     measured_y: object = None
     scene_graph: object = None
     controller_init: Callable | None = None
+    reference_derivatives: object = None
 
     def observer(self):
         """The ``LuenbergerObserver`` of the state estimator or of the controller, or None."""
@@ -216,7 +219,9 @@ def AddClosedLoop(builder: DiagramBuilder, controller: Diagram, *, plant: str, m
                       y0=np.asarray(model.C) @ x0, state_selector=ports.selector, u_applied=port,
                       torque_limits=None if torque_limits is None else np.asarray(torque_limits, dtype=float),
                       estimator=estimator, measured_y=measured, scene_graph=ports.scene_graph,
-                      controller_init=controller_init)
+                      controller_init=controller_init,
+                      reference_derivatives=(controller.GetInputPort("reference_derivatives")
+                                             if controller.HasInputPort("reference_derivatives") else None))
 
 
 def ExportClosedLoopPorts(builder: DiagramBuilder, loop: ClosedLoop, *, reference: bool = True,

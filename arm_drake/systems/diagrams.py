@@ -18,7 +18,7 @@ from pydrake.systems.primitives import Adder, ConstantVectorSource
 from ..design.controller import closed_loop_poles
 from ..errors import ModelError
 from .closed_loop import AddClosedLoop, ClosedLoop, ExportClosedLoopPorts
-from .controllers import MakeObserverBasedController, MakeStateEstimator
+from .controllers import MakeObserverBasedController, MakeStateEstimator, MakeStateFeedbackController
 from .kinds import MakeControllerFor, controller_kind
 from .plants import operating_point
 from .sampled import MakeSampledController
@@ -102,11 +102,30 @@ def _torque_input(builder, loop, noise, disturbance, t_final):
     return True
 
 
+def AddTrajectoryReference(builder: DiagramBuilder, loop, trajectory):
+    """Drive ``loop`` along ``trajectory`` (q_d(t) [rad]): a Drake ``TrajectorySource`` with its first two
+    derivatives; the reference gets q_d - y0, the controller's ``reference_derivatives`` (if it has that
+    input) [qdot_d; qddot_d]. Returns the source."""
+    from pydrake.systems.primitives import Demultiplexer, TrajectorySource
+
+    source = builder.AddNamedSystem("trajectory", TrajectorySource(trajectory, output_derivative_order=2))
+    split = builder.AddNamedSystem("trajectory_split", Demultiplexer([3, 6]))
+    builder.Connect(source.get_output_port(), split.get_input_port())
+    offset = builder.AddNamedSystem("trajectory_offset", ConstantVectorSource(-np.asarray(loop.y0, dtype=float)))
+    deviation = builder.AddNamedSystem("trajectory_deviation", Adder(2, 3))
+    builder.Connect(split.get_output_port(0), deviation.get_input_port(0))
+    builder.Connect(offset.get_output_port(), deviation.get_input_port(1))
+    builder.Connect(deviation.get_output_port(), loop.reference)
+    if loop.reference_derivatives is not None:
+        builder.Connect(split.get_output_port(1), loop.reference_derivatives)
+    return source
+
+
 def MakeClosedLoopDiagram(model, design, *, plant: str, arm=None, L=None, observer_form: str = "estimator",
                           noise=None, disturbance=None, t_final: float | None = None, torque_limits=None,
                           loggers: float | None = None, reference=None, inserts=(), meshcat=None,
                           meshcat_publish_period: float = 1.0 / 30.0, name: str | None = None,
-                          implementation=None, observer_poles=None) -> ControlDiagram:
+                          implementation=None, observer_poles=None, trajectory=None) -> ControlDiagram:
     """The closed loop of ``design`` on ``plant``, built and named, with the usual ports.
 
     Parameters
@@ -157,6 +176,11 @@ def MakeClosedLoopDiagram(model, design, *, plant: str, arm=None, L=None, observ
     observer_poles : array_like, optional
         The sampled controller's observer poles (``velocity_source: observer``);
         default the report's 5 x the design's loop poles.
+    trajectory : Trajectory, optional
+        Joint angles q_d(t) [rad] (a Drake ``PiecewisePolynomial``, twice
+        differentiable): a ``TrajectorySource`` inside the diagram drives the
+        reference (q_d - q0) and, for a controller that takes them (computed
+        torque), qdot_d and qddot_d.
 
     Returns
     -------
@@ -205,19 +229,32 @@ def MakeClosedLoopDiagram(model, design, *, plant: str, arm=None, L=None, observ
                              "(diagram sf, or observer_form='estimator'), not in the report's compensator")
         controller = MakeObserverBasedController(design, L, model, x0=x0, u0=u0, name="observer_compensator")
         affine = True if design.kind is None else controller_kind(design.kind).affine
+    elif plant == "linear" and design.kind is not None and controller_kind(design.kind).needs_arm:
+        # a model-based controller on the linear model is its linear equivalent: u = G r - K x
+        controller, affine = MakeStateFeedbackController(design, x0, u0, name=design.kind), True
+        if L is not None:
+            estimator = MakeStateEstimator(L, model, x0, u0)
     else:
-        controller, affine = MakeControllerFor(design, C=model.C, x0=x0, u0=u0, torque_limits=torque_limits)
+        controller, affine = MakeControllerFor(design, C=model.C, x0=x0, u0=u0, torque_limits=torque_limits, arm=arm)
         if L is not None:
             estimator = MakeStateEstimator(L, model, x0, u0)
     measurement = [] if noise is None else [MeasurementNoise(noise.measurement_intensity, noise.sample_period_s)]
     loop = AddClosedLoop(builder, controller, plant=plant, model=model, arm=arm, inserts=inserts,
                          torque_limits=torque_limits, estimator=estimator, measurement_inserts=measurement,
                          with_scene_graph=meshcat is not None, controller_init=controller_init)
+    if reference is not None and trajectory is not None:
+        raise ModelError("reference: a constant reference or a trajectory, not both")
     if reference is not None:
         source = builder.AddNamedSystem("reference", ConstantVectorSource(np.asarray(reference, dtype=float)))
         builder.Connect(source.get_output_port(), loop.reference)
+    if trajectory is not None:
+        AddTrajectoryReference(builder, loop, trajectory)
+    elif loop.reference_derivatives is not None:  # a step: the reference stands still
+        still = builder.AddNamedSystem("reference_at_rest", ConstantVectorSource(np.zeros(6)))
+        builder.Connect(still.get_output_port(), loop.reference_derivatives)
     driven = _torque_input(builder, loop, noise, disturbance, t_final)
-    ExportClosedLoopPorts(builder, loop, reference=reference is None, torque_disturbance=not driven)
+    ExportClosedLoopPorts(builder, loop, reference=reference is None and trajectory is None,
+                          torque_disturbance=not driven)
     sinks = {} if loggers is None else AddLoggers(builder, loop, loggers,
                                                   names=("x", "x_hat", "u", "u_applied", "y"))
     visualizer = None

@@ -35,6 +35,9 @@ def test_the_steady_offset_is_the_static_balance_solved_independently(step_run):
         if design["kind"] == "integral":
             assert e["steady_state_offset_rad"] == [0.0, 0.0, 0.0]
             continue
+        if design["kind"] == "computed_torque":  # no affine static law to solve: not reported, not guessed
+            assert e["steady_state_offset_rad"] is None and e["steady_state_error_rad"] is None
+            continue
         Kq = np.array(design["K"])[:, :3]
         q = fsolve(lambda q: model.u0 - Kq @ (q - model.q0) + d - g(q, p), model.q0, xtol=1e-13)
         assert np.allclose(e["steady_state_offset_rad"], q - model.q0, rtol=0, atol=1e-9), design["name"]
@@ -69,7 +72,8 @@ def test_the_record_ends_near_the_offset_and_a_longer_run_reaches_it():
 def test_json_contract_and_kinds(step_run):
     assert step_run["experiment"] == "disturbance" and step_run["plant"] == "nonlinear"
     assert set(step_run["model"]) == {"A", "B", "C", "x0", "u0"}
-    assert [d["kind"] for d in step_run["designs"]] == ["pole_placement", "lqr", "decoupling", "integral"]
+    assert [d["kind"] for d in step_run["designs"]] == ["pole_placement", "lqr", "decoupling", "integral",
+                                                        "computed_torque"]
     for d in step_run["designs"]:
         assert {"K", "G", "closed_loop_poles", "disturbance"} <= set(d)
         assert all(re < 0 for re, _ in d["closed_loop_poles"])

@@ -77,6 +77,9 @@ class ControllerKind:
     with_alpha : callable
         ``with_alpha(spec, alpha) -> spec``: the spec with another pole pattern
         (``--alpha``); the default replaces an ``alpha`` field or refuses.
+    needs_arm : bool
+        ``make_controller`` also takes ``arm=`` (the arm's parameters: a
+        controller with a model of the arm's dynamics, computed torque).
     """
 
     name: str
@@ -86,6 +89,7 @@ class ControllerKind:
     affine: bool = True
     entries: Callable | None = None
     with_alpha: Callable = replace_alpha
+    needs_arm: bool = False
 
 
 _KINDS: dict[str, ControllerKind] = {}
@@ -135,7 +139,7 @@ def controller_kinds() -> tuple[str, ...]:
     --------
     >>> import arm_drake as ad
     >>> ad.controller_kinds()
-    ('pole_placement', 'lqr', 'decoupling', 'integral')
+    ('pole_placement', 'lqr', 'decoupling', 'integral', 'computed_torque')
     """
     return tuple(_KINDS)
 
@@ -252,7 +256,7 @@ def kind_entries(model, spec, design) -> dict:
     return dict(k.entries(model, spec, design)) if k.entries is not None else {}
 
 
-def MakeControllerFor(design, *, C, x0, u0, torque_limits=None):
+def MakeControllerFor(design, *, C, x0, u0, torque_limits=None, arm=None):
     """The controller a design runs as: its kind's ``make_controller`` (the affine law for a design made by hand).
 
     Returns
@@ -283,7 +287,8 @@ def MakeControllerFor(design, *, C, x0, u0, torque_limits=None):
                              "design it with design_controller or set kind='integral'")
         return affine_state_feedback(design, C=C, x0=x0, u0=u0), True
     k = controller_kind(design.kind)
-    return k.make_controller(design, C=C, x0=x0, u0=u0, torque_limits=torque_limits), k.affine
+    extra = {"arm": arm} if k.needs_arm else {}
+    return k.make_controller(design, C=C, x0=x0, u0=u0, torque_limits=torque_limits, **extra), k.affine
 
 
 __all__ = ["ControllerKind", "MakeControllerFor", "affine_state_feedback", "controller_kind", "controller_kinds",

@@ -1,0 +1,110 @@
+"""The tracking experiment: each design along a large motion of the nonlinear arm.
+
+The scenario's ``trajectory`` (joint waypoints, or tool poses turned into
+joint angles by closed-form inverse kinematics) joined by minimum-jerk
+quintics (:func:`~arm_drake.model.kinematics.quintic_trajectory`) drives every
+design of ``trajectory.designs`` through a Drake ``TrajectorySource``. The
+report's designs get q_d - q0 as their reference (their gains and gravity
+torque are those of the one operating point); computed torque also gets
+qdot_d and qddot_d. The arm starts at rest on the trajectory's first waypoint.
+
+Per design: the maximum and RMS tracking error per joint, the tool's largest
+distance from its desired path [m], the error at the end, and the peak
+applied torque per joint against the sizing-rule limits.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from ..errors import SimulationError, one_line
+from ..model.kinematics import forward_kinematics, inverse_kinematics, quintic_trajectory
+from ..model.ratings import sized_effort_limits
+from ..systems.diagrams import MakeClosedLoopDiagram
+
+#: The period of the recorded signals [s].
+LOG_PERIOD_S = 0.005
+
+
+def waypoints_of(scenario) -> np.ndarray:
+    """The trajectory's joint waypoints [rad] (k x 3): as given, or by inverse kinematics of the tool poses."""
+    tr = scenario.trajectory
+    if tr.end_effector_targets_m is None:
+        return np.asarray(tr.waypoints_rad, dtype=float)
+    return np.array([inverse_kinematics(t, scenario.arm.link_lengths, tr.elbow,
+                                        name=f"trajectory.end_effector_targets_m[{i}]")
+                     for i, t in enumerate(tr.end_effector_targets_m)])
+
+
+def trajectory_of(scenario):
+    """(PiecewisePolynomial of q_d, t_final [s]) of the scenario's trajectory."""
+    W = waypoints_of(scenario)
+    traj = quintic_trajectory(W, scenario.trajectory.duration_s)
+    return traj, float(traj.end_time()) + scenario.trajectory.hold_s
+
+
+def run_tracking(cd, trajectory, t_final: float, *, simulator_config=None, x_initial_offset=None):
+    """Simulate ``cd`` (built with ``trajectory``) from rest on the trajectory's start; (t, x, u_applied) logs.
+
+    Raises
+    ------
+    SimulationError
+        When Drake's integrator fails.
+    """
+    from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+
+    sim = Simulator(cd.diagram)
+    if simulator_config is not None:
+        ApplySimulatorConfig(simulator_config, sim)
+    root = sim.get_mutable_context()
+    if cd.diagram.HasInputPort("torque_disturbance"):
+        cd.diagram.GetInputPort("torque_disturbance").FixValue(root, np.zeros(3))
+    start = np.concatenate([np.asarray(trajectory.value(trajectory.start_time())).ravel(), np.zeros(3)])
+    dx0 = start - cd.loop.x0 + (0.0 if x_initial_offset is None else np.asarray(x_initial_offset, dtype=float))
+    cd.loop.set_initial_state(root, dx0)
+    try:
+        sim.AdvanceTo(t_final)
+    except RuntimeError as exc:
+        raise SimulationError(f"{cd.name}: the tracking run failed ({one_line(exc)})") from None
+    logs = {k: v.FindLog(root) for k, v in cd.loggers.items()}
+    return logs["x"].sample_times(), logs["x"].data(), logs["u_applied"].data()
+
+
+def tracking_metrics(t, x, u, *, trajectory, lengths) -> dict:
+    """The JSON entry of one run: errors per joint [rad], the tool's path error [m], peak torques [N m]."""
+    qd = np.array([np.asarray(trajectory.value(min(tt, trajectory.end_time()))).ravel() for tt in t]).T
+    e = qd - x[:3]
+    tool = np.array([forward_kinematics(x[:3, k], lengths)[:2] for k in range(x.shape[1])])
+    tool_d = np.array([forward_kinematics(qd[:, k], lengths)[:2] for k in range(qd.shape[1])])
+    return {"max_error_rad": np.max(np.abs(e), axis=1), "rms_error_rad": np.sqrt(np.mean(e ** 2, axis=1)),
+            "end_effector_max_error_m": float(np.max(np.linalg.norm(tool - tool_d, axis=1))),
+            "final_error_rad": np.abs(e[:, -1]), "peak_applied_Nm": np.max(np.abs(u), axis=1)}
+
+
+def run_tracking_experiment(scenario, plant_kind: str, model, *, cases) -> tuple[dict, dict]:
+    """(payload entries, runs for the figures) of the tracking experiment over ``cases``."""
+    traj, t_final = trajectory_of(scenario)
+    arm = dataclasses.replace(scenario.arm, effort_limits=None)
+    limits = sized_effort_limits(scenario.arm)
+    designs, runs = [], {}
+    for case in cases:
+        cd = MakeClosedLoopDiagram(model, case.sf, plant=plant_kind, arm=arm, trajectory=traj, loggers=LOG_PERIOD_S)
+        t, x, u = run_tracking(cd, traj, t_final, simulator_config=scenario.simulation.simulator)
+        m = tracking_metrics(t, x, u, trajectory=traj, lengths=scenario.arm.link_lengths)
+        m["peak_applied_over_limit"] = m["peak_applied_Nm"] / np.asarray(limits)
+        designs.append({"name": case.name, "kind": case.kind, "tracking": m})
+        runs[case.name] = (t, x, u)
+    tr = scenario.trajectory
+    W = waypoints_of(scenario)
+    payload = {"trajectory": {"waypoints_rad": W, "duration_s": tr.duration_s, "profile": tr.profile,
+                              "hold_s": tr.hold_s,
+                              "end_effector_targets_m": tr.end_effector_targets_m or [
+                                  forward_kinematics(w, scenario.arm.link_lengths) for w in W]},
+               "sizing_rule_limits_Nm": limits, "tracking_designs": designs}
+    return payload, {"tracking": runs, "trajectory": traj}
+
+
+__all__ = ["LOG_PERIOD_S", "run_tracking", "run_tracking_experiment", "tracking_metrics", "trajectory_of",
+           "waypoints_of"]

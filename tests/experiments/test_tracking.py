@@ -1,0 +1,77 @@
+"""Large motions: computed torque against the report's fixed-point design along a quintic trajectory."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import scipy.linalg
+
+import arm_drake as ad
+from arm_drake.experiments.suite import run_experiment, state_feedback_case
+from arm_drake.experiments.tracking import run_tracking, trajectory_of
+
+
+@pytest.fixture(scope="module")
+def tracking():
+    return run_experiment("tracking", ad.default_scenario()).payload
+
+
+def test_the_json_has_the_trajectory_and_each_designs_errors(tracking):
+    tr = tracking["trajectory"]
+    assert {"waypoints_rad", "duration_s", "profile", "end_effector_targets_m"} <= set(tr)
+    assert max(abs(np.subtract(tr["waypoints_rad"][1], tr["waypoints_rad"][0]))) >= 1.0  # a large motion
+    for d in tracking["designs"]:
+        assert set(d["tracking"]) >= {"max_error_rad", "rms_error_rad", "end_effector_max_error_m", "final_error_rad",
+                                      "peak_applied_Nm"}
+        assert len(d["tracking"]["max_error_rad"]) == 3
+
+
+def test_computed_torque_starting_on_the_trajectory_tracks_it_to_integration_accuracy(tracking):
+    ct = next(d for d in tracking["designs"] if d["kind"] == "computed_torque")["tracking"]
+    assert max(ct["max_error_rad"]) < 1e-5 and ct["end_effector_max_error_m"] < 1e-5
+
+
+def test_the_fixed_point_design_errs_at_least_ten_times_more_and_more_on_a_larger_motion(tracking):
+    by = {d["kind"]: d["tracking"] for d in tracking["designs"]}
+    assert max(by["pole_placement"]["max_error_rad"]) >= 10 * max(by["computed_torque"]["max_error_rad"])
+    assert max(by["pole_placement"]["max_error_rad"]) > 0.1  # the gravity torque of one pose, held everywhere
+    half = ad.load_scenario(text="trajectory: {waypoints_rad: [[-1.5707963, 1.5707963, 0.0], [-0.985, 1.385, -0.3]], "
+                                 "designs: [pole_placement]}")
+    small = run_experiment("tracking", half).payload["designs"][0]["tracking"]
+    assert max(small["max_error_rad"]) < 0.6 * max(by["pole_placement"]["max_error_rad"])
+
+
+def test_with_an_initial_error_the_error_obeys_its_second_order_equation():
+    s = ad.default_scenario()
+    model = ad.linear_model(s, "drake", "equilibrium")
+    case = state_feedback_case(model, s, "computed_torque")
+    traj, t_final = trajectory_of(s)
+    cd = ad.MakeClosedLoopDiagram(model, case.sf, plant="nonlinear", arm=s.arm, trajectory=traj, loggers=0.005)
+    dq0 = np.array([0.05, -0.03, 0.02])
+    t, x, _ = run_tracking(cd, traj, t_final, simulator_config=s.simulation.simulator,
+                           x_initial_offset=np.concatenate([dq0, np.zeros(3)]))
+    qd = np.array([np.asarray(traj.value(min(tt, traj.end_time()))).ravel() for tt in t]).T
+    e = qd - x[:3]
+    kp, kd = case.sf.kp, case.sf.kd
+    for j in range(3):
+        F = np.array([[0.0, 1.0], [-kp[j], -kd[j]]])
+        want = np.array([(scipy.linalg.expm(F * tt) @ np.array([-dq0[j], 0.0]))[0] for tt in t])
+        np.testing.assert_allclose(e[j], want, atol=1e-6)
+
+
+def test_end_effector_targets_and_an_unreachable_one(tmp_path):
+    lengths = ad.default_scenario().arm.link_lengths
+    s = ad.load_scenario(text="trajectory: {end_effector_targets_m: [[1.0, -0.5, 0.0], [1.2, 0.3, 0.2]], "
+                              "designs: [computed_torque]}")
+    from arm_drake.model.kinematics import forward_kinematics
+
+    p = run_experiment("tracking", s).payload
+    for w, target in zip(p["trajectory"]["waypoints_rad"], [[1.0, -0.5, 0.0], [1.2, 0.3, 0.2]]):
+        np.testing.assert_allclose(forward_kinematics(w, lengths), target, atol=1e-9)
+    done = subprocess.run([sys.executable, "-m", "arm_drake.cli", "experiment", "tracking", "--set",
+                           "trajectory: {end_effector_targets_m: [[1.0, -0.5, 0.0], [3.0, 0.0, 0.0]]}"],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2 and done.stderr.strip().startswith(
+        "arm-drake: error: trajectory.end_effector_targets_m[1]: (3, 0, 0) puts the wrist"), done.stderr
+    assert len(done.stderr.strip().splitlines()) == 1
