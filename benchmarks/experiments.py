@@ -2,7 +2,7 @@
 
 Baseline, measured in the same run: ``arm-drake simulate --plant nonlinear``'s
 work (the report's state feedback, three 0.05 rad steps on the
-MultibodyPlant).  ``compare-designs`` runs four designs through the same
+MultibodyPlant).  ``compare-designs`` runs every registered design through the same
 steps, the disturbance, the seeded noise (1 kHz random samples, so ~6000
 integrator restarts a run) and the steps again under torque limits: 4 x (3 + 1
 + 1 + 3) nonlinear runs.  Each line is the median of ``--repeat`` interleaved
@@ -36,9 +36,12 @@ def main(argv=None) -> int:
     def baseline():
         simulate_steps(build_for(scenario, "sf", "nonlinear"), scenario)
 
+    from arm_drake.systems.kinds import controller_kinds
+
+    n = len(controller_kinds())  # every registered kind: 3 steps, the disturbance, the noise, 3 limited steps
     jobs = [
         ("simulate --plant nonlinear (baseline: 3 runs)", baseline),
-        ("experiment compare-designs (4 designs, 32 runs)", lambda: run_experiment("compare-designs", scenario)),
+        (f"experiment compare-designs ({n} designs, {8 * n} runs)", lambda: run_experiment("compare-designs", scenario)),
         ("  part: lqr, 3 steps", lambda: run_experiment("lqr", scenario, only=("lqr",))),
         ("  part: pole placement, disturbance", lambda: run_experiment("disturbance", scenario,
                                                                        only=("pole_placement",))),

@@ -252,6 +252,23 @@ class Integral:
 
 
 @dataclass
+class GravityCompensated:
+    """The report's pole placement with the gravity torque of the current pose, g(q), instead of g(q0).
+
+    Attributes
+    ----------
+    alpha : list of 3 float
+        Real-part magnitudes [1/s] of the report's pattern (Eq19), as for ``!PolePlacement``.
+    """
+
+    alpha: list[float] = _three(5.0, 7.5, 7.3)
+
+    def validate(self, path: str) -> None:
+        """Check the values; ConfigError naming ``path.alpha``."""
+        check_alpha(self.alpha, False, f"{path}.alpha")
+
+
+@dataclass
 class ComputedTorque:
     """Computed torque (Drake's ``InverseDynamicsController``) with the report's poles as error dynamics.
 
@@ -280,7 +297,7 @@ INTEGRAL_METHODS = ("place", "lqr")
 CONTROLLER_SCHEMAS: dict = {}
 
 #: Controller kinds, a tagged union in YAML (``controller: !Lqr {}``): the registered schemas.
-Controller = Union[PolePlacement, Lqr, Decoupling, Integral, ComputedTorque]
+Controller = Union[PolePlacement, Lqr, Decoupling, Integral, ComputedTorque, GravityCompensated]
 
 
 @dataclass
@@ -733,7 +750,7 @@ class Trajectory:
     duration_s: float = 2.0
     profile: str = "quintic"
     hold_s: float = 1.0
-    designs: list[str] = field(default_factory=lambda: ["pole_placement", "computed_torque"])
+    designs: list[str] = field(default_factory=lambda: ["pole_placement", "gravity_compensated", "computed_torque"])
 
 
 def validate_trajectory(tr: Trajectory) -> None:
@@ -848,7 +865,8 @@ def controller_kind_name(spec) -> str:
 
 
 for _name, _schema in (("pole_placement", PolePlacement), ("lqr", Lqr), ("decoupling", Decoupling),
-                       ("integral", Integral), ("computed_torque", ComputedTorque)):
+                       ("integral", Integral), ("computed_torque", ComputedTorque),
+                       ("gravity_compensated", GravityCompensated)):
     register_controller_schema(_name, _schema)
 
 

@@ -35,7 +35,7 @@ def test_the_steady_offset_is_the_static_balance_solved_independently(step_run):
         if design["kind"] == "integral":
             assert e["steady_state_offset_rad"] == [0.0, 0.0, 0.0]
             continue
-        if design["kind"] == "computed_torque":  # no affine static law to solve: not reported, not guessed
+        if design["kind"] in ("computed_torque", "gravity_compensated"):  # no affine static law: not guessed
             assert e["steady_state_offset_rad"] is None and e["steady_state_error_rad"] is None
             continue
         Kq = np.array(design["K"])[:, :3]
@@ -73,7 +73,7 @@ def test_json_contract_and_kinds(step_run):
     assert step_run["experiment"] == "disturbance" and step_run["plant"] == "nonlinear"
     assert set(step_run["model"]) == {"A", "B", "C", "x0", "u0"}
     assert [d["kind"] for d in step_run["designs"]] == ["pole_placement", "lqr", "decoupling", "integral",
-                                                        "computed_torque"]
+                                                        "computed_torque", "gravity_compensated"]
     for d in step_run["designs"]:
         assert {"K", "G", "closed_loop_poles", "disturbance"} <= set(d)
         assert all(re < 0 for re, _ in d["closed_loop_poles"])

@@ -61,7 +61,8 @@ def test_the_json_has_every_design_and_loop_with_its_keys(margins):
                                   "gain_margin_db", "phase_margin_deg"}
     assert {"A", "B", "C"} <= set(margins["model"])
     assert [c["kind"] for c in margins["observer_cost_at_input"]] == ["pole_placement", "lqr", "decoupling",
-                                                                     "integral", "computed_torque"]
+                                                                     "integral", "computed_torque",
+                                                                     "gravity_compensated"]
 
 
 @pytest.mark.parametrize("name", ["pole_placement", "lqr+kalman", "integral", "decoupling+luenberger"])

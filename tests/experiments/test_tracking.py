@@ -75,3 +75,11 @@ def test_end_effector_targets_and_an_unreachable_one(tmp_path):
     assert done.returncode == 2 and done.stderr.strip().startswith(
         "arm-drake: error: trajectory.end_effector_targets_m[1]: (3, 0, 0) puts the wrist"), done.stderr
     assert len(done.stderr.strip().splitlines()) == 1
+
+
+def test_gravity_compensated_at_the_current_pose_removes_the_final_offset(tracking):
+    by = {d["kind"]: d for d in tracking["designs"]}
+    fixed, gc = by["pole_placement"]["tracking"], by["gravity_compensated"]["tracking"]
+    assert max(gc["final_error_rad"]) < 0.01 * max(fixed["final_error_rad"])  # no wrong pose's gravity held
+    assert max(gc["max_error_rad"]) > 10 * max(by["computed_torque"]["tracking"]["max_error_rad"])  # no feedforward
+    assert all(re < 0 for re, _ in by["gravity_compensated"]["closed_loop_poles"])

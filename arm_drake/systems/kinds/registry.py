@@ -139,7 +139,7 @@ def controller_kinds() -> tuple[str, ...]:
     --------
     >>> import arm_drake as ad
     >>> ad.controller_kinds()
-    ('pole_placement', 'lqr', 'decoupling', 'integral', 'computed_torque')
+    ('pole_placement', 'lqr', 'decoupling', 'integral', 'computed_torque', 'gravity_compensated')
     """
     return tuple(_KINDS)
 
