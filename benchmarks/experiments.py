@@ -4,7 +4,7 @@ Baseline, measured in the same run: ``arm-drake simulate --plant nonlinear``'s
 work (the report's state feedback, three 0.05 rad steps on the
 MultibodyPlant).  ``compare-designs`` runs every registered design through the same
 steps, the disturbance, the seeded noise (1 kHz random samples, so ~6000
-integrator restarts a run) and the steps again under torque limits: 4 x (3 + 1
+integrator restarts a run) and the steps again under torque limits: n x (3 + 1
 + 1 + 3) nonlinear runs.  Each line is the median of ``--repeat`` interleaved
 in-process runs; absolute times drift by 2x within a day on these machines,
 the ratios are the result.  The per-part lines time one design's part alone.

@@ -138,3 +138,25 @@ def test_the_cli_writes_the_rate_figure(tmp_path):
     assert done.returncode == 0, done.stderr
     files = {p.name for p in (tmp_path / "digital").iterdir()}
     assert {"results.json", "report.md", "digital_rates.png", "digital_rates.svg"} <= files
+
+
+def test_discrete_gains_place_the_mapped_poles_and_match_scipys_discrete_lqr(model):
+    from arm_drake.design.discrete import sampled_design
+    from arm_drake.experiments.suite import state_feedback_case
+
+    s = ad.default_scenario()
+    T = 0.02
+    Ad, Bd = _zoh(model.A, model.B, T)
+    pp = state_feedback_case(model, s, "pole_placement")
+    d = sampled_design(model, pp.sf, T=T, gain="discrete", spec=pp.spec)
+    want = np.exp(np.asarray(pp.sf.poles) * T)
+    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(Ad - Bd @ d.K)), np.sort_complex(want), atol=1e-8)
+    C = np.asarray(model.C)
+    np.testing.assert_allclose(C @ np.linalg.solve(np.eye(6) - Ad + Bd @ d.K, Bd @ d.G), np.eye(3), atol=1e-9)
+    lq = state_feedback_case(model, s, "lqr")
+    d = sampled_design(model, lq.sf, T=T, gain="discrete", spec=lq.spec)
+    Q, R = np.diag(lq.spec.Q), np.diag(lq.spec.R)
+    P = scipy.linalg.solve_discrete_are(Ad, Bd, Q, R)
+    K = np.linalg.solve(R + Bd.T @ P @ Bd, Bd.T @ P @ Ad)
+    np.testing.assert_allclose(d.K, K, rtol=1e-7, atol=1e-9)
+    assert sampled_design(model, pp.sf, T=T, gain="emulation") is pp.sf
