@@ -173,6 +173,8 @@ class DaskExecutor:
         try:
             self.client = Client(self.address, timeout=f"{self.timeout_s}s", set_as_default=False)
         except Exception as exc:  # noqa: BLE001 - whatever answered there, it is not a scheduler we can use
+            for handler, level in self._quieted:  # __exit__ will not run: restore here
+                handler.setLevel(level)
             raise self._error(exc) from None
         return self.client.get_executor()
 

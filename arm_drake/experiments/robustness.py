@@ -442,6 +442,8 @@ def _mapped(executor, job, todo, blocks_dir):
             arrays = next(results)
         except StopIteration:
             return
+        except ArmDrakeError:  # a domain error of the work itself (its own one line), not a lost worker
+            raise
         except (BrokenExecutor, CancelledError, OSError, TimeoutError) as exc:
             what = ("a worker process died (killed, e.g. by the out-of-memory killer)"
                     if isinstance(exc, BrokenExecutor) else
