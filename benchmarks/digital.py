@@ -17,8 +17,8 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import statistics
-import time
+
+from interleaved import median_times, print_ratios
 
 
 def main(argv=None) -> int:
@@ -53,17 +53,7 @@ def main(argv=None) -> int:
             ("sampled 5 kHz, ideal velocities", sampled(5000, "ideal")),
             ("sampled 1 kHz, ideal, RK5 error control", sampled(1000, "ideal", "rk5"))]
     jobs[0][1]()  # warm up
-    times = {label: [] for label, _ in jobs}
-    for _ in range(args.repeat):
-        for label, job in jobs:  # interleaved: a drift of the machine hits all alike
-            t0 = time.perf_counter()
-            job()
-            times[label].append(time.perf_counter() - t0)
-    base = statistics.median(times[jobs[0][0]])
-    print(f"{'measurement':42s} {'median s':>9s} {'ratio':>7s}")
-    for label, _ in jobs:
-        t = statistics.median(times[label])
-        print(f"{label:42s} {t:9.3f} {t / base:7.1f}")
+    print_ratios(jobs, median_times(jobs, args.repeat), 42)
     return 0
 
 

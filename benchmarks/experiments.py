@@ -15,8 +15,8 @@ the ratios are the result.  The per-part lines time one design's part alone.
 from __future__ import annotations
 
 import argparse
-import statistics
-import time
+
+from interleaved import median_times, print_ratios
 
 
 def main(argv=None) -> int:
@@ -53,17 +53,7 @@ def main(argv=None) -> int:
                                                                                      only=("pole_placement+kalman",))),
     ]
     baseline()  # warm up: imports, the symbolic model, Drake's first plant
-    times = {label: [] for label, _ in jobs}
-    for _ in range(args.repeat):
-        for label, job in jobs:  # interleaved: a drift of the machine hits all alike
-            t0 = time.perf_counter()
-            job()
-            times[label].append(time.perf_counter() - t0)
-    base = statistics.median(times[jobs[0][0]])
-    print(f"{'measurement':50s} {'median s':>9s} {'ratio':>7s}")
-    for label, _ in jobs:
-        med = statistics.median(times[label])
-        print(f"{label:50s} {med:9.3f} {med / base:7.1f}")
+    print_ratios(jobs, median_times(jobs, args.repeat), 50)
     print(f"ratios against the baseline (first line); medians of {args.repeat} interleaved in-process runs")
     a = run_experiment("kalman", scenario, only=("pole_placement+kalman",)).payload["designs"][0]["noise"]
     b = run_experiment("kalman", tight, only=("pole_placement+kalman",)).payload["designs"][0]["noise"]

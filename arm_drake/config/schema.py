@@ -697,11 +697,7 @@ def validate_digital(dg: Digital, t_final: float) -> None:
     if not dg.velocity_sources or any(v not in VELOCITY_SOURCES for v in dg.velocity_sources):
         raise ConfigError(f"digital.velocity_sources: expected some of {', '.join(VELOCITY_SOURCES)}, got "
                           f"{dg.velocity_sources!r}")
-    if not dg.designs:
-        raise ConfigError("digital.designs: expected at least one design kind")
-    for i, kind in enumerate(dg.designs):
-        if kind not in CONTROLLER_SCHEMAS:
-            raise ConfigError(f"digital.designs[{i}]: expected one of {', '.join(CONTROLLER_SCHEMAS)}, got {kind!r}")
+    check_kind_list(dg.designs, "digital.designs")
     if dg.gain not in SAMPLED_GAINS:
         raise ConfigError(f"digital.gain: expected one of {', '.join(SAMPLED_GAINS)}, got {dg.gain!r}")
     check_positive(dg.coarse_rate_hz, "digital.coarse_rate_hz", "a rate [Hz]")
@@ -774,11 +770,7 @@ def validate_trajectory(tr: Trajectory) -> None:
         raise ConfigError(f"trajectory.hold_s: expected a time >= 0 s, got {tr.hold_s}")
     if tr.profile not in TRAJECTORY_PROFILES:
         raise ConfigError(f"trajectory.profile: expected one of {', '.join(TRAJECTORY_PROFILES)}, got {tr.profile!r}")
-    if not tr.designs:
-        raise ConfigError("trajectory.designs: expected at least one design kind")
-    for i, kind in enumerate(tr.designs):
-        if kind not in CONTROLLER_SCHEMAS:
-            raise ConfigError(f"trajectory.designs[{i}]: expected one of {', '.join(CONTROLLER_SCHEMAS)}, got {kind!r}")
+    check_kind_list(tr.designs, "trajectory.designs")
 
 
 @dataclass(kw_only=True)
@@ -1004,6 +996,17 @@ def check_lqr_weights(Q: list, R: list, n: int, path: str) -> None:
                                   "Riccati solution is lost to rounding beyond)")
 
 
+def check_kind_list(kinds: list, name: str) -> None:
+    """A non-empty list of registered controller kinds, each once; ConfigError naming ``name`` or ``name[i]``."""
+    if not kinds:
+        raise ConfigError(f"{name}: expected at least one design kind")
+    for i, kind in enumerate(kinds):
+        if kind not in CONTROLLER_SCHEMAS:
+            raise ConfigError(f"{name}[{i}]: expected one of {', '.join(CONTROLLER_SCHEMAS)}, got {kind!r}")
+    if len(set(kinds)) != len(kinds):
+        raise ConfigError(f"{name}: expected each kind once, got {kinds}")
+
+
 def check_positive(x: float, name: str, what: str = "a value") -> None:
     """A finite number > 0; ConfigError naming ``name``."""
     check_finite(x, name)
@@ -1199,13 +1202,7 @@ def validate(s: Scenario) -> None:
     if rb.uncertainty.distribution not in UNCERTAINTY_DISTRIBUTIONS:
         raise ConfigError(f"robustness.uncertainty.distribution: expected one of "
                           f"{', '.join(UNCERTAINTY_DISTRIBUTIONS)}, got {rb.uncertainty.distribution!r}")
-    if not rb.designs:
-        raise ConfigError("robustness.designs: expected at least one design kind")
-    for i, kind in enumerate(rb.designs):
-        if kind not in CONTROLLER_SCHEMAS:
-            raise ConfigError(f"robustness.designs[{i}]: expected one of {', '.join(CONTROLLER_SCHEMAS)}, got {kind!r}")
-    if len(set(rb.designs)) != len(rb.designs):
-        raise ConfigError(f"robustness.designs: expected each kind once, got {rb.designs}")
+    check_kind_list(rb.designs, "robustness.designs")
     _validate_simulation(rb.simulation, "robustness.simulation")
     validate_implementation(s.implementation, "implementation", sim.t_final)
     validate_digital(s.digital, sim.t_final)
