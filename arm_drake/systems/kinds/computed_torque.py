@@ -105,6 +105,7 @@ def MakeComputedTorqueController(design: ComputedTorqueDesign, *, x0, u0, arm, n
     builder.ExportOutput(torque.get_output_port(), "u")
     diagram = builder.Build()
     diagram.set_name(name)
+    diagram.arm_plant = plant  # the controller holds its model of the arm alive (Drake keeps a pointer to it)
     return diagram
 
 

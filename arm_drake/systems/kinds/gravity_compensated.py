@@ -16,9 +16,9 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Adder, MatrixGain
 
 from ...config import GravityCompensated, PolePlacement
+from ...design.placement import StateFeedbackDesign, prescaler
 from ...errors import ModelError
 from ...model.plant import MakeArmPlant, arm_indexing
-from ...design.placement import StateFeedbackDesign, prescaler
 from ..controllers import MakeStateFeedbackController
 from .pole_placement import design as pole_placement_design
 from .registry import ControllerKind
