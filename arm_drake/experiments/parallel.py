@@ -111,13 +111,15 @@ class ProcessPool(ProcessPoolExecutor):
 
     def __exit__(self, exc_type, exc, tb):
         if exc_type is not None:
-            self.shutdown(wait=False, cancel_futures=True)
+            # stop the running units first (a stopping worker also refuses every unit still queued for it) ...
             for child in set(mp.active_children()) - self._others:
                 try:
                     os.kill(child.pid, signal.SIGTERM)
                 except (ProcessLookupError, TypeError):
                     pass  # already gone
-        self.shutdown(wait=True)
+        # ... then one shutdown that cancels the rest and joins the manager thread: a first shutdown(wait=False)
+        # would forget that thread, which then races the interpreter's exit ("Bad file descriptor" at exit)
+        self.shutdown(wait=True, cancel_futures=exc_type is not None)
         return False
 
 
