@@ -657,26 +657,31 @@ class Digital:
     coarse_encoder_counts_per_rev: int = 512
 
 
+def _check_sampling(period, delay, counts, t_final: float, *, period_name: str, delay_name: str,
+                    counts_name: str) -> None:
+    """A sample period [s] (or None), a delay of whole samples and encoder counts (or None), each ConfigError
+    naming its own field (the implementation section's, or the digital experiment's coarse run's)."""
+    if period is not None:
+        check_positive(period, period_name, "a sample period [s]")
+        if period >= t_final:
+            raise ConfigError(f"{period_name}: expected a period below simulation.t_final = {t_final} s, got {period}")
+        check_run_count(t_final / period, period_name, "controller samples")
+    if isinstance(delay, bool) or not isinstance(delay, int) or delay < 0:
+        raise ConfigError(f"{delay_name}: expected a whole number of samples >= 0, got {delay!r}")
+    if delay and period is None:
+        raise ConfigError(f"{delay_name}: a delay of whole samples needs {period_name}")
+    if period is not None and delay * period >= t_final:
+        raise ConfigError(f"{delay_name}: {delay} samples of {period} s are longer than the horizon "
+                          f"simulation.t_final = {t_final} s; expected a shorter delay")
+    if counts is not None and (isinstance(counts, bool) or not isinstance(counts, int) or counts < 1):
+        raise ConfigError(f"{counts_name}: expected a whole number of counts >= 1, got {counts!r}")
+
+
 def validate_implementation(im: Implementation, path: str, t_final: float) -> None:
     """Check an implementation section; ConfigError naming ``path.<field>``."""
-    if im.sample_period_s is not None:
-        check_positive(im.sample_period_s, f"{path}.sample_period_s", "a sample period [s]")
-        if im.sample_period_s >= t_final:
-            raise ConfigError(f"{path}.sample_period_s: expected a period below simulation.t_final = {t_final} s, "
-                              f"got {im.sample_period_s}")
-        check_run_count(t_final / im.sample_period_s, f"{path}.sample_period_s", "controller samples")
-    if isinstance(im.delay_samples, bool) or not isinstance(im.delay_samples, int) or im.delay_samples < 0:
-        raise ConfigError(f"{path}.delay_samples: expected a whole number of samples >= 0, got {im.delay_samples!r}")
-    if im.delay_samples and im.sample_period_s is None:
-        raise ConfigError(f"{path}.delay_samples: a delay of whole samples needs {path}.sample_period_s")
-    if im.sample_period_s is not None and im.delay_samples * im.sample_period_s >= t_final:
-        raise ConfigError(f"{path}.delay_samples: {im.delay_samples} samples of {im.sample_period_s} s are "
-                          f"longer than the horizon simulation.t_final = {t_final} s; expected a shorter delay")
-    if im.encoder_counts_per_rev is not None and (
-            isinstance(im.encoder_counts_per_rev, bool) or not isinstance(im.encoder_counts_per_rev, int)
-            or im.encoder_counts_per_rev < 1):
-        raise ConfigError(f"{path}.encoder_counts_per_rev: expected a whole number of counts >= 1, got "
-                          f"{im.encoder_counts_per_rev!r}")
+    _check_sampling(im.sample_period_s, im.delay_samples, im.encoder_counts_per_rev, t_final,
+                    period_name=f"{path}.sample_period_s", delay_name=f"{path}.delay_samples",
+                    counts_name=f"{path}.encoder_counts_per_rev")
     if im.velocity_source not in VELOCITY_SOURCES:
         raise ConfigError(f"{path}.velocity_source: expected one of {', '.join(VELOCITY_SOURCES)}, got "
                           f"{im.velocity_source!r}")
@@ -701,14 +706,9 @@ def validate_digital(dg: Digital, t_final: float) -> None:
     if dg.gain not in SAMPLED_GAINS:
         raise ConfigError(f"digital.gain: expected one of {', '.join(SAMPLED_GAINS)}, got {dg.gain!r}")
     check_positive(dg.coarse_rate_hz, "digital.coarse_rate_hz", "a rate [Hz]")
-    coarse = Implementation(sample_period_s=1.0 / dg.coarse_rate_hz, delay_samples=dg.coarse_delay_samples,
-                            encoder_counts_per_rev=dg.coarse_encoder_counts_per_rev)
-    try:
-        validate_implementation(coarse, "digital", t_final)
-    except ConfigError as exc:  # name the digital section's own fields
-        raise ConfigError(str(exc).replace("digital.delay_samples", "digital.coarse_delay_samples")
-                          .replace("digital.encoder_counts_per_rev", "digital.coarse_encoder_counts_per_rev")
-                          .replace("digital.sample_period_s", "digital.coarse_rate_hz")) from None
+    _check_sampling(1.0 / dg.coarse_rate_hz, dg.coarse_delay_samples, dg.coarse_encoder_counts_per_rev, t_final,
+                    period_name="digital.coarse_rate_hz", delay_name="digital.coarse_delay_samples",
+                    counts_name="digital.coarse_encoder_counts_per_rev")
 
 
 #: Reference profiles of a trajectory (``trajectory.profile``).

@@ -27,6 +27,7 @@ from ..design.discrete import discrete_observer_gain, sampled_design, zoh_model
 from ..errors import ConfigError, SimulationError, one_line
 from ..systems.diagrams import MakeClosedLoopDiagram
 from ..systems.kinds import controller_kind
+from .metrics import count_meeting_spec
 from .simulate import simulate_steps
 
 
@@ -108,9 +109,7 @@ def sampled_scenario(scenario, T: float):
 
 def _spec_metrics(pairs, spec) -> dict:
     settled = all(p["settled"] for p in pairs)
-    meets = sum(1 for p in pairs if p["settled"] and p["settling_time_s"] <= spec.max_settling_time_s
-                and p["overshoot_pct"] <= spec.max_overshoot_pct)
-    return {"n_meeting_spec": meets, "max_overshoot_pct": max(p["overshoot_pct"] for p in pairs),
+    return {"n_meeting_spec": count_meeting_spec(pairs, spec), "max_overshoot_pct": max(p["overshoot_pct"] for p in pairs),
             "max_settling_time_s": max(p["settling_time_s"] for p in pairs) if settled else None}
 
 

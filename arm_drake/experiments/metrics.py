@@ -36,6 +36,13 @@ ZERO_FINAL_RTOL = 1e-6
 ZERO_RESPONSE_TOL = 1e-9
 
 
+def count_meeting_spec(pairs, spec) -> int:
+    """How many of the step pairs (JSON entries) settled within ``spec.max_settling_time_s`` with an overshoot
+    of at most ``spec.max_overshoot_pct``."""
+    return sum(1 for p in pairs if p["settled"] and p["settling_time_s"] <= spec.max_settling_time_s
+               and p["overshoot_pct"] <= spec.max_overshoot_pct)
+
+
 def _zero_response(peak: float, yf: float, target: float | None) -> "StepMetrics":
     tgt = yf if target is None else target
     return StepMetrics(overshoot_pct=0.0, settling_time_s=0.0, rise_time_s=None, peak=peak, peak_time_s=0.0,

@@ -39,6 +39,7 @@ from ..systems.kinds import (
     spec_for,
 )
 from .disturbance import disturbance_entry, model_entry
+from .metrics import count_meeting_spec
 from .digital import run_digital
 from .tracking import run_tracking_experiment
 from .margins import frequency_grid, margins_entry, observer_cost
@@ -114,11 +115,6 @@ def design_entry(case: Case, model) -> dict:
     return out
 
 
-def _meets(pairs, spec) -> int:
-    return sum(1 for p in pairs if p["settled"] and p["settling_time_s"] <= spec.max_settling_time_s
-               and p["overshoot_pct"] <= spec.max_overshoot_pct)
-
-
 def steps_entry(case: Case, model, scenario, plant_kind: str, *, torque_limits=None):
     """The three steps of ``case``'s state feedback: (``pairs``/``meets_spec``/``off_diagonal_peak``, runs).
 
@@ -130,7 +126,7 @@ def steps_entry(case: Case, model, scenario, plant_kind: str, *, torque_limits=N
     steps = simulate_steps(cd, scenario)
     pay = steps.payload()
     off = [p["peak"] for p in pay["pairs"] if p["input"] != p["output"]]
-    return {**pay, "meets_spec": _meets(pay["pairs"], scenario.search), "off_diagonal_peak": max(off)}, steps.runs
+    return {**pay, "meets_spec": count_meeting_spec(pay["pairs"], scenario.search), "off_diagonal_peak": max(off)}, steps.runs
 
 
 #: The integral experiment's default limits: this many times the holding torque at the operating point.
@@ -231,6 +227,15 @@ def _model_for(scenario, plant_kind: str):
     return linear_model(scenario, "drake", "equilibrium" if plant_kind == "nonlinear" else "report")
 
 
+def _payload_head(name: str, plant_kind: str, model, scenario=None) -> dict:
+    """The keys every experiment's JSON starts with (``spec`` where ``scenario`` is given: step metrics)."""
+    head = {"experiment": name, "plant": plant_kind, "model": model_entry(model)}
+    if scenario is not None:
+        head["spec"] = {"max_overshoot_pct": scenario.search.max_overshoot_pct,
+                        "max_settling_time_s": scenario.search.max_settling_time_s}
+    return head
+
+
 def run_cases(name: str, scenario, plant_kind: str, model, *, cases, steps=False, disturbance=False, noise=False,
               limits=False, margins=False) -> ExperimentResult:
     """Run ``cases`` (designed on ``model``) through the chosen parts of the set; the experiment's result.
@@ -261,10 +266,7 @@ def run_cases(name: str, scenario, plant_kind: str, model, *, cases, steps=False
             entry["margins"], rec["sigma"] = margins_entry(model, case)
         designs.append(entry)
         runs[case.name] = rec
-    payload = {"experiment": name, "plant": plant_kind, "model": model_entry(model),
-               "spec": {"max_overshoot_pct": scenario.search.max_overshoot_pct,
-                        "max_settling_time_s": scenario.search.max_settling_time_s},
-               "designs": designs}
+    payload = {**_payload_head(name, plant_kind, model, scenario), "designs": designs}
     if limits:
         payload["limits_source"] = lim_source if lim_values is not None else (
             "none: torque limits act on the absolute torque of the nonlinear arm (--plant nonlinear)")
@@ -336,9 +338,7 @@ def run_experiment(name: str, scenario, plant_kind: str = "nonlinear", only=None
     if name == "digital":
         cases = [sf(k) for k in scenario.digital.designs]
         parts, runs = run_digital(scenario, plant_kind, model, cases=cases)
-        payload = {"experiment": name, "plant": plant_kind, "model": model_entry(model),
-                   "spec": {"max_overshoot_pct": scenario.search.max_overshoot_pct,
-                            "max_settling_time_s": scenario.search.max_settling_time_s},
+        payload = {**_payload_head(name, plant_kind, model, scenario),
                    "designs": [design_entry(c, model) for c in cases], **parts}
         return ExperimentResult(payload, runs)
     if name == "tracking":
@@ -346,8 +346,7 @@ def run_experiment(name: str, scenario, plant_kind: str = "nonlinear", only=None
         parts, runs = run_tracking_experiment(scenario, plant_kind, model, cases=cases)
         tracked = {d["name"]: d["tracking"] for d in parts.pop("tracking_designs")}
         designs = [{**design_entry(c, model), "tracking": tracked[c.name]} for c in cases]
-        return ExperimentResult({"experiment": name, "plant": plant_kind, "model": model_entry(model), **parts,
-                                 "designs": designs}, runs)
+        return ExperimentResult({**_payload_head(name, plant_kind, model), **parts, "designs": designs}, runs)
     if name == "margins":
         alone = [sf(k) for k in every]
         return run([c for sf_case in alone for c in (sf_case, with_observer(model, sf_case, "luenberger", scenario),

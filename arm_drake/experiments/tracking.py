@@ -38,9 +38,10 @@ def waypoints_of(scenario) -> np.ndarray:
                      for i, t in enumerate(tr.end_effector_targets_m)])
 
 
-def trajectory_of(scenario):
-    """(PiecewisePolynomial of q_d, t_final [s]) of the scenario's trajectory."""
-    W = waypoints_of(scenario)
+def trajectory_of(scenario, waypoints=None):
+    """(PiecewisePolynomial of q_d, t_final [s]) of the scenario's trajectory (through ``waypoints`` when
+    already resolved by :func:`waypoints_of`)."""
+    W = waypoints_of(scenario) if waypoints is None else waypoints
     traj = quintic_trajectory(W, scenario.trajectory.duration_s)
     return traj, float(traj.end_time()) + scenario.trajectory.hold_s
 
@@ -72,9 +73,14 @@ def run_tracking(cd, trajectory, t_final: float, *, simulator_config=None, x_ini
     return logs["x"].sample_times(), logs["x"].data(), logs["u_applied"].data()
 
 
+def desired_angles(trajectory, t) -> np.ndarray:
+    """q_d [rad] (3, len(t)) at times ``t``, held at the last waypoint after the trajectory ends."""
+    return trajectory.vector_values(np.minimum(np.asarray(t, dtype=float), trajectory.end_time()))
+
+
 def tracking_metrics(t, x, u, *, trajectory, lengths) -> dict:
     """The JSON entry of one run: errors per joint [rad], the tool's path error [m], peak torques [N m]."""
-    qd = np.array([np.asarray(trajectory.value(min(tt, trajectory.end_time()))).ravel() for tt in t]).T
+    qd = desired_angles(trajectory, t)
     e = qd - x[:3]
     tool = np.array([forward_kinematics(x[:3, k], lengths)[:2] for k in range(x.shape[1])])
     tool_d = np.array([forward_kinematics(qd[:, k], lengths)[:2] for k in range(qd.shape[1])])
@@ -85,7 +91,8 @@ def tracking_metrics(t, x, u, *, trajectory, lengths) -> dict:
 
 def run_tracking_experiment(scenario, plant_kind: str, model, *, cases) -> tuple[dict, dict]:
     """(payload entries, runs for the figures) of the tracking experiment over ``cases``."""
-    traj, t_final = trajectory_of(scenario)
+    W = waypoints_of(scenario)
+    traj, t_final = trajectory_of(scenario, W)
     arm = dataclasses.replace(scenario.arm, effort_limits=None)
     limits = sized_effort_limits(scenario.arm)
     designs, runs = [], {}
@@ -97,7 +104,6 @@ def run_tracking_experiment(scenario, plant_kind: str, model, *, cases) -> tuple
         designs.append({"name": case.name, "kind": case.kind, "tracking": m})
         runs[case.name] = (t, x, u)
     tr = scenario.trajectory
-    W = waypoints_of(scenario)
     payload = {"trajectory": {"waypoints_rad": W, "duration_s": tr.duration_s, "profile": tr.profile,
                               "hold_s": tr.hold_s,
                               "end_effector_targets_m": tr.end_effector_targets_m or [
@@ -106,5 +112,5 @@ def run_tracking_experiment(scenario, plant_kind: str, model, *, cases) -> tuple
     return payload, {"tracking": runs, "trajectory": traj}
 
 
-__all__ = ["LOG_PERIOD_S", "run_tracking", "run_tracking_experiment", "tracking_metrics", "trajectory_of",
+__all__ = ["LOG_PERIOD_S", "desired_angles", "run_tracking", "run_tracking_experiment", "tracking_metrics", "trajectory_of",
            "waypoints_of"]

@@ -13,6 +13,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from ..experiments.metrics import ExactStepResponse
+from ..experiments.tracking import desired_angles
 from ..model.kinematics import forward_kinematics
 from ..fileio import write_bytes_atomic
 from ..systems.graphviz import export_graphviz
@@ -245,7 +246,7 @@ def tracking_plot(runs: dict, trajectory, stem, title: str, *, lengths, limits):
     styles = ["-", "--", ":", "-."]
     for d, (name, (t, x, u)) in enumerate(runs.items()):
         ls = styles[d % len(styles)]
-        qd = np.array([np.asarray(trajectory.value(min(tt, trajectory.end_time()))).ravel() for tt in t]).T
+        qd = desired_angles(trajectory, t)
         if d == 0:
             for j in range(3):
                 ax_q.plot(t, qd[j], color="k", lw=0.7, label="desired" if j == 0 else None)

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import Adder, ConstantVectorSource
+from pydrake.systems.primitives import Adder, ConstantVectorSource, Demultiplexer, TrajectorySource
 
 from ..design.controller import closed_loop_poles
 from ..errors import ModelError
@@ -106,8 +106,6 @@ def AddTrajectoryReference(builder: DiagramBuilder, loop, trajectory):
     """Drive ``loop`` along ``trajectory`` (q_d(t) [rad]): a Drake ``TrajectorySource`` with its first two
     derivatives; the reference gets q_d - y0, the controller's ``reference_derivatives`` (if it has that
     input) [qdot_d; qddot_d]. Returns the source."""
-    from pydrake.systems.primitives import Demultiplexer, TrajectorySource
-
     source = builder.AddNamedSystem("trajectory", TrajectorySource(trajectory, output_derivative_order=2))
     split = builder.AddNamedSystem("trajectory_split", Demultiplexer([3, 6]))
     builder.Connect(source.get_output_port(), split.get_input_port())

@@ -24,15 +24,20 @@ from .pole_placement import design as pole_placement_design
 from .registry import ControllerKind
 
 
+def without_gravity_stiffness(A) -> np.ndarray:
+    """A with its lower-left block (-M^-1 dg/dq at rest) zeroed: the linear model once g(q) is cancelled."""
+    A0 = np.array(A, dtype=float)
+    A0[3:, :3] = 0.0
+    return A0
+
+
 @dataclass(frozen=True, kw_only=True)
 class GravityCompensatedDesign(StateFeedbackDesign):
     """The report's K with gravity cancelled: its loop is A0 - B K (``poles``), not A - B K."""
 
     def loop_poles(self, A, B) -> np.ndarray:
         """The loop's poles once g(q) is cancelled: eig(A0 - B K), A0 without the gravity stiffness."""
-        A0 = np.array(A, dtype=float)
-        A0[3:, :3] = 0.0
-        return np.linalg.eigvals(A0 - np.asarray(B, dtype=float) @ self.K)
+        return np.linalg.eigvals(without_gravity_stiffness(A) - np.asarray(B, dtype=float) @ self.K)
 
 
 def design(model, spec: GravityCompensated):
@@ -43,9 +48,7 @@ def design(model, spec: GravityCompensated):
     comes to rest on the reference (the report's G, made for A - B K, would leave an offset).
     """
     base = pole_placement_design(model, PolePlacement(alpha=list(spec.alpha)))
-    A0 = np.array(model.A, dtype=float)
-    A0[3:, :3] = 0.0
-    Acl = A0 - np.asarray(model.B) @ base.K
+    Acl = without_gravity_stiffness(model.A) - np.asarray(model.B) @ base.K
     return GravityCompensatedDesign(K=base.K, G=prescaler(Acl, model.B, model.C), poles=np.linalg.eigvals(Acl),
                                     alpha=base.alpha, placement=base.placement + ", gravity compensated at the "
                                     "current pose")
@@ -73,10 +76,8 @@ def MakeGravityCompensatedController(design, *, x0, arm, name: str = "gravity_co
     builder.Connect(law.GetOutputPort("u"), total.get_input_port(0))
     builder.Connect(to_report.get_output_port(), total.get_input_port(1))
     builder.ExportInput(law.GetInputPort("reference"), "reference")
-    state = builder.AddNamedSystem("state_fanout", MatrixGain(np.eye(6)))
-    builder.Connect(state.get_output_port(), law.GetInputPort("state"))
-    builder.Connect(state.get_output_port(), to_plant.get_input_port())
-    builder.ExportInput(state.get_input_port(), "state")
+    builder.ExportInput(law.GetInputPort("state"), "state")
+    builder.ConnectInput("state", to_plant.get_input_port())  # the same exported input feeds both
     builder.ExportOutput(total.get_output_port(), "u")
     diagram = builder.Build()
     diagram.set_name(name)
