@@ -199,8 +199,26 @@ def cmd_experiment(args) -> int:
         check_output_dir(args.out, "--out")
         check_replaceable_dir(Path(args.out) / args.name, "--out")
         _check_figures()
+    parallel = args.name == "workspace" or (args.name == "tracking" and args.samples is not None)
+    for option, given in (("--workers", args.workers is not None), ("--scheduler", args.scheduler is not None)):
+        if given and not parallel:
+            raise ConfigError(f"{option}: runs the workspace map's cells or the tracking experiment's --samples; "
+                              f"expected no {option} with {args.name}" + (" without --samples" if args.name ==
+                                                                          "tracking" else ""))
+    if args.samples is not None and args.name != "tracking":
+        raise ConfigError(f"--samples: the tracking experiment's runs on perturbed arms; expected no --samples "
+                          f"with {args.name}")
+    if args.samples is not None:
+        from .config.schema import check_sweep_samples
+
+        check_sweep_samples(args.samples, "--samples")
+    context = _executor_context(args) if parallel else None
     cfg = _scenario(args)
-    result = run_experiment(args.name, cfg, args.plant)
+    if context is None:
+        result = run_experiment(args.name, cfg, args.plant)
+    else:
+        with context as executor:
+            result = run_experiment(args.name, cfg, args.plant, executor=executor, samples=args.samples)
     payload = result.payload
     if args.out:
         from .report.experiments import write_experiment
@@ -245,8 +263,36 @@ def cmd_experiment(args) -> int:
     return 0
 
 
+def _executor_options(args):
+    """Check ``--scheduler`` and ``--workers``: (a Dask executor context whose scheduler answered, or None;
+    the local workers; a note on them). Before any work: a bad or silent scheduler costs only its probe."""
+    from .experiments.parallel import DaskExecutor, check_workers
+
+    if args.scheduler is not None and not args.scheduler.strip():
+        raise ConfigError("--scheduler: expected a Dask scheduler address (tcp://host:8786), got an empty one")
+    if args.scheduler and args.workers is not None:
+        raise ConfigError("--workers: the Dask scheduler's workers do the work; expected --workers or --scheduler")
+    workers, note = check_workers(args.workers)
+    dask = None
+    if args.scheduler:
+        dask = DaskExecutor(args.scheduler)
+        dask.check()
+    return dask, workers, note
+
+
+def _executor_context(args):
+    """The executor ``--scheduler`` or ``--workers`` ask for, as a context manager: a Dask client, a process
+    pool, or inline for one worker."""
+    from .experiments.parallel import default_executor
+
+    dask, workers, note = _executor_options(args)
+    if note:
+        print(f"arm-drake: {note}", file=sys.stderr)
+    return dask if dask is not None else default_executor(workers)
+
+
 def cmd_robustness(args) -> int:
-    from .experiments.parallel import DaskExecutor, check_workers, default_executor
+    from .experiments.parallel import default_executor
     from .experiments.robustness import (
         evaluate_sample,
         make_job,
@@ -268,22 +314,14 @@ def cmd_robustness(args) -> int:
         check_sweep_samples(args.samples, "--samples")
     if args.sample is not None and args.sample < 0:
         raise ConfigError(f"--sample: expected a sample index >= 0, got {args.sample}")
-    if args.scheduler is not None and not args.scheduler.strip():
-        raise ConfigError("--scheduler: expected a Dask scheduler address (tcp://host:8786), got an empty one")
     if args.sample is not None:
         for option, given in (("--samples", args.samples is not None), ("--out", args.out is not None),
                               ("--scheduler", args.scheduler is not None), ("--workers", args.workers is not None)):
             if given:
                 raise ConfigError(f"{option}: a sweep's option; --sample K reruns one sample in this process "
                                   "(expected --sample alone)")
-    if args.scheduler and args.workers is not None:
-        raise ConfigError("--workers: the Dask scheduler's workers do the work; expected --workers or --scheduler")
-    workers, note = check_workers(args.workers)
-    context = None
-    if args.scheduler:
-        # the address first: a bad or silent scheduler costs nothing but its probe
-        context = DaskExecutor(args.scheduler)
-        context.check()
+    # the address first: a bad or silent scheduler costs nothing but its probe
+    context, workers, note = _executor_options(args)
     cfg = _scenario(args)
     rb = cfg.robustness
     if args.samples is not None:
@@ -522,7 +560,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("name", choices=EXPERIMENTS,
                    help="disturbance, integral, lqr, kalman, decoupling, torque-limits (each beside the report's "
                         "pole placement); compare-designs: every design through the steps, the disturbance, "
-                        "noise and the torque limits")
+                        "noise and the torque limits; margins; digital: sampled controllers; tracking: a large "
+                        "motion; workspace: where each design meets the spec for moves across the workspace")
     _common(p)
     p.add_argument("--plant", choices=("linear", "nonlinear"), default="nonlinear",
                    help="nonlinear: Drake's MultibodyPlant of the URDF, designs at the gravity-compensated "
@@ -530,6 +569,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="DIR",
                    help="also write DIR/<name>/ (results.json, report.md, figures; whole or not at all)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the tables")
+    p.add_argument("--samples", type=int, metavar="N",
+                   help="tracking: also run every design on N arms of robustness.uncertainty (seed robustness.seed)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="workspace, tracking --samples: local processes (default: all cores)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="workspace, tracking --samples: a Dask scheduler (tcp://host:8786) to run on "
+                        "(pip install 'arm_drake[distributed]')")
     p.set_defaults(func=cmd_experiment)
 
     p = sub.add_parser("robustness", help="Monte Carlo over parameter errors: nominal designs on perturbed arms")

@@ -7,4 +7,4 @@ SOURCES = ("eq15", "symbolic-as-printed", "symbolic", "drake")
 POINTS = ("report", "equilibrium")
 #: Experiments of ``arm-drake experiment`` (arm_drake.experiments.suite runs them).
 EXPERIMENTS = ("disturbance", "integral", "lqr", "kalman", "decoupling", "torque-limits", "compare-designs",
-               "margins", "digital", "tracking")
+               "margins", "digital", "tracking", "workspace")

@@ -285,6 +285,45 @@ class ComputedTorque:
         check_alpha(self.alpha, False, f"{path}.alpha")
 
 
+#: The largest number of scheduling poses of a :class:`GainScheduled` grid (a run designs the ones it visits,
+#: about 40 ms apiece; a run across the whole grid would take minutes).
+MAX_SCHEDULING_POSES = 20_000
+
+
+@dataclass
+class GainScheduled:
+    """The report's pole placement repeated on a grid of poses, its gains interpolated at the current pose.
+
+    At each grid pose p the arm is linearized at rest with u_p = g(p) and the report's pattern placed
+    (``K_p``, ``G_p``); the controller applies ``u = u_p + G_p (q_ref - p) - K_p (x - [p; 0])`` with the
+    table multilinearly interpolated at p = the measured q (wrapped into [-pi, pi)).
+
+    Attributes
+    ----------
+    alpha : list of 3 float
+        Real-part magnitudes [1/s] of the report's pattern (Eq19) at every pose.
+    poses_per_joint : list of 3 int
+        Grid breakpoints per joint, evenly spaced over one turn [-pi, pi] (each >= 3; at most
+        20 000 poses in all). A pose is designed when a run first comes near it.
+    """
+
+    alpha: list[float] = _three(5.0, 7.5, 7.3)
+    poses_per_joint: list[int] = _three(25, 25, 25)
+
+    def validate(self, path: str) -> None:
+        """Check the values; ConfigError naming ``path.field``."""
+        check_alpha(self.alpha, False, f"{path}.alpha")
+        name = f"{path}.poses_per_joint"
+        check_list(self.poses_per_joint, NUM_JOINTS, name, "integers")
+        for i, n in enumerate(self.poses_per_joint):
+            if isinstance(n, bool) or not isinstance(n, int) or n < 3:
+                raise ConfigError(f"{name}[{i}]: expected an integer >= 3 (breakpoints over [-pi, pi]), got {n!r}")
+        total = math.prod(self.poses_per_joint)
+        if total > MAX_SCHEDULING_POSES:
+            raise ConfigError(f"{name}: expected at most {MAX_SCHEDULING_POSES} poses in all, got "
+                              f"{' x '.join(map(str, self.poses_per_joint))} = {total}")
+
+
 #: Methods of :class:`Integral`.
 INTEGRAL_METHODS = ("place", "lqr")
 
@@ -297,7 +336,7 @@ INTEGRAL_METHODS = ("place", "lqr")
 CONTROLLER_SCHEMAS: dict = {}
 
 #: Controller kinds, a tagged union in YAML (``controller: !Lqr {}``): the registered schemas.
-Controller = Union[PolePlacement, Lqr, Decoupling, Integral, ComputedTorque, GravityCompensated]
+Controller = Union[PolePlacement, Lqr, Decoupling, Integral, ComputedTorque, GravityCompensated, GainScheduled]
 
 
 @dataclass
@@ -746,7 +785,8 @@ class Trajectory:
     duration_s: float = 2.0
     profile: str = "quintic"
     hold_s: float = 1.0
-    designs: list[str] = field(default_factory=lambda: ["pole_placement", "gravity_compensated", "computed_torque"])
+    designs: list[str] = field(default_factory=lambda: ["pole_placement", "gravity_compensated", "computed_torque",
+                                                       "gain_scheduled"])
 
 
 def validate_trajectory(tr: Trajectory) -> None:
@@ -771,6 +811,66 @@ def validate_trajectory(tr: Trajectory) -> None:
     if tr.profile not in TRAJECTORY_PROFILES:
         raise ConfigError(f"trajectory.profile: expected one of {', '.join(TRAJECTORY_PROFILES)}, got {tr.profile!r}")
     check_kind_list(tr.designs, "trajectory.designs")
+
+
+#: The most cells a workspace map may have (each one simulation per design).
+MAX_WORKSPACE_CELLS = 10_000
+
+
+@dataclass(kw_only=True)
+class Workspace:
+    """The ``workspace`` map: point-to-point moves from the design pose to a grid of targets over q1 and q2.
+
+    A cell meets the spec when every joint's response has an overshoot of at most
+    ``search.max_overshoot_pct``, settles within ``search.max_settling_time_s`` (the report's spec) and
+    ends within ``max_final_error_pct`` of the cell's largest move of its target (a response that
+    settles on the wrong pose does not meet it).
+
+    Attributes
+    ----------
+    q1_offsets_rad, q2_offsets_rad : list of 2 float
+        The targets' range about the design pose (``operating_point.q``) [rad], lower < upper.
+    cells : list of 2 int
+        Targets per joint over each range, evenly spaced ends included (each >= 2); q3 stays at the
+        design pose's. An offset of 0 would be no move: an even count over a symmetric range has none.
+    max_final_error_pct : float
+        The final error allowed, in % of the cell's largest move; > 0.
+    designs : list of str
+        Registered controller kinds, designed at the design pose.
+    block : int
+        Cells per unit of parallel work; > 0.
+    simulation : Simulation
+        Each move's run (a 4 s horizon sampled every 2 ms at accuracy 1e-7, as the robustness sweep's).
+    """
+
+    q1_offsets_rad: list[float] = field(default_factory=lambda: [-1.5, 1.5])
+    q2_offsets_rad: list[float] = field(default_factory=lambda: [-1.5, 1.5])
+    cells: list[int] = field(default_factory=lambda: [8, 8])
+    max_final_error_pct: float = 2.0
+    designs: list[str] = field(default_factory=lambda: ["pole_placement", "gravity_compensated", "computed_torque",
+                                                       "gain_scheduled"])
+    block: int = 8
+    simulation: Simulation = field(default_factory=lambda: _robustness_simulation())
+
+
+def validate_workspace(ws: Workspace) -> None:
+    """Check the workspace section; ConfigError naming ``workspace.<field>``."""
+    for name in ("q1_offsets_rad", "q2_offsets_rad"):
+        lo, hi = check_list(getattr(ws, name), 2, f"workspace.{name}", "offsets [lower, upper] rad")
+        if not lo < hi:
+            raise ConfigError(f"workspace.{name}: expected lower < upper, got [{lo}, {hi}]")
+    check_list(ws.cells, 2, "workspace.cells", "integers (targets over q1, q2)")
+    for i, n in enumerate(ws.cells):
+        if isinstance(n, bool) or not isinstance(n, int) or n < 2:
+            raise ConfigError(f"workspace.cells[{i}]: expected an integer >= 2 (targets over the range), got {n!r}")
+    if ws.cells[0] * ws.cells[1] > MAX_WORKSPACE_CELLS:
+        raise ConfigError(f"workspace.cells: expected at most {MAX_WORKSPACE_CELLS} cells, got "
+                          f"{ws.cells[0]} x {ws.cells[1]} = {ws.cells[0] * ws.cells[1]}")
+    check_positive(ws.max_final_error_pct, "workspace.max_final_error_pct", "a final error [%]")
+    if isinstance(ws.block, bool) or not isinstance(ws.block, int) or ws.block <= 0:
+        raise ConfigError(f"workspace.block: expected cells per block > 0, got {ws.block!r}")
+    check_kind_list(ws.designs, "workspace.designs")
+    _validate_simulation(ws.simulation, "workspace.simulation")
 
 
 @dataclass(kw_only=True)
@@ -802,6 +902,7 @@ class Scenario:
     implementation: Implementation = field(default_factory=Implementation)
     digital: Digital = field(default_factory=Digital)
     trajectory: Trajectory = field(default_factory=Trajectory)
+    workspace: Workspace = field(default_factory=Workspace)
     name: str = "default"
 
 
@@ -858,7 +959,7 @@ def controller_kind_name(spec) -> str:
 
 for _name, _schema in (("pole_placement", PolePlacement), ("lqr", Lqr), ("decoupling", Decoupling),
                        ("integral", Integral), ("computed_torque", ComputedTorque),
-                       ("gravity_compensated", GravityCompensated)):
+                       ("gravity_compensated", GravityCompensated), ("gain_scheduled", GainScheduled)):
     register_controller_schema(_name, _schema)
 
 
@@ -1207,3 +1308,4 @@ def validate(s: Scenario) -> None:
     validate_implementation(s.implementation, "implementation", sim.t_final)
     validate_digital(s.digital, sim.t_final)
     validate_trajectory(s.trajectory)
+    validate_workspace(s.workspace)

@@ -14,7 +14,7 @@ import signal
 import sys
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
 
-from ..errors import ConfigError, one_line
+from ..errors import ArmDrakeError, ConfigError, SimulationError, one_line
 
 
 class InlineExecutor(Executor):
@@ -129,6 +129,43 @@ def default_executor(workers: int) -> Executor:
         return InlineExecutor()
     ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() and sys.platform != "darwin" else None
     return ProcessPool(max_workers=workers, mp_context=ctx, initializer=_quiet_worker)
+
+
+def map_units(executor, fn, job, units, *, kept: str):
+    """``fn(job, unit)`` for every unit, in order, on ``executor``; a worker or scheduler lost on the way is
+    one line.
+
+    Parameters
+    ----------
+    executor : Executor
+        Inline, a process pool or a Dask client's executor.
+    fn : callable
+        A module-level function (picklable), a pure function of its arguments.
+    kept : str
+        What the error says of the finished work ("the finished blocks are kept in DIR ...").
+
+    Raises
+    ------
+    SimulationError
+        A worker process died or the Dask scheduler was lost: ``executor: <what>; <kept>``. A domain error
+        of the work itself (an ``ArmDrakeError``) passes through as it is.
+    """
+    from concurrent.futures import BrokenExecutor, CancelledError
+
+    results = executor.map(fn, [job] * len(units), units)
+    while True:
+        try:
+            out = next(results)
+        except StopIteration:
+            return
+        except ArmDrakeError:  # a domain error of the work itself (its own one line), not a lost worker
+            raise
+        except (BrokenExecutor, CancelledError, OSError, TimeoutError) as exc:
+            what = ("a worker process died (killed, e.g. by the out-of-memory killer)"
+                    if isinstance(exc, BrokenExecutor) else
+                    f"the Dask scheduler or the connection to it was lost ({type(exc).__name__})")
+            raise SimulationError(f"executor: {what}; {kept}") from None
+        yield out
 
 
 #: Seconds to reach a Dask scheduler before giving up (the whole check stays well under 10 s).

@@ -46,6 +46,7 @@ from ..systems.diagrams import MakeClosedLoopDiagram
 from ..systems.kinds import design_state_feedback_of, spec_for
 from .disturbance import disturbance_metrics
 from .metrics import PAIRS
+from .parallel import map_units
 from .simulate import run_step, simulate_all
 
 _log = logging.getLogger("arm_drake.robustness")
@@ -88,7 +89,8 @@ class SweepJob:
     disturbance: object = None
 
 
-def _simulator_config(fields: dict):
+def simulator_config_of(fields: dict):
+    """Drake's ``SimulatorConfig`` from :func:`simulator_fields`' dict (in a worker)."""
     from pydrake.systems.analysis import SimulatorConfig
 
     return SimulatorConfig(**fields)
@@ -99,6 +101,13 @@ def simulator_fields(config) -> dict:
     names = ("integration_scheme", "max_step_size", "accuracy", "use_error_control", "target_realtime_rate",
              "publish_every_time_step", "start_time")
     return {n: getattr(config, n) for n in names}
+
+
+def simulation_fields(sim) -> dict:
+    """A ``Simulation`` section as a plain dict a worker can take: ``t_final``, ``log_period``,
+    ``nonlinear_step``, ``divergence_bound`` and ``simulator`` (:func:`simulator_fields`)."""
+    return {"t_final": sim.t_final, "log_period": sim.log_period, "nonlinear_step": sim.nonlinear_step,
+            "divergence_bound": sim.divergence_bound, "simulator": simulator_fields(sim.simulator)}
 
 
 def sample_arm(nominal, uncertainty, seed: int, k: int):
@@ -150,11 +159,12 @@ class _Runner:
     """The designs' closed-loop diagrams for one set of link lengths, built once and reused."""
 
     def __init__(self, job: SweepJob, arm):
-        self.loops = [(name, MakeClosedLoopDiagram(job.model, sf, plant="nonlinear", arm=arm))
+        # a model-based controller keeps the nominal arm it was designed for; only the plant is perturbed
+        self.loops = [(name, MakeClosedLoopDiagram(job.model, sf, plant="nonlinear", arm=arm, controller_arm=job.arm))
                       for name, sf in job.designs]
         self.disturbed = []
         if job.disturbance is not None:
-            self.disturbed = [MakeClosedLoopDiagram(job.model, sf, plant="nonlinear", arm=arm,
+            self.disturbed = [MakeClosedLoopDiagram(job.model, sf, plant="nonlinear", arm=arm, controller_arm=job.arm,
                                                     disturbance=job.disturbance, t_final=job.simulation["t_final"])
                               for _, sf in job.designs]
 
@@ -203,7 +213,7 @@ def evaluate_sample(job: SweepJob, k: int) -> dict:
     else:
         runner = _nominal_runner(pickle.dumps(job))
     sim = job.simulation
-    config = _simulator_config(sim["simulator"])
+    config = simulator_config_of(sim["simulator"])
     amp = sim["nonlinear_step"]
     t_trace = np.linspace(0.0, sim["t_final"], TRACE_POINTS)
     for d, (_, cd) in enumerate(runner.loops):
@@ -257,8 +267,7 @@ def make_job(scenario) -> SweepJob:
     model = linear_model(scenario, "drake", "equilibrium")
     designs = tuple((kind, design_state_feedback_of(model, spec_for(kind, scenario), name_errors=True))
                     for kind in rb.designs)
-    simulation = {"t_final": sim.t_final, "log_period": sim.log_period, "nonlinear_step": sim.nonlinear_step,
-                  "divergence_bound": sim.divergence_bound, "simulator": simulator_fields(sim.simulator)}
+    simulation = simulation_fields(sim)
     # no torque limits in a sweep: they would clamp inside the plant and hide the parameter effect
     arm = dataclasses.replace(scenario.arm, effort_limits=None)
     return SweepJob(arm=arm, uncertainty=rb.uncertainty, seed=rb.seed, model=model, designs=designs,
@@ -434,24 +443,9 @@ def _sweep(job, ranges, done, executor, blocks_dir, fp, progress) -> Sweep:
 
 def _mapped(executor, job, todo, blocks_dir):
     """The blocks' results in order; a worker or scheduler lost on the way is one line (finished blocks kept)."""
-    from concurrent.futures import BrokenExecutor, CancelledError
-
-    results = executor.map(evaluate_block, [job] * len(todo), [list(r) for r in todo])
-    while True:
-        try:
-            arrays = next(results)
-        except StopIteration:
-            return
-        except ArmDrakeError:  # a domain error of the work itself (its own one line), not a lost worker
-            raise
-        except (BrokenExecutor, CancelledError, OSError, TimeoutError) as exc:
-            what = ("a worker process died (killed, e.g. by the out-of-memory killer)"
-                    if isinstance(exc, BrokenExecutor) else
-                    f"the Dask scheduler or the connection to it was lost ({type(exc).__name__})")
-            kept = (f"the finished blocks are kept in {blocks_dir} and a rerun computes only the rest"
-                    if blocks_dir is not None else "expected --out DIR to keep finished blocks across runs")
-            raise SimulationError(f"executor: {what}; {kept}") from None
-        yield arrays
+    kept = (f"the finished blocks are kept in {blocks_dir} and a rerun computes only the rest"
+            if blocks_dir is not None else "expected --out DIR to keep finished blocks across runs")
+    return map_units(executor, evaluate_block, job, [list(r) for r in todo], kept=kept)
 
 
 # --- summaries ---------------------------------------------------------------------------------------
@@ -546,4 +540,4 @@ def summarize(sweep: Sweep) -> dict:
 
 
 __all__ = ["MIN_FACTOR", "Sweep", "SweepJob", "block_ranges", "check_sweep_folder", "evaluate_block", "evaluate_sample", "job_fingerprint",
-           "make_job", "parameter_names", "run_sweep", "sample_arm", "sample_metrics", "simulator_fields", "summarize"]
+           "make_job", "parameter_names", "run_sweep", "sample_arm", "sample_metrics", "simulation_fields", "simulator_config_of", "simulator_fields", "summarize"]

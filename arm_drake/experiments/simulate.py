@@ -166,6 +166,33 @@ def run_step(cd, input_index: int, amplitude: float = 1.0, t_final: float = 6.0,
     >>> float(run.t[-1]), round(float(run.y[1, -1]), 3)
     (3.0, 1.0)
     """
+    if input_index not in (1, 2, 3):
+        raise SimulationError(f"input_index: expected 1, 2 or 3, got {input_index}")
+    r = np.zeros(3)
+    r[input_index - 1] = amplitude
+    run = run_reference(cd, r, t_final, estimation_error=estimation_error, x_initial_offset=x_initial_offset,
+                        disturbance=disturbance, simulator_config=simulator_config, log_period=log_period,
+                        divergence_bound=divergence_bound, setup=setup,
+                        what=f"step {amplitude:g} rad on input {input_index}")
+    run.input = input_index
+    run.amplitude = amplitude
+    return run
+
+
+def run_reference(cd, r, t_final: float = 6.0, *, estimation_error=None, x_initial_offset=None, disturbance=None,
+                  simulator_config=None, log_period: float = 1e-3, divergence_bound: float = 1e3, setup=None,
+                  what: str = "") -> StepRun:
+    """Simulate the constant reference ``r`` [rad] (3, q_ref - q0) on all channels at once from t = 0.
+
+    :func:`run_step` is the case of one channel; a point-to-point move sets all three. Parameters as
+    there; ``what`` says in an error message what was run. The returned run's ``input`` is 0 and its
+    ``amplitude`` the largest |r|.
+
+    Raises
+    ------
+    SimulationError
+        When the loop diverges (a state leaves the bound, or the response is not finite).
+    """
     from pydrake.systems.analysis import (
         ApplySimulatorConfig,
         Simulator,
@@ -175,16 +202,13 @@ def run_step(cd, input_index: int, amplitude: float = 1.0, t_final: float = 6.0,
 
 
     check_control_diagram(cd)
-    if input_index not in (1, 2, 3):
-        raise SimulationError(f"input_index: expected 1, 2 or 3, got {input_index}")
+    r = np.asarray(r, dtype=float)
     diagram, loop = cd.diagram, cd.loop
     simulator = Simulator(diagram)
     ApplySimulatorConfig(simulator_config or Simulation().simulator, simulator)
     root = simulator.get_mutable_context()
     if setup is not None:
         setup(root)
-    r = np.zeros(3)
-    r[input_index - 1] = amplitude
     diagram.GetInputPort("reference").FixValue(root, r)
     if diagram.HasInputPort("torque_disturbance"):  # else a source inside the diagram drives it
         diagram.GetInputPort("torque_disturbance").FixValue(
@@ -211,7 +235,7 @@ def run_step(cd, input_index: int, amplitude: float = 1.0, t_final: float = 6.0,
     if status.reason() == SimulatorStatus.ReturnReason.kReachedTerminationCondition:
         raise SimulationError(
             f"{cd.name}: diverged: a state left its initial value by more than simulation.divergence_bound = "
-            f"{divergence_bound:g} at t = {root.get_time():.3g} s (step {amplitude:g} rad on input {input_index}); "
+            f"{divergence_bound:g} at t = {root.get_time():.3g} s ({what or f'reference {r.tolist()} rad'}); "
             "the closed loop has a pole with Re >= 0 or left its region of attraction"
         )
     dense = integrator.StopDenseIntegration()
@@ -233,7 +257,7 @@ def run_step(cd, input_index: int, amplitude: float = 1.0, t_final: float = 6.0,
     u_applied = u
     if loop.torque_limits is not None:
         u_applied = sample_output(diagram.GetOutputPort("u_applied"), root, Z, t)
-    return StepRun(input=input_index, amplitude=amplitude, t=t, r=np.repeat(r[:, None], t.size, axis=1), y=y, u=u,
+    return StepRun(input=0, amplitude=float(np.max(np.abs(r))), t=t, r=np.repeat(r[:, None], t.size, axis=1), y=y, u=u,
                    x=x, x_hat=x_hat, steps=int(integrator.get_num_steps_taken()), u_applied=u_applied)
 
 

@@ -26,6 +26,7 @@ import numpy as np
 
 from ..config import Kalman, Luenberger
 from ..config.constants import EXPERIMENTS
+from ..config.schema import check_sweep_samples
 from ..design.controller import closed_loop_poles, luenberger_factor, observer_gain
 from ..errors import ConfigError
 from ..model.linearize import linear_model
@@ -41,9 +42,11 @@ from ..systems.kinds import (
 from .disturbance import disturbance_entry, model_entry
 from .metrics import count_meeting_spec
 from .digital import run_digital
-from .tracking import run_tracking_experiment
+from .tracking import run_tracking_experiment, run_tracking_samples
+from .workspace import make_workspace_job, run_workspace, workspace_offsets
 from .margins import frequency_grid, margins_entry, observer_cost
 from .noise import MakeNoisyLoop, run_noise
+from .parallel import InlineExecutor
 from .simulate import simulate_steps
 
 
@@ -278,7 +281,31 @@ def run_cases(name: str, scenario, plant_kind: str, model, *, cases, steps=False
     return ExperimentResult(payload, runs)
 
 
-def run_experiment(name: str, scenario, plant_kind: str = "nonlinear", only=None) -> ExperimentResult:
+def _workspace(scenario, only, executor) -> ExperimentResult:
+    """The workspace map (:mod:`.workspace`) over ``executor``: its designs' entries and fractions, its cells."""
+    if only is not None:
+        scenario = dataclasses.replace(scenario, workspace=dataclasses.replace(scenario.workspace, designs=[
+            k for k in scenario.workspace.designs if k in only]))
+    job = make_workspace_job(scenario)
+    parts = run_workspace(job, executor=executor or InlineExecutor(), block=scenario.workspace.block)
+    fractions = {d["name"]: d for d in parts.pop("workspace_designs")}
+    model = job.model
+    designs = [{**design_entry(Case(name=n, kind=sf.kind, spec=None, sf=sf), model),
+                "fraction_meeting_spec": fractions[n]["fraction_meeting_spec"],
+                "diverged_cells": fractions[n]["diverged_cells"]} for n, sf in job.designs]
+    d1, d2 = workspace_offsets(scenario)
+    ws = scenario.workspace
+    head = _payload_head("workspace", "nonlinear", model, scenario)
+    head["spec"]["max_final_error_pct"] = ws.max_final_error_pct
+    payload = {**head, "workspace": {"q1_offsets_rad": d1, "q2_offsets_rad": d2,
+                                     "q3_rad": float(model.q0[2]), "cells": list(ws.cells),
+                                     "t_final_s": ws.simulation.t_final},
+               "designs": designs, "cells": parts["cells"]}
+    return ExperimentResult(payload, {})
+
+
+def run_experiment(name: str, scenario, plant_kind: str = "nonlinear", only=None, *, executor=None,
+                   samples: int | None = None) -> ExperimentResult:
     """Run the experiment ``name`` (one of :data:`EXPERIMENTS`) on ``scenario``.
 
     Parameters
@@ -290,6 +317,12 @@ def run_experiment(name: str, scenario, plant_kind: str = "nonlinear", only=None
         equilibrium for the nonlinear arm, at the scenario's point for the linear one).
     only : sequence of str, optional
         Keep only the designs of these names (all by default).
+    executor : Executor, optional
+        Where the ``workspace`` map's cells and the tracking samples run (a process pool, a Dask client's
+        executor); inline by default.
+    samples : int, optional
+        ``tracking`` only: also run every design on this many arms of ``robustness.uncertainty``
+        (``robustness.seed``), the designs made on the nominal arm.
 
     Raises
     ------
@@ -307,9 +340,21 @@ def run_experiment(name: str, scenario, plant_kind: str = "nonlinear", only=None
     """
     if name not in EXPERIMENTS:
         raise ConfigError(f"experiment: expected one of {', '.join(EXPERIMENTS)}, got {name!r}")
+    if samples is not None:
+        if name != "tracking":
+            raise ConfigError(f"samples: the tracking experiment's (its runs on perturbed arms); the {name} "
+                              "experiment has none")
+        if plant_kind != "nonlinear":
+            raise ConfigError("samples: perturbed arms are nonlinear plants; expected --plant nonlinear")
+        check_sweep_samples(samples, "samples")
     if name == "torque-limits" and plant_kind != "nonlinear":
         raise ConfigError("--plant: the torque-limits experiment limits the absolute torque of the nonlinear arm; "
                           "expected --plant nonlinear")
+    if name == "workspace":
+        if plant_kind != "nonlinear":
+            raise ConfigError("--plant: the workspace map moves the nonlinear arm far from its design pose (on the "
+                              "linear model every move is the same one scaled); expected --plant nonlinear")
+        return _workspace(scenario, only, executor)
     model = _model_for(scenario, plant_kind)
 
     def sf(kind, **kw):
@@ -346,6 +391,11 @@ def run_experiment(name: str, scenario, plant_kind: str = "nonlinear", only=None
         parts, runs = run_tracking_experiment(scenario, plant_kind, model, cases=cases)
         tracked = {d["name"]: d["tracking"] for d in parts.pop("tracking_designs")}
         designs = [{**design_entry(c, model), "tracking": tracked[c.name]} for c in cases]
+        if samples is not None:
+            parts["samples"] = run_tracking_samples(scenario, model, cases, samples=samples,
+                                                    executor=executor or InlineExecutor())
+            for d in designs:
+                d["tracking_samples"] = parts["samples"]["designs"][d["name"]]
         return ExperimentResult({**_payload_head(name, plant_kind, model), **parts, "designs": designs}, runs)
     if name == "margins":
         alone = [sf(k) for k in every]

@@ -16,13 +16,17 @@ applied torque per joint against the sizing-rule limits.
 from __future__ import annotations
 
 import dataclasses
+from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import SimulationError, one_line
+from ..config.schema import validate_arm
+from ..errors import ArmDrakeError, SimulationError, one_line
 from ..model.kinematics import forward_kinematics, inverse_kinematics, quintic_trajectory
 from ..model.ratings import sized_effort_limits
 from ..systems.diagrams import MakeClosedLoopDiagram
+from .parallel import map_units
+from .robustness import sample_arm, simulator_config_of, simulator_fields
 
 #: The period of the recorded signals [s].
 LOG_PERIOD_S = 0.005
@@ -112,5 +116,100 @@ def run_tracking_experiment(scenario, plant_kind: str, model, *, cases) -> tuple
     return payload, {"tracking": runs, "trajectory": traj}
 
 
-__all__ = ["LOG_PERIOD_S", "desired_angles", "run_tracking", "run_tracking_experiment", "tracking_metrics", "trajectory_of",
+@dataclass(frozen=True, kw_only=True)
+class TrackingSamplesJob:
+    """The tracking runs on perturbed arms, picklable (no Drake objects): designs made on the nominal arm.
+
+    Attributes
+    ----------
+    arm : Arm
+        Nominal parameters (what the model-based controllers believe they drive).
+    uncertainty : Uncertainty
+        The robustness sweep's (``robustness.uncertainty``); sample k is its sample k.
+    seed : int
+    model : LinearModel
+    designs : tuple of (str, StateFeedbackDesign)
+    waypoints : ndarray (k, 3)
+    duration_s, hold_s : float
+    simulator : dict
+        Drake's ``SimulatorConfig`` fields.
+    """
+
+    arm: object
+    uncertainty: object
+    seed: int
+    model: object
+    designs: tuple
+    waypoints: np.ndarray
+    duration_s: float
+    hold_s: float
+    simulator: dict
+
+
+def evaluate_tracking_samples(job: TrackingSamplesJob, ks) -> list[dict]:
+    """Samples ``ks``: per sample ``k``, ``valid`` (``reason``) and per design its tracking entry or
+    ``{"diverged": True}``. A pure function of its arguments (sample k is drawn from (seed, k) alone)."""
+    traj = quintic_trajectory(job.waypoints, job.duration_s)
+    t_final = float(traj.end_time()) + job.hold_s
+    config = simulator_config_of(job.simulator)
+    out = []
+    for k in ks:
+        arm, _, _ = sample_arm(job.arm, job.uncertainty, job.seed, k)
+        rec = {"k": int(k), "valid": True, "reason": "", "designs": {}}
+        try:
+            validate_arm(arm)
+        except ArmDrakeError as exc:  # a non-physical body: counted, not simulated
+            rec["valid"], rec["reason"] = False, one_line(exc)
+            out.append(rec)
+            continue
+        for name, sf in job.designs:
+            # the plant is the sample's arm; a model-based controller keeps the nominal arm it was made for
+            cd = MakeClosedLoopDiagram(job.model, sf, plant="nonlinear", arm=arm, controller_arm=job.arm,
+                                       trajectory=traj, loggers=LOG_PERIOD_S)
+            try:
+                t, x, u = run_tracking(cd, traj, t_final, simulator_config=config)
+            except SimulationError:
+                rec["designs"][name] = {"diverged": True}
+                continue
+            m = tracking_metrics(t, x, u, trajectory=traj, lengths=arm.link_lengths)
+            rec["designs"][name] = {"diverged": False, **{key: np.asarray(v).tolist() for key, v in m.items()}}
+        out.append(rec)
+    return out
+
+
+def summarize_tracking_samples(records: list[dict], names) -> dict:
+    """Per design, over the valid samples that did not diverge: the median and the worst (largest) of each
+    tracking figure, and how many diverged."""
+    summary = {}
+    for name in names:
+        runs = [r["designs"][name] for r in records if r["valid"]]
+        ok = [r for r in runs if not r["diverged"]]
+        entry = {"samples": len(runs), "diverged": len(runs) - len(ok)}
+        for key in ("max_error_rad", "rms_error_rad", "end_effector_max_error_m", "final_error_rad",
+                    "peak_applied_Nm"):
+            values = np.array([r[key] for r in ok], dtype=float)
+            entry[key] = ({"median": np.median(values, axis=0), "worst": np.max(values, axis=0)} if ok else None)
+        summary[name] = entry
+    return summary
+
+
+def run_tracking_samples(scenario, model, cases, *, samples: int, executor, block: int = 4) -> dict:
+    """The tracking runs of ``cases`` on ``samples`` arms of the robustness sweep's uncertainty, mapped over
+    ``executor``: the payload's ``samples`` part (``count``, ``seed``, per-design summaries, the samples)."""
+    tr = scenario.trajectory
+    job = TrackingSamplesJob(arm=dataclasses.replace(scenario.arm, effort_limits=None),
+                             uncertainty=scenario.robustness.uncertainty, seed=scenario.robustness.seed, model=model,
+                             designs=tuple((c.name, c.sf) for c in cases), waypoints=waypoints_of(scenario),
+                             duration_s=tr.duration_s, hold_s=tr.hold_s,
+                             simulator=simulator_fields(scenario.simulation.simulator))
+    units = [list(range(a, min(a + block, samples))) for a in range(0, samples, block)]
+    records = [r for part in map_units(executor, evaluate_tracking_samples, job, units,
+                                       kept="nothing of the samples is kept; run it again") for r in part]
+    return {"count": samples, "seed": scenario.robustness.seed, "uncertainty": dataclasses.asdict(
+                scenario.robustness.uncertainty),
+            "designs": summarize_tracking_samples(records, [c.name for c in cases]), "per_sample": records}
+
+
+__all__ = ["LOG_PERIOD_S", "TrackingSamplesJob", "evaluate_tracking_samples", "run_tracking_samples",
+           "summarize_tracking_samples", "desired_angles", "run_tracking", "run_tracking_experiment", "tracking_metrics", "trajectory_of",
            "waypoints_of"]

@@ -167,6 +167,38 @@ def linearize_drake(arm: ArmParameters, q0, tau0=None, at: str = "report") -> Li
                        f0_=P @ f0_plant, source="drake", at=at, note=note)
 
 
+class EquilibriumLinearizer:
+    """The arm linearized at rest at any pose, u0 = g(q), in report order: ``lin(q) -> (u0, A, B)``.
+
+    The same Drake ``Linearize`` as :func:`linearize_drake` at ``equilibrium``, on one plant and one
+    context kept for every pose (building the plant costs 20 times one linearization); no effort limit
+    is checked (a gain table covers poses the actuators may not hold).
+    """
+
+    def __init__(self, arm: ArmParameters):
+        # lazy: Drake's multibody (the eq15 model and the search need none)
+        from .plant import MakeArmPlant, arm_indexing
+
+        self._plant = MakeArmPlant(arm)
+        self._ctx = self._plant.CreateDefaultContext()
+        self._idx = arm_indexing(self._plant)
+
+    def __call__(self, q) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        from pydrake.systems.framework import OutputPortSelection
+        from pydrake.systems.primitives import Linearize
+
+        plant, ctx, idx = self._plant, self._ctx, self._idx
+        plant.SetPositionsAndVelocities(ctx, idx.to_plant_state(np.concatenate([np.asarray(q, dtype=float),
+                                                                                np.zeros(3)])))
+        u0 = -idx.velocity_matrix() @ plant.CalcGravityGeneralizedForces(ctx)
+        port = plant.get_actuation_input_port()
+        port.FixValue(ctx, idx.to_plant_actuation(u0))
+        sys = Linearize(plant, ctx, input_port_index=port.get_index(), output_port_index=OutputPortSelection.kNoOutput,
+                        equilibrium_check_tolerance=EQUILIBRIUM_TOLERANCE)
+        P, S = idx.state_matrix(), idx.actuation_matrix()
+        return u0, P @ sys.A() @ P.T, P @ sys.B() @ S.T
+
+
 def linearize_symbolic(arm: ArmParameters, q0, tau0=None, at: str = "report", *, variant: str = "corrected") -> LinearModel:
     """Linearize the sympy derivation (exact derivatives) at (q0, 0, tau0)."""
     # lazy: sympy, only for a symbolic model

@@ -13,6 +13,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from ..experiments.margins import OMEGA
 from ..fileio import atomic_folder, write_text_atomic
 from .tables import format_table, to_json
@@ -63,12 +65,26 @@ def experiment_table(payload: dict) -> tuple[list, list]:
                lambda d: max(d["noise"]["rms_velocity_estimation_error_rad_s"]))
         column("rms y rad (worst joint)", lambda d: max(d["noise"]["rms_output_error"]))
         column("rms u N m (worst joint)", lambda d: max(d["noise"]["rms_torque_Nm"]))
+    if "fraction_meeting_spec" in first:
+        column("cells meeting spec", lambda d: f"{round(d['fraction_meeting_spec'] * len(payload['cells']))}"
+                                               f"/{len(payload['cells'])}")
+        column("fraction", lambda d: d["fraction_meeting_spec"])
+        column("diverged cells", lambda d: d["diverged_cells"])
     if "tracking" in first:
         column("max error rad (worst joint)", lambda d: max(d["tracking"]["max_error_rad"]))
         column("rms error rad (worst joint)", lambda d: max(d["tracking"]["rms_error_rad"]))
         column("tool path error m", lambda d: d["tracking"]["end_effector_max_error_m"])
         column("final error rad (worst joint)", lambda d: max(d["tracking"]["final_error_rad"]))
         column("peak torque / sizing limit (worst joint)", lambda d: max(d["tracking"]["peak_applied_over_limit"]))
+    if "tracking_samples" in first:
+        def over_samples(key):
+            return lambda d: ("-" if d["tracking_samples"][key] is None
+                              else max(np.ravel(d["tracking_samples"][key]["worst"])))
+
+        column("samples: worst max error rad", over_samples("max_error_rad"))
+        column("samples: worst final error rad", over_samples("final_error_rad"))
+        column("samples: worst tool path error m", over_samples("end_effector_max_error_m"))
+        column("samples diverged", lambda d: f"{d['tracking_samples']['diverged']}/{d['tracking_samples']['samples']}")
     if "margins" in first:
         def worst(d, point, key):
             values = [c[key] for c in d["margins"][point]["loop_at_a_time"] if c[key] is not None]
@@ -99,6 +115,10 @@ def experiment_figures(result, scenario, stem_prefix: Path) -> list[Path]:
     runs, spec = result.runs, scenario.search
     name = result.payload["experiment"]
     written = []
+    if name == "workspace":
+        return plotting.workspace_map(result.payload, f"{stem_prefix}_map",
+                                      f"{name}: moves from the design pose (q3 held), "
+                                      f"{len(result.payload['cells'])} targets")
     if "tracking" in runs:
         written += plotting.tracking_plot(runs["tracking"], runs["trajectory"], f"{stem_prefix}_tracking",
                                           f"{name}: the large motion", lengths=scenario.arm.link_lengths,

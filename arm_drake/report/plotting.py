@@ -274,6 +274,45 @@ def tracking_plot(runs: dict, trajectory, stem, title: str, *, lengths, limits):
     return save_figure(fig, stem)
 
 
+def workspace_map(payload: dict, stem_prefix, title: str) -> list[Path]:
+    """One heat map per design over the targets' q1 and q2 offsets: the worst joint's final error in % of
+    the cell's largest move (colour, log scale), cells meeting the spec marked with a dot, diverged cells
+    hatched; ``<stem_prefix>_<design>.png/.svg``."""
+    from matplotlib.colors import LogNorm
+
+    ws = payload["workspace"]
+    d1, d2 = np.asarray(ws["q1_offsets_rad"]), np.asarray(ws["q2_offsets_rad"])
+    written = []
+    for design in payload["designs"]:
+        name = design["name"]
+        err = np.full((d1.size, d2.size), np.nan)
+        meets = np.zeros_like(err, dtype=bool)
+        diverged = np.zeros_like(meets)
+        for c in payload["cells"]:
+            i, j = divmod(c["index"], d2.size)
+            e = c["designs"][name]
+            meets[i, j] = e["meets_spec"]
+            if e["diverged"]:
+                diverged[i, j] = True
+                continue
+            move = np.max(np.abs(np.subtract(c["target_q_rad"], payload["model"]["x0"][:3])))
+            err[i, j] = max(100.0 * max(e["final_error_rad"]) / move, 1e-6)
+        fig, ax = new_figure(figsize=(6.4, 5.2), layout="constrained")
+        mesh = ax.pcolormesh(d2, d1, err, shading="nearest", cmap="viridis",
+                             norm=LogNorm(vmin=1e-6, vmax=max(100.0, np.nanmax(err) if np.any(np.isfinite(err)) else 100.0)))
+        fig.colorbar(mesh, ax=ax, label="worst final error [% of the move]")
+        ii, jj = np.nonzero(meets)
+        ax.plot(d2[jj], d1[ii], "o", color="white", mec="black", ms=5, ls="none", label="meets the spec")
+        ii, jj = np.nonzero(diverged)
+        ax.plot(d2[jj], d1[ii], "x", color="tab:red", ms=7, ls="none", label="diverged")
+        ax.set(xlabel="q2 - q2,0 [rad]", ylabel="q1 - q1,0 [rad]",
+               title=f"{name}: {design['fraction_meeting_spec']:.0%} of the cells meet the spec")
+        ax.legend(fontsize=7, loc="upper right")
+        fig.suptitle(title, fontsize=9)
+        written += save_figure(fig, f"{stem_prefix}_{name}")
+    return written
+
+
 def rate_plot(runs: list, continuous: dict, stem, title: str, *, settle_max: float, os_max: float):
     """Worst overshoot and worst settling time of each design and velocity source against the sample rate,
     the continuous loop's as a dotted line, the spec as a red dashed one."""

@@ -123,7 +123,8 @@ def MakeClosedLoopDiagram(model, design, *, plant: str, arm=None, L=None, observ
                           noise=None, disturbance=None, t_final: float | None = None, torque_limits=None,
                           loggers: float | None = None, reference=None, inserts=(), meshcat=None,
                           meshcat_publish_period: float = 1.0 / 30.0, name: str | None = None,
-                          implementation=None, observer_poles=None, trajectory=None) -> ControlDiagram:
+                          implementation=None, observer_poles=None, trajectory=None,
+                          controller_arm=None) -> ControlDiagram:
     """The closed loop of ``design`` on ``plant``, built and named, with the usual ports.
 
     Parameters
@@ -179,6 +180,11 @@ def MakeClosedLoopDiagram(model, design, *, plant: str, arm=None, L=None, observ
         differentiable): a ``TrajectorySource`` inside the diagram drives the
         reference (q_d - q0) and, for a controller that takes them (computed
         torque), qdot_d and qddot_d.
+    controller_arm : Arm, optional
+        The arm a model-based controller (computed torque, gravity
+        compensation, gain scheduling) believes it drives; default ``arm``. A
+        perturbed plant with the nominal controller: ``arm`` perturbed,
+        ``controller_arm`` nominal.
 
     Returns
     -------
@@ -233,7 +239,8 @@ def MakeClosedLoopDiagram(model, design, *, plant: str, arm=None, L=None, observ
         if L is not None:
             estimator = MakeStateEstimator(L, model, x0, u0)
     else:
-        controller, affine = MakeControllerFor(design, C=model.C, x0=x0, u0=u0, torque_limits=torque_limits, arm=arm)
+        controller, affine = MakeControllerFor(design, C=model.C, x0=x0, u0=u0, torque_limits=torque_limits,
+                                               arm=arm if controller_arm is None else controller_arm)
         if L is not None:
             estimator = MakeStateEstimator(L, model, x0, u0)
     measurement = [] if noise is None else [MeasurementNoise(noise.measurement_intensity, noise.sample_period_s)]

@@ -185,7 +185,7 @@ def test_design_controller_dispatches_on_the_union(eq15_model):
     assert pp.sf.alpha == (5.0, 7.5, 7.3) and lq.sf.alpha is None
     assert "LinearQuadraticRegulator" in lq.sf.placement
     assert not np.allclose(pp.sf.K, lq.sf.K)
-    with pytest.raises(DesignError, match=r"alpha: applies to a kind with a pole pattern \(!PolePlacement, !Decoupling, !Integral, !ComputedTorque, !GravityCompensated\); the scenario's is !Lqr"):
+    with pytest.raises(DesignError, match=r"alpha: applies to a kind with a pole pattern \(!PolePlacement, !Decoupling, !Integral, !ComputedTorque, !GravityCompensated, !GainScheduled\); the scenario's is !Lqr"):
         design_controller(eq15_model, load_scenario(scenario_name="Lqr").design, alpha=(5, 7, 7))
 
 

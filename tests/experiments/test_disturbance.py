@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+import arm_drake as ad
 from arm_drake.config import load_scenario
 from arm_drake.errors import ConfigError
 from arm_drake.experiments.suite import run_experiment
@@ -35,7 +36,7 @@ def test_the_steady_offset_is_the_static_balance_solved_independently(step_run):
         if design["kind"] == "integral":
             assert e["steady_state_offset_rad"] == [0.0, 0.0, 0.0]
             continue
-        if design["kind"] in ("computed_torque", "gravity_compensated"):  # no affine static law: not guessed
+        if ad.controller_kind(design["kind"]).needs_arm:  # a model-based law, no affine static law: not guessed
             assert e["steady_state_offset_rad"] is None and e["steady_state_error_rad"] is None
             continue
         Kq = np.array(design["K"])[:, :3]
@@ -73,7 +74,8 @@ def test_json_contract_and_kinds(step_run):
     assert step_run["experiment"] == "disturbance" and step_run["plant"] == "nonlinear"
     assert set(step_run["model"]) == {"A", "B", "C", "x0", "u0"}
     assert [d["kind"] for d in step_run["designs"]] == ["pole_placement", "lqr", "decoupling", "integral",
-                                                        "computed_torque", "gravity_compensated"]
+                                                        "computed_torque", "gravity_compensated",
+                                                        "gain_scheduled"]
     for d in step_run["designs"]:
         assert {"K", "G", "closed_loop_poles", "disturbance"} <= set(d)
         assert all(re < 0 for re, _ in d["closed_loop_poles"])

@@ -44,7 +44,7 @@ def test_compare_designs_json_contract(compare):
 
 def test_every_experiment_name_is_known_and_a_bad_one_is_refused():
     assert EXPERIMENTS == ("disturbance", "integral", "lqr", "kalman", "decoupling", "torque-limits", "compare-designs",
-                           "margins", "digital", "tracking")
+                           "margins", "digital", "tracking", "workspace")
     with pytest.raises(ConfigError, match=r"experiment: expected one of disturbance, .*, got 'nope'"):
         run_experiment("nope", load_scenario())
 

@@ -1,5 +1,6 @@
 """Large motions: computed torque against the report's fixed-point design along a quintic trajectory."""
 
+import json
 import subprocess
 import sys
 
@@ -83,3 +84,40 @@ def test_gravity_compensated_at_the_current_pose_removes_the_final_offset(tracki
     assert max(gc["final_error_rad"]) < 0.01 * max(fixed["final_error_rad"])  # no wrong pose's gravity held
     assert max(gc["max_error_rad"]) > 10 * max(by["computed_torque"]["tracking"]["max_error_rad"])  # no feedforward
     assert all(re < 0 for re, _ in by["gravity_compensated"]["closed_loop_poles"])
+
+
+def test_samples_without_spread_are_the_nominal_runs_and_with_it_computed_torque_loses_its_exactness():
+    two = "trajectory: {designs: [pole_placement, computed_torque]}"
+    still = ad.load_scenario(text=two + "\nrobustness: {uncertainty: {link_masses: 0, motor_masses: 0, "
+                                        "com_distances: 0, link_inertias: 0, rotor_inertias: 0}}")
+    p = run_experiment("tracking", still, samples=2).payload
+    for d in p["designs"]:
+        for key in ("max_error_rad", "final_error_rad", "peak_applied_Nm"):
+            np.testing.assert_allclose(d["tracking_samples"][key]["worst"], d["tracking"][key], rtol=1e-6, atol=1e-9)
+    spread = run_experiment("tracking", ad.load_scenario(text=two), samples=3).payload
+    by = {d["kind"]: d for d in spread["designs"]}
+    ct, pp = by["computed_torque"]["tracking_samples"], by["pole_placement"]["tracking_samples"]
+    assert ct["samples"] == 3 and ct["diverged"] == 0 and len(spread["samples"]["per_sample"]) == 3
+    # its plant is the sample's arm, its model the nominal one: no longer exact, still far better than fixed gains
+    assert max(ct["max_error_rad"]["worst"]) > 1e3 * max(by["computed_torque"]["tracking"]["max_error_rad"])
+    assert max(ct["max_error_rad"]["worst"]) < 0.1 * max(pp["max_error_rad"]["median"])
+
+
+def test_samples_from_the_command_line_and_where_they_do_not_apply(capsys):
+    from arm_drake.cli import main
+
+    assert main(["experiment", "tracking", "--samples", "2", "--workers", "2", "--json", "--set",
+                 "trajectory: {designs: [computed_torque]}"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["samples"]["count"] == 2 and out["designs"][0]["tracking_samples"]["samples"] == 2
+    for argv, message in ((["experiment", "lqr", "--samples", "2"],
+                           "--samples: the tracking experiment's runs on perturbed arms; expected no --samples with lqr"),
+                          (["experiment", "tracking", "--samples", "0"],
+                           "--samples: expected a number of samples > 0, got 0"),
+                          (["experiment", "tracking", "--workers", "2"],
+                           "--workers: runs the workspace map's cells or the tracking experiment's --samples; "
+                           "expected no --workers with tracking without --samples"),
+                          (["experiment", "tracking", "--samples", "2", "--plant", "linear"],
+                           "samples: perturbed arms are nonlinear plants; expected --plant nonlinear")):
+        assert main(argv) == 2
+        assert capsys.readouterr().err.strip() == f"arm-drake: error: {message}"

@@ -139,7 +139,8 @@ def controller_kinds() -> tuple[str, ...]:
     --------
     >>> import arm_drake as ad
     >>> ad.controller_kinds()
-    ('pole_placement', 'lqr', 'decoupling', 'integral', 'computed_torque', 'gravity_compensated')
+    ('pole_placement', 'lqr', 'decoupling', 'integral', 'computed_torque', 'gravity_compensated',
+     'gain_scheduled')
     """
     return tuple(_KINDS)
 

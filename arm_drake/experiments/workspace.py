@@ -1,0 +1,163 @@
+"""The workspace map: where each design still meets the report's spec for a point-to-point move.
+
+Every cell of the ``workspace`` grid is a target pose: the design pose (``operating_point.q``) with q1 and
+q2 offset over their ranges, q3 kept. From rest at the design pose, the reference steps to the target on
+all three joints at once, and the nonlinear arm runs ``workspace.simulation.t_final`` seconds. A design
+meets the spec in a cell when, on every joint, the overshoot is at most ``search.max_overshoot_pct``, the
+response settles (2 % band, :func:`~arm_drake.experiments.metrics.step_metrics`) within
+``search.max_settling_time_s``, and it ends within ``workspace.max_final_error_pct`` % of the cell's
+largest move of its target.
+
+The unit of parallel work is :func:`evaluate_cells`, a pure function of a picklable
+:class:`WorkspaceJob` and cell indices; each worker builds one diagram per design and reuses it for
+every cell (the reference is an input, the initial state a context value), so the map costs one
+simulation per cell and design. Mapped inline, over a process pool or a Dask client's executor, it
+gives identical results.
+"""
+
+from __future__ import annotations
+
+import pickle
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from ..errors import SimulationError
+from ..model.linearize import linear_model
+from ..systems.diagrams import MakeClosedLoopDiagram
+from ..systems.kinds import design_state_feedback_of, spec_for
+from .metrics import step_metrics
+from .parallel import map_units
+from .robustness import simulation_fields, simulator_config_of
+from .simulate import run_reference
+
+
+@dataclass(frozen=True, kw_only=True)
+class WorkspaceJob:
+    """What every block of cells needs, picklable (no Drake objects).
+
+    Attributes
+    ----------
+    arm : Arm
+    model : LinearModel
+        The linearization at the design pose's equilibrium (the designs' operating point).
+    designs : tuple of (str, StateFeedbackDesign)
+    targets : ndarray (N, 3)
+        The cells' target poses [rad], row-major over (q1, q2).
+    simulation : dict
+        ``t_final``, ``log_period``, ``divergence_bound``, ``simulator`` (Drake's ``SimulatorConfig`` fields).
+    spec : tuple
+        (max overshoot %, max settling s, max final error % of the largest move).
+    """
+
+    arm: object
+    model: object
+    designs: tuple
+    targets: np.ndarray
+    simulation: dict
+    spec: tuple
+
+
+def workspace_offsets(scenario) -> tuple[np.ndarray, np.ndarray]:
+    """The offsets [rad] of q1 and q2 from the design pose, per grid axis."""
+    ws = scenario.workspace
+    return (np.linspace(*ws.q1_offsets_rad, ws.cells[0]), np.linspace(*ws.q2_offsets_rad, ws.cells[1]))
+
+
+def make_workspace_job(scenario) -> WorkspaceJob:
+    """Design ``workspace.designs`` at the design pose and lay out the grid of targets.
+
+    Raises
+    ------
+    DesignError
+        When a design cannot be done (the message starts with the kind).
+    """
+    model = linear_model(scenario, "drake", "equilibrium")
+    ws = scenario.workspace
+    designs = tuple((kind, design_state_feedback_of(model, spec_for(kind, scenario), name_errors=True))
+                    for kind in ws.designs)
+    d1, d2 = workspace_offsets(scenario)
+    q0 = np.asarray(model.q0, dtype=float)
+    targets = np.array([q0 + [a, b, 0.0] for a in d1 for b in d2])
+    return WorkspaceJob(arm=scenario.arm, model=model, designs=designs, targets=targets,
+                        simulation=simulation_fields(ws.simulation),
+                        spec=(scenario.search.max_overshoot_pct, scenario.search.max_settling_time_s,
+                              ws.max_final_error_pct))
+
+
+@lru_cache(maxsize=2)
+def _loops(job_bytes: bytes):
+    # one set of diagrams per worker process and job, reused for every cell
+    job = pickle.loads(job_bytes)
+    return [(name, MakeClosedLoopDiagram(job.model, sf, plant="nonlinear", arm=job.arm)) for name, sf in job.designs]
+
+
+def move_metrics(t, y, r, spec) -> dict:
+    """One design's entry for one move: per joint overshoot [%], settling time [s] (None: not settled) and final
+    error [rad]; ``meets_spec``.
+
+    Parameters
+    ----------
+    t : ndarray (T,)
+    y : ndarray (3, T)
+        The joint angles' deviation from the design pose [rad].
+    r : ndarray (3,)
+        The target's deviation from the design pose [rad].
+    spec : tuple
+        (max overshoot %, max settling s, max final error % of the largest |r|).
+    """
+    max_os, max_ts, max_final_pct = spec
+    ms = [step_metrics(t, y[j], target=float(r[j])) for j in range(3)]
+    final = np.abs(y[:, -1] - r)
+    meets = bool(all(m.settled and m.settling_time_s <= max_ts and m.overshoot_pct <= max_os for m in ms)
+                 and np.all(final <= max_final_pct / 100.0 * np.max(np.abs(r))))
+    return {"meets_spec": meets, "overshoot_pct": [m.overshoot_pct for m in ms],
+            "settling_time_s": [m.settling_time_s if m.settled else None for m in ms],
+            "final_error_rad": final.tolist(), "diverged": False}
+
+
+def evaluate_cells(job: WorkspaceJob, indices) -> list[dict]:
+    """The cells ``indices``: per cell its target and, per design, :func:`move_metrics` (a diverged run does not
+    meet the spec and has no metrics). A pure function of its arguments."""
+    loops = _loops(pickle.dumps(job))
+    sim = job.simulation
+    config = simulator_config_of(sim["simulator"])
+    q0 = np.asarray(job.model.q0, dtype=float)
+    out = []
+    for i in indices:
+        r = job.targets[i] - q0
+        entry = {"index": int(i), "target_q_rad": job.targets[i].tolist(), "designs": {}}
+        for name, cd in loops:
+            try:
+                run = run_reference(cd, r, sim["t_final"], simulator_config=config, log_period=sim["log_period"],
+                                    divergence_bound=sim["divergence_bound"], what=f"move to {np.round(job.targets[i], 4).tolist()} rad")
+            except SimulationError:
+                entry["designs"][name] = {"meets_spec": False, "diverged": True}
+                continue
+            entry["designs"][name] = move_metrics(run.t, run.y, r, job.spec)
+        out.append(entry)
+    return out
+
+
+def run_workspace(job: WorkspaceJob, *, executor, block: int) -> dict:
+    """Map the cells over ``executor`` in blocks of ``block``; the payload's ``cells`` and ``designs`` parts.
+
+    Raises
+    ------
+    SimulationError
+        A worker or the Dask scheduler was lost (one line).
+    """
+    n = len(job.targets)
+    units = [list(range(a, min(a + block, n))) for a in range(0, n, block)]
+    cells = [c for part in map_units(executor, evaluate_cells, job, units,
+                                     kept="nothing of the map is kept; run it again") for c in part]
+    designs = [{"name": name, "kind": sf.kind,
+                "fraction_meeting_spec": sum(c["designs"][name]["meets_spec"] for c in cells) / n,
+                "diverged_cells": sum(c["designs"][name]["diverged"] for c in cells)}
+               for name, sf in job.designs]
+    return {"cells": cells, "workspace_designs": designs}
+
+
+__all__ = ["WorkspaceJob", "evaluate_cells", "make_workspace_job", "move_metrics", "run_workspace",
+           "workspace_offsets"]

@@ -1,0 +1,213 @@
+"""Gain scheduling: the report's pole placement repeated on a grid of poses, interpolated at the current pose.
+
+At every pose p of a grid over the three joints (``poses_per_joint`` breakpoints each over one turn) the arm
+is linearized at rest with u_p = g(p) (Drake's ``Linearize``) and the report's pattern placed there:
+``K_p``, ``G_p``. The controller applies the design of the pose it is at,
+
+    u = u_p + G_p (q_ref - q) - K_p [0; qdot],   p = q (wrapped into [-pi, pi)),
+
+which is the report's law ``u_p + G_p (q_ref - p) - K_p (x - [p; 0])`` with p = q. Since G_p = K_p,q + dg/dq at
+p (the prescaler of a loop with unit static gain), the loop linearized at rest at any grid pose is the
+report's design at that pose. The table (u_p, K_p, G_p) is interpolated multilinearly; between poses the hold
+torque is interpolated too, as a gain table on a processor would be, so a pose off the grid keeps a small
+offset. A node is designed when a run first needs it (:class:`SchedulingTable`).
+
+On the linear model (``--plant linear``) the kind runs its design at the operating point: the report's
+pole placement there (``K`` and ``G`` of its design).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from ...config import GainScheduled, PolePlacement
+from ...design.placement import StateFeedbackDesign, design_state_feedback, pole_imaginary_parts, report_poles
+from ...errors import DesignError, ModelError
+from ...model.linearize import EquilibriumLinearizer, output_matrix
+from .pole_placement import design as pole_placement_design
+from .registry import ControllerKind
+
+
+def wrap(q) -> np.ndarray:
+    """Angles [rad] into [-pi, pi)."""
+    return (np.asarray(q, dtype=float) + np.pi) % (2 * np.pi) - np.pi
+
+
+#: The 8 corners of a grid cell, as index offsets.
+_CORNERS = np.array(list(np.ndindex(2, 2, 2)))
+
+
+class SchedulingTable:
+    """The report's design at the poses of a grid over one turn of each joint, designed when first needed.
+
+    A run visits a few cells of the grid; designing only their corners (about 40 ms each, scipy's
+    Tits-Yang placement) makes a fine grid affordable. A node's design does not depend on when it is made.
+
+    Parameters
+    ----------
+    arm : ArmParameters
+    spec : GainScheduled
+    """
+
+    def __init__(self, arm, spec: GainScheduled):
+        self.alpha = list(spec.alpha)
+        self.counts = np.asarray(spec.poses_per_joint, dtype=int)
+        self.breakpoints = tuple(np.linspace(-np.pi, np.pi, n) for n in self.counts)
+        self._spacing = 2 * np.pi / (self.counts - 1)
+        self._linearize = EquilibriumLinearizer(arm)
+        self._nodes: dict = {}
+
+    @property
+    def designed(self) -> int:
+        """How many nodes have been designed so far."""
+        return len(self._nodes)
+
+    def pose(self, node) -> np.ndarray:
+        """The pose [rad] of the grid node ``node`` (three indices)."""
+        return np.array([self.breakpoints[k][i] for k, i in enumerate(node)])
+
+    def node(self, node) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(u0 [N m], K (3, 6), G (3, 3)) of the report's pattern placed at the node's pose.
+
+        Raises
+        ------
+        DesignError
+            When the pattern cannot be placed there (naming the pose).
+        """
+        node = tuple(int(i) for i in node)
+        if node not in self._nodes:
+            p = self.pose(node)
+            u0, A, B = self._linearize(p)
+            try:
+                sf = design_state_feedback(A, B, output_matrix(), report_poles(self.alpha, pole_imaginary_parts(A)))
+            except DesignError as exc:
+                raise DesignError(f"gain_scheduled: the design at the pose q = {np.round(p, 4).tolist()} rad "
+                                  f"fails: {exc}") from None
+            self._nodes[node] = (u0, sf.K, sf.G)
+        return self._nodes[node]
+
+    def at(self, q) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(u0, K, G) interpolated multilinearly at the pose ``q`` [rad] (each angle wrapped into [-pi, pi)).
+
+        Written here rather than with scipy's ``RegularGridInterpolator``, which needs every node's value
+        before the first call; this blends the 8 corners of the one cell ``q`` is in.
+        """
+        s = (wrap(q) + np.pi) / self._spacing
+        lower = np.minimum(np.floor(s).astype(int), self.counts - 2)
+        w = s - lower
+        weights = np.prod(np.where(_CORNERS == 1, w, 1.0 - w), axis=1)
+        u0, K, G = np.zeros(3), np.zeros((3, 6)), np.zeros((3, 3))
+        for corner, weight in zip(_CORNERS, weights):
+            if weight == 0.0:
+                continue  # a corner that does not count need not be designed
+            cu, cK, cG = self.node(lower + corner)
+            u0 += weight * cu
+            K += weight * cK
+            G += weight * cG
+        return u0, K, G
+
+
+_TABLES: dict = {}
+
+
+def table_for(arm, spec: GainScheduled) -> SchedulingTable:
+    """The :class:`SchedulingTable` of ``arm`` and ``spec``, kept for the process (the experiments build many
+    loops of one arm, each visiting part of one grid); the last few tables are kept, keyed by the
+    parameters' text."""
+    key = (repr(arm), repr(spec))
+    if key not in _TABLES:
+        while len(_TABLES) >= 4:
+            _TABLES.pop(next(iter(_TABLES)))
+        _TABLES[key] = SchedulingTable(arm, spec)
+    return _TABLES[key]
+
+
+@dataclass(frozen=True, kw_only=True)
+class GainScheduledDesign(StateFeedbackDesign):
+    """The report's pole placement at the operating point (K, G), and the grid its controller schedules on.
+
+    Attributes
+    ----------
+    poses_per_joint : tuple of 3 int
+    """
+
+    poses_per_joint: tuple = (25, 25, 25)
+
+    def spec(self) -> GainScheduled:
+        """The configuration this design was made from."""
+        return GainScheduled(alpha=list(self.alpha), poses_per_joint=list(self.poses_per_joint))
+
+
+class GainScheduledLaw(LeafSystem):
+    """``u = u0(q) + G(q) (q0 + r - q) - K(q) [0; qdot]``, the table interpolated at the measured pose.
+
+    Ports
+    -----
+    reference : input, 3 [rad]
+        q_ref - q0 (the deviation from the design's operating point, as for every kind).
+    state : input, 6 [rad, rad/s]
+        [q; qdot], report order.
+    u : output, 3 [N m]
+        The joint torques.
+    """
+
+    def __init__(self, table: SchedulingTable, q0):
+        super().__init__()
+        self._table = table
+        self._q0 = np.asarray(q0, dtype=float).copy()
+        self._reference = self.DeclareVectorInputPort("reference", 3)
+        self._state = self.DeclareVectorInputPort("state", 6)
+        self._u = self.DeclareVectorOutputPort("u", BasicVector(3), self._calc_u)
+
+    def _calc_u(self, context, output):
+        x = self._state.Eval(context)
+        q, qdot = x[:3], x[3:]
+        u0, K, G = self._table.at(q)
+        output.SetFromVector(u0 + G @ (self._q0 + self._reference.Eval(context) - q) - K[:, 3:] @ qdot)
+
+
+def design(model, spec: GainScheduled):
+    """The report's pole placement at the model's operating point (what the kind is on the linear model)."""
+    sf = pole_placement_design(model, PolePlacement(alpha=list(spec.alpha)))
+    fields = {f.name: getattr(sf, f.name) for f in dataclasses.fields(sf)}
+    fields["placement"] = (f"{sf.placement}, scheduled on a {' x '.join(map(str, spec.poses_per_joint))} "
+                           f"grid of poses")
+    return GainScheduledDesign(**fields, poses_per_joint=tuple(spec.poses_per_joint))
+
+
+def MakeGainScheduledController(design, *, x0, arm, spec: GainScheduled, name: str = "gain_scheduled"):
+    """The scheduled law (:class:`GainScheduledLaw`) on the table of ``arm`` and ``spec``.
+
+    Ports: inputs ``reference`` (q_ref - q0 [rad]), ``state`` ([q; qdot] [rad, rad/s]); output ``u`` [N m].
+    """
+    from pydrake.systems.framework import DiagramBuilder
+
+    if arm is None:
+        raise ModelError("arm: gain scheduling linearizes the arm at every pose of its grid; expected the arm's "
+                         "parameters")
+    builder = DiagramBuilder()
+    law = builder.AddNamedSystem("scheduled_law", GainScheduledLaw(table_for(arm, spec), np.asarray(x0)[:3]))
+    builder.ExportInput(law.GetInputPort("reference"), "reference")
+    builder.ExportInput(law.GetInputPort("state"), "state")
+    builder.ExportOutput(law.GetOutputPort("u"), "u")
+    diagram = builder.Build()
+    diagram.set_name(name)
+    return diagram
+
+
+def make_controller(design, *, C, x0, u0, torque_limits=None, arm=None):
+    """:func:`MakeGainScheduledController` for the spec the design was made from."""
+    return MakeGainScheduledController(design, x0=x0, arm=arm, spec=design.spec())
+
+
+def entries(model, spec, sf) -> dict:
+    """The grid."""
+    return {"poses_per_joint": list(spec.poses_per_joint)}
+
+
+KIND = ControllerKind(name="gain_scheduled", schema=GainScheduled, design=design, make_controller=make_controller,
+                      affine=False, entries=entries, needs_arm=True)

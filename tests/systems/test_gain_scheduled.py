@@ -1,0 +1,89 @@
+"""Gain scheduling: the report's design at every grid pose, interpolated at the measured pose."""
+
+import numpy as np
+import pytest
+
+import arm_drake as ad
+from arm_drake.config import GainScheduled, PolePlacement
+from arm_drake.model.linearize import EquilibriumLinearizer, linearize_drake, linearize_symbolic
+from arm_drake.systems.kinds.gain_scheduled import MakeGainScheduledController, table_for, wrap
+
+
+@pytest.fixture(scope="module")
+def arm():
+    return ad.default_scenario().arm
+
+
+@pytest.fixture(scope="module")
+def table(arm):
+    return table_for(arm, GainScheduled(poses_per_joint=[9, 9, 9]))
+
+
+def test_the_batch_linearizer_is_the_symbolic_derivation_at_random_poses(arm):
+    lin = EquilibriumLinearizer(arm)
+    rng = np.random.default_rng(4)
+    for q in rng.uniform(-np.pi, np.pi, size=(4, 3)):
+        u0, A, B = lin(q)
+        ref = linearize_symbolic(arm, q, at="equilibrium")
+        np.testing.assert_allclose(u0, ref.u0, atol=1e-9)
+        np.testing.assert_allclose(A, ref.A, rtol=1e-8, atol=1e-8)
+        np.testing.assert_allclose(B, ref.B, rtol=1e-8, atol=1e-8)
+
+
+@pytest.mark.parametrize("node", [(2, 6, 4), (4, 4, 4), (7, 1, 3)])
+def test_the_gains_at_a_scheduling_pose_are_the_design_at_that_pose(arm, table, node):
+    p = table.pose(node)
+    model = linearize_drake(arm, p, at="equilibrium")  # a plant of its own, the kind's own design
+    sf = ad.controller_kind("pole_placement").design(model, PolePlacement())
+    u0, K, G = table.at(p)
+    np.testing.assert_allclose(u0, model.u0, atol=1e-9)
+    np.testing.assert_allclose(K, sf.K, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(G, sf.G, rtol=1e-9, atol=1e-9)
+    for turned, here in zip(table.at(p + 2 * np.pi), (u0, K, G)):  # one turn on: the same pose
+        np.testing.assert_allclose(turned, here, atol=1e-9)
+
+
+def test_between_poses_the_table_is_interpolated_linearly_along_each_joint(table):
+    a, b = table.node((3, 5, 4)), table.node((3, 6, 4))
+    mid = table.at(0.5 * (table.pose((3, 5, 4)) + table.pose((3, 6, 4))))
+    for got, lo, hi in zip(mid, a, b):
+        np.testing.assert_allclose(got, 0.5 * (lo + hi), atol=1e-12)
+
+
+def test_the_controller_applies_the_report_law_of_the_pose_it_is_at(arm, table):
+    q0 = np.array([-np.pi / 2, np.pi / 2, 0.0])
+    spec = GainScheduled(poses_per_joint=[9, 9, 9])
+    ctrl = MakeGainScheduledController(None, x0=np.concatenate([q0, np.zeros(3)]), arm=arm, spec=spec)
+    ctx = ctrl.CreateDefaultContext()
+    p = table.pose((5, 2, 6))
+    x = np.concatenate([p, [0.3, -0.2, 0.1]])
+    r = np.array([0.2, -0.1, 0.05]) + p - q0  # a reference near p, as the deviation from q0
+    ctrl.GetInputPort("state").FixValue(ctx, x)
+    ctrl.GetInputPort("reference").FixValue(ctx, r)
+    u0, K, G = table.at(p)
+    want = u0 + G @ (q0 + r - p) - K @ (x - np.concatenate([p, np.zeros(3)]))  # the report's law about p
+    np.testing.assert_allclose(ctrl.GetOutputPort("u").Eval(ctx), want, atol=1e-9)
+
+
+def test_only_the_poses_a_run_comes_near_are_designed(arm):
+    t = table_for(arm, GainScheduled(poses_per_joint=[41, 41, 41]))
+    t.at([0.1, 0.2, 0.3])
+    assert t.designed == 8
+    np.testing.assert_allclose(wrap([np.pi, -np.pi, 3 * np.pi + 0.5]), [-np.pi, -np.pi, -np.pi + 0.5])
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    ("[2, 9, 9]", r"design\.controller\.poses_per_joint\[0\]: expected an integer >= 3 \(breakpoints over \[-pi, pi\]\), got 2"),
+    ("[9, 9.5, 9]", r"design\.controller\.poses_per_joint\[1\]: expected a whole number, got float 9\.5"),
+    ("[9, 9]", r"design\.controller\.poses_per_joint: expected a list of 3 integers \(one per joint\), got 2"),
+    ("[100, 100, 100]", r"design\.controller\.poses_per_joint: expected at most 20000 poses in all, got 100 x 100 x 100"),
+])
+def test_bad_grids_are_refused_naming_the_field(text, message):
+    with pytest.raises(ad.ConfigError, match=message):
+        ad.load_scenario(text=f"design: {{controller: !GainScheduled {{poses_per_joint: {text}}}}}")
+
+
+def test_on_the_default_large_motion_scheduling_removes_most_of_the_fixed_design_final_offset():
+    s = ad.load_scenario(text="trajectory: {designs: [pole_placement, gain_scheduled]}")
+    by = {d["kind"]: d["tracking"] for d in ad.run_experiment("tracking", s).payload["designs"]}
+    assert max(by["gain_scheduled"]["final_error_rad"]) < 0.1 * max(by["pole_placement"]["final_error_rad"])
