@@ -391,11 +391,13 @@ def cmd_animate(args) -> int:
         value = getattr(args, option)
         if value is not None and not math.isfinite(value):
             raise ConfigError(f"--{option}: expected a finite number, got {value}")
-    if args.experiment == "disturbance":
+    if args.experiment != "step":
+        what = ("holds the arm at rest" if args.experiment == "disturbance" else
+                "follows the scenario's trajectory")
         for option in ("input", "amplitude"):
             if getattr(args, option) is not None:
-                raise ConfigError(f"--{option}: sets the reference step; the disturbance animation holds the arm at "
-                                  "rest (expected it with --experiment step only)")
+                raise ConfigError(f"--{option}: sets the reference step; the {args.experiment} animation {what} "
+                                  "(expected it with --experiment step only)")
     check_output_dir(args.out, "--out")
     cfg = _scenario(args)
     torque = args.torque
@@ -406,7 +408,7 @@ def cmd_animate(args) -> int:
                           f"{cfg.disturbance.start_s} s); expected more than that, got {args.duration}")
     anim = record_animation(cfg, args.experiment, 1 if args.input is None else args.input,
                             0.3 if args.amplitude is None else args.amplitude, duration=args.duration,
-                            torque_Nm=torque)
+                            torque_Nm=torque, design=args.design)
     path = write_text_atomic(Path(args.out) / f"animation_{args.experiment}.html", anim.html)
     print(f"wrote {path} ({anim.frames} frames; open it in a browser, no server needed)")
     return 0
@@ -594,11 +596,16 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("animate", help="record a Meshcat animation of the nonlinear arm as one standalone HTML file")
     _common(p)
-    p.add_argument("--experiment", choices=("step", "disturbance"), default="step",
-                   help="a reference step (default) or the scenario's disturbance on the loop at rest")
+    p.add_argument("--experiment", choices=("step", "disturbance", "tracking"), default="step",
+                   help="a reference step (default), the scenario's disturbance on the loop at rest, or the "
+                        "tracking experiment's large motion with the tool's desired path drawn")
+    p.add_argument("--design", metavar="KIND", default=None,
+                   help="a registered controller kind (computed_torque, gain_scheduled, ...) instead of the "
+                        "scenario's controller")
     p.add_argument("--input", type=int, default=None, help="the joint the step commands (1, 2 or 3; default 1)")
     p.add_argument("--amplitude", type=float, default=None, help="step size [rad] (default 0.3)")
-    p.add_argument("--duration", type=float, default=None, help="simulated time [s] (default simulation.t_final)")
+    p.add_argument("--duration", type=float, default=None,
+                   help="simulated time [s] (default simulation.t_final; tracking: the trajectory and its hold)")
     p.add_argument("--torque", type=float, default=None, metavar="NM",
                    help=f"with --experiment disturbance: its size [N m] (default {ANIMATION_TORQUE_NM:g}: the "
                         "scenario's 1 N m moves the stiff arm by 0.6 degrees, too little to see)")

@@ -18,10 +18,11 @@ from ..errors import ConfigError, SimulationError, one_line
 from ..model.linearize import linear_model
 from ..model.plant import MakeArmPlant, joint_and_tip_positions
 from ..systems.diagrams import MakeClosedLoopDiagram
-from ..systems.kinds import design_controller
+from ..systems.kinds import controller_kinds, design_controller, design_state_feedback_of, spec_for
+from .tracking import desired_angles, trajectory_of
 
 #: What can be animated.
-ANIMATIONS = ("step", "disturbance")
+ANIMATIONS = ("step", "disturbance", "tracking")
 #: Frames per second of the recording.
 FRAME_RATE = 30.0
 #: The longest recording [s]: the standalone page inlines every frame.
@@ -47,8 +48,16 @@ class Animation:
     frames: int
 
 
-#: Where the camera stands off the arm's plane, as a multiple of the arm's reach (its total length).
-CAMERA_DISTANCE = 1.1
+#: Meshcat's camera: its vertical field of view [deg] (three.js's default PerspectiveCamera, which Meshcat keeps).
+CAMERA_FOV_DEG = 75.0
+#: How much room the camera leaves around what it frames: 1.5 x the half extent.
+CAMERA_MARGIN = 1.5
+#: The opened controls cover the right of the view (245 px of an 800 px window): the camera looks this fraction
+#: of the visible half width right of the framed centre, so what it frames sits left of them.
+CONTROLS_SHIFT = 0.25
+#: The desired tool path's line: width [px] and colour (green).
+PATH_WIDTH = 4.0
+PATH_RGBA = (0.1, 0.65, 0.2, 1.0)
 #: Radius of the sphere that marks the target [m] and its colour (red, half transparent).
 TARGET_RADIUS = 0.04
 TARGET_RGBA = (0.85, 0.1, 0.1, 0.6)
@@ -77,37 +86,53 @@ def open_controls(html: str) -> str:
     return html[:end] + OPEN_CONTROLS_JS + html[end:]
 
 
-def _frame_the_arm(meshcat, model, arm, q_target) -> None:
-    """Camera on the arm's plane, framing the arm at its operating point and at the target; the target marked."""
+def _frame_the_arm(meshcat, arm, poses, *, path=None) -> None:
+    """Camera on the arm's plane, framing the arm at every pose of ``poses``; the last pose's tip marked with a
+    red sphere; ``path`` (joint angles along the desired motion) drawn as the tool's desired path."""
     from pydrake.geometry import Rgba, Sphere
     from pydrake.math import RigidTransform
 
     plant = MakeArmPlant(arm)
     context = plant.CreateDefaultContext()
-    start = joint_and_tip_positions(plant, context, model.q0, arm)
-    target = joint_and_tip_positions(plant, context, q_target, arm)
-    points = np.vstack([start, target])
-    centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
-    reach = float(sum(arm.link_lengths))
-    # the arm swings in the world's x-z plane: look at it along +y, level with its centre
-    meshcat.SetCameraPose(centre + np.array([0.0, -CAMERA_DISTANCE * reach, 0.0]), centre)
+    shown = [joint_and_tip_positions(plant, context, q, arm) for q in poses]
+    points = np.vstack(shown + [np.zeros((1, 3))])  # the base (joint 1) too
+    if path is not None:
+        tips = np.array([joint_and_tip_positions(plant, context, q, arm)[-1] for q in path])
+        meshcat.SetLine("/desired_path", tips.T, PATH_WIDTH, Rgba(*PATH_RGBA))
+        points = np.vstack([points, tips])
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    centre = 0.5 * (lo + hi)
+    # the arm swings in the world's x-z plane: look at it along +y, level with its centre, from where the larger
+    # half extent (x or z) fills the vertical field of view with a margin
+    half = max(0.5 * float(max(hi[0] - lo[0], hi[2] - lo[2])), 0.25 * float(sum(arm.link_lengths)))
+    distance = CAMERA_MARGIN * half / np.tan(np.radians(CAMERA_FOV_DEG / 2))
+    look_at = centre + np.array([CONTROLS_SHIFT * half * CAMERA_MARGIN, 0.0, 0.0])
+    meshcat.SetCameraPose(look_at + np.array([0.0, -distance, 0.0]), look_at)
     meshcat.SetProperty("/Grid", "visible", False)  # the floor grid lies in the plane the arm hangs through
     meshcat.SetObject("/target", Sphere(TARGET_RADIUS), Rgba(*TARGET_RGBA))
-    meshcat.SetTransform("/target", RigidTransform(target[-1]))
+    meshcat.SetTransform("/target", RigidTransform(shown[-1][-1]))
 
 
 def record_animation(scenario, experiment: str = "step", input_index: int = 1, amplitude: float = 0.3,
-                     *, duration: float | None = None, torque_Nm: float | None = None) -> Animation:
+                     *, duration: float | None = None, torque_Nm: float | None = None,
+                     design: str | None = None) -> Animation:
     """Simulate the scenario's controller on the nonlinear arm with a visualizer; the static HTML.
 
     Parameters
     ----------
     scenario : Scenario
-    experiment : {"step", "disturbance"}
-        A reference step of ``amplitude`` [rad] on ``input_index``, or the
-        scenario's ``disturbance`` on the loop at rest.
+    experiment : {"step", "disturbance", "tracking"}
+        A reference step of ``amplitude`` [rad] on ``input_index``, the
+        scenario's ``disturbance`` on the loop at rest, or the tracking
+        experiment's large motion (``trajectory``) from its first waypoint,
+        the tool's desired path drawn as a green line.
     duration : float, optional
-        Simulated time [s] (default ``simulation.t_final``).
+        Simulated time [s] (default ``simulation.t_final``; for ``tracking``
+        the trajectory and its hold).
+    design : str, optional
+        A registered controller kind (``computed_torque``) designed beside the
+        scenario's (:func:`~arm_drake.systems.kinds.spec_for`); default the
+        scenario's own controller.
     torque_Nm : float, optional
         With ``disturbance``: the disturbance's size instead of the scenario's
         (the CLI shows 10 N m by default: the scenario's 1 N m moves the stiff
@@ -137,12 +162,12 @@ def record_animation(scenario, experiment: str = "step", input_index: int = 1, a
         scenario = dataclasses.replace(scenario, disturbance=dataclasses.replace(scenario.disturbance,
                                                                                   torque_Nm=float(torque_Nm)))
     try:
-        return _record(scenario, experiment, input_index, amplitude, duration)
+        return _record(scenario, experiment, input_index, amplitude, duration, design)
     finally:
         gc.collect()
 
 
-def _record(scenario, experiment: str, input_index: int, amplitude: float, duration) -> Animation:
+def _record(scenario, experiment: str, input_index: int, amplitude: float, duration, design) -> Animation:
     """The recording itself: every Drake object a local of this frame, so all are freed together."""
     import logging
 
@@ -153,14 +178,23 @@ def _record(scenario, experiment: str, input_index: int, amplitude: float, durat
         raise ConfigError(f"--experiment: expected one of {', '.join(ANIMATIONS)}, got {experiment!r}")
     if input_index not in (1, 2, 3):
         raise ConfigError(f"--input: expected 1, 2 or 3, got {input_index}")
+    if design is not None and design not in controller_kinds():
+        raise ConfigError(f"--design: expected one of {', '.join(controller_kinds())}, got {design!r}")
+    model = linear_model(scenario, "drake", "equilibrium")
+    if design is None:
+        sf = design_controller(model, scenario.design, noise=scenario.noise).sf
+    else:
+        sf = design_state_feedback_of(model, spec_for(design, scenario), name_errors=True)
+    traj = None
+    if experiment == "tracking":
+        traj, t_end = trajectory_of(scenario)
+        duration = t_end if duration is None else duration
     duration = scenario.simulation.t_final if duration is None else float(duration)
     if not duration > 0:
         raise ConfigError(f"--duration: expected a time > 0 s, got {duration}")
     if not duration <= MAX_DURATION_S:
         raise ConfigError(f"--duration: expected at most {MAX_DURATION_S:g} s (the page holds every frame), "
                           f"got {duration}")
-    model = linear_model(scenario, "drake", "equilibrium")
-    sf = design_controller(model, scenario.design, noise=scenario.noise).sf
     r = np.zeros(3)
     if experiment == "step":
         r[input_index - 1] = amplitude
@@ -169,18 +203,26 @@ def _record(scenario, experiment: str, input_index: int, amplitude: float, durat
     drake_log.setLevel(logging.WARNING)  # not Meshcat's "listening at" note: the server is internal and closed
     meshcat = Meshcat(MeshcatParams(host="localhost", show_stats_plot=False))
     try:
-        cd = MakeClosedLoopDiagram(model, sf, plant="nonlinear", arm=scenario.arm, reference=r,
+        cd = MakeClosedLoopDiagram(model, sf, plant="nonlinear", arm=scenario.arm,
+                                   reference=None if traj is not None else r, trajectory=traj,
                                    disturbance=scenario.disturbance if experiment == "disturbance" else None,
                                    t_final=duration, torque_limits=scenario.arm.effort_limits, meshcat=meshcat,
                                    meshcat_publish_period=1.0 / FRAME_RATE, name=f"animation_{experiment}")
-        # the target: the step's pose (y = y0 + r: C picks the joint angles), or the operating point to hold
-        _frame_the_arm(meshcat, model, scenario.arm, np.asarray(model.q0, dtype=float) + r)
+        q0 = np.asarray(model.q0, dtype=float)
+        dx0 = None
+        if traj is not None:
+            path = desired_angles(traj, np.linspace(traj.start_time(), traj.end_time(), 121)).T
+            _frame_the_arm(meshcat, scenario.arm, [path[0], path[len(path) // 2], path[-1]], path=path)
+            dx0 = np.concatenate([path[0] - q0, np.zeros(3)])  # from rest on the first waypoint
+        else:
+            # the target: the step's pose (y = y0 + r: C picks the joint angles), or the operating point to hold
+            _frame_the_arm(meshcat, scenario.arm, [q0, q0 + r])
         simulator = Simulator(cd.diagram)
         ApplySimulatorConfig(scenario.simulation.simulator, simulator)
         context = simulator.get_mutable_context()
         if cd.diagram.HasInputPort("torque_disturbance"):  # a step: no disturbance
             cd.diagram.GetInputPort("torque_disturbance").FixValue(context, np.zeros(3))
-        cd.loop.set_initial_state(context)
+        cd.loop.set_initial_state(context, dx0)
         cd.visualizer.StartRecording(False)
         try:
             simulator.AdvanceTo(duration)

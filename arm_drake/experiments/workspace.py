@@ -27,6 +27,7 @@ from ..errors import SimulationError
 from ..model.linearize import linear_model
 from ..systems.diagrams import MakeClosedLoopDiagram
 from ..systems.kinds import design_state_feedback_of, spec_for
+from ..systems.kinds.gain_scheduled import clear_tables
 from .metrics import step_metrics
 from .parallel import map_units
 from .robustness import simulation_fields, simulator_config_of
@@ -91,6 +92,13 @@ def _loops(job_bytes: bytes):
     # one set of diagrams per worker process and job, reused for every cell
     job = pickle.loads(job_bytes)
     return [(name, MakeClosedLoopDiagram(job.model, sf, plant="nonlinear", arm=job.arm)) for name, sf in job.designs]
+
+
+def clear_caches() -> None:
+    """Forget this process's diagrams and gain tables (a benchmark timing a cold map; a forked worker inherits
+    its parent's)."""
+    _loops.cache_clear()
+    clear_tables()
 
 
 def move_metrics(t, y, r, spec) -> dict:
@@ -159,5 +167,5 @@ def run_workspace(job: WorkspaceJob, *, executor, block: int) -> dict:
     return {"cells": cells, "workspace_designs": designs}
 
 
-__all__ = ["WorkspaceJob", "evaluate_cells", "make_workspace_job", "move_metrics", "run_workspace",
+__all__ = ["WorkspaceJob", "clear_caches", "evaluate_cells", "make_workspace_job", "move_metrics", "run_workspace",
            "workspace_offsets"]

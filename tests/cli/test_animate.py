@@ -41,11 +41,22 @@ def animation():
 
 
 def _chromium(chromium, profile, *args):
-    """One headless Chromium run with its own profile folder (two runs never wait on one profile's lock)."""
-    return subprocess.run([chromium, "--headless=new", "--no-sandbox", "--disable-gpu", "--use-gl=swiftshader",
-                           "--enable-unsafe-swiftshader", "--window-size=800,600", "--virtual-time-budget=4000",
-                           f"--user-data-dir={profile}", "--no-first-run", *args],
-                          capture_output=True, text=True, timeout=120)
+    """One headless Chromium run with its own profile folder (two runs never wait on one profile's lock).
+
+    Headless Chromium on this software renderer now and then never exits after its screenshot (seen once in
+    a few dozen runs, on a page that renders in 3 s): such a run is killed after 60 s and tried once more,
+    in a fresh profile, so the browser's own hang is not read as the page's failure.
+    """
+    argv = [chromium, "--headless=new", "--no-sandbox", "--disable-gpu", "--use-gl=swiftshader",
+            "--enable-unsafe-swiftshader", "--window-size=800,600", "--virtual-time-budget=4000", "--no-first-run",
+            *args]
+    for attempt in range(2):
+        try:
+            return subprocess.run(argv[:1] + [f"--user-data-dir={profile}.{attempt}"] + argv[1:],
+                                  capture_output=True, text=True, timeout=60)
+        except subprocess.TimeoutExpired:
+            if attempt == 1:
+                raise
 
 
 def _headless(chromium, html_path, png_path):
@@ -128,3 +139,47 @@ def test_cli_writes_the_page_and_rejects_bad_input(tmp_path, capsys):
     assert main(["animate", "--duration", "0", "--out", str(tmp_path)]) == 2
     assert "--duration: expected a time > 0 s, got 0.0" in capsys.readouterr().err
     assert np.isfinite(page.stat().st_size)
+
+
+@pytest.fixture(scope="module")
+def tracking_animation():
+    return record_animation(load_scenario(), "tracking", design="computed_torque")
+
+
+def test_the_tracking_animation_plays_the_trajectory_and_its_hold(tracking_animation):
+    s = load_scenario()
+    duration = s.trajectory.duration_s * (len(s.trajectory.waypoints_rad) - 1) + s.trajectory.hold_s
+    assert tracking_animation.frames == round(duration * FRAME_RATE) + 1
+
+
+def test_headless_chromium_shows_the_desired_path_the_framed_arm_and_the_open_controls(tracking_animation, tmp_path,
+                                                                                       chromium):
+    page = tmp_path / "tracking.html"
+    page.write_text(tracking_animation.html, encoding="utf-8")
+    console = _headless(chromium, page, tmp_path / "tracking.png")
+    assert _js_errors(console) == [], console
+    import matplotlib.image
+
+    img = matplotlib.image.imread(tmp_path / "tracking.png")[..., :3]
+    view = img[:, :555]  # left of the opened controls (dat.GUI's 245 px of the 800 px window)
+    blue = (view[..., 2] > view[..., 0] + 0.25) & (view[..., 2] > 0.5)
+    green = (view[..., 1] > view[..., 0] + 0.25) & (view[..., 1] > view[..., 2] + 0.15)
+    red = (view[..., 0] > 0.5) & (view[..., 0] > view[..., 2] + 0.3) & (view[..., 1] < 0.3)
+    assert blue.sum() > 1500 and green.sum() > 40 and red.sum() > 20, (blue.sum(), green.sum(), red.sum())
+    cols = np.nonzero(blue.any(axis=0) | green.any(axis=0))[0]
+    rows = np.nonzero(blue.any(axis=1) | green.any(axis=1))[0]
+    # framed: the arm and its path span most of the free view, and none of it runs off its edges
+    assert np.ptp(cols) > 0.6 * view.shape[1] and np.ptp(rows) > 0.3 * view.shape[0], (np.ptp(cols), np.ptp(rows))
+    assert cols.min() > 5 and cols.max() < view.shape[1] - 5 and rows.min() > 5 and rows.max() < view.shape[0] - 5
+    dom = _chromium(chromium, tmp_path / "tracking_dom.profile", "--dump-dom", f"file://{page}").stdout
+    assert ">Close Controls<" in dom and ">desired_path<" in dom
+
+
+def test_the_tracking_animation_refuses_step_options_and_unknown_designs(tmp_path, capsys):
+    assert main(["animate", "--experiment", "tracking", "--amplitude", "0.2", "--out", str(tmp_path)]) == 2
+    assert capsys.readouterr().err.strip() == ("arm-drake: error: --amplitude: sets the reference step; the tracking "
+                                               "animation follows the scenario's trajectory (expected it with "
+                                               "--experiment step only)")
+    assert main(["animate", "--experiment", "tracking", "--design", "nope", "--out", str(tmp_path)]) == 2
+    assert capsys.readouterr().err.strip().startswith("arm-drake: error: --design: expected one of pole_placement, ")
+    assert not list(tmp_path.iterdir())

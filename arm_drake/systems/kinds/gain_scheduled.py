@@ -126,6 +126,11 @@ def table_for(arm, spec: GainScheduled) -> SchedulingTable:
     return _TABLES[key]
 
 
+def clear_tables() -> None:
+    """Forget the process's tables (a benchmark that times their design, say)."""
+    _TABLES.clear()
+
+
 @dataclass(frozen=True, kw_only=True)
 class GainScheduledDesign(StateFeedbackDesign):
     """The report's pole placement at the operating point (K, G), and the grid its controller schedules on.
