@@ -18,7 +18,8 @@ _API = {
     # config: the scenario and its parts, the controller and observer kinds' schemas
     **dict.fromkeys(("Scenario", "Arm", "ArmParameters", "OperatingPoint", "Design", "PolePlacement", "Lqr",
                      "Decoupling", "Integral", "Luenberger", "Kalman", "Noise", "Disturbance", "Simulation",
-                     "Search", "Robustness", "Uncertainty", "Implementation", "Digital", "load_scenario", "default_scenario",
+                     "Search", "Robustness", "Uncertainty", "Implementation", "Digital", "ComputedTorque",
+                     "GravityCompensated", "GainScheduled", "Trajectory", "Workspace", "load_scenario", "default_scenario",
                      "scenario_from_mapping", "scenario_names", "scenario_descriptions", "validate", "check_alpha", "check_finite",
                      "check_list", "check_lqr_weights", "check_positive"), "config"),
     # errors
@@ -26,8 +27,9 @@ _API = {
     # model
     "make_urdf": "model.urdf", "MakeArmPlant": "model.plant", "AddArmPlant": "model.plant",
     "arm_indexing": "model.plant", "SetArmParameters": "model.plant", "derive": "model.symbolic",
-    **dict.fromkeys(("LinearModel", "linear_model", "linearize_drake", "linearize_symbolic", "gravity_torque"),
-                    "model.linearize"),
+    **dict.fromkeys(("LinearModel", "linear_model", "linearize_drake", "linearize_symbolic", "gravity_torque",
+                     "EquilibriumLinearizer"), "model.linearize"),
+    **dict.fromkeys(("forward_kinematics", "inverse_kinematics", "quintic_trajectory"), "model.kinematics"),
     # design
     **dict.fromkeys(("analyze", "classify_stability", "Analysis", "StabilityResult", "sorted_eigenvalues"),
                     "design.analysis"),
@@ -51,8 +53,11 @@ _API = {
     "export_graphviz": "systems.graphviz",
     **dict.fromkeys(("MakeSampledController", "AddBackwardDifference", "EncoderQuantizer"), "systems.sampled"),
     # experiments
-    **dict.fromkeys(("simulate_steps", "simulate_all", "run_step", "StepRun", "DiagramMetrics"),
+    **dict.fromkeys(("simulate_steps", "simulate_all", "run_step", "run_reference", "StepRun", "DiagramMetrics"),
                     "experiments.simulate"),
+    **dict.fromkeys(("run_tracking", "tracking_metrics", "trajectory_of", "waypoints_of"), "experiments.tracking"),
+    **dict.fromkeys(("make_workspace_job", "run_workspace", "evaluate_cells", "move_metrics"),
+                    "experiments.workspace"),
     **dict.fromkeys(("step_metrics", "exact_step_metrics", "StepMetrics"), "experiments.metrics"),
     **dict.fromkeys(("run_experiment", "ExperimentResult"), "experiments.suite"),
     "build_for": "experiments.closed_loops",

@@ -2,13 +2,13 @@
 
 Tracking. Baseline: the report's three 0.05 rad steps of its state feedback on the nonlinear arm
 (``simulate_steps``). Against it: the tracking experiment of the default scenario (its four designs along
-the 3 s motion) and each design alone.
+the 3 s motion) and each design alone, each run cold (the gain table's poses designed again).
 
 Workspace. Baseline: the default map (64 targets, 4 designs) inline, each design's diagram built once and
 reused for every target, as ``arm-drake experiment workspace`` runs it. Against it: the same map on a pool
 of ``--workers`` processes, and the straightforward loop, one diagram rebuilt per target and design. Every
 run starts cold (no diagram, no gain table kept from the one before). The map's wall time on the pool is
-printed too: the issue asks for under a minute on 2 cores.
+printed too: the bound is a minute on 2 cores.
 
 Each line is the median of ``--repeat`` interleaved in-process runs; absolute times drift by 2x within a
 day on these machines, the ratios are the result.
@@ -24,18 +24,25 @@ from interleaved import median_times, print_ratios
 
 
 def tracking_jobs(ad):
+    from arm_drake.experiments.workspace import clear_caches
+
     scenario = ad.default_scenario()
     model = ad.linear_model(scenario, "drake", "equilibrium")
     sf = ad.design_controller(model, scenario.design).sf
 
+    def cold(scenario):
+        def run():
+            clear_caches()  # the gain table's poses are designed again
+            ad.run_experiment("tracking", scenario)
+        return run
+
     def one(kind):
-        s = ad.load_scenario(text=f"trajectory: {{designs: [{kind}]}}")
-        return lambda: ad.run_experiment("tracking", s)
+        return cold(ad.load_scenario(text=f"trajectory: {{designs: [{kind}]}}"))
 
     return [("3 steps of the report's design (baseline)",
              lambda: ad.simulate_steps(ad.MakeClosedLoopDiagram(model, sf, plant="nonlinear", arm=scenario.arm),
                                        scenario)),
-            ("tracking experiment, 4 designs", lambda: ad.run_experiment("tracking", scenario)),
+            ("tracking experiment, 4 designs", cold(scenario)),
             *[(f"tracking, {kind} alone", one(kind)) for kind in scenario.trajectory.designs]]
 
 
@@ -90,6 +97,7 @@ def main(argv=None) -> int:
         print_ratios(jobs, median_times(jobs, args.repeat), 46)
     if args.part in ("workspace", "both"):
         jobs = workspace_jobs(ad, args.workers)
+        ad.run_experiment("workspace", ad.load_scenario(text="workspace: {cells: [2, 2]}"))  # warm up: imports
         medians = median_times(jobs, args.repeat)
         print_ratios(jobs, medians, 46)
         print(f"the map on {args.workers} processes took {medians[jobs[1][0]]:.1f} s of wall time "

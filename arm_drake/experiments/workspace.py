@@ -126,8 +126,9 @@ def move_metrics(t, y, r, spec) -> dict:
 
 
 def evaluate_cells(job: WorkspaceJob, indices) -> list[dict]:
-    """The cells ``indices``: per cell its target and, per design, :func:`move_metrics` (a diverged run does not
-    meet the spec and has no metrics). A pure function of its arguments."""
+    """The cells ``indices``: per cell ``index``, ``target_q_rad``, ``designs {name: meets_spec}`` and ``metrics
+    {name: overshoot_pct, settling_time_s, final_error_rad, diverged}`` (:func:`move_metrics`; a diverged run
+    does not meet the spec and has no metrics). A pure function of its arguments."""
     loops = _loops(pickle.dumps(job))
     sim = job.simulation
     config = simulator_config_of(sim["simulator"])
@@ -135,15 +136,17 @@ def evaluate_cells(job: WorkspaceJob, indices) -> list[dict]:
     out = []
     for i in indices:
         r = job.targets[i] - q0
-        entry = {"index": int(i), "target_q_rad": job.targets[i].tolist(), "designs": {}}
+        entry = {"index": int(i), "target_q_rad": job.targets[i].tolist(), "designs": {}, "metrics": {}}
         for name, cd in loops:
             try:
                 run = run_reference(cd, r, sim["t_final"], simulator_config=config, log_period=sim["log_period"],
                                     divergence_bound=sim["divergence_bound"], what=f"move to {np.round(job.targets[i], 4).tolist()} rad")
             except SimulationError:
-                entry["designs"][name] = {"meets_spec": False, "diverged": True}
+                entry["designs"][name], entry["metrics"][name] = False, {"diverged": True}
                 continue
-            entry["designs"][name] = move_metrics(run.t, run.y, r, job.spec)
+            m = move_metrics(run.t, run.y, r, job.spec)
+            entry["designs"][name] = m.pop("meets_spec")
+            entry["metrics"][name] = m
         out.append(entry)
     return out
 
@@ -161,8 +164,8 @@ def run_workspace(job: WorkspaceJob, *, executor, block: int) -> dict:
     cells = [c for part in map_units(executor, evaluate_cells, job, units,
                                      kept="nothing of the map is kept; run it again") for c in part]
     designs = [{"name": name, "kind": sf.kind,
-                "fraction_meeting_spec": sum(c["designs"][name]["meets_spec"] for c in cells) / n,
-                "diverged_cells": sum(c["designs"][name]["diverged"] for c in cells)}
+                "fraction_meeting_spec": sum(c["designs"][name] for c in cells) / n,
+                "diverged_cells": sum(c["metrics"][name]["diverged"] for c in cells)}
                for name, sf in job.designs]
     return {"cells": cells, "workspace_designs": designs}
 

@@ -290,8 +290,8 @@ def workspace_map(payload: dict, stem_prefix, title: str) -> list[Path]:
         diverged = np.zeros_like(meets)
         for c in payload["cells"]:
             i, j = divmod(c["index"], d2.size)
-            e = c["designs"][name]
-            meets[i, j] = e["meets_spec"]
+            e = c["metrics"][name]
+            meets[i, j] = c["designs"][name]
             if e["diverged"]:
                 diverged[i, j] = True
                 continue

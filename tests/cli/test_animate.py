@@ -9,6 +9,7 @@ import base64
 import os
 import re
 import shutil
+import signal
 import socket
 import subprocess
 from urllib.parse import urlparse
@@ -51,10 +52,16 @@ def _chromium(chromium, profile, *args):
             "--enable-unsafe-swiftshader", "--window-size=800,600", "--virtual-time-budget=4000", "--no-first-run",
             *args]
     for attempt in range(2):
+        # its own process group: on a timeout the whole browser goes (a child left holding the pipes open
+        # would keep the wait for its output going for ever)
+        proc = subprocess.Popen(argv[:1] + [f"--user-data-dir={profile}.{attempt}"] + argv[1:],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
         try:
-            return subprocess.run(argv[:1] + [f"--user-data-dir={profile}.{attempt}"] + argv[1:],
-                                  capture_output=True, text=True, timeout=60)
+            out, err = proc.communicate(timeout=60)
+            return subprocess.CompletedProcess(proc.args, proc.returncode, out, err)
         except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.communicate()
             if attempt == 1:
                 raise
 

@@ -30,10 +30,11 @@ def test_the_json_has_cells_with_targets_and_a_fraction_per_design(small):
     assert len(small["cells"]) == 6
     q0 = np.array(small["model"]["x0"][:3])
     for i, c in enumerate(small["cells"]):
-        assert c["index"] == i and set(c["designs"]) == {"pole_placement", "computed_torque"}
+        assert c["index"] == i and set(c["designs"]) == set(c["metrics"]) == {"pole_placement", "computed_torque"}
+        assert all(isinstance(v, bool) for v in c["designs"].values())
         assert c["target_q_rad"][2] == pytest.approx(q0[2])  # q3 held
     for d in small["designs"]:
-        assert d["fraction_meeting_spec"] == sum(c["designs"][d["name"]]["meets_spec"] for c in small["cells"]) / 6
+        assert d["fraction_meeting_spec"] == sum(c["designs"][d["name"]] for c in small["cells"]) / 6
 
 
 def test_computed_torque_meets_the_spec_everywhere_with_its_analytic_overshoot(small):
@@ -44,22 +45,22 @@ def test_computed_torque_meets_the_spec_everywhere_with_its_analytic_overshoot(s
     zeta = ct.kd / (2 * np.sqrt(ct.kp))
     want = np.where(zeta < 1, 100 * np.exp(-np.pi * zeta / np.sqrt(np.maximum(1 - zeta ** 2, 1e-300))), 0.0)
     for c in small["cells"]:
-        e = c["designs"]["computed_torque"]
-        assert e["meets_spec"]
+        e = c["metrics"]["computed_torque"]
+        assert c["designs"]["computed_torque"]
         moved = np.abs(np.subtract(c["target_q_rad"], small["model"]["x0"][:3])) > 0
         np.testing.assert_allclose(np.array(e["overshoot_pct"])[moved], want[moved], atol=2e-3)
 
 
 def test_the_fixed_point_design_ends_off_target_and_more_so_on_larger_moves(small):
     pp = [(np.max(np.abs(np.subtract(c["target_q_rad"], small["model"]["x0"][:3]))),
-           max(c["designs"]["pole_placement"]["final_error_rad"])) for c in small["cells"]]
+           max(c["metrics"]["pole_placement"]["final_error_rad"])) for c in small["cells"]]
     assert small["designs"][0]["fraction_meeting_spec"] < small["designs"][1]["fraction_meeting_spec"]
     # the step experiments' 0.05 rad move against these: the gravity torque of the design pose, held everywhere
     near = ad.load_scenario(text="workspace: {cells: [2, 2], q1_offsets_rad: [-0.05, 0.05], "
                                  "q2_offsets_rad: [-0.05, 0.05], designs: [pole_placement]}")
     close = ad.run_experiment("workspace", near).payload
     assert close["designs"][0]["fraction_meeting_spec"] == 1.0
-    worst_near = max(max(c["designs"]["pole_placement"]["final_error_rad"]) for c in close["cells"])
+    worst_near = max(max(c["metrics"]["pole_placement"]["final_error_rad"]) for c in close["cells"])
     assert worst_near < 0.1 * min(err for _, err in pp)
 
 
