@@ -19,7 +19,7 @@ _API = {
     **dict.fromkeys(("Scenario", "Arm", "ArmParameters", "OperatingPoint", "Design", "PolePlacement", "Lqr",
                      "Decoupling", "Integral", "Luenberger", "Kalman", "Noise", "Disturbance", "Simulation",
                      "Search", "Robustness", "Uncertainty", "Implementation", "Digital", "ComputedTorque",
-                     "GravityCompensated", "GainScheduled", "Trajectory", "Workspace", "load_scenario", "default_scenario",
+                     "GravityCompensated", "GainScheduled", "TimeVaryingLqr", "Trajectory", "Workspace", "load_scenario", "default_scenario",
                      "scenario_from_mapping", "scenario_names", "scenario_descriptions", "validate", "check_alpha", "check_finite",
                      "check_list", "check_lqr_weights", "check_positive"), "config"),
     # errors

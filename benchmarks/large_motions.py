@@ -1,7 +1,7 @@
 """The tracking experiment and the workspace map, each against a baseline run in the same process.
 
 Tracking. Baseline: the report's three 0.05 rad steps of its state feedback on the nonlinear arm
-(``simulate_steps``). Against it: the tracking experiment of the default scenario (its four designs along
+(``simulate_steps``). Against it: the tracking experiment of the default scenario (its designs along
 the 3 s motion) and each design alone, each run cold (the gain table's poses designed again).
 
 Workspace. Baseline: the default map (64 targets, 4 designs) inline, each design's diagram built once and
@@ -42,7 +42,7 @@ def tracking_jobs(ad):
     return [("3 steps of the report's design (baseline)",
              lambda: ad.simulate_steps(ad.MakeClosedLoopDiagram(model, sf, plant="nonlinear", arm=scenario.arm),
                                        scenario)),
-            ("tracking experiment, 4 designs", cold(scenario)),
+            (f"tracking experiment, {len(scenario.trajectory.designs)} designs", cold(scenario)),
             *[(f"tracking, {kind} alone", one(kind)) for kind in scenario.trajectory.designs]]
 
 

@@ -285,6 +285,30 @@ class ComputedTorque:
         check_alpha(self.alpha, False, f"{path}.alpha")
 
 
+@dataclass
+class TimeVaryingLqr:
+    """Time-varying LQR along the trajectory (Drake's ``FiniteHorizonLinearQuadraticRegulator``).
+
+    About the nominal motion (the trajectory's states and the torques that make the nominal arm follow it)
+    the Riccati equation is integrated backward from the end of the run, its final cost the steady LQR's at
+    the last waypoint. With no trajectory (a step about the operating point) it is the LQR itself.
+
+    Attributes
+    ----------
+    Q : list of 6 float
+        Diagonal of the state weight (the report's Q = I); >= 0.
+    R : list of 3 float
+        Diagonal of the input weight (the report's R = 0.1 I); > 0.
+    """
+
+    Q: list[float] = field(default_factory=lambda: [1.0] * 6)
+    R: list[float] = _three(0.1, 0.1, 0.1)
+
+    def validate(self, path: str) -> None:
+        """Check the weights; ConfigError naming ``path.Q[i]`` or ``path.R[i]``."""
+        check_lqr_weights(self.Q, self.R, 2 * NUM_JOINTS, path)
+
+
 #: The largest number of scheduling poses of a :class:`GainScheduled` grid (a run designs the ones it visits,
 #: about 40 ms apiece; a run across the whole grid would take minutes).
 MAX_SCHEDULING_POSES = 20_000
@@ -336,7 +360,8 @@ INTEGRAL_METHODS = ("place", "lqr")
 CONTROLLER_SCHEMAS: dict = {}
 
 #: Controller kinds, a tagged union in YAML (``controller: !Lqr {}``): the registered schemas.
-Controller = Union[PolePlacement, Lqr, Decoupling, Integral, ComputedTorque, GravityCompensated, GainScheduled]
+Controller = Union[PolePlacement, Lqr, Decoupling, Integral, ComputedTorque, GravityCompensated, GainScheduled,
+                   TimeVaryingLqr]
 
 
 @dataclass
@@ -786,7 +811,7 @@ class Trajectory:
     profile: str = "quintic"
     hold_s: float = 1.0
     designs: list[str] = field(default_factory=lambda: ["pole_placement", "gravity_compensated", "computed_torque",
-                                                       "gain_scheduled"])
+                                                       "gain_scheduled", "time_varying_lqr"])
 
 
 def validate_trajectory(tr: Trajectory) -> None:
@@ -959,7 +984,8 @@ def controller_kind_name(spec) -> str:
 
 for _name, _schema in (("pole_placement", PolePlacement), ("lqr", Lqr), ("decoupling", Decoupling),
                        ("integral", Integral), ("computed_torque", ComputedTorque),
-                       ("gravity_compensated", GravityCompensated), ("gain_scheduled", GainScheduled)):
+                       ("gravity_compensated", GravityCompensated), ("gain_scheduled", GainScheduled),
+                       ("time_varying_lqr", TimeVaryingLqr)):
     register_controller_schema(_name, _schema)
 
 

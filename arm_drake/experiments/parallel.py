@@ -109,7 +109,21 @@ class ProcessPool(ProcessPoolExecutor):
     def submit(self, fn, /, *args, **kwargs):
         return super().submit(_guarded, fn, *args, **kwargs)
 
+    def lost_worker(self) -> bool:
+        """Whether a worker process has died (killed, or exited with an error) while the pool runs."""
+        # the stdlib pool's own table of its processes: it notices a death only when it next reads a result,
+        # and a worker killed half way through sending one leaves that read waiting for ever
+        processes = getattr(self, "_processes", None) or {}
+        return any(p.exitcode not in (None, 0) for p in list(processes.values()))
+
     def __exit__(self, exc_type, exc, tb):
+        if exc_type is not None and self.lost_worker():
+            # a worker killed mid-message leaves the pool's manager thread in a read that only the end of the
+            # pipe ends: drop this process's copy of the writing end, so that once the workers are gone the
+            # read ends (EOFError: the pool breaks) and the shutdown below can join that thread
+            writer = getattr(getattr(self, "_result_queue", None), "_writer", None)
+            if writer is not None:
+                writer.close()
         if exc_type is not None:
             # stop the running units first (a stopping worker also refuses every unit still queued for it) ...
             for child in set(mp.active_children()) - self._others:
@@ -152,7 +166,9 @@ def map_units(executor, fn, job, units, *, kept: str):
     """
     from concurrent.futures import BrokenExecutor, CancelledError
 
-    results = executor.map(fn, [job] * len(units), units)
+    died = "a worker process died (killed, e.g. by the out-of-memory killer)"
+    results = (_polled(executor, fn, job, units) if isinstance(executor, ProcessPool)
+               else executor.map(fn, [job] * len(units), units))
     while True:
         try:
             out = next(results)
@@ -161,11 +177,27 @@ def map_units(executor, fn, job, units, *, kept: str):
         except ArmDrakeError:  # a domain error of the work itself (its own one line), not a lost worker
             raise
         except (BrokenExecutor, CancelledError, OSError, TimeoutError) as exc:
-            what = ("a worker process died (killed, e.g. by the out-of-memory killer)"
-                    if isinstance(exc, BrokenExecutor) else
+            what = (died if isinstance(exc, BrokenExecutor) else
                     f"the Dask scheduler or the connection to it was lost ({type(exc).__name__})")
             raise SimulationError(f"executor: {what}; {kept}") from None
         yield out
+
+
+def _polled(pool, fn, job, units):
+    """The units' results in order, asking ``pool`` twice a second whether it lost a worker: the stdlib pool's
+    own notice of a death can hang (a worker killed half way through sending a result)."""
+    from concurrent.futures import BrokenExecutor
+    from concurrent.futures import TimeoutError as WaitTimeout
+
+    futures = [pool.submit(fn, job, unit) for unit in units]  # all at once, as the pool's map does
+    for future in futures:
+        while True:
+            try:
+                yield future.result(timeout=0.5)
+                break
+            except WaitTimeout:
+                if not future.done() and pool.lost_worker():
+                    raise BrokenExecutor("a worker process died") from None
 
 
 #: Seconds to reach a Dask scheduler before giving up (the whole check stays well under 10 s).

@@ -240,7 +240,8 @@ def MakeClosedLoopDiagram(model, design, *, plant: str, arm=None, L=None, observ
             estimator = MakeStateEstimator(L, model, x0, u0)
     else:
         controller, affine = MakeControllerFor(design, C=model.C, x0=x0, u0=u0, torque_limits=torque_limits,
-                                               arm=arm if controller_arm is None else controller_arm)
+                                               arm=arm if controller_arm is None else controller_arm,
+                                               trajectory=trajectory)
         if L is not None:
             estimator = MakeStateEstimator(L, model, x0, u0)
     measurement = [] if noise is None else [MeasurementNoise(noise.measurement_intensity, noise.sample_period_s)]

@@ -153,7 +153,7 @@ def test_reproduce_full_report(reproduced):
     assert tuple(res["search_eq15_decoupling"]["best_alpha"]) == (5.0, 7.5, 7.3)  # SMALL_SEARCH.s largest alphas
     assert [d["kind"] for d in res["compare_designs"]["designs"]] == ["pole_placement", "lqr", "decoupling", "integral",
                                                                              "computed_torque", "gravity_compensated",
-                                                                             "gain_scheduled"]
+                                                                             "gain_scheduled", "time_varying_lqr"]
     for f in ("fig2_step_grid.png", "fig5_sf_vs_obc.svg", "search_landscape.png", "pole_map.png",
               "search_eq15.csv", "diagrams/state_feedback_nonlinear.dot", "designs_steps.png",
               "designs_limited_torques.png", "designs_estimation_error.png", "designs_disturbance.png"):

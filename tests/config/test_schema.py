@@ -28,6 +28,14 @@ def test_default_yaml_spells_out_the_schema_defaults():
     written = load_config(str(path))
     written.name = "default"
     assert yaml_dump_typed(written) == yaml_dump_typed(default_config())
+    # and every section is in it (equal defaults alone would pass with a section left out)
+    import dataclasses
+    import re
+
+    from arm_drake.config import Scenario
+
+    sections = set(re.findall(r"^(\w+):", path.read_text(encoding="utf-8"), re.M))
+    assert sections == {f.name for f in dataclasses.fields(Scenario)} - {"name"}
 
 
 def test_yaml_12_floats_and_override():

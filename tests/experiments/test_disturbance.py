@@ -75,7 +75,7 @@ def test_json_contract_and_kinds(step_run):
     assert set(step_run["model"]) == {"A", "B", "C", "x0", "u0"}
     assert [d["kind"] for d in step_run["designs"]] == ["pole_placement", "lqr", "decoupling", "integral",
                                                         "computed_torque", "gravity_compensated",
-                                                        "gain_scheduled"]
+                                                        "gain_scheduled", "time_varying_lqr"]
     for d in step_run["designs"]:
         assert {"K", "G", "closed_loop_poles", "disturbance"} <= set(d)
         assert all(re < 0 for re, _ in d["closed_loop_poles"])

@@ -62,7 +62,8 @@ def test_the_json_has_every_design_and_loop_with_its_keys(margins):
     assert {"A", "B", "C"} <= set(margins["model"])
     assert [c["kind"] for c in margins["observer_cost_at_input"]] == ["pole_placement", "lqr", "decoupling",
                                                                      "integral", "computed_torque",
-                                                                     "gravity_compensated", "gain_scheduled"]
+                                                                     "gravity_compensated", "gain_scheduled",
+                                                                     "time_varying_lqr"]
 
 
 @pytest.mark.parametrize("name", ["pole_placement", "lqr+kalman", "integral", "decoupling+luenberger"])

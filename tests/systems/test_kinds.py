@@ -59,7 +59,7 @@ def test_a_kind_from_a_test_file_loads_validates_designs_simulates_and_runs_an_e
     out = ad.run_experiment("disturbance", s).payload
     names = [d["name"] for d in out["designs"]]
     assert names == ["pole_placement", "lqr", "decoupling", "integral", "computed_torque", "gravity_compensated",
-                     "gain_scheduled", "double_lqr"]
+                     "gain_scheduled", "time_varying_lqr", "double_lqr"]
     mine = out["designs"][-1]
     assert mine["kind"] == "double_lqr" and mine["rho"] == 0.2 and "test kind" in mine["placement"]
     # stiffer than the plain LQR: a smaller deviation under the same disturbance
@@ -83,10 +83,10 @@ def test_unregistered_kinds_are_config_errors(double_lqr):
     s = ad.default_scenario()
     s.robustness.designs = ["double_lqr"]
     with pytest.raises(ad.ConfigError, match=r"robustness\.designs\[0\]: expected one of pole_placement, lqr, "
-                                             r"decoupling, integral, computed_torque, gravity_compensated, gain_scheduled, got 'double_lqr'"):
+                                             r"decoupling, integral, computed_torque, gravity_compensated, gain_scheduled, time_varying_lqr, got 'double_lqr'"):
         ad.validate(s)
     with pytest.raises(ad.ConfigError, match=r"kind: expected one of pole_placement, lqr, decoupling, integral, "
-                                             r"computed_torque, gravity_compensated, gain_scheduled, got 'double_lqr'"):
+                                             r"computed_torque, gravity_compensated, gain_scheduled, time_varying_lqr, got 'double_lqr'"):
         ad.controller_kind("double_lqr")
 
 

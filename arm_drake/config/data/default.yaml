@@ -91,3 +91,46 @@ robustness:                                # arm-drake robustness: Monte Carlo o
       start_time: 0.0
       target_realtime_rate: 0.0
       publish_every_time_step: false
+implementation:                            # the controller as it runs on a processor (null period: continuous)
+  sample_period_s: null                    # [s]; a period makes the design a sampled controller
+  delay_samples: 0                         # whole samples between measurement and torque
+  encoder_counts_per_rev: null             # motor-shaft encoder resolution; null: exact angles
+  velocity_source: ideal                   # ideal | difference (of encoder angles) | observer (discrete)
+  velocity_filter_hz: null                 # first-order filter on differenced velocities [Hz]; null: none
+  gain: emulation                          # emulation (the continuous K) | discrete (designed on the ZOH model)
+digital:                                   # arm-drake experiment digital
+  sample_rates_hz: [5.0, 10.0, 20.0, 50.0, 200.0, 1000.0, 5000.0]
+  velocity_sources: [ideal, difference, observer]
+  designs: [pole_placement, lqr]           # affine state-feedback kinds
+  gain: emulation
+  coarse_rate_hz: 1000.0                   # the run with delay and encoders
+  coarse_delay_samples: 1
+  coarse_encoder_counts_per_rev: 512
+trajectory:                                # arm-drake experiment tracking: a large motion, rest to rest
+  waypoints_rad: [[-1.5707963267948966, 1.5707963267948966, 0.0], [-0.4, 1.2, -0.6]]  # joint angles [rad]
+  end_effector_targets_m: null             # or tool poses [x m, y m, phi rad] (inverse kinematics)
+  elbow: down                              # down (q2 >= 0) | up: the inverse kinematics' branch
+  duration_s: 2.0                          # per segment [s]
+  profile: quintic                         # minimum jerk
+  hold_s: 1.0                              # after the last waypoint [s]
+  designs: [pole_placement, gravity_compensated, computed_torque, gain_scheduled, time_varying_lqr]
+workspace:                                 # arm-drake experiment workspace: moves from the design pose
+  q1_offsets_rad: [-1.5, 1.5]              # targets' range about operating_point.q [rad]
+  q2_offsets_rad: [-1.5, 1.5]
+  cells: [8, 8]                            # targets over q1, q2 (q3 held)
+  max_final_error_pct: 2.0                 # the end within this % of the cell's largest move
+  designs: [pole_placement, gravity_compensated, computed_torque, gain_scheduled]
+  block: 8                                 # cells per unit of parallel work
+  simulation:                              # each move's run
+    t_final: 4.0
+    log_period: 0.002
+    nonlinear_step: 0.05
+    divergence_bound: 1000.0
+    simulator:
+      integration_scheme: runge_kutta5
+      accuracy: 1.0e-7
+      max_step_size: 0.1
+      use_error_control: true
+      start_time: 0.0
+      target_realtime_rate: 0.0
+      publish_every_time_step: false

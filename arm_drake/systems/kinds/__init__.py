@@ -5,7 +5,16 @@ registration: a line in :data:`BUILTIN` below, or, from a user's code,
 ``register_controller_kind(KIND)``.
 """
 
-from . import computed_torque, decoupling, gain_scheduled, gravity_compensated, integral, lqr, pole_placement
+from . import (
+    computed_torque,
+    decoupling,
+    gain_scheduled,
+    gravity_compensated,
+    integral,
+    lqr,
+    pole_placement,
+    time_varying_lqr,
+)
 from .registry import (
     ControllerKind,
     MakeControllerFor,
@@ -23,7 +32,7 @@ from .registry import (
 
 #: The built-in kinds, registered in this order (the order experiments run them in).
 BUILTIN = (pole_placement.KIND, lqr.KIND, decoupling.KIND, integral.KIND, computed_torque.KIND,
-           gravity_compensated.KIND, gain_scheduled.KIND)
+           gravity_compensated.KIND, gain_scheduled.KIND, time_varying_lqr.KIND)
 
 for _kind in BUILTIN:
     register_controller_kind(_kind)

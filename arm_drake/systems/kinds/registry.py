@@ -80,6 +80,10 @@ class ControllerKind:
     needs_arm : bool
         ``make_controller`` also takes ``arm=`` (the arm's parameters: a
         controller with a model of the arm's dynamics, computed torque).
+    needs_trajectory : bool
+        ``make_controller`` also takes ``trajectory=`` (the loop's q_d(t), a
+        ``PiecewisePolynomial``, or None for a constant reference): a
+        controller designed along the motion (time-varying LQR).
     """
 
     name: str
@@ -90,6 +94,7 @@ class ControllerKind:
     entries: Callable | None = None
     with_alpha: Callable = replace_alpha
     needs_arm: bool = False
+    needs_trajectory: bool = False
 
 
 _KINDS: dict[str, ControllerKind] = {}
@@ -140,7 +145,7 @@ def controller_kinds() -> tuple[str, ...]:
     >>> import arm_drake as ad
     >>> ad.controller_kinds()
     ('pole_placement', 'lqr', 'decoupling', 'integral', 'computed_torque', 'gravity_compensated',
-     'gain_scheduled')
+     'gain_scheduled', 'time_varying_lqr')
     """
     return tuple(_KINDS)
 
@@ -257,7 +262,7 @@ def kind_entries(model, spec, design) -> dict:
     return dict(k.entries(model, spec, design)) if k.entries is not None else {}
 
 
-def MakeControllerFor(design, *, C, x0, u0, torque_limits=None, arm=None):
+def MakeControllerFor(design, *, C, x0, u0, torque_limits=None, arm=None, trajectory=None):
     """The controller a design runs as: its kind's ``make_controller`` (the affine law for a design made by hand).
 
     Returns
@@ -289,6 +294,8 @@ def MakeControllerFor(design, *, C, x0, u0, torque_limits=None, arm=None):
         return affine_state_feedback(design, C=C, x0=x0, u0=u0), True
     k = controller_kind(design.kind)
     extra = {"arm": arm} if k.needs_arm else {}
+    if k.needs_trajectory:
+        extra["trajectory"] = trajectory
     return k.make_controller(design, C=C, x0=x0, u0=u0, torque_limits=torque_limits, **extra), k.affine
 
 
