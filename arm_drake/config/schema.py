@@ -891,6 +891,16 @@ def validate_workspace(ws: Workspace) -> None:
     if ws.cells[0] * ws.cells[1] > MAX_WORKSPACE_CELLS:
         raise ConfigError(f"workspace.cells: expected at most {MAX_WORKSPACE_CELLS} cells, got "
                           f"{ws.cells[0]} x {ws.cells[1]} = {ws.cells[0] * ws.cells[1]}")
+    offsets = []
+    for name, n in (("q1_offsets_rad", ws.cells[0]), ("q2_offsets_rad", ws.cells[1])):
+        lo, hi = getattr(ws, name)
+        k = -lo / (hi - lo) * (n - 1)  # where 0 falls on the grid, in steps from its lower end
+        offsets.append(lo <= 0 <= hi and abs(k - round(k)) < 1e-9)
+    if all(offsets):
+        raise ConfigError(f"workspace.cells: the grid {ws.cells[0]} x {ws.cells[1]} over q1_offsets_rad "
+                          f"{list(ws.q1_offsets_rad)} and q2_offsets_rad {list(ws.q2_offsets_rad)} has a cell at the "
+                          "design pose itself, which is no move; expected a grid that leaves it out (an even count "
+                          "over a symmetric range)")
     check_positive(ws.max_final_error_pct, "workspace.max_final_error_pct", "a final error [%]")
     if isinstance(ws.block, bool) or not isinstance(ws.block, int) or ws.block <= 0:
         raise ConfigError(f"workspace.block: expected cells per block > 0, got {ws.block!r}")

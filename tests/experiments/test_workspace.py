@@ -101,6 +101,8 @@ def test_inline_two_processes_and_dask_give_the_same_map():
     ("workspace: {max_final_error_pct: 0}", r"workspace\.max_final_error_pct: expected a final error \[%\] > 0, got 0"),
     ("workspace: {designs: [nope]}", r"workspace\.designs\[0\]: expected one of pole_placement"),
     ("workspace: {block: 0}", r"workspace\.block: expected cells per block > 0, got 0"),
+    ("workspace: {cells: [3, 5]}", r"workspace\.cells: the grid 3 x 5 over q1_offsets_rad \[-1\.5, 1\.5\] and "
+                                   r"q2_offsets_rad \[-1\.5, 1\.5\] has a cell at the design pose itself, which is no move"),
 ])
 def test_bad_workspace_sections_are_refused_naming_the_field(text, message):
     with pytest.raises(ad.ConfigError, match=message):
