@@ -286,27 +286,14 @@ class ComputedTorque:
 
 
 @dataclass
-class TimeVaryingLqr:
+class TimeVaryingLqr(Lqr):
     """Time-varying LQR along the trajectory (Drake's ``FiniteHorizonLinearQuadraticRegulator``).
 
     About the nominal motion (the trajectory's states and the torques that make the nominal arm follow it)
     the Riccati equation is integrated backward from the end of the run, its final cost the steady LQR's at
-    the last waypoint. With no trajectory (a step about the operating point) it is the LQR itself.
-
-    Attributes
-    ----------
-    Q : list of 6 float
-        Diagonal of the state weight (the report's Q = I); >= 0.
-    R : list of 3 float
-        Diagonal of the input weight (the report's R = 0.1 I); > 0.
+    the last waypoint. With no trajectory (a step about the operating point) it is the LQR itself. Its
+    weights ``Q``, ``R`` are those of :class:`Lqr` (the report's I and 0.1 I by default).
     """
-
-    Q: list[float] = field(default_factory=lambda: [1.0] * 6)
-    R: list[float] = _three(0.1, 0.1, 0.1)
-
-    def validate(self, path: str) -> None:
-        """Check the weights; ConfigError naming ``path.Q[i]`` or ``path.R[i]``."""
-        check_lqr_weights(self.Q, self.R, 2 * NUM_JOINTS, path)
 
 
 #: The largest number of scheduling poses of a :class:`GainScheduled` grid (a run designs the ones it visits,
