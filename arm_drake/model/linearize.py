@@ -114,88 +114,79 @@ def linearize_drake(arm: ArmParameters, q0, tau0=None, at: str = "report") -> Li
     at : {"report", "equilibrium"}
     """
     from pydrake.systems.framework import OutputPortSelection
-    from pydrake.systems.primitives import FirstOrderTaylorApproximation, Linearize
-
-    # lazy: Drake's multibody (the eq15 model and the search need none)
-    from .plant import MakeArmPlant, arm_indexing
+    from pydrake.systems.primitives import FirstOrderTaylorApproximation
 
     _check("drake", at)
     q0 = np.asarray(q0, dtype=float)
-    plant = MakeArmPlant(arm)
-    ctx = plant.CreateDefaultContext()
-    idx = arm_indexing(plant)
-    x0 = np.concatenate([q0, np.zeros(3)])
-    plant.SetPositionsAndVelocities(ctx, idx.to_plant_state(x0))
+    lin = EquilibriumLinearizer(arm)
     if at == "equilibrium":
-        u0 = -idx.velocity_matrix() @ plant.CalcGravityGeneralizedForces(ctx)
+        u0 = lin.hold_torque(q0)
         for i, limit in enumerate(arm.effort_limits or ()):
             # the actuators clamp to their effort limits: no torque within them holds the arm at q0
             if abs(u0[i]) > limit:
                 raise ModelError(f"arm.effort_limits[{i}]: {limit:g} N m is below the torque that holds the arm at "
                                  f"its operating point, |g(q0)| = {abs(u0[i]):.6g} N m; expected a limit above it")
-    else:
-        u0 = np.zeros(3) if tau0 is None else np.asarray(tau0, dtype=float)
+        _, A, B = lin(q0)
+        return LinearModel(A=A, B=B, C=output_matrix(), D=np.zeros((3, 3)), q0=q0, v0=np.zeros(3), u0=u0,
+                           f0_=np.zeros(6), source="drake", at=at,
+                           note="Drake Linearize at u0 = g(q0), equilibrium check on")
+    plant, ctx, idx = lin.plant, lin.context, lin.indexing
+    x0_plant = idx.to_plant_state(np.concatenate([q0, np.zeros(3)]))
+    plant.SetPositionsAndVelocities(ctx, x0_plant)
+    u0 = np.zeros(3) if tau0 is None else np.asarray(tau0, dtype=float)
     port = plant.get_actuation_input_port()
     port.FixValue(ctx, idx.to_plant_actuation(u0))
-    if at == "equilibrium":
-        sys = Linearize(
-            plant,
-            ctx,
-            input_port_index=port.get_index(),
-            output_port_index=OutputPortSelection.kNoOutput,
-            equilibrium_check_tolerance=EQUILIBRIUM_TOLERANCE,
-        )
-        f0_plant = np.zeros(6)
-        note = "Drake Linearize at u0 = g(q0), equilibrium check on"
-    else:
-        sys = FirstOrderTaylorApproximation(
-            plant,
-            ctx,
-            input_port_index=port.get_index(),
-            output_port_index=OutputPortSelection.kNoOutput,
-        )
-        # Drake's affine form is xdot = A x + B u + f0 in absolute coordinates,
-        # so its f0 is f(x0, u0) - A x0 - B u0; recover the drift f(x0, u0).
-        x0_plant = idx.to_plant_state(x0)
-        f0_plant = np.asarray(sys.f0()) + sys.A() @ x0_plant + sys.B() @ idx.to_plant_actuation(u0)
-        note = "Drake FirstOrderTaylorApproximation at the configured point (not an equilibrium when f0 != 0)"
-    P = idx.state_matrix()
-    S = idx.actuation_matrix()
-    A = P @ sys.A() @ P.T
-    B = P @ sys.B() @ S.T
-    return LinearModel(A=A, B=B, C=output_matrix(), D=np.zeros((3, 3)), q0=q0, v0=np.zeros(3), u0=u0,
-                       f0_=P @ f0_plant, source="drake", at=at, note=note)
+    sys = FirstOrderTaylorApproximation(plant, ctx, input_port_index=port.get_index(),
+                                        output_port_index=OutputPortSelection.kNoOutput)
+    # Drake's affine form is xdot = A x + B u + f0 in absolute coordinates,
+    # so its f0 is f(x0, u0) - A x0 - B u0; recover the drift f(x0, u0).
+    f0_plant = np.asarray(sys.f0()) + sys.A() @ x0_plant + sys.B() @ idx.to_plant_actuation(u0)
+    P, S = idx.state_matrix(), idx.actuation_matrix()
+    return LinearModel(A=P @ sys.A() @ P.T, B=P @ sys.B() @ S.T, C=output_matrix(), D=np.zeros((3, 3)), q0=q0,
+                       v0=np.zeros(3), u0=u0, f0_=P @ f0_plant, source="drake", at=at,
+                       note="Drake FirstOrderTaylorApproximation at the configured point (not an equilibrium "
+                            "when f0 != 0)")
 
 
 class EquilibriumLinearizer:
     """The arm linearized at rest at any pose, u0 = g(q), in report order: ``lin(q) -> (u0, A, B)``.
 
-    The same Drake ``Linearize`` as :func:`linearize_drake` at ``equilibrium``, on one plant and one
-    context kept for every pose (building the plant costs 20 times one linearization); no effort limit
-    is checked (a gain table covers poses the actuators may not hold).
+    Drake's ``Linearize`` with its equilibrium check, on one plant and one context kept for every pose
+    (building the plant costs 20 times one linearization); :func:`linearize_drake` at ``equilibrium`` is
+    one call. No effort limit is checked here (a gain table covers poses the actuators may not hold).
+
+    Attributes
+    ----------
+    plant, context, indexing
+        The plant, its context and its report-order maps (:func:`~arm_drake.model.plant.arm_indexing`).
     """
 
     def __init__(self, arm: ArmParameters):
         # lazy: Drake's multibody (the eq15 model and the search need none)
         from .plant import MakeArmPlant, arm_indexing
 
-        self._plant = MakeArmPlant(arm)
-        self._ctx = self._plant.CreateDefaultContext()
-        self._idx = arm_indexing(self._plant)
+        self.plant = MakeArmPlant(arm)
+        self.context = self.plant.CreateDefaultContext()
+        self.indexing = arm_indexing(self.plant)
+
+    def hold_torque(self, q) -> np.ndarray:
+        """g(q) [N m]: the torque that holds the arm at rest at ``q``; the context is left at (q, 0)."""
+        idx = self.indexing
+        self.plant.SetPositionsAndVelocities(self.context, idx.to_plant_state(
+            np.concatenate([np.asarray(q, dtype=float), np.zeros(3)])))
+        return -idx.velocity_matrix() @ self.plant.CalcGravityGeneralizedForces(self.context)
 
     def __call__(self, q) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         from pydrake.systems.framework import OutputPortSelection
         from pydrake.systems.primitives import Linearize
 
-        plant, ctx, idx = self._plant, self._ctx, self._idx
-        plant.SetPositionsAndVelocities(ctx, idx.to_plant_state(np.concatenate([np.asarray(q, dtype=float),
-                                                                                np.zeros(3)])))
-        u0 = -idx.velocity_matrix() @ plant.CalcGravityGeneralizedForces(ctx)
-        port = plant.get_actuation_input_port()
-        port.FixValue(ctx, idx.to_plant_actuation(u0))
-        sys = Linearize(plant, ctx, input_port_index=port.get_index(), output_port_index=OutputPortSelection.kNoOutput,
+        u0 = self.hold_torque(q)
+        port = self.plant.get_actuation_input_port()
+        port.FixValue(self.context, self.indexing.to_plant_actuation(u0))
+        sys = Linearize(self.plant, self.context, input_port_index=port.get_index(),
+                        output_port_index=OutputPortSelection.kNoOutput,
                         equilibrium_check_tolerance=EQUILIBRIUM_TOLERANCE)
-        P, S = idx.state_matrix(), idx.actuation_matrix()
+        P, S = self.indexing.state_matrix(), self.indexing.actuation_matrix()
         return u0, P @ sys.A() @ P.T, P @ sys.B() @ S.T
 
 

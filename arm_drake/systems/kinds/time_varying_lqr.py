@@ -47,13 +47,14 @@ class TimeVaryingLqrDesign(StateFeedbackDesign):
     R_diagonal: tuple = (0.1,) * 3
 
 
-def nominal_motion(arm, trajectory):
+def nominal_motion(arm, trajectory, *, plant=None):
     """(x_d, u_d): the nominal states [q; qdot] and the torques [N m] that make the arm follow ``trajectory``,
-    as Drake ``PiecewisePolynomial`` s in the plant's order, sampled every :data:`NOMINAL_PERIOD_S`."""
+    as Drake ``PiecewisePolynomial`` s in the plant's order, sampled every :data:`NOMINAL_PERIOD_S` (on
+    ``plant``, a plant of ``arm`` already built, or a new one)."""
     from pydrake.multibody.tree import MultibodyForces
     from pydrake.trajectories import PiecewisePolynomial
 
-    plant = MakeArmPlant(arm)
+    plant = MakeArmPlant(arm) if plant is None else plant
     ctx = plant.CreateDefaultContext()
     idx = arm_indexing(plant)
     P, V = idx.state_matrix(), idx.velocity_matrix()
@@ -91,13 +92,13 @@ def MakeTimeVaryingLqrController(design, *, arm, trajectory, name: str = "time_v
 
     if arm is None:
         raise ModelError("arm: a time-varying LQR linearizes the arm along its motion; expected the arm's parameters")
-    plant = MakeArmPlant(arm)
-    idx = arm_indexing(plant)
+    lin = EquilibriumLinearizer(arm)  # one plant for the nominal motion, the final pose and the regulator
+    plant, idx = lin.plant, lin.indexing
     P, S = idx.state_matrix(), idx.actuation_matrix()
     Q, R = np.diag(design.Q_diagonal), np.diag(design.R_diagonal)
-    x_d, u_d = nominal_motion(arm, trajectory)
+    x_d, u_d = nominal_motion(arm, trajectory, plant=plant)
     q_end = np.asarray(trajectory.value(trajectory.end_time())).ravel()
-    _, A, B = EquilibriumLinearizer(arm)(q_end)
+    _, A, B = lin(q_end)
     _, S_end = LinearQuadraticRegulator(A, B, Q, R)  # the final cost: the steady LQR's at the last waypoint
     options = FiniteHorizonLinearQuadraticRegulatorOptions()
     options.x0, options.u0 = x_d, u_d
