@@ -55,3 +55,15 @@ def test_the_package_imports_its_own_modules_at_the_top_unless_kept_lazy():
                         if (rel, mod) not in LAZY:
                             offenders.append(f"{rel}:{node.lineno} from {mod} import ...")
     assert offenders == []
+
+
+def test_every_package_folder_is_installed():
+    # setuptools installs only the packages pyproject.toml lists: a folder missing there works in an editable
+    # install (the tests') and is absent from a plain `pip install .` (the README's reproduce command)
+    import pytest
+
+    tomllib = pytest.importorskip("tomllib", reason="tomllib is in the standard library from Python 3.11")
+    listed = set(tomllib.loads((PACKAGE.parent / "pyproject.toml").read_text(encoding="utf-8"))
+                 ["tool"]["setuptools"]["packages"])
+    folders = {".".join(("arm_drake", *p.parent.relative_to(PACKAGE).parts)) for p in PACKAGE.rglob("__init__.py")}
+    assert folders <= listed, sorted(folders - listed)
