@@ -170,7 +170,10 @@ def cmd_compare(args) -> int:
     from .model.linearize import linear_model
     from .report.tables import format_table
 
+    from .experiments.closed_loops import check_sections
+
     cfg = _scenario(args)
+    check_sections(cfg, "compare")
     dcfg, simcfg = cfg.design, cfg.simulation
     pp = dcfg.pole_placement
     alpha = tuple(args.alpha) if args.alpha else pp.alpha

@@ -30,7 +30,6 @@ def main(argv=None) -> int:
 
     import arm_drake as ad
     from arm_drake.config.schema import Implementation
-    from arm_drake.experiments.digital import sampled_scenario
 
     scenario = ad.default_scenario()
     model = ad.linear_model(scenario, "drake", "equilibrium")
@@ -40,8 +39,11 @@ def main(argv=None) -> int:
 
     def sampled(rate, source, scheme=None):
         im = Implementation(sample_period_s=1.0 / rate, velocity_source=source)
-        # the experiment's integrator (fixed-step RK3 landing on the samples), or the continuous runs' RK5
-        s = scenario if scheme == "rk5" else sampled_scenario(scenario, 1.0 / rate)
+        # a sampled loop's own integrator (fixed-step RK3 landing on the samples, what simulate_steps picks for
+        # the default settings), or the continuous runs' RK5 with error control, set explicitly
+        rk5 = dataclasses.replace(scenario.simulation.simulator, max_step_size=0.1 - 1e-12)
+        s = scenario if scheme != "rk5" else dataclasses.replace(
+            scenario, simulation=dataclasses.replace(scenario.simulation, simulator=rk5))
         return lambda: ad.simulate_steps(ad.MakeClosedLoopDiagram(model, sf, plant="nonlinear", arm=arm,
                                                                   implementation=im, observer_poles=poles), s)
 

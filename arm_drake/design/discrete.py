@@ -36,10 +36,26 @@ def discrete_prescaler(Ad, Bd, C, K) -> np.ndarray:
     return np.linalg.inv(dc)
 
 
-def sampled_design(model, design, *, T: float, gain: str, spec=None):
-    """The design the sampled controller runs: ``design`` itself (``emulation``), or K, G designed on the
-    zero-order-hold model (``discrete``: Drake's discrete LQR where ``spec`` carries weights Q and R,
-    else placement of the continuous loop poles mapped by z = exp(s T)).
+def discrete_placement_gain(model, design, T: float) -> np.ndarray:
+    """K on the zero-order-hold model placing the design's continuous loop poles mapped by z = exp(s T)."""
+    Ad, Bd = zoh_model(model.A, model.B, T)
+    z = np.exp(np.asarray(design.loop_poles(model.A, model.B), dtype=complex) * T)
+    return place_gain(Ad, Bd, z, allow_unstable=True, what="implementation.gain: mapped poles")
+
+
+def discrete_lqr_gain(model, Q, R, T: float) -> np.ndarray:
+    """K of Drake's ``DiscreteTimeLinearQuadraticRegulator`` on the zero-order-hold model, weights Q and R."""
+    from pydrake.systems.controllers import DiscreteTimeLinearQuadraticRegulator
+
+    Ad, Bd = zoh_model(model.A, model.B, T)
+    K, _ = DiscreteTimeLinearQuadraticRegulator(Ad, Bd, np.asarray(Q, dtype=float), np.asarray(R, dtype=float))
+    return np.asarray(K)
+
+
+def discrete_design(model, design, *, T: float, gain: str, discrete_gain=None):
+    """The design a sampled controller runs: ``design`` itself (``emulation``), or K from
+    ``discrete_gain(model, design, T)`` (``discrete``; default :func:`discrete_placement_gain`) with the
+    prescaler of the sampled loop.
 
     Returns
     -------
@@ -50,18 +66,8 @@ def sampled_design(model, design, *, T: float, gain: str, spec=None):
         return design
     if gain != "discrete":
         raise DesignError(f"implementation.gain: expected emulation or discrete, got {gain!r}")
-    if design.Ki is not None:
-        raise DesignError("implementation.gain: a discrete design of integral action is not implemented; "
-                          "expected gain: emulation")
     Ad, Bd = zoh_model(model.A, model.B, T)
-    if spec is not None and hasattr(spec, "Q") and hasattr(spec, "R"):
-        from pydrake.systems.controllers import DiscreteTimeLinearQuadraticRegulator
-
-        K, _ = DiscreteTimeLinearQuadraticRegulator(Ad, Bd, np.diag(spec.Q), np.diag(spec.R))
-        K = np.asarray(K)
-    else:
-        z = np.exp(np.asarray(design.loop_poles(model.A, model.B), dtype=complex) * T)
-        K = place_gain(Ad, Bd, z, allow_unstable=True, what="implementation.gain: mapped poles")
+    K = (discrete_gain or discrete_placement_gain)(model, design, T)
     G = discrete_prescaler(Ad, Bd, model.C, K)
     return dataclasses.replace(design, K=K, G=G, poles=np.linalg.eigvals(Ad - Bd @ K))
 
@@ -74,4 +80,5 @@ def discrete_observer_gain(model, poles, T: float) -> np.ndarray:
                       what="implementation.velocity_source observer poles").T
 
 
-__all__ = ["discrete_observer_gain", "discrete_prescaler", "sampled_design", "zoh_model"]
+__all__ = ["discrete_design", "discrete_lqr_gain", "discrete_observer_gain", "discrete_placement_gain",
+           "discrete_prescaler", "zoh_model"]

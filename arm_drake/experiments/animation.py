@@ -18,7 +18,9 @@ from ..errors import ConfigError, SimulationError, one_line
 from ..model.linearize import linear_model
 from ..model.plant import MakeArmPlant, joint_and_tip_positions
 from ..systems.diagrams import MakeClosedLoopDiagram
-from ..systems.kinds import controller_kinds, design_controller, design_state_feedback_of, spec_for
+from ..systems.kinds import controller_kinds, design_controller, design_state_feedback_of, sampled_design, spec_for
+from .closed_loops import check_sections, loop_sections
+from .simulate import integrator_for
 from .tracking import desired_angles, trajectory_of
 
 #: What can be animated.
@@ -180,11 +182,16 @@ def _record(scenario, experiment: str, input_index: int, amplitude: float, durat
         raise ConfigError(f"--input: expected 1, 2 or 3, got {input_index}")
     if design is not None and design not in controller_kinds():
         raise ConfigError(f"--design: expected one of {', '.join(controller_kinds())}, got {design!r}")
+    check_sections(scenario, "animate")
     model = linear_model(scenario, "drake", "equilibrium")
     if design is None:
         sf = design_controller(model, scenario.design, noise=scenario.noise).sf
     else:
         sf = design_state_feedback_of(model, spec_for(design, scenario), name_errors=True)
+    sections = loop_sections(scenario, "nonlinear")
+    im = sections["implementation"]
+    if im is not None:
+        sf = sampled_design(model, sf, T=im.sample_period_s, gain=im.gain, spec=spec_for(sf.kind, scenario))
     traj = None
     if experiment == "tracking":
         traj, t_end = trajectory_of(scenario)
@@ -206,8 +213,8 @@ def _record(scenario, experiment: str, input_index: int, amplitude: float, durat
         cd = MakeClosedLoopDiagram(model, sf, plant="nonlinear", arm=scenario.arm,
                                    reference=None if traj is not None else r, trajectory=traj,
                                    disturbance=scenario.disturbance if experiment == "disturbance" else None,
-                                   t_final=duration, torque_limits=scenario.arm.effort_limits, meshcat=meshcat,
-                                   meshcat_publish_period=1.0 / FRAME_RATE, name=f"animation_{experiment}")
+                                   t_final=duration, meshcat=meshcat, meshcat_publish_period=1.0 / FRAME_RATE,
+                                   name=f"animation_{experiment}", **sections)
         q0 = np.asarray(model.q0, dtype=float)
         dx0 = None
         if traj is not None:
@@ -218,7 +225,7 @@ def _record(scenario, experiment: str, input_index: int, amplitude: float, durat
             # the target: the step's pose (y = y0 + r: C picks the joint angles), or the operating point to hold
             _frame_the_arm(meshcat, scenario.arm, [q0, q0 + r])
         simulator = Simulator(cd.diagram)
-        ApplySimulatorConfig(scenario.simulation.simulator, simulator)
+        ApplySimulatorConfig(integrator_for(cd, scenario.simulation), simulator)
         context = simulator.get_mutable_context()
         if cd.diagram.HasInputPort("torque_disturbance"):  # a step: no disturbance
             cd.diagram.GetInputPort("torque_disturbance").FixValue(context, np.zeros(3))

@@ -1,11 +1,80 @@
-"""The scenario's closed loops, designed and built: what ``simulate`` and the scripts run."""
+"""The scenario's closed loops, designed and built: what ``simulate`` and the scripts run.
+
+The sections of a scenario that bear on a loop are applied here, in one place:
+:func:`loop_sections` gives the :func:`~arm_drake.MakeClosedLoopDiagram`
+keywords they set (``arm.effort_limits`` as torque limits on the nonlinear
+arm, ``implementation`` as a sampled controller), and :func:`check_sections`
+refuses, in one line naming the section, a section set for a command that
+does not honour it. Every command and the API's convenience functions call
+both before any work.
+"""
 
 from __future__ import annotations
 
-from ..errors import ModelError
+import dataclasses
+
+from ..errors import ConfigError, ModelError
 from ..model.linearize import linear_model
 from ..systems.diagrams import REPORT_DIAGRAMS, ControlDiagram, MakeReportDiagram
-from ..systems.kinds import design_controller
+from ..systems.kinds import design_controller, sampled_design
+
+
+#: What each command does with a loop section it does not apply, when the section is set: the reason.
+_NOT_HONOURED = {
+    "implementation": {
+        "compare": "draws the report's continuous Fig5",
+        "reproduce": "reproduces the report's continuous design",
+        "robustness": "sweeps the continuous loop over perturbed arms",
+        "experiment digital": "sweeps its own sample rates and velocity sources (section digital)",
+        "experiment margins": "takes the margins of the continuous loop",
+        "experiment": "runs every design's continuous controller (integral action has no sampled form)",
+    },
+}
+#: The commands that apply ``implementation``: their loops run the sampled controller.
+SAMPLED_COMMANDS = ("simulate", "animate")
+
+
+def implementation_of(scenario):
+    """The scenario's ``implementation`` when it samples the controller (a ``sample_period_s``), else None."""
+    im = scenario.implementation
+    return im if im.sample_period_s is not None else None
+
+
+def check_sections(scenario, command: str) -> None:
+    """A one-line ConfigError when a section that bears on the loop is set for a command that does not apply it.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    command : str
+        ``simulate``, ``animate``, ``compare``, ``reproduce``, ``robustness`` or ``experiment NAME``.
+
+    Examples
+    --------
+    >>> import arm_drake as ad
+    >>> s = ad.load_scenario(text="implementation: {sample_period_s: 0.01}")
+    >>> ad.check_sections(s, "simulate")
+    >>> ad.check_sections(s, "compare")
+    Traceback (most recent call last):
+    ...
+    arm_drake.errors.ConfigError: implementation: compare draws the report's continuous Fig5; expected implementation.sample_period_s: null (the sampled controller runs in simulate, animate and experiment digital)
+    """
+    if implementation_of(scenario) is None or command in SAMPLED_COMMANDS:
+        return
+    reasons = _NOT_HONOURED["implementation"]
+    why = reasons.get(command) or reasons.get(command.partition(" ")[0]) or "does not run a sampled controller"
+    raise ConfigError(f"implementation: {command} {why}; expected implementation.sample_period_s: null (the "
+                      f"sampled controller runs in {', '.join(SAMPLED_COMMANDS)} and experiment digital)")
+
+
+def loop_sections(scenario, plant: str) -> dict:
+    """The keywords of :func:`~arm_drake.MakeClosedLoopDiagram` that the scenario's loop sections set.
+
+    ``torque_limits``: ``arm.effort_limits`` on the nonlinear arm (the limits act on the absolute torque, so
+    only where u is absolute); ``implementation``: the sampled controller, where one is set.
+    """
+    return {"torque_limits": scenario.arm.effort_limits if plant == "nonlinear" else None,
+            "implementation": implementation_of(scenario)}
 
 
 def build_for(scenario, diagram: str, plant: str, *, source: str = "drake", alpha=None,
@@ -36,9 +105,16 @@ def build_for(scenario, diagram: str, plant: str, *, source: str = "drake", alph
     """
     if diagram not in REPORT_DIAGRAMS:  # before any design work
         raise ModelError(f"diagram: expected one of {', '.join(REPORT_DIAGRAMS)}, got {diagram!r}")
+    check_sections(scenario, "simulate")
+    sections = loop_sections(scenario, plant)
+    if diagram == "obc" and sections["implementation"] is not None:
+        raise ConfigError("implementation: a sampled controller estimates its velocities itself "
+                          "(implementation.velocity_source); expected --diagram sf")
     at = at or ("equilibrium" if plant == "nonlinear" else "report")
     model = linear_model(scenario, source, at)
     comp = design_controller(model, scenario.design, alpha=alpha, noise=scenario.noise)
-    # the limits act on the absolute torque, so only where u is absolute: the nonlinear arm
-    limits = scenario.arm.effort_limits if plant == "nonlinear" else None
-    return MakeReportDiagram(diagram, model, comp, plant=plant, arm=scenario.arm, torque_limits=limits)
+    if sections["implementation"] is not None:
+        im = sections["implementation"]
+        sf = sampled_design(model, comp.sf, T=im.sample_period_s, gain=im.gain, spec=scenario.design.controller)
+        comp = dataclasses.replace(comp, sf=sf)
+    return MakeReportDiagram(diagram, model, comp, plant=plant, arm=scenario.arm, **sections)

@@ -23,10 +23,10 @@ import dataclasses
 import numpy as np
 
 from ..config.schema import Implementation
-from ..design.discrete import discrete_observer_gain, sampled_design, zoh_model
+from ..design.discrete import discrete_observer_gain, zoh_model
 from ..errors import ConfigError, SimulationError, one_line
 from ..systems.diagrams import MakeClosedLoopDiagram
-from ..systems.kinds import controller_kind
+from ..systems.kinds import controller_kind, sampled_design
 from .metrics import count_meeting_spec
 from .simulate import simulate_steps
 
@@ -89,24 +89,6 @@ def sampled_loop_matrix(model, K, *, T: float, velocity_source: str, delay_sampl
     return M
 
 
-#: The longest integrator step of a sampled run [s]: the torque is constant within a sample, so a fixed-step
-#: RK3 of at most 1 ms (one step a sample at 1 kHz and above) integrates it to ~1e-9 at the arm's frequencies,
-#: at a third of the cost of restarting RK5's error control at every sample (``benchmarks/digital.py``).
-SAMPLED_MAX_STEP_S = 1e-3
-
-
-def sampled_scenario(scenario, T: float):
-    """``scenario`` with the sampled runs' integrator: fixed-step RK3, steps of at most
-    :data:`SAMPLED_MAX_STEP_S` that land on every sample."""
-    import math
-
-    from pydrake.systems.analysis import SimulatorConfig
-
-    substeps = max(1, math.ceil(T / SAMPLED_MAX_STEP_S - 1e-9))
-    config = SimulatorConfig(integration_scheme="runge_kutta3", use_error_control=False, max_step_size=T / substeps)
-    return dataclasses.replace(scenario, simulation=dataclasses.replace(scenario.simulation, simulator=config))
-
-
 def _spec_metrics(pairs, spec) -> dict:
     settled = all(p["settled"] for p in pairs)
     return {"n_meeting_spec": count_meeting_spec(pairs, spec), "max_overshoot_pct": max(p["overshoot_pct"] for p in pairs),
@@ -149,7 +131,7 @@ def run_digital(scenario, plant_kind: str, model, *, cases) -> tuple[dict, dict]
         cd = MakeClosedLoopDiagram(model, sd, plant=plant_kind, arm=arm, implementation=im,
                                    observer_poles=observer_poles)
         try:
-            metrics = _spec_metrics(simulate_steps(cd, sampled_scenario(scenario, T)).payload()["pairs"], spec)
+            metrics = _spec_metrics(simulate_steps(cd, scenario).payload()["pairs"], spec)
             metrics["diverged"] = False
         except SimulationError as exc:  # too slow a rate: the sampled loop is unstable, which is the result
             metrics = {"n_meeting_spec": 0, "max_overshoot_pct": None, "max_settling_time_s": None,
@@ -186,4 +168,4 @@ def run_digital(scenario, plant_kind: str, model, *, cases) -> tuple[dict, dict]
     return payload, {"digital": runs, "continuous": continuous}
 
 
-__all__ = ["SAMPLED_MAX_STEP_S", "run_digital", "sampled_loop_matrix", "sampled_scenario", "update_cost"]
+__all__ = ["run_digital", "sampled_loop_matrix", "update_cost"]

@@ -32,7 +32,8 @@ class NoiseRun:
     ----------
     t : ndarray (T,)
     dx, x_hat : ndarray (6, T)
-        True state deviation from x0 and its estimate [rad, rad/s].
+        True state deviation from x0 and its estimate [rad, rad/s]; ``x_hat`` is None for a loop on the
+        measured state (a kind that takes no estimate: computed torque).
     dy : ndarray (3, T)
         True output deviation [rad].
     du : ndarray (3, T)
@@ -42,7 +43,7 @@ class NoiseRun:
 
     t: np.ndarray
     dx: np.ndarray
-    x_hat: np.ndarray
+    x_hat: np.ndarray | None
     dy: np.ndarray
     du: np.ndarray
     seed: int
@@ -50,6 +51,11 @@ class NoiseRun:
     def metrics(self) -> dict:
         """The ``noise`` object of the JSON contract."""
         rms = lambda v: np.sqrt(np.mean(v**2, axis=1))  # noqa: E731
+        if self.x_hat is None:  # the controller measures the state itself: nothing is estimated
+            return {"rms_estimation_error": None, "rms_estimation_error_total": None,
+                    "rms_angle_estimation_error_rad": None, "rms_velocity_estimation_error_rad_s": None,
+                    "rms_output_error": rms(self.dy).tolist(), "rms_torque_Nm": rms(self.du).tolist(),
+                    "seed": self.seed}
         e = self.x_hat - self.dx
         per_state = rms(e)
         return {"rms_estimation_error": per_state.tolist(),
@@ -111,7 +117,8 @@ def run_noise(cd, noise, t_final: float, simulator_config=None) -> NoiseRun:
     logs = {k: s.FindLog(context) for k, s in sinks.items()}
     t = logs["x"].sample_times()
     dx = logs["x"].data() - loop.x0[:, None]
-    x_hat, du = logs["x_hat"].data(), logs["u_applied"].data() - loop.u0[:, None]
-    if not all(np.all(np.isfinite(v)) for v in (dx, x_hat, du)):
+    x_hat = logs["x_hat"].data() if "x_hat" in logs else None
+    du = logs["u_applied"].data() - loop.u0[:, None]
+    if not all(np.all(np.isfinite(v)) for v in (dx, x_hat, du) if v is not None):
         raise SimulationError(f"{diagram.get_name()}: simulation diverged (non-finite state)")
     return NoiseRun(t=t, dx=dx, x_hat=x_hat, dy=np.asarray(cd.model.C, dtype=float) @ dx, du=du, seed=int(noise.seed))

@@ -44,6 +44,7 @@ from ..model.linearize import linear_model
 from ..model.plant import CONTEXT_PARAMETERS, SetArmParameters, needs_rebuild
 from ..systems.diagrams import MakeClosedLoopDiagram
 from ..systems.kinds import design_state_feedback_of, spec_for
+from .closed_loops import check_sections
 from .disturbance import disturbance_metrics
 from .metrics import PAIRS
 from .parallel import map_units
@@ -254,6 +255,11 @@ def evaluate_block(job: SweepJob, ks) -> dict:
 def make_job(scenario) -> SweepJob:
     """Design the scenario's ``robustness.designs`` on the nominal model at the gravity-compensated equilibrium.
 
+    Raises
+    ------
+    ConfigError
+        For a section the sweep does not apply (a sampled ``implementation``), before any work.
+
     Examples
     --------
     >>> import arm_drake as ad
@@ -261,7 +267,7 @@ def make_job(scenario) -> SweepJob:
     >>> [name for name, _ in job.designs], job.simulation["t_final"]
     (['pole_placement'], 4.0)
     """
-
+    check_sections(scenario, "robustness")
     rb = scenario.robustness
     sim = rb.simulation
     model = linear_model(scenario, "drake", "equilibrium")

@@ -97,6 +97,20 @@ def sample_output(port, root_context, Z, t) -> np.ndarray:
     return out
 
 
+def held_torque(log, t) -> np.ndarray:
+    """A sampled controller's torque at the times ``t`` from the log of its hold's output.
+
+    The log publishes at every sample t_k, before that sample's update: its entry at t_k is the torque
+    held over [t_(k-1), t_k). The torque at t is then the entry of the first sample after t (the value of
+    the last entry at the end of the run): piecewise constant, right-continuous, as the plant received it.
+    """
+    times, data = np.asarray(log.sample_times()), np.asarray(log.data())
+    # a sample instant k T and the same instant on the output grid may differ in the last bits: 1 ns apart
+    # is the same instant (sample periods are at least 0.1 ms)
+    index = np.minimum(np.searchsorted(times, np.asarray(t) + 1e-9, side="right"), times.size - 1)
+    return data[:, index]
+
+
 def check_control_diagram(cd) -> None:
     """A SimulationError unless ``cd`` is a :class:`~arm_drake.systems.diagrams.ControlDiagram`.
 
@@ -247,16 +261,20 @@ def run_reference(cd, r, t_final: float = 6.0, *, estimation_error=None, x_initi
     Px, Ph = _state_maps(cd, root)
     x = Px @ Z
     x_hat = Ph @ Z if Ph is not None else None
-    if cd.affine_u:
-        # the report's controllers: u = u0 + G r - K (x - x0 or x_hat), on all samples at once
-        dev = x_hat if x_hat is not None else x - loop.x0[:, None]
-        u = loop.u0[:, None] + (cd.design.G @ r)[:, None] - cd.design.K @ dev
+    if cd.held_torque_logs:
+        # a sampled controller: the torque is the hold's discrete state, recorded at every sample
+        u, u_applied = (held_torque(cd.held_torque_logs[k].FindLog(root), t) for k in ("u", "u_applied"))
     else:
-        u = sample_output(diagram.GetOutputPort("u"), root, Z, t)
+        if cd.affine_u:
+            # the report's controllers: u = u0 + G r - K (x - x0 or x_hat), on all samples at once
+            dev = x_hat if x_hat is not None else x - loop.x0[:, None]
+            u = loop.u0[:, None] + (cd.design.G @ r)[:, None] - cd.design.K @ dev
+        else:
+            u = sample_output(diagram.GetOutputPort("u"), root, Z, t)
+        u_applied = u
+        if loop.torque_limits is not None:
+            u_applied = sample_output(diagram.GetOutputPort("u_applied"), root, Z, t)
     y = cd.model.C @ x - loop.y0[:, None]
-    u_applied = u
-    if loop.torque_limits is not None:
-        u_applied = sample_output(diagram.GetOutputPort("u_applied"), root, Z, t)
     return StepRun(input=0, amplitude=float(np.max(np.abs(r))), t=t, r=np.repeat(r[:, None], t.size, axis=1), y=y, u=u,
                    x=x, x_hat=x_hat, steps=int(integrator.get_num_steps_taken()), u_applied=u_applied)
 
@@ -387,5 +405,38 @@ def simulate_steps(cd, scenario, estimation_error=None, setup=None) -> DiagramMe
     check_control_diagram(cd)
     sim = scenario.simulation
     amp = sim.nonlinear_step if cd.loop.plant_kind == "nonlinear" else 1.0
-    return simulate_all(cd, amp, sim.t_final, estimation_error=estimation_error, simulator_config=sim.simulator,
-                        log_period=sim.log_period, divergence_bound=sim.divergence_bound, setup=setup)
+    return simulate_all(cd, amp, sim.t_final, estimation_error=estimation_error,
+                        simulator_config=integrator_for(cd, sim), log_period=sim.log_period,
+                        divergence_bound=sim.divergence_bound, setup=setup)
+
+
+#: The longest integrator step of a sampled run [s]: the torque is constant within a sample, so a fixed-step
+#: RK3 of at most 1 ms (one step a sample at 1 kHz and above) integrates it to ~1e-9 at the arm's frequencies,
+#: at a third of the cost of restarting RK5's error control at every sample (``benchmarks/digital.py``).
+SAMPLED_MAX_STEP_S = 1e-3
+
+
+def sampled_simulator_config(T: float):
+    """Drake's ``SimulatorConfig`` of a sampled run: fixed-step RK3, steps of at most :data:`SAMPLED_MAX_STEP_S`
+    that land on every sample of period ``T`` [s]."""
+    import math
+
+    from pydrake.systems.analysis import SimulatorConfig
+
+    substeps = max(1, math.ceil(T / SAMPLED_MAX_STEP_S - 1e-9))
+    return SimulatorConfig(integration_scheme="runge_kutta3", use_error_control=False, max_step_size=T / substeps)
+
+
+def _config_fields(config) -> tuple:
+    return tuple(getattr(config, f) for f in ("integration_scheme", "max_step_size", "accuracy",
+                                              "use_error_control", "target_realtime_rate", "publish_every_time_step"))
+
+
+def integrator_for(cd, simulation):
+    """The integrator a run of ``cd`` uses: the scenario's ``simulation.simulator``; for a sampled loop left at
+    the default integrator, :func:`sampled_simulator_config` (the same for ``simulate`` and ``experiment
+    digital``). A user's own integrator settings are kept."""
+    if cd.sample_period_s is not None and _config_fields(simulation.simulator) == _config_fields(
+            Simulation().simulator):
+        return sampled_simulator_config(cd.sample_period_s)
+    return simulation.simulator

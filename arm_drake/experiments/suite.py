@@ -34,6 +34,7 @@ from ..model.plant import MakeArmPlant, dynamics_terms
 from ..model.ratings import SIZING_FACTOR, sized_effort_limits
 from ..systems.diagrams import MakeClosedLoopDiagram
 from ..systems.kinds import (
+    controller_kind,
     controller_kinds,
     design_state_feedback_of,
     kind_entries,
@@ -44,6 +45,7 @@ from .metrics import count_meeting_spec
 from .digital import run_digital
 from .tracking import run_tracking_experiment, run_tracking_samples
 from .workspace import make_workspace_job, run_workspace, workspace_offsets
+from .closed_loops import check_sections
 from .margins import frequency_grid, margins_entry, observer_cost
 from .noise import MakeNoisyLoop, run_noise
 from .parallel import InlineExecutor
@@ -94,9 +96,12 @@ def state_feedback_case(model, scenario, kind: str, *, spec=None, name: str | No
     return Case(name=name or kind, kind=kind, spec=spec, sf=sf, gains=kind_entries(model, spec, sf))
 
 
-def with_observer(model, case: Case, observer: str, scenario) -> Case:
+def with_observer(model, case: Case, observer: str, scenario) -> Case | None:
     """``case`` with a Luenberger observer (the controller's poles on x times the scenario's factor, or the
-    report's 5) or the Kalman filter of the scenario's noise; named ``<case>+<observer>``."""
+    report's 5) or the Kalman filter of the scenario's noise; named ``<case>+<observer>``. None for a kind that
+    does not accept an estimate (:attr:`~arm_drake.ControllerKind.accepts_estimate`: computed torque)."""
+    if not controller_kind(case.kind).accepts_estimate:
+        return None
     specs = {"luenberger": Luenberger(factor=luenberger_factor(scenario.design)), "kalman": Kalman()}
     if observer not in specs:  # a caller's bug, not a user's input
         raise ValueError(f"observer: expected one of {', '.join(specs)}, got {observer!r}")
@@ -340,6 +345,7 @@ def run_experiment(name: str, scenario, plant_kind: str = "nonlinear", only=None
     """
     if name not in EXPERIMENTS:
         raise ConfigError(f"experiment: expected one of {', '.join(EXPERIMENTS)}, got {name!r}")
+    check_sections(scenario, f"experiment {name}")
     if samples is not None:
         if name != "tracking":
             raise ConfigError(f"samples: the tracking experiment's (its runs on perturbed arms); the {name} "
@@ -399,9 +405,9 @@ def run_experiment(name: str, scenario, plant_kind: str = "nonlinear", only=None
         return ExperimentResult({**_payload_head(name, plant_kind, model), **parts, "designs": designs}, runs)
     if name == "margins":
         alone = [sf(k) for k in every]
-        return run([c for sf_case in alone for c in (sf_case, with_observer(model, sf_case, "luenberger", scenario),
-                                                     with_observer(model, sf_case, "kalman", scenario))],
-                   margins=True)
+        every_loop = [c for sf_case in alone for c in (sf_case, with_observer(model, sf_case, "luenberger", scenario),
+                                                       with_observer(model, sf_case, "kalman", scenario))]
+        return run([c for c in every_loop if c is not None], margins=True)
     if name == "kalman":
         pp, lq = sf("pole_placement"), sf("lqr")
         cases = [with_observer(model, pp, "luenberger", scenario), with_observer(model, pp, "kalman", scenario),
@@ -409,7 +415,8 @@ def run_experiment(name: str, scenario, plant_kind: str = "nonlinear", only=None
         return run(cases, noise=True)
     # compare-designs: every design through the steps, the disturbance and the limits on the measured
     # state, and through the noise with the Kalman filter (one observer for all: a design's name is its kind)
-    cases = [with_observer(model, sf(k), "kalman", scenario) for k in every]
+    # a kind that takes no estimate (computed torque) runs the noise on its measured state
+    cases = [with_observer(model, sf(k), "kalman", scenario) or sf(k) for k in every]
     for c in cases:
         c.name = c.kind
     return run(cases, steps=True, disturbance=True, noise=True, limits=True)

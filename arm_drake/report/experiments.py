@@ -60,9 +60,12 @@ def experiment_table(payload: dict) -> tuple[list, list]:
         column("disturbance offset rad (worst joint)", lambda d: ("-" if d["disturbance"]["steady_state_error_rad"] is None
                                                     else max(d["disturbance"]["steady_state_error_rad"])))
     if "noise" in first:
-        column("rms angle est. error rad (worst joint)", lambda d: max(d["noise"]["rms_angle_estimation_error_rad"]))
+        def worst(values):  # None: the design measures its state (no estimate)
+            return "-" if values is None else max(values)
+
+        column("rms angle est. error rad (worst joint)", lambda d: worst(d["noise"]["rms_angle_estimation_error_rad"]))
         column("rms velocity est. error rad/s (worst joint)",
-               lambda d: max(d["noise"]["rms_velocity_estimation_error_rad_s"]))
+               lambda d: worst(d["noise"]["rms_velocity_estimation_error_rad_s"]))
         column("rms y rad (worst joint)", lambda d: max(d["noise"]["rms_output_error"]))
         column("rms u N m (worst joint)", lambda d: max(d["noise"]["rms_torque_Nm"]))
     if "fraction_meeting_spec" in first:
@@ -154,7 +157,7 @@ def experiment_figures(result, scenario, stem_prefix: Path) -> list[Path]:
                                                     f"{stem_prefix}_sigma_{point}",
                                                     f"{name}: loop broken at the plant {point} (solid: state "
                                                     "feedback, dashed: Luenberger, dotted: Kalman)")
-    noise = {k: v["noise"] for k, v in runs.items() if "noise" in v}
+    noise = {k: v["noise"] for k, v in runs.items() if "noise" in v and v["noise"].x_hat is not None}
     if noise:
         # the same filter on every design: the traces differ by a hair (separation), so they are drawn once
         written += plotting.joint_traces({k: (r.t, (r.x_hat - r.dx)[:3]) for k, r in noise.items()},

@@ -18,6 +18,7 @@ from ..design.analysis import analyze
 from ..design.controller import design_report_controller, luenberger_factor
 from ..design.decoupling import design_decoupling
 from ..design.placement import PLACEMENT, pole_imaginary_parts, report_poles
+from ..experiments.closed_loops import check_sections
 from ..experiments.compare import compare, report_code_matrices
 from ..experiments.metrics import PAIRS, exact_step_metrics
 from ..experiments.simulate import simulate_steps
@@ -360,6 +361,7 @@ def reproduce(config_path, out: Path, progress: bool = True, sections=("model", 
     """
     say = _Progress(progress)
     cfg = load_scenario(config_path, scenario_name, overrides)
+    check_sections(cfg, "reproduce")
     if "control" in sections:
         # lazy: scipy's and python-control's placement, only for a search
         from ..search import check_size

@@ -94,8 +94,9 @@ class ClosedLoop:
     def observer(self):
         """The ``LuenbergerObserver`` of the state estimator or of the controller, or None."""
         for owner in (self.estimator, self.controller):
-            if owner is not None and owner.HasSubsystemNamed("luenberger_observer"):
-                return owner.GetSubsystemByName("luenberger_observer")
+            found = _find_subsystem(owner, "luenberger_observer") if owner is not None else None
+            if found is not None:
+                return found
         return None
 
     def set_initial_state(self, root_context, dx0=None, estimation_error=None) -> None:
@@ -122,6 +123,18 @@ class ClosedLoop:
         if obs is not None:
             e0 = np.zeros(6) if estimation_error is None else np.asarray(estimation_error, dtype=float)
             obs.GetMyMutableContextFromRoot(root_context).SetContinuousState(dx0 + e0)
+
+
+def _find_subsystem(diagram, name: str):
+    """The subsystem ``name`` of ``diagram`` or of a diagram nested in it (a compensator's estimator), or None."""
+    if diagram.HasSubsystemNamed(name):
+        return diagram.GetSubsystemByName(name)
+    for sub in diagram.GetSystems():
+        if hasattr(sub, "HasSubsystemNamed"):
+            found = _find_subsystem(sub, name)
+            if found is not None:
+                return found
+    return None
 
 
 def AddClosedLoop(builder: DiagramBuilder, controller: Diagram, *, plant: str, model, arm=None,

@@ -213,6 +213,42 @@ def MakeStateEstimator(L, model, x0, u0, *, name: str = "state_estimator") -> Di
     return diagram
 
 
+def MakeObserverCompensator(controller: Diagram, estimator: Diagram, *, name: str | None = None) -> Diagram:
+    """Any state-feedback ``controller`` acting on ``estimator``'s estimate, the estimator fed the controller's
+    own command: the report's compensator form (Eq20) for a law that is not affine.
+
+    Parameters
+    ----------
+    controller : Diagram
+        Inputs ``reference`` [rad], ``state`` [rad, rad/s] (and optionally
+        ``reference_derivatives``), output ``u`` [N m] (a kind's controller).
+    estimator : Diagram
+        :func:`MakeStateEstimator`: inputs ``y``, ``u``, outputs ``state``, ``x_hat``.
+
+    Returns
+    -------
+    Diagram
+        Inputs ``reference`` [rad], ``y`` [rad] (and ``reference_derivatives``); outputs ``u`` [N m],
+        ``x_hat`` [rad, rad/s]. Named ``<controller>_observer_compensator`` by default.
+    """
+    builder = DiagramBuilder()
+    law = builder.AddSystem(controller)
+    est = builder.AddSystem(estimator)
+    builder.Connect(est.GetOutputPort("state"), law.GetInputPort("state"))
+    builder.Connect(law.GetOutputPort("u"), est.GetInputPort("u"))  # its own command, as in Eq20
+    builder.ExportInput(law.GetInputPort("reference"), "reference")
+    if law.HasInputPort("reference_derivatives"):
+        builder.ExportInput(law.GetInputPort("reference_derivatives"), "reference_derivatives")
+    builder.ExportInput(est.GetInputPort("y"), "y")
+    builder.ExportOutput(law.GetOutputPort("u"), "u")
+    builder.ExportOutput(est.GetOutputPort("x_hat"), "x_hat")
+    diagram = builder.Build()
+    diagram.set_name(name or f"{controller.get_name()}_observer_compensator")
+    if hasattr(controller, "arm_plant"):  # a model-based law's own plant, which Drake holds by pointer only
+        diagram.arm_plant = controller.arm_plant
+    return diagram
+
+
 def MakeIntegralController(design, C, x0, u0, *, torque_limits=None, tracking_time_s: float | None = None,
                            name: str = "integral_action") -> Diagram:
     """u = u0 + G r - K (x - x0) + Ki z, with z' = r - (y - y0) (Drake's ``Integrator``).

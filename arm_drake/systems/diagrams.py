@@ -13,12 +13,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import Adder, ConstantVectorSource, Demultiplexer, TrajectorySource
+from pydrake.systems.primitives import Adder, ConstantVectorSource, Demultiplexer, LogVectorOutput, TrajectorySource
 
 from ..design.controller import closed_loop_poles
 from ..errors import ModelError
 from .closed_loop import AddClosedLoop, ClosedLoop, ExportClosedLoopPorts
-from .controllers import MakeObserverBasedController, MakeStateEstimator, MakeStateFeedbackController
+from .controllers import (
+    MakeObserverBasedController,
+    MakeObserverCompensator,
+    MakeStateEstimator,
+    MakeStateFeedbackController,
+)
 from .kinds import MakeControllerFor, controller_kind
 from .plants import operating_point
 from .sampled import MakeSampledController
@@ -60,6 +65,11 @@ class ControlDiagram:
         Port name -> Drake ``VectorLogSink`` (with ``loggers=`` only).
     visualizer : MeshcatVisualizer or None
         With ``meshcat=`` only.
+    sample_period_s : float or None
+        A sampled controller's period [s] (``implementation=``).
+    held_torque_logs : dict
+        With a sampled controller: ``u`` and ``u_applied`` -> a ``VectorLogSink`` publishing at each
+        sample, so a run records the torque the plant was held at, not the law between samples.
     """
 
     diagram: Diagram
@@ -70,6 +80,8 @@ class ControlDiagram:
     affine_u: bool = False
     loggers: dict = field(default_factory=dict)
     visualizer: object = None
+    sample_period_s: float | None = None
+    held_torque_logs: dict = field(default_factory=dict)
 
     def linear_closed_loop_poles(self) -> np.ndarray:
         """Poles of the loop on its design model: the design's, and eig(A - L C) with an observer."""
@@ -79,6 +91,28 @@ class ControlDiagram:
     def name(self) -> str:
         """The diagram's name (``state_feedback_nonlinear``, say)."""
         return self.diagram.get_name()
+
+
+def check_loop_options(kind, *, L=None, observer_form: str = "estimator", sampled: bool = False) -> None:
+    """A one-line ModelError for options that do not compose with ``kind`` (a ControllerKind, or None for a
+    design made by hand, which runs the affine law): an observer in front of a kind that does not accept an
+    estimate, the compensator form or sampling around a controller with a continuous state of its own, or
+    sampling with an observer gain (the sampled controller estimates its velocities itself)."""
+    name = kind.name if kind is not None else None
+    if L is not None and kind is not None and not kind.accepts_estimate:
+        raise ModelError(f"observer: the kind {name!r} cancels the arm's nonlinear dynamics over large motions, "
+                         "where an observer's linear model at the operating point does not hold; expected it "
+                         "without an observer (diagram sf, design.observer unused)")
+    if sampled and L is not None:
+        raise ModelError("implementation: a sampled controller estimates its velocities itself "
+                         "(implementation.velocity_source); expected no observer (diagram sf)")
+    if sampled and kind is not None and kind.continuous_state:
+        raise ModelError(f"implementation: the kind {name!r} has a continuous state of its own (its integrator), "
+                         "which a sampled controller cannot hold; expected a kind without one or "
+                         "implementation.sample_period_s: null")
+    if L is not None and observer_form == "compensator" and kind is not None and kind.continuous_state:
+        raise ModelError("diagram: integral action runs on the measured state or a state estimator "
+                         "(diagram sf, or observer_form='estimator'), not in the report's compensator")
 
 
 def _torque_input(builder, loop, noise, disturbance, t_final):
@@ -141,9 +175,12 @@ def MakeClosedLoopDiagram(model, design, *, plant: str, arm=None, L=None, observ
     L : array_like (6, 3), optional
         An observer gain: the controller then acts on an estimate.
     observer_form : {"estimator", "compensator"}
-        With ``L``: a state estimator feeding the design's controller (any
-        kind; it sees the applied torque), or the report's observer-based
-        compensator (Eq20; affine kinds only).
+        With ``L``: a state estimator feeding the kind's controller (it sees
+        the applied torque), or the report's observer-based compensator (the
+        observer fed the controller's own command: Eq20 for an affine law, the
+        kind's own law on the estimate otherwise). Refused (one line) for a
+        kind that does not accept an estimate (computed torque), and the
+        compensator for a controller with a state of its own (integral action).
     noise : Noise, optional
         White measurement noise on y and torque noise on the joints (Drake
         ``RandomSource`` s; seed them with ``diagram.SetRandomContext``).
@@ -169,9 +206,10 @@ def MakeClosedLoopDiagram(model, design, *, plant: str, arm=None, L=None, observ
         Default ``<controller>_<plant>`` (``state_feedback_nonlinear``,
         ``observer_compensator_linear``), with ``_disturbed`` / ``_noisy``.
     implementation : Implementation, optional
-        With a ``sample_period_s``: the design runs as a sampled controller
-        (:func:`~arm_drake.systems.sampled.MakeSampledController`: encoders,
-        velocity source, hold or delay); an affine state-feedback kind, no ``L``.
+        With a ``sample_period_s``: the kind's controller runs sampled
+        (:func:`~arm_drake.systems.sampled.MakeSampledController` wraps it:
+        encoders, velocity source, hold or delay); any kind without a
+        continuous state of its own, no ``L``. Loggers record the held torque.
     observer_poles : array_like, optional
         The sampled controller's observer poles (``velocity_source: observer``);
         default the report's 5 x the design's loop poles.
@@ -211,37 +249,34 @@ def MakeClosedLoopDiagram(model, design, *, plant: str, arm=None, L=None, observ
         raise ModelError(f"observer_form: expected one of {', '.join(OBSERVER_FORMS)}, got {observer_form!r}")
     x0, u0 = operating_point(model, plant)
     builder = DiagramBuilder()
-    estimator = None
-    controller_init = None
-    if implementation is not None and implementation.sample_period_s is not None:
-        if L is not None:
-            raise ModelError("implementation: a sampled controller estimates its velocities itself "
-                             "(implementation.velocity_source); expected no L")
-        if design.kind is not None and not controller_kind(design.kind).affine:
-            raise ModelError(f"implementation: the sampled controller runs affine state feedback; the kind "
-                             f"{design.kind!r} is not (expected pole_placement, lqr or decoupling)")
+    kind = controller_kind(design.kind) if design.kind is not None else None
+    sampled = implementation is not None and implementation.sample_period_s is not None
+    check_loop_options(kind, L=L, observer_form=observer_form, sampled=sampled)
+    # the kind's law; on the linear model, a model-based kind runs as its linear equivalent u = G r - K x
+    if plant == "linear" and kind is not None and kind.needs_arm:
+        law, affine = MakeStateFeedbackController(design, x0, u0, name=design.kind), True
+    else:
+        law, affine = MakeControllerFor(design, C=model.C, x0=x0, u0=u0, torque_limits=torque_limits,
+                                        arm=arm if controller_arm is None else controller_arm,
+                                        trajectory=trajectory)
+    estimator = controller_init = None
+    if sampled:
         if observer_poles is None:
             observer_poles = 5.0 * np.asarray(design.estimate_poles(model.A, model.B))
         gears = arm.gear_ratios if arm is not None else [1.0, 1.0, 1.0]
-        controller, controller_init = MakeSampledController(design, model=model, implementation=implementation,
+        controller, controller_init = MakeSampledController(law, model=model, implementation=implementation,
                                                             x0=x0, u0=u0, gear_ratios=gears,
-                                                            observer_poles=observer_poles)
-        affine = True
+                                                            observer_poles=observer_poles,
+                                                            # a kind declares a state that matters
+                                                            # (continuous_state, refused above)
+                                                            inert_continuous_state=kind is not None)
     elif L is not None and observer_form == "compensator":
-        if design.Ki is not None:
-            raise ModelError("diagram: integral action runs on the measured state or a state estimator "
-                             "(diagram sf, or observer_form='estimator'), not in the report's compensator")
-        controller = MakeObserverBasedController(design, L, model, x0=x0, u0=u0, name="observer_compensator")
-        affine = True if design.kind is None else controller_kind(design.kind).affine
-    elif plant == "linear" and design.kind is not None and controller_kind(design.kind).needs_arm:
-        # a model-based controller on the linear model is its linear equivalent: u = G r - K x
-        controller, affine = MakeStateFeedbackController(design, x0, u0, name=design.kind), True
-        if L is not None:
-            estimator = MakeStateEstimator(L, model, x0, u0)
+        if affine:  # the report's Eq20: one linear system
+            controller = MakeObserverBasedController(design, L, model, x0=x0, u0=u0, name="observer_compensator")
+        else:  # the kind's own law on the estimate, the estimator fed its command
+            controller = MakeObserverCompensator(law, MakeStateEstimator(L, model, x0, u0))
     else:
-        controller, affine = MakeControllerFor(design, C=model.C, x0=x0, u0=u0, torque_limits=torque_limits,
-                                               arm=arm if controller_arm is None else controller_arm,
-                                               trajectory=trajectory)
+        controller = law
         if L is not None:
             estimator = MakeStateEstimator(L, model, x0, u0)
     measurement = [] if noise is None else [MeasurementNoise(noise.measurement_intensity, noise.sample_period_s)]
@@ -263,6 +298,12 @@ def MakeClosedLoopDiagram(model, design, *, plant: str, arm=None, L=None, observ
                           torque_disturbance=not driven)
     sinks = {} if loggers is None else AddLoggers(builder, loop, loggers,
                                                   names=("x", "x_hat", "u", "u_applied", "y"))
+    held = {}
+    if sampled:  # the torque is a discrete state: record it at the samples (dense output has only x)
+        for port_name in ("u", "u_applied"):
+            held[port_name] = LogVectorOutput(getattr(loop, port_name), builder,
+                                              publish_period=float(implementation.sample_period_s))
+            held[port_name].set_name(f"held_{port_name}_log")
     visualizer = None
     if meshcat is not None:
         if plant != "nonlinear":
@@ -275,18 +316,21 @@ def MakeClosedLoopDiagram(model, design, *, plant: str, arm=None, L=None, observ
     suffix = ("_disturbed" if disturbance is not None else "") + ("_noisy" if noise is not None else "")
     diagram.set_name(name or f"{controller.get_name()}_{plant}{suffix}")
     return ControlDiagram(diagram=diagram, loop=loop, model=model, design=design,
-                          L=None if L is None else np.asarray(L, dtype=float), affine_u=affine, loggers=sinks,
-                          visualizer=visualizer)
+                          L=None if L is None else np.asarray(L, dtype=float), affine_u=affine and not sampled, loggers=sinks, visualizer=visualizer,
+                          sample_period_s=float(implementation.sample_period_s) if sampled else None,
+                          held_torque_logs=held)
 
 
 #: The report's two loops, by the CLI's ``--diagram`` name.
 REPORT_DIAGRAMS = ("sf", "obc")
 
 
-def MakeReportDiagram(kind: str, model, comp, *, plant: str, arm=None, torque_limits=None) -> ControlDiagram:
+def MakeReportDiagram(kind: str, model, comp, *, plant: str, arm=None, torque_limits=None,
+                      implementation=None) -> ControlDiagram:
     """The report's two loops by name: ``sf`` (state feedback) or ``obc`` (the observer-based compensator, Eq20).
 
-    ``comp`` is a :class:`~arm_drake.design.controller.Compensator`.
+    ``comp`` is a :class:`~arm_drake.design.controller.Compensator`; ``implementation`` samples the ``sf``
+    loop (:func:`MakeClosedLoopDiagram`).
 
     Raises
     ------
@@ -302,11 +346,12 @@ def MakeReportDiagram(kind: str, model, comp, *, plant: str, arm=None, torque_li
     'observer_compensator_linear'
     """
     if kind == "sf":
-        return MakeClosedLoopDiagram(model, comp.sf, plant=plant, arm=arm, torque_limits=torque_limits)
+        return MakeClosedLoopDiagram(model, comp.sf, plant=plant, arm=arm, torque_limits=torque_limits,
+                                     implementation=implementation)
     if kind == "obc":
         return MakeClosedLoopDiagram(model, comp.sf, plant=plant, arm=arm, L=comp.L, observer_form="compensator",
-                                     torque_limits=torque_limits)
+                                     torque_limits=torque_limits, implementation=implementation)
     raise ModelError(f"diagram: expected one of {', '.join(REPORT_DIAGRAMS)}, got {kind!r}")
 
 
-__all__ = ["OBSERVER_FORMS", "REPORT_DIAGRAMS", "ControlDiagram", "MakeClosedLoopDiagram", "MakeReportDiagram"]
+__all__ = ["OBSERVER_FORMS", "REPORT_DIAGRAMS", "ControlDiagram", "check_loop_options", "MakeClosedLoopDiagram", "MakeReportDiagram"]

@@ -9,7 +9,7 @@
                                       [measured_state: q_measured, v] <-------------------+
                                                |            or [discrete_observer] (observer: x_hat from q_measured, u)
                                                v
-              reference --> [state_feedback: u0 + G r - K (x - x0)] --u_cmd--> [torque_hold] or [computation_delay] --> u
+              reference --> [the kind's controller, unchanged] --u_cmd--> [torque_hold] or [computation_delay] --> u
 
 Every discrete part updates at the same instants t_k = k T: the encoder is
 read, the velocity formed, the law evaluated and its torque held until
@@ -36,7 +36,6 @@ from pydrake.systems.primitives import (
 
 from ..design.discrete import discrete_observer_gain, zoh_model
 from ..errors import ModelError
-from .controllers import MakeStateFeedbackController
 
 
 class EncoderQuantizer(LeafSystem):
@@ -94,13 +93,20 @@ def encoder_resolution(counts_per_rev: int | None, gear_ratios) -> np.ndarray | 
     return 2.0 * math.pi / (counts_per_rev * np.asarray(gear_ratios, dtype=float))
 
 
-def MakeSampledController(design, *, model, implementation, x0, u0, gear_ratios, observer_poles=None):
-    """The state-feedback ``design`` as a sampled controller (see the module docstring).
+def MakeSampledController(controller, *, model, implementation, x0, u0, gear_ratios, observer_poles=None,
+                          inert_continuous_state: bool = False):
+    """Any controller without a continuous state of its own, run as a sampled controller (module docstring).
+
+    The wrapper reads the encoders, forms the velocities and holds (or delays)
+    the torque; the law itself is ``controller``, unchanged: the report's affine
+    law, gravity compensation, gain scheduling, computed torque alike.
 
     Parameters
     ----------
-    design : StateFeedbackDesign
-        The gains it runs (K, G: see :func:`arm_drake.design.discrete.sampled_design`).
+    controller : Diagram
+        Inputs ``reference`` [rad] and ``state`` [rad, rad/s] (and optionally
+        ``reference_derivatives``), output ``u`` [N m]; no continuous state (a
+        kind's controller: :func:`~arm_drake.systems.kinds.MakeControllerFor`).
     model : LinearModel
         For the observer's zero-order-hold model.
     implementation : Implementation
@@ -112,11 +118,16 @@ def MakeSampledController(design, *, model, implementation, x0, u0, gear_ratios,
         The encoders sit on the motor shafts.
     observer_poles : array_like (6,), optional
         Continuous poles of the observer (``velocity_source: observer``), mapped by z = exp(s T).
+    inert_continuous_state : bool
+        The controller's continuous states do not reach its output (Drake's
+        ``InverseDynamicsController`` keeps an integrator of the position
+        error, inert with ``ki = 0``: computed torque), so it may be sampled.
 
     Returns
     -------
-    controller : Diagram
-        Inputs ``reference`` [rad], ``state`` [rad, rad/s]; output ``u`` [N m].
+    sampled : Diagram
+        Inputs ``reference`` [rad], ``state`` [rad, rad/s] (and ``reference_derivatives`` where
+        ``controller`` has it); output ``u`` [N m], the held (or delayed) torque.
     initialize : callable
         ``initialize(root_context, x_initial)``: the hold (or the delay line) at u0, the difference
         at the first angles, the observer at the initial state.
@@ -124,26 +135,32 @@ def MakeSampledController(design, *, model, implementation, x0, u0, gear_ratios,
     Raises
     ------
     ModelError
-        Without a sample period, or an affine law's kind that is not state feedback (integral action).
+        Without a sample period, an unknown velocity source, or a controller with a continuous state
+        (integral action) or without a ``state`` input.
     """
     im = implementation
     if im.sample_period_s is None:
         raise ModelError("implementation.sample_period_s: a sampled controller needs a period")
-    if design.Ki is not None:
-        raise ModelError("implementation: the sampled controller runs state feedback (u0 + G r - K (x - x0)); "
-                         "integral action is not implemented in sampled form")
+    if im.velocity_source not in ("ideal", "difference", "observer"):
+        raise ModelError(f"implementation.velocity_source: expected ideal, difference or observer, got "
+                         f"{im.velocity_source!r}")
+    if controller.num_continuous_states() > 0 and not inert_continuous_state:
+        raise ModelError(f"implementation: the controller {controller.get_name()!r} has a continuous state of its own "
+                         "(integral action); expected a controller without one to sample")
+    if not controller.HasInputPort("state"):
+        raise ModelError(f"implementation: the controller {controller.get_name()!r} has no 'state' input; expected a "
+                         "state-feedback controller (a sampled controller estimates its velocities itself)")
     T = float(im.sample_period_s)
     x0, u0 = np.asarray(x0, dtype=float), np.asarray(u0, dtype=float)
     builder = DiagramBuilder()
     split = builder.AddNamedSystem("state_split", Demultiplexer([3, 3]))
     q_port, v_port = split.get_output_port(0), split.get_output_port(1)
     resolution = encoder_resolution(im.encoder_counts_per_rev, gear_ratios)
-    quantizer = None
     if resolution is not None:
         quantizer = builder.AddNamedSystem("encoder_quantizer", EncoderQuantizer(resolution))
         builder.Connect(q_port, quantizer.q)
         q_port = quantizer.q_measured
-    law = builder.AddNamedSystem("state_feedback", MakeStateFeedbackController(design, x0, u0))
+    law = builder.AddSystem(controller)
     if im.delay_samples == 0:
         hold = builder.AddNamedSystem("torque_hold", ZeroOrderHold(T, 3))
     else:
@@ -177,9 +194,14 @@ def MakeSampledController(design, *, model, implementation, x0, u0, gear_ratios,
         builder.Connect(measured.get_output_port(), law.GetInputPort("state"))
     builder.ExportInput(split.get_input_port(), "state")
     builder.ExportInput(law.GetInputPort("reference"), "reference")
+    if law.HasInputPort("reference_derivatives"):
+        builder.ExportInput(law.GetInputPort("reference_derivatives"), "reference_derivatives")
     builder.ExportOutput(hold.get_output_port(), "u")
-    controller = builder.Build()
-    controller.set_name("sampled_state_feedback")
+    sampled = builder.Build()
+    sampled.set_name(f"sampled_{controller.get_name()}")
+    for keep in ("arm_plant",):  # a model-based law's own plant, which Drake holds by pointer only
+        if hasattr(controller, keep):
+            setattr(sampled, keep, getattr(controller, keep))
 
     def initialize(root_context, x_initial) -> None:
         x_initial = np.asarray(x_initial, dtype=float)
@@ -192,7 +214,7 @@ def MakeSampledController(design, *, model, implementation, x0, u0, gear_ratios,
         if observer is not None:
             observer.GetMyMutableContextFromRoot(root_context).SetDiscreteState(x_initial - x0)
 
-    return controller, initialize
+    return sampled, initialize
 
 
 __all__ = ["AddBackwardDifference", "EncoderQuantizer", "MakeSampledController", "encoder_resolution"]

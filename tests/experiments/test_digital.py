@@ -141,7 +141,7 @@ def test_the_cli_writes_the_rate_figure(tmp_path):
 
 
 def test_discrete_gains_place_the_mapped_poles_and_match_scipys_discrete_lqr(model):
-    from arm_drake.design.discrete import sampled_design
+    from arm_drake.systems.kinds import sampled_design
     from arm_drake.experiments.suite import state_feedback_case
 
     s = ad.default_scenario()

@@ -24,8 +24,10 @@ from .registry import (
     design_controller,
     design_state_feedback_of,
     kind_entries,
+    register_builtin_kinds,
     register_controller_kind,
     replace_alpha,
+    sampled_design,
     spec_for,
     unregister_controller_kind,
 )
@@ -34,9 +36,8 @@ from .registry import (
 BUILTIN = (pole_placement.KIND, lqr.KIND, decoupling.KIND, integral.KIND, computed_torque.KIND,
            gravity_compensated.KIND, gain_scheduled.KIND, time_varying_lqr.KIND)
 
-for _kind in BUILTIN:
-    register_controller_kind(_kind)
+register_builtin_kinds(BUILTIN)
 
 __all__ = ["BUILTIN", "ControllerKind", "MakeControllerFor", "affine_state_feedback", "controller_kinds",
            "controller_kind", "design_controller", "design_state_feedback_of", "kind_entries", "register_controller_kind",
-           "replace_alpha", "spec_for", "unregister_controller_kind"]
+           "replace_alpha", "sampled_design", "spec_for", "unregister_controller_kind"]

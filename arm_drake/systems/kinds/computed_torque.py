@@ -120,4 +120,4 @@ def entries(model, spec, sf) -> dict:
 
 
 KIND = ControllerKind(name="computed_torque", schema=ComputedTorque, design=design, make_controller=make_controller,
-                      affine=False, entries=entries, needs_arm=True)
+                      affine=False, entries=entries, needs_arm=True, accepts_estimate=False)

@@ -2,6 +2,7 @@
 
 from ...config import Decoupling
 from ...design.decoupling import design_decoupling
+from ...design.discrete import discrete_placement_gain
 from ...design.placement import pole_imaginary_parts, report_poles
 from .registry import ControllerKind
 
@@ -12,4 +13,9 @@ def design(model, spec: Decoupling):
     return design_decoupling(model.A, model.B, model.C, poles, alpha=spec.alpha)
 
 
-KIND = ControllerKind(name="decoupling", schema=Decoupling, design=design)
+def discrete_gain(model, spec, sf, T):
+    """The loop poles mapped by z = exp(s T), placed on the zero-order-hold model."""
+    return discrete_placement_gain(model, sf, T)
+
+
+KIND = ControllerKind(name="decoupling", schema=Decoupling, design=design, discrete_gain=discrete_gain)

@@ -44,4 +44,4 @@ def with_alpha(spec: Integral, alpha):
 
 
 KIND = ControllerKind(name="integral", schema=Integral, design=design, make_controller=make_controller,
-                      affine=False, entries=entries, with_alpha=with_alpha)
+                      affine=False, entries=entries, with_alpha=with_alpha, continuous_state=True)

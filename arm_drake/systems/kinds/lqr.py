@@ -3,6 +3,7 @@
 import numpy as np
 
 from ...config import Lqr
+from ...design.discrete import discrete_lqr_gain
 from ...design.lqr import design_lqr, riccati_residual
 from .registry import ControllerKind
 
@@ -18,4 +19,9 @@ def entries(model, spec: Lqr, sf) -> dict:
     return {"Q": Q, "R": R, "riccati_residual": riccati_residual(model.A, model.B, Q, R)}
 
 
-KIND = ControllerKind(name="lqr", schema=Lqr, design=design, entries=entries)
+def discrete_gain(model, spec: Lqr, sf, T):
+    """Drake's discrete LQR of the same weights on the zero-order-hold model."""
+    return discrete_lqr_gain(model, np.diag(spec.Q), np.diag(spec.R), T)
+
+
+KIND = ControllerKind(name="lqr", schema=Lqr, design=design, entries=entries, discrete_gain=discrete_gain)

@@ -6,6 +6,7 @@ from ...design.placement import (
     pole_imaginary_parts,
     report_poles,
 )
+from ...design.discrete import discrete_placement_gain
 from .registry import ControllerKind
 
 
@@ -15,4 +16,9 @@ def design(model, spec: PolePlacement):
     return design_state_feedback(model.A, model.B, model.C, poles, allow_unstable=spec.allow_unstable, alpha=spec.alpha)
 
 
-KIND = ControllerKind(name="pole_placement", schema=PolePlacement, design=design)
+def discrete_gain(model, spec, sf, T):
+    """The loop poles mapped by z = exp(s T), placed on the zero-order-hold model."""
+    return discrete_placement_gain(model, sf, T)
+
+
+KIND = ControllerKind(name="pole_placement", schema=PolePlacement, design=design, discrete_gain=discrete_gain)

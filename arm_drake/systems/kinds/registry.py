@@ -16,6 +16,7 @@ from typing import Callable
 
 from ...config import register_controller_schema, unregister_controller_schema
 from ...design.controller import Compensator, observer_gain
+from ...design.discrete import discrete_design
 from ...design.placement import StateFeedbackDesign
 from ...errors import ArmDrakeError, ConfigError, DesignError, ModelError
 from ..controllers import MakeStateFeedbackController
@@ -84,6 +85,21 @@ class ControllerKind:
         ``make_controller`` also takes ``trajectory=`` (the loop's q_d(t), a
         ``PiecewisePolynomial``, or None for a constant reference): a
         controller designed along the motion (time-varying LQR).
+    continuous_state : bool
+        The controller has a continuous state of its own that its torque
+        depends on (integral action's integrator): it cannot be sampled by
+        :func:`~arm_drake.systems.sampled.MakeSampledController`, and the
+        report's compensator (Eq20) cannot hold it.
+    accepts_estimate : bool
+        The law may act on a state estimate (a Luenberger or Kalman observer
+        designed on the linear model at the operating point). False for a law
+        that cancels the arm's nonlinear dynamics over large motions (computed
+        torque), where that observer's model does not hold: the combination is
+        refused in one line.
+    discrete_gain : callable or None
+        ``discrete_gain(model, spec, design, T) -> (K, G)``: the gains designed
+        on the zero-order-hold model (``implementation.gain: discrete``);
+        None: the kind has no discrete design (refused in one line).
     """
 
     name: str
@@ -95,15 +111,29 @@ class ControllerKind:
     with_alpha: Callable = replace_alpha
     needs_arm: bool = False
     needs_trajectory: bool = False
+    continuous_state: bool = False
+    accepts_estimate: bool = True
+    discrete_gain: Callable | None = None
 
 
 _KINDS: dict[str, ControllerKind] = {}
+#: Names and YAML tags of the built-in kinds: never replaced or removed.
+_BUILTIN_NAMES: set[str] = set()
+_BUILTIN_TAGS: set[str] = set()
 
 
 def register_controller_kind(kind: ControllerKind) -> ControllerKind:
     """Register ``kind`` (its schema too): scenarios, ``design_controller``, the experiments and the sweep know it.
 
-    Registering a name again replaces the kind.
+    A name is a Python identifier (it is a JSON key and a ``robustness.designs``
+    entry). A registered name, or a schema class name (the YAML tag) that
+    another kind has, is refused: unregister the old kind first. The built-in
+    kinds' names and tags cannot be replaced or removed.
+
+    Raises
+    ------
+    ConfigError
+        For a name that is not an identifier, or a name or tag already taken.
 
     Returns
     -------
@@ -126,13 +156,52 @@ def register_controller_kind(kind: ControllerKind) -> ControllerKind:
     True
     >>> ad.unregister_controller_kind("half_lqr")
     """
+    check_kind_name(kind)
     register_controller_schema(kind.name, kind.schema)
     _KINDS[kind.name] = kind
     return kind
 
 
+def check_kind_name(kind) -> None:
+    """A ConfigError unless ``kind`` may be registered: an identifier name, and a name and tag not taken."""
+    if not isinstance(kind, ControllerKind):
+        raise ConfigError(f"kind: expected a ControllerKind, got {type(kind).__name__}")
+    name = kind.name
+    if not (isinstance(name, str) and name.isidentifier()):
+        raise ConfigError(f"kind.name: expected a Python identifier (letters, digits, _), got {name!r}")
+    tag = getattr(kind.schema, "__name__", None)
+    if name in _BUILTIN_NAMES or tag in _BUILTIN_TAGS:
+        what = f"name {name!r}" if name in _BUILTIN_NAMES else f"tag !{tag}"
+        raise ConfigError(f"kind.name: the {what} is a built-in kind's; expected a name and a schema class "
+                          "of your own")
+    if name in _KINDS:
+        raise ConfigError(f"kind.name: {name!r} is registered already; expected a new name "
+                          "(unregister_controller_kind it first)")
+    for other in _KINDS.values():
+        if other.schema.__name__ == tag:
+            raise ConfigError(f"kind.schema: the tag !{tag} is kind {other.name!r}'s already; expected a schema "
+                              "class of another name")
+
+
+def register_builtin_kinds(kinds) -> None:
+    """Register the package's own kinds (:data:`~arm_drake.systems.kinds.BUILTIN`) and protect their names
+    and tags from replacement."""
+    for kind in kinds:
+        register_controller_kind(kind)
+        _BUILTIN_NAMES.add(kind.name)
+        _BUILTIN_TAGS.add(kind.schema.__name__)
+
+
 def unregister_controller_kind(name: str) -> None:
-    """Remove the kind ``name`` and its schema (a test's kind, say)."""
+    """Remove the kind ``name`` and its schema (a test's kind, say).
+
+    Raises
+    ------
+    ConfigError
+        For a built-in kind.
+    """
+    if name in _BUILTIN_NAMES:
+        raise ConfigError(f"kind: {name!r} is built in; expected a kind registered by you")
     _KINDS.pop(name, None)
     unregister_controller_schema(name)
 
@@ -256,6 +325,35 @@ def design_controller(model, design, *, alpha=None, noise=None) -> Compensator:
     return Compensator(sf, obs.L, obs.poles, obs)
 
 
+def sampled_design(model, design, *, T: float, gain: str, spec=None):
+    """The design a sampled controller runs at period ``T`` [s]: ``design`` itself (``gain="emulation"``),
+    or its kind's gains on the zero-order-hold model (``discrete``: :attr:`ControllerKind.discrete_gain`).
+
+    Raises
+    ------
+    ConfigError
+        ``discrete`` for a kind with no discrete design (integral action, the model-based kinds).
+
+    Examples
+    --------
+    >>> import arm_drake as ad
+    >>> s = ad.load_scenario(scenario_name="Lqr")
+    >>> model = ad.linear_model(s, "drake", "equilibrium")
+    >>> sf = ad.design_controller(model, s.design).sf
+    >>> ad.sampled_design(model, sf, T=0.01, gain="discrete", spec=s.design.controller).K.shape
+    (3, 6)
+    """
+    if gain == "discrete":
+        k = controller_kind(design.kind) if design.kind is not None else _KINDS["pole_placement"]
+        if k.discrete_gain is None:
+            raise ConfigError(f"implementation.gain: the kind {k.name!r} has no discrete design; expected emulation "
+                              f"(discrete designs: {', '.join(n for n, v in _KINDS.items() if v.discrete_gain)})")
+        spec = spec if spec is not None else k.schema()
+        return discrete_design(model, design, T=T, gain=gain,
+                               discrete_gain=lambda m, d, period: k.discrete_gain(m, spec, d, period))
+    return discrete_design(model, design, T=T, gain=gain)
+
+
 def kind_entries(model, spec, design) -> dict:
     """What the design's kind adds to its JSON (empty for a kind with no ``entries``)."""
     k = controller_kind(spec)
@@ -300,5 +398,6 @@ def MakeControllerFor(design, *, C, x0, u0, torque_limits=None, arm=None, trajec
 
 
 __all__ = ["ControllerKind", "MakeControllerFor", "affine_state_feedback", "controller_kind", "controller_kinds",
-           "design_controller", "design_state_feedback_of", "kind_entries", "register_controller_kind",
-           "replace_alpha", "spec_for", "unregister_controller_kind"]
+           "check_kind_name", "design_controller", "design_state_feedback_of", "kind_entries",
+           "register_builtin_kinds", "register_controller_kind",
+           "replace_alpha", "sampled_design", "spec_for", "unregister_controller_kind"]
