@@ -1,7 +1,15 @@
 """Stability margins of every design, with the loop broken at the plant input and at its output.
 
-The controller of a design, as a linear system from what it measures to the
-torque (``u = -Kn(s) m``, deviation coordinates, reference 0):
+The controller is the one that runs: the kind's controller diagram (with its
+observer in front, fed its own command: the estimator sees the torque on the
+controller's side of the break) linearized by Drake at the operating point
+(:func:`~arm_drake.systems.linearized.LinearizeController`), so a model-based
+kind's margins are those of its own law (gravity compensation adds dg/dq to
+-K). Each design's JSON carries ``loop_K``, that controller's gain on the
+deviation state. For the affine kinds it is the design's K, and the
+controller as written from the design's matrices (:func:`loop_controller`,
+the tests' independent check) is, with ``u = -Kn(s) m`` in deviation
+coordinates and reference 0:
 
 * state feedback: ``m = x`` and ``Kn = K``; with integral action
   ``z' = -C x``, ``u = -K x + Ki z``;
@@ -24,7 +32,10 @@ loop point (python-control throughout; slycot computes the structured value):
 
 All are evaluated on :data:`OMEGA` (``1e-2`` to ``1e4`` rad/s) and, for the
 classical gain margin, at omega = 0; a margin with no crossing there is
-unbounded (``null`` in JSON). The classical gain margin is the crossing
+unbounded (``null`` in JSON, with the reason beside it). A gain margin of
+more than :data:`MAX_FINITE_MARGIN_DB` is not a crossing but rounding (a
+channel whose loop never reaches -1: 172-181 dB, or a disk margin a hair below
+2 whose gain range is about 300 dB), and is reported as unbounded too. The classical gain margin is the crossing
 closest to 0 dB, signed (negative: the gain may only fall that far); the phase
 margin is the smallest phase change, lag or lead, that takes a gain crossover
 to -1.  A loop-at-a-
@@ -40,6 +51,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
+from ..systems.diagrams import MakeLoopController
+from ..systems.linearized import LinearizeController
+from ..systems.plants import operating_point
 
 #: The frequency grid of every margin and singular-value response [rad/s].
 OMEGA = np.logspace(-2, 4, 1000)
@@ -92,17 +107,35 @@ def plant_for(model, measured: str):
     return ct.ss(A, B, out, np.zeros((out.shape[0], B.shape[1])))
 
 
+#: The largest gain margin reported as a number [dB]: beyond it a "crossing" is rounding noise (a factor of
+#: 1e5 on a loop gain that no physical channel gets), so the margin is unbounded (null, with the reason).
+MAX_FINITE_MARGIN_DB = 100.0
+#: Why a gain margin is null.
+UNBOUNDED_GAIN = f"no phase crossover below {MAX_FINITE_MARGIN_DB:g} dB: the gain may grow without bound"
+UNBOUNDED_DISK_GAIN = (f"the disk's gain range exceeds {MAX_FINITE_MARGIN_DB:g} dB (disk margin at or near 2): "
+                       "unbounded")
+
+
 def _finite(x):
     x = float(x)
     return x if math.isfinite(x) else None
+
+
+def _bounded_db(x):
+    """A margin in dB, or None when it is infinite or beyond :data:`MAX_FINITE_MARGIN_DB`."""
+    x = _finite(x)
+    return x if x is not None and abs(x) <= MAX_FINITE_MARGIN_DB else None
 
 
 def _disk(alpha: float) -> dict:
     """A balanced disk margin alpha with the gain range [dB] and phase [deg] it guarantees."""
     alpha = float(alpha)
     gain = 20 * math.log10((2 + alpha) / (2 - alpha)) if alpha < 2 else math.inf
-    return {"disk_margin": _finite(alpha), "disk_gain_margin_db": [_finite(-gain), _finite(gain)],
-            "disk_phase_margin_deg": float(math.degrees(2 * math.atan(alpha / 2)))}
+    out = {"disk_margin": _finite(alpha), "disk_gain_margin_db": [_bounded_db(-gain), _bounded_db(gain)],
+           "disk_phase_margin_deg": float(math.degrees(2 * math.atan(alpha / 2)))}
+    if _bounded_db(gain) is None:
+        out["disk_gain_margin_note"] = UNBOUNDED_DISK_GAIN
+    return out
 
 
 def channel_names(measured: str, loop_point: str) -> list[str]:
@@ -210,9 +243,15 @@ def loop_margins(Lsys, names, omega=OMEGA) -> dict:
             gains.append(-20 * math.log10(-l0.real))  # a phase crossover at omega = 0 (below the grid)
         # the phase a crossover may lose or gain before l_j reaches -1, whichever way it wraps
         phases = [abs((p + 180.0) % 360.0 - 180.0) for p in np.atleast_1d(pms) if np.isfinite(p)]
-        per.append({"channel": name, **_disk(1.0 / np.max(np.abs(sjj - 0.5))),
-                    "gain_margin_db": min(gains, key=abs) if gains else None,
-                    "phase_margin_deg": min(phases) if phases else None})
+        gains = [g for g in gains if abs(g) <= MAX_FINITE_MARGIN_DB]
+        entry = {"channel": name, **_disk(1.0 / np.max(np.abs(sjj - 0.5))),
+                 "gain_margin_db": min(gains, key=abs) if gains else None,
+                 "phase_margin_deg": min(phases) if phases else None}
+        if not gains:
+            entry["gain_margin_note"] = UNBOUNDED_GAIN
+        if not phases:
+            entry["phase_margin_note"] = "no gain crossover: |l_j| stays on one side of 1"
+        per.append(entry)
     sS = np.asarray(ct.singular_values_response(S, omega).magnitude).reshape(k, -1)
     sT = np.asarray(ct.singular_values_response(T, omega).magnitude).reshape(k, -1)
     return {"loop_at_a_time": per, "multivariable": _disk(multivariable_disk_margin(Lsys, omega)),
@@ -220,11 +259,33 @@ def loop_margins(Lsys, names, omega=OMEGA) -> dict:
             "_sigma": {"S": sS, "T": sT}}
 
 
-def margins_entry(model, case) -> tuple[dict, dict]:
-    """(the JSON of one design's margins, its singular-value responses for the figures)."""
-    Kn, measured = loop_controller(model, case.sf, case.L)
+def running_controller(model, case, *, plant: str = "nonlinear", arm=None):
+    """``(Kn, measured, lin)``: the controller that runs for ``case`` (its kind's, with its observer fed its
+    own command), linearized at the operating point, as ``u = -Kn(s) m``; ``lin`` the
+    :class:`~arm_drake.systems.linearized.LinearizedController` (``lin.loop_K``) of the state feedback."""
+    import control as ct
+
+    x0, _ = operating_point(model, plant)
+    made = MakeLoopController(model, case.sf, plant=plant, arm=arm, L=case.L, observer_form="compensator")
+    measured = "state" if case.L is None else "output"
+    m0 = x0 if case.L is None else np.asarray(model.C, dtype=float) @ x0
+    lin = LinearizeController(made.controller, measurement=m0)
+    if lin.has_inert_state():  # no state, or one the torque never sees (computed torque's unused integrator)
+        Kn = ct.ss(np.zeros((0, 0)), np.zeros((0, lin.D.shape[1])), np.zeros((3, 0)), -lin.D)
+    else:
+        Kn = ct.ss(lin.A, lin.B, -lin.C, -lin.D)
+    if case.L is not None:  # loop_K: the law's own gain on the state, without its observer
+        law = MakeLoopController(model, case.sf, plant=plant, arm=arm).controller
+        lin = LinearizeController(law, measurement=x0)
+    return Kn, measured, lin
+
+
+def margins_entry(model, case, *, plant: str = "nonlinear", arm=None) -> tuple[dict, dict]:
+    """(the JSON of one design's margins, its singular-value responses for the figures): the loop of the
+    controller that runs (:func:`running_controller`); ``loop_K`` is its gain on the deviation state."""
+    Kn, measured, lin = running_controller(model, case, plant=plant, arm=arm)
     P = plant_for(model, measured)
-    out, sigma = {}, {}
+    out, sigma = {"loop_K": lin.loop_K, "linearization": lin.method}, {}
     for point, Lsys in (("input", Kn * P), ("output", P * Kn)):
         res = loop_margins(Lsys, channel_names(measured, point))
         sigma[point] = res.pop("_sigma")
@@ -247,5 +308,5 @@ def frequency_grid() -> list:
     return [float(OMEGA[0]), float(OMEGA[-1]), int(OMEGA.size)]
 
 
-__all__ = ["OMEGA", "channel_names", "mu_upper_bound", "multivariable_disk_margin", "frequency_grid", "loop_controller", "loop_margins", "margins_entry",
+__all__ = ["MAX_FINITE_MARGIN_DB", "OMEGA", "running_controller", "channel_names", "mu_upper_bound", "multivariable_disk_margin", "frequency_grid", "loop_controller", "loop_margins", "margins_entry",
            "observer_cost", "plant_for"]

@@ -268,7 +268,7 @@ def run_reference(cd, r, t_final: float = 6.0, *, estimation_error=None, x_initi
         if cd.affine_u:
             # the report's controllers: u = u0 + G r - K (x - x0 or x_hat), on all samples at once
             dev = x_hat if x_hat is not None else x - loop.x0[:, None]
-            u = loop.u0[:, None] + (cd.design.G @ r)[:, None] - cd.design.K @ dev
+            u = loop.u0[:, None] + (cd.law.G @ r)[:, None] - cd.law.K @ dev
         else:
             u = sample_output(diagram.GetOutputPort("u"), root, Z, t)
         u_applied = u

@@ -271,7 +271,7 @@ def run_cases(name: str, scenario, plant_kind: str, model, *, cases, steps=False
             entry["noise"], rec["noise"] = noise_entry(case, model, scenario, plant_kind)
         if margins:
             entry["loop"] = "observer_based" if case.L is not None else "state_feedback"
-            entry["margins"], rec["sigma"] = margins_entry(model, case)
+            entry["margins"], rec["sigma"] = margins_entry(model, case, plant=plant_kind, arm=scenario.arm)
         designs.append(entry)
         runs[case.name] = rec
     payload = {**_payload_head(name, plant_kind, model, scenario), "designs": designs}

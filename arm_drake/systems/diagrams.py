@@ -25,6 +25,7 @@ from .controllers import (
     MakeStateFeedbackController,
 )
 from .kinds import MakeControllerFor, controller_kind
+from .linearized import linear_equivalent
 from .plants import operating_point
 from .sampled import MakeSampledController
 from .sources import (
@@ -70,6 +71,9 @@ class ControlDiagram:
     held_torque_logs : dict
         With a sampled controller: ``u`` and ``u_applied`` -> a ``VectorLogSink`` publishing at each
         sample, so a run records the torque the plant was held at, not the law between samples.
+    law : StateFeedbackDesign or None
+        With ``affine_u``: the K and G the affine law runs (the design's, the default, or a model-based
+        kind's linear equivalent on the linear model).
     """
 
     diagram: Diagram
@@ -82,6 +86,11 @@ class ControlDiagram:
     visualizer: object = None
     sample_period_s: float | None = None
     held_torque_logs: dict = field(default_factory=dict)
+    law: object = None
+
+    def __post_init__(self):
+        if self.law is None and self.affine_u:  # a loop wired by hand runs its design's own K and G
+            self.law = self.design
 
     def linear_closed_loop_poles(self) -> np.ndarray:
         """Poles of the loop on its design model: the design's, and eig(A - L C) with an observer."""
@@ -96,8 +105,8 @@ class ControlDiagram:
 def check_loop_options(kind, *, L=None, observer_form: str = "estimator", sampled: bool = False) -> None:
     """A one-line ModelError for options that do not compose with ``kind`` (a ControllerKind, or None for a
     design made by hand, which runs the affine law): an observer in front of a kind that does not accept an
-    estimate, the compensator form or sampling around a controller with a continuous state of its own, or
-    sampling with an observer gain (the sampled controller estimates its velocities itself)."""
+    estimate, sampling around a controller with a continuous state of its own, or sampling with an observer
+    gain (the sampled controller estimates its velocities itself)."""
     name = kind.name if kind is not None else None
     if L is not None and kind is not None and not kind.accepts_estimate:
         raise ModelError(f"observer: the kind {name!r} cancels the arm's nonlinear dynamics over large motions, "
@@ -110,9 +119,88 @@ def check_loop_options(kind, *, L=None, observer_form: str = "estimator", sample
         raise ModelError(f"implementation: the kind {name!r} has a continuous state of its own (its integrator), "
                          "which a sampled controller cannot hold; expected a kind without one or "
                          "implementation.sample_period_s: null")
-    if L is not None and observer_form == "compensator" and kind is not None and kind.continuous_state:
-        raise ModelError("diagram: integral action runs on the measured state or a state estimator "
-                         "(diagram sf, or observer_form='estimator'), not in the report's compensator")
+
+
+@dataclass(kw_only=True)
+class LoopController:
+    """The controller of a loop, before it is wired (:func:`MakeLoopController`).
+
+    Attributes
+    ----------
+    controller : Diagram
+        Inputs ``reference`` and ``state`` (or ``y`` in the compensator form), output ``u``.
+    estimator : Diagram or None
+        A state estimator between the measurement and ``controller`` (the estimator form).
+    affine : bool
+        The law is ``u0 + G r - K (x - x0 or x_hat)`` with ``law``'s K and G.
+    law : StateFeedbackDesign or None
+        The K and G of an affine law: the design's, or a model-based kind's linear equivalent.
+    """
+
+    controller: Diagram
+    estimator: Diagram | None = None
+    affine: bool = True
+    law: object = None
+
+
+def MakeLoopController(model, design, *, plant: str, arm=None, L=None, observer_form: str = "estimator",
+                       torque_limits=None, trajectory=None, sampled: bool = False) -> LoopController:
+    """The controller that runs in the loop of ``design`` on ``plant``: the kind's own, composed with the options.
+
+    The one place a kind's controller meets the options around it:
+
+    * on the nonlinear arm, the kind's ``make_controller`` about the operating point;
+    * on the linear model, a model-based kind (``needs_arm``) is its linear equivalent, the affine law of its
+      controller linearized at the model's point (:func:`~arm_drake.systems.linearized.linear_equivalent`),
+      so gravity compensation cancels the model's gravity stiffness there too;
+    * with ``L``: a state estimator in front of it (``estimator``), or the compensator form (the observer fed
+      the controller's command: the report's Eq20 for an affine law, :func:`MakeObserverCompensator` else);
+    * options that do not compose with the kind are refused in one line (:func:`check_loop_options`).
+
+    ``sampled`` only checks that sampling composes; :func:`MakeClosedLoopDiagram` wraps the controller.
+
+    Raises
+    ------
+    ModelError
+        For a combination that is not meaningful, or a model-based kind on the linear model without ``arm``.
+
+    Examples
+    --------
+    >>> import arm_drake as ad
+    >>> s = ad.default_scenario()
+    >>> model = ad.linear_model(s, "drake", "equilibrium")
+    >>> comp = ad.design_controller(model, s.design, noise=s.noise)
+    >>> made = ad.MakeLoopController(model, comp.sf, plant="nonlinear", arm=s.arm, L=comp.L,
+    ...                              observer_form="compensator")
+    >>> made.controller.get_name(), made.estimator, made.affine
+    ('observer_compensator', None, True)
+    """
+    if observer_form not in OBSERVER_FORMS:
+        raise ModelError(f"observer_form: expected one of {', '.join(OBSERVER_FORMS)}, got {observer_form!r}")
+    kind = controller_kind(design.kind) if design.kind is not None else None
+    check_loop_options(kind, L=L, observer_form=observer_form, sampled=sampled)
+    x0, u0 = operating_point(model, plant)
+    if plant == "linear" and kind is not None and kind.needs_arm:
+        if arm is None:
+            raise ModelError(f"arm: the kind {kind.name!r} runs on the linear model as its controller linearized "
+                             "on the arm; expected the arm's parameters")
+        own, _ = MakeControllerFor(design, C=model.C, x0=model.x0, u0=model.u0, arm=arm)
+        design = linear_equivalent(design, own, x0=model.x0)
+        law, affine = MakeStateFeedbackController(design, x0, u0, name=kind.name), True
+    else:
+        law, affine = MakeControllerFor(design, C=model.C, x0=x0, u0=u0, torque_limits=torque_limits, arm=arm,
+                                        trajectory=trajectory)
+    gains = design if affine else None
+    if L is None:
+        return LoopController(controller=law, affine=affine, law=gains)
+    if observer_form == "compensator":
+        if affine:  # the report's Eq20: one linear system
+            return LoopController(controller=MakeObserverBasedController(design, L, model, x0=x0, u0=u0,
+                                                                         name="observer_compensator"), law=gains)
+        # the kind's own law on the estimate, the estimator fed its command
+        return LoopController(controller=MakeObserverCompensator(law, MakeStateEstimator(L, model, x0, u0)),
+                              affine=False)
+    return LoopController(controller=law, estimator=MakeStateEstimator(L, model, x0, u0), affine=affine, law=gains)
 
 
 def _torque_input(builder, loop, noise, disturbance, t_final):
@@ -179,8 +267,7 @@ def MakeClosedLoopDiagram(model, design, *, plant: str, arm=None, L=None, observ
         the applied torque), or the report's observer-based compensator (the
         observer fed the controller's own command: Eq20 for an affine law, the
         kind's own law on the estimate otherwise). Refused (one line) for a
-        kind that does not accept an estimate (computed torque), and the
-        compensator for a controller with a state of its own (integral action).
+        kind that does not accept an estimate (computed torque).
     noise : Noise, optional
         White measurement noise on y and torque noise on the joints (Drake
         ``RandomSource`` s; seed them with ``diagram.SetRandomContext``).
@@ -249,36 +336,21 @@ def MakeClosedLoopDiagram(model, design, *, plant: str, arm=None, L=None, observ
         raise ModelError(f"observer_form: expected one of {', '.join(OBSERVER_FORMS)}, got {observer_form!r}")
     x0, u0 = operating_point(model, plant)
     builder = DiagramBuilder()
-    kind = controller_kind(design.kind) if design.kind is not None else None
     sampled = implementation is not None and implementation.sample_period_s is not None
-    check_loop_options(kind, L=L, observer_form=observer_form, sampled=sampled)
-    # the kind's law; on the linear model, a model-based kind runs as its linear equivalent u = G r - K x
-    if plant == "linear" and kind is not None and kind.needs_arm:
-        law, affine = MakeStateFeedbackController(design, x0, u0, name=design.kind), True
-    else:
-        law, affine = MakeControllerFor(design, C=model.C, x0=x0, u0=u0, torque_limits=torque_limits,
-                                        arm=arm if controller_arm is None else controller_arm,
-                                        trajectory=trajectory)
-    estimator = controller_init = None
+    made = MakeLoopController(model, design, plant=plant, arm=arm if controller_arm is None else controller_arm,
+                              L=L, observer_form=observer_form, torque_limits=torque_limits, trajectory=trajectory,
+                              sampled=sampled)
+    controller, estimator, affine, controller_init = made.controller, made.estimator, made.affine, None
     if sampled:
         if observer_poles is None:
             observer_poles = 5.0 * np.asarray(design.estimate_poles(model.A, model.B))
         gears = arm.gear_ratios if arm is not None else [1.0, 1.0, 1.0]
-        controller, controller_init = MakeSampledController(law, model=model, implementation=implementation,
+        controller, controller_init = MakeSampledController(controller, model=model, implementation=implementation,
                                                             x0=x0, u0=u0, gear_ratios=gears,
                                                             observer_poles=observer_poles,
                                                             # a kind declares a state that matters
                                                             # (continuous_state, refused above)
-                                                            inert_continuous_state=kind is not None)
-    elif L is not None and observer_form == "compensator":
-        if affine:  # the report's Eq20: one linear system
-            controller = MakeObserverBasedController(design, L, model, x0=x0, u0=u0, name="observer_compensator")
-        else:  # the kind's own law on the estimate, the estimator fed its command
-            controller = MakeObserverCompensator(law, MakeStateEstimator(L, model, x0, u0))
-    else:
-        controller = law
-        if L is not None:
-            estimator = MakeStateEstimator(L, model, x0, u0)
+                                                            inert_continuous_state=design.kind is not None)
     measurement = [] if noise is None else [MeasurementNoise(noise.measurement_intensity, noise.sample_period_s)]
     loop = AddClosedLoop(builder, controller, plant=plant, model=model, arm=arm, inserts=inserts,
                          torque_limits=torque_limits, estimator=estimator, measurement_inserts=measurement,
@@ -318,6 +390,7 @@ def MakeClosedLoopDiagram(model, design, *, plant: str, arm=None, L=None, observ
     return ControlDiagram(diagram=diagram, loop=loop, model=model, design=design,
                           L=None if L is None else np.asarray(L, dtype=float), affine_u=affine and not sampled, loggers=sinks, visualizer=visualizer,
                           sample_period_s=float(implementation.sample_period_s) if sampled else None,
+                          law=made.law,
                           held_torque_logs=held)
 
 
@@ -354,4 +427,5 @@ def MakeReportDiagram(kind: str, model, comp, *, plant: str, arm=None, torque_li
     raise ModelError(f"diagram: expected one of {', '.join(REPORT_DIAGRAMS)}, got {kind!r}")
 
 
-__all__ = ["OBSERVER_FORMS", "REPORT_DIAGRAMS", "ControlDiagram", "check_loop_options", "MakeClosedLoopDiagram", "MakeReportDiagram"]
+__all__ = ["OBSERVER_FORMS", "REPORT_DIAGRAMS", "ControlDiagram", "LoopController", "MakeLoopController",
+           "check_loop_options", "MakeClosedLoopDiagram", "MakeReportDiagram"]

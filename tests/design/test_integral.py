@@ -5,6 +5,7 @@ import copy
 import numpy as np
 import pytest
 
+import arm_drake as ad
 from arm_drake.config import load_scenario
 from arm_drake.design.integral import design_integral
 from arm_drake.design.placement import pole_imaginary_parts, report_poles
@@ -50,8 +51,12 @@ def test_rejections(cfg):
         load_scenario(text="design: {controller: !Integral {integrator_poles: [-1, -2, 0]}}")
     integral = copy.deepcopy(cfg)
     integral.design.controller = load_scenario(text="design: {controller: !Integral {}}").design.controller
-    with pytest.raises(ModelError, match=r"integral action runs on the measured state"):
-        build_for(integral, "obc", "nonlinear")
+    # the compensator form holds integral action too: its own law on the estimate (it once ran as another's)
+    cd = build_for(integral, "obc", "nonlinear")
+    assert cd.name == "integral_action_observer_compensator_nonlinear"
+    with pytest.raises(ModelError, match=r"^observer_form: expected one of estimator, compensator"):
+        ad.MakeClosedLoopDiagram(cd.model, cd.design, plant="nonlinear", arm=cfg.arm, L=np.zeros((6, 3)),
+                                 observer_form="eq20")
 
 
 def test_a_non_converged_tits_yang_is_checked_not_printed(eq15_model):

@@ -47,18 +47,26 @@ def _sensitivity(model, case, point):
 
 def test_the_json_has_every_design_and_loop_with_its_keys(margins):
     names = [d["name"] for d in margins["designs"]]
-    for kind in ("pole_placement", "lqr", "decoupling", "integral"):
-        assert {kind, f"{kind}+luenberger", f"{kind}+kalman"} <= set(names)
+    for kind in ad.controller_kinds():
+        observed = {f"{kind}+luenberger", f"{kind}+kalman"} if ad.controller_kind(kind).accepts_estimate else set()
+        assert {n for n in names if n.partition("+")[0] == kind} == {kind} | observed
+    disk = {"disk_margin", "disk_gain_margin_db", "disk_phase_margin_deg"}
     for d in margins["designs"]:
         assert d["loop"] == ("observer_based" if "+" in d["name"] else "state_feedback")
         assert ("L" in d) == ("+" in d["name"]) and "K" in d
+        assert np.asarray(d["margins"]["loop_K"]).shape == (3, 6)
         for point in ("input", "output"):
             m = d["margins"][point]
             assert set(m) == {"loop_at_a_time", "multivariable", "peak_sensitivity", "peak_complementary_sensitivity"}
-            assert set(m["multivariable"]) == {"disk_margin", "disk_gain_margin_db", "disk_phase_margin_deg"}
+            assert disk <= set(m["multivariable"]) <= disk | {"disk_gain_margin_note"}
             for c in m["loop_at_a_time"]:
-                assert set(c) == {"channel", "disk_margin", "disk_gain_margin_db", "disk_phase_margin_deg",
-                                  "gain_margin_db", "phase_margin_deg"}
+                keys = disk | {"channel", "gain_margin_db", "phase_margin_deg"}
+                notes = {"disk_gain_margin_note", "gain_margin_note", "phase_margin_note"}
+                assert keys <= set(c) <= keys | notes
+                # a null margin says why; a number is a crossing, never rounding
+                assert (c["gain_margin_db"] is None) == ("gain_margin_note" in c)
+                assert c["gain_margin_db"] is None or abs(c["gain_margin_db"]) <= 100.0
+                assert all(g is None or abs(g) <= 100.0 for g in c["disk_gain_margin_db"])
     assert {"A", "B", "C"} <= set(margins["model"])
     assert [c["kind"] for c in margins["observer_cost_at_input"]] == ["pole_placement", "lqr", "decoupling",
                                                                      "integral", "computed_torque",
@@ -133,3 +141,82 @@ def test_the_d_scaling_bound_agrees_with_slycot():
         assert mu_upper_bound(M) == pytest.approx(want, rel=1e-6)
     D = np.diag([1.0, 2.0, 3.0])
     assert mu_upper_bound(D) == pytest.approx(3.0)  # diagonal: the largest entry, whatever the scaling
+
+
+def _walk_numbers(obj, path=""):
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            yield from _walk_numbers(v, f"{path}.{k}")
+    elif isinstance(obj, (list, tuple)):
+        for i, v in enumerate(obj):
+            yield from _walk_numbers(v, f"{path}[{i}]")
+    elif isinstance(obj, float):
+        yield path, obj
+
+
+def test_no_finite_margin_above_100_db_is_reported(margins):
+    seen = 0
+    for path, value in _walk_numbers(margins["designs"]):
+        if path.endswith("_db") or "_db[" in path:
+            seen += 1
+            assert abs(value) <= 100.0, path
+    assert seen > 100
+    # the channels that never cross are null, with the reason
+    notes = [c for d in margins["designs"] for p in ("input", "output") for c in d["margins"][p]["loop_at_a_time"]
+             if c["gain_margin_db"] is None]
+    assert notes and all("gain may grow without bound" in c["gain_margin_note"] for c in notes)
+
+
+@pytest.mark.parametrize("kind", ["pole_placement", "lqr", "decoupling"])
+def test_the_linearized_controller_of_an_affine_kind_is_its_design(margins, model, kind):
+    d = next(x for x in margins["designs"] if x["name"] == kind)
+    np.testing.assert_allclose(d["margins"]["loop_K"], d["K"], atol=1e-9)
+    s = ad.default_scenario()
+    case = _case(model, f"{kind}+kalman")
+    Kn, measured, lin = ad.running_controller(model, case, arm=s.arm)
+    hand, _ = loop_controller(model, case.sf, case.L)
+    for w in (0.1, 3.0, 40.0):  # the same transfer function, whatever the state coordinates
+        np.testing.assert_allclose(Kn(1j * w), hand(1j * w), atol=1e-9 * max(1.0, np.abs(hand(1j * w)).max()))
+
+
+def test_gravity_compensations_margins_are_those_of_its_own_law(margins, model):
+    """u = g(q) + G r - K (x - x0): linearized by hand, -K + [dg/dq, 0], dg/dq from the symbolic model."""
+    from arm_drake.model import symbolic as S
+
+    s = ad.default_scenario()
+    case = _case(model, "gravity_compensated")
+    dg = S.derive("corrected", "reflected").dg(model.q0, S.param_vector(s.arm))
+    hand = case.sf.K - np.hstack([dg, np.zeros((3, 3))])
+    d = next(x for x in margins["designs"] if x["name"] == "gravity_compensated")
+    np.testing.assert_allclose(d["margins"]["loop_K"], hand, atol=1e-8 * np.abs(hand).max())
+    assert np.abs(np.asarray(d["margins"]["loop_K"]) - case.sf.K).max() > 5.0  # not pole placement's K
+    # its input margins: the loop -hand (sI - A)^-1 B, swept by numpy
+    S_in = []
+    for w in OMEGA:
+        L = hand @ np.linalg.solve(1j * w * np.eye(6) - model.A, model.B)
+        S_in.append(np.linalg.inv(np.eye(3) + L))
+    S_in = np.array(S_in)
+    direct = [1.0 / np.max(np.abs(S_in[:, j, j] - 0.5)) for j in range(3)]
+    got = [c["disk_margin"] for c in d["margins"]["input"]["loop_at_a_time"]]
+    np.testing.assert_allclose(got, direct, rtol=1e-6)
+    # the loop it makes is the one it was designed for: eig(A0 - B K), gravity stiffness cancelled
+    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(model.A - model.B @ hand)),
+                               np.sort_complex(case.sf.loop_poles(model.A, model.B)), atol=1e-6)
+
+
+def test_on_the_linear_model_gravity_compensation_runs_its_linear_equivalent(model):
+    s = ad.default_scenario()
+    case = _case(model, "gravity_compensated")
+    cd = ad.MakeClosedLoopDiagram(model, case.sf, plant="linear", arm=s.arm)
+    run = ad.run_step(cd, 1, 1.0, 2.0, log_period=0.01)
+    # a linear plant in closed loop with u = G r - K_eq x: its poles are the design's, A0 - B K
+    from pydrake.systems.primitives import Linearize
+
+    ctx = cd.diagram.CreateDefaultContext()
+    cd.diagram.GetInputPort("reference").FixValue(ctx, np.zeros(3))
+    cd.diagram.GetInputPort("torque_disturbance").FixValue(ctx, np.zeros(3))
+    A = Linearize(cd.diagram, ctx, input_port_index=cd.diagram.GetInputPort("reference").get_index(),
+                  output_port_index=cd.diagram.GetOutputPort("y").get_index()).A()
+    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(A)),
+                               np.sort_complex(case.sf.loop_poles(model.A, model.B)), atol=1e-6)
+    assert abs(run.y[0, -1] - 1.0) < 1e-3  # and G is the one of that loop: no offset

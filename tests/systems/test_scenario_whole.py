@@ -99,8 +99,8 @@ def test_every_kind_in_every_observer_form_runs_as_itself_or_is_refused(nominal,
     comp = ad.design_controller(model, dataclasses.replace(s.design, controller=spec), noise=s.noise)
     k = ad.controller_kind(kind)
     build = dict(plant="nonlinear", arm=s.arm, L=comp.L, observer_form=form)
-    if not k.accepts_estimate or (form == "compensator" and k.continuous_state):
-        with pytest.raises(ad.ModelError, match=r"^(observer|diagram): "):
+    if not k.accepts_estimate:
+        with pytest.raises(ad.ModelError, match=r"^observer: the kind 'computed_torque' cancels"):
             ad.MakeClosedLoopDiagram(model, comp.sf, **build)
         return
     cd = ad.MakeClosedLoopDiagram(model, comp.sf, **build)
