@@ -42,7 +42,7 @@ _API = {
     # systems: the controller kinds, controllers, plant, sources, wiring, whole diagrams
     **dict.fromkeys(("ControllerKind", "register_controller_kind", "unregister_controller_kind", "controller_kinds",
                      "controller_kind", "spec_for", "design_controller", "design_state_feedback_of",
-                     "MakeControllerFor", "sampled_design"), "systems.kinds"),
+                     "MakeControllerFor", "sampled_design", "load_plugins"), "systems.kinds"),
     **dict.fromkeys(("MakeStateFeedbackController", "MakeObserverBasedController", "MakeIntegralController",
                      "MakeStateEstimator", "MakeObserverCompensator"), "systems.controllers"),
     **dict.fromkeys(("AddPlant", "PlantPorts", "operating_point"), "systems.plants"),
@@ -61,7 +61,7 @@ _API = {
     **dict.fromkeys(("make_workspace_job", "run_workspace", "evaluate_cells", "move_metrics"),
                     "experiments.workspace"),
     **dict.fromkeys(("step_metrics", "exact_step_metrics", "StepMetrics"), "experiments.metrics"),
-    **dict.fromkeys(("run_experiment", "ExperimentResult"), "experiments.suite"),
+    **dict.fromkeys(("run_experiment", "ExperimentResult", "state_feedback_case"), "experiments.suite"),
     **dict.fromkeys(("build_for", "check_sections", "loop_sections"), "experiments.closed_loops"),
     **dict.fromkeys(("run_noise", "NoiseRun", "MakeNoisyLoop"), "experiments.noise"),
     "disturbance_metrics": "experiments.disturbance", "record_animation": "experiments.animation",

@@ -498,6 +498,10 @@ def build_parser() -> argparse.ArgumentParser:
     from . import __version__
 
     parser.add_argument("--version", action="version", version=f"arm-drake {__version__}")
+    parser.add_argument("--plugin", metavar="MODULE", action="append", default=[],
+                        help="import MODULE first: its controller kinds are then known to every command "
+                             "(repeatable; installed packages' entry points of the group arm_drake.plugins "
+                             "load too)")
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("model", help="print the linear model, its operating point and analysis")
@@ -628,6 +632,17 @@ def _silence_stdout() -> None:
     os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
 
 
+def _load_plugins(modules) -> None:
+    """The user's kinds: ``--plugin`` modules and the installed entry points (only where there are any, so a
+    plain run imports no Drake system for them)."""
+    from importlib.metadata import entry_points
+
+    if modules or entry_points(group="arm_drake.plugins"):
+        from .systems.kinds import load_plugins
+
+        load_plugins(modules)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run one command; every error a user can provoke is one line on stderr.
 
@@ -647,6 +662,7 @@ def main(argv: list[str] | None = None) -> int:
     root.setLevel(logging.INFO)
     previous = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
+        _load_plugins(args.plugin)
         status = int(args.func(args) or 0)
         sys.stdout.flush()  # a refused write of the output surfaces here, inside the one-line handling
         return status

@@ -11,6 +11,11 @@ true steady offset: the closed loop's equilibrium under the constant torque,
 solved on the nonlinear arm's static balance (:func:`static_offset`), beside
 the linear prediction ``-C (A - B K)^-1 B d`` (which holds where the offset
 stays small: the stiff designs, not a soft LQR's 0.09 rad).
+
+Both come from the controller that runs, for every kind: the prediction from
+its Drake linearization at the operating point (K of an affine law, K - dg/dq
+of gravity compensation, integral action's integrator as a state), the static
+offset from its own torque law evaluated on the arm at rest.
 """
 
 from __future__ import annotations
@@ -21,8 +26,9 @@ import numpy as np
 
 from ..errors import SimulationError
 from ..model.plant import MakeArmPlant, dynamics_terms
-from ..systems.diagrams import MakeClosedLoopDiagram
-from ..systems.kinds import controller_kind
+from ..systems.diagrams import MakeClosedLoopDiagram, MakeLoopController
+from ..systems.linearized import LinearizeController, closed_loop_matrices
+from ..systems.plants import operating_point
 from .metrics import step_metrics
 from .simulate import run_step
 
@@ -69,37 +75,38 @@ def _torque(disturbance, m: int = 3) -> np.ndarray:
     return d
 
 
-def predicted_steady_state(model, design, disturbance) -> np.ndarray:
+def _running(model, design, plant_kind: str, arm):
+    """The controller ``design`` runs on ``plant_kind`` (no observer) and its linearization at the point."""
+    made = MakeLoopController(model, design, plant=plant_kind, arm=arm)
+    x0, _ = operating_point(model, plant_kind)
+    return made.controller, LinearizeController(made.controller, measurement=x0)
+
+
+def predicted_steady_state(model, design, disturbance, *, plant_kind: str = "nonlinear", arm=None) -> np.ndarray:
     """Linear prediction of a step disturbance's steady output deviation (signed) [rad].
 
-    ``-C (A - B K)^-1 B d``; with integral action the augmented loop's (its
-    integrator drives the output back: zero up to rounding).
+    ``-C_y A_cl^-1 B_d d`` of the linear model closed by the controller that runs, linearized at the
+    operating point (:func:`~arm_drake.systems.linearized.closed_loop_matrices`): ``-C (A - B K)^-1 B d``
+    for an affine law; with integral action the integrator drives the output back (zero up to rounding).
+    ``arm`` is needed by a model-based kind.
     """
-    A, B, C = (np.asarray(v, dtype=float) for v in (model.A, model.B, model.C))
-    d = _torque(disturbance, B.shape[1])
-    if design.Ki is None:
-        return -C @ np.linalg.solve(A - B @ design.K, B @ d)
-    p = C.shape[0]
-    Aa = np.block([[A - B @ design.K, B @ design.Ki], [-C, np.zeros((p, p))]])
-    Ba = np.vstack([B, np.zeros((p, B.shape[1]))])
-    return -np.hstack([C, np.zeros((p, p))]) @ np.linalg.solve(Aa, Ba @ d)
+    _, lin = _running(model, design, plant_kind, arm)
+    Acl, Bd, Cy = closed_loop_matrices(model, lin)
+    return -Cy @ np.linalg.solve(Acl, Bd @ _torque(disturbance, Bd.shape[1]))
 
 
 def static_offset(model, design, arm, disturbance, *, plant_kind: str = "nonlinear"):
     """The closed loop's equilibrium output deviation under a constant joint torque d (signed) [rad].
 
-    On the nonlinear arm with the report's affine law u = u0 - K (x - x0) the
-    equilibrium has qdot = 0 and solves the static balance
-    ``u0 - K_q (q - q0) + d = g(q)`` (g from Drake's plant), by Newton's
-    method from the linear prediction (scipy's ``root``). Integral action
-    drives the output to the reference, so its offset is zero wherever the
-    torque can hold the arm there. On the linear plant the equilibrium is
-    the linear prediction itself.
+    On the nonlinear arm the equilibrium has qdot = 0 and solves the static balance
+    ``u(q) + d = g(q)`` (u the controller that runs, evaluated at the state [q; 0] with a zero reference;
+    g from Drake's plant), by Newton's method from the linear prediction (scipy's ``root``); a controller
+    whose own state reaches its torque (integral action) must be at rest too, so its state joins the
+    unknowns. On the linear plant the equilibrium is the linear prediction itself.
 
     Returns
     -------
-    ndarray (3,) or None
-        None for a controller of another kind (no static law to solve).
+    ndarray (3,)
 
     Raises
     ------
@@ -108,30 +115,44 @@ def static_offset(model, design, arm, disturbance, *, plant_kind: str = "nonline
         torque the loop cannot hold the arm against).
     """
     if plant_kind == "linear":
-        return predicted_steady_state(model, design, disturbance)
-    if design.Ki is not None:
-        return np.zeros(np.asarray(model.C).shape[0])
-    if design.kind is not None and not controller_kind(design.kind).affine:
-        return None
+        return predicted_steady_state(model, design, disturbance, plant_kind="linear", arm=arm)
     from scipy.optimize import root  # lazy: scipy.optimize, only for a step disturbance's offset
 
+    controller, lin = _running(model, design, plant_kind, arm)
     plant = MakeArmPlant(arm)
     context = plant.CreateDefaultContext()
     q0, u0 = np.asarray(model.q0, dtype=float), np.asarray(model.u0, dtype=float)
-    Kq = np.asarray(design.K, dtype=float)[:, :q0.size]
     d = _torque(disturbance, u0.size)
-    zero = np.zeros(q0.size)
+    n = q0.size
+    zero = np.zeros(n)
+    ctx = controller.CreateDefaultContext()
+    controller.GetInputPort("reference").FixValue(ctx, np.zeros(3))
+    if controller.HasInputPort("reference_derivatives"):
+        controller.GetInputPort("reference_derivatives").FixValue(ctx, np.zeros(6))
+    stateful = not lin.has_inert_state()  # an inert state (computed torque's unused integrator) is left alone
+    derivatives = controller.AllocateTimeDerivatives()
 
-    def balance(q):
-        return u0 - Kq @ (q - q0) + d - dynamics_terms(plant, context, q, zero)[2]
+    def balance(z):
+        q = z[:n]
+        controller.GetInputPort("state").FixValue(ctx, np.concatenate([q, zero]))
+        if stateful:
+            ctx.SetContinuousState(z[n:])
+        u = controller.GetOutputPort("u").Eval(ctx)
+        residual = u + d - dynamics_terms(plant, context, q, zero)[2]
+        if not stateful:
+            return residual
+        controller.CalcTimeDerivatives(ctx, derivatives)
+        return np.concatenate([residual, derivatives.CopyToVector()])
 
-    start = q0 + predicted_steady_state(model, design, disturbance)
+    Acl, Bd, _ = closed_loop_matrices(model, lin)
+    linear = -np.linalg.solve(Acl, Bd @ d)  # the linear loop's equilibrium: plant state and controller state
+    start = np.concatenate([q0 + linear[:n], linear[6:] if stateful else []])
     sol = root(balance, start, method="hybr", options={"xtol": 1e-13})
     scale = max(1.0, float(np.max(np.abs(u0))), abs(disturbance.torque_Nm))
     if not sol.success or np.max(np.abs(balance(sol.x))) > STATIC_RTOL * scale:
         raise SimulationError(f"disturbance.torque_Nm: the loop has no equilibrium near its operating point under "
                               f"{disturbance.torque_Nm:g} N m on joint {disturbance.joint} ({sol.message})")
-    return np.asarray(model.C, dtype=float)[:, :q0.size] @ (sol.x - q0)
+    return np.asarray(model.C, dtype=float)[:, :n] @ (sol.x[:n] - q0)
 
 
 def disturbance_entry(model, sf, scenario, plant_kind: str):
@@ -167,7 +188,8 @@ def disturbance_entry(model, sf, scenario, plant_kind: str):
         band = 0.02 * np.maximum(np.asarray(met.peak_deviation_rad), 1e-12)
         entry["settled_by_end"] = [bool(v) for v in np.abs(y_end - offset) <= band]
     if d.shape == "step":
-        entry["predicted_steady_state_rad"] = predicted_steady_state(model, sf, d).tolist()
+        entry["predicted_steady_state_rad"] = predicted_steady_state(model, sf, d, plant_kind=plant_kind,
+                                                                     arm=scenario.arm).tolist()
     return entry, run
 
 

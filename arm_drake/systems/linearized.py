@@ -167,6 +167,22 @@ def LinearizeController(controller, *, measurement) -> LinearizedController:
                                 method="Drake Linearize")
 
 
+def closed_loop_matrices(model, lin: LinearizedController):
+    """``(A_cl, B_d, C_y)`` of the linear model closed by the state-feedback controller ``lin``: the plant's
+    state and the controller's, a joint torque d entering as ``B_d d``, the output deviation ``C_y``. A
+    controller state the torque never sees (computed torque's unused integrator) is left out: it has no
+    steady state and no effect."""
+    if lin.measured != "state":
+        raise ModelError("controller: the closed loop of an observer-based controller is not formed here; "
+                         "expected a state-feedback controller")
+    A, B, C = (np.asarray(v, dtype=float) for v in (model.A, model.B, model.C))
+    if lin.has_inert_state():
+        lin = dataclasses.replace(lin, A=np.zeros((0, 0)), B=np.zeros((0, lin.D.shape[1])), C=np.zeros((3, 0)))
+    nc = lin.A.shape[0]
+    Acl = np.block([[A + B @ lin.D, B @ lin.C], [lin.B, lin.A]])
+    return Acl, np.vstack([B, np.zeros((nc, B.shape[1]))]), np.hstack([C, np.zeros((C.shape[0], nc))])
+
+
 def linear_equivalent(design, controller, *, x0):
     """``design`` with K and G of ``controller`` linearized at the absolute state ``x0``: the affine law
     ``u = G r - K x`` a model-based kind is on a linear plant.
@@ -183,4 +199,4 @@ def linear_equivalent(design, controller, *, x0):
     return dataclasses.replace(design, K=lin.loop_K, G=lin.Dr)
 
 
-__all__ = ["LinearizeController", "LinearizedController", "linear_equivalent"]
+__all__ = ["LinearizeController", "LinearizedController", "closed_loop_matrices", "linear_equivalent"]

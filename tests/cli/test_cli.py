@@ -6,6 +6,7 @@ import sys
 import numpy as np
 import pytest
 
+import arm_drake as ad
 from arm_drake.cli import main
 from conftest import SMALL_SEARCH
 from arm_drake.model import report_data
@@ -151,9 +152,7 @@ def test_reproduce_full_report(reproduced):
         assert heading in text
     # the decoupled search's best is the box's largest alphas (the criteria only say 'faster is better')
     assert tuple(res["search_eq15_decoupling"]["best_alpha"]) == (5.0, 7.5, 7.3)  # SMALL_SEARCH.s largest alphas
-    assert [d["kind"] for d in res["compare_designs"]["designs"]] == ["pole_placement", "lqr", "decoupling", "integral",
-                                                                             "computed_torque", "gravity_compensated",
-                                                                             "gain_scheduled", "time_varying_lqr"]
+    assert [d["kind"] for d in res["compare_designs"]["designs"]] == list(ad.controller_kinds())
     for f in ("fig2_step_grid.png", "fig5_sf_vs_obc.svg", "search_landscape.png", "pole_map.png",
               "search_eq15.csv", "diagrams/state_feedback_nonlinear.dot", "designs_steps.png",
               "designs_limited_torques.png", "designs_estimation_error.png", "designs_disturbance.png"):
@@ -308,7 +307,7 @@ def test_experiment_disturbance_cli(tmp_path, capsys):
 def test_experiment_compare_designs_cli(tmp_path, capsys):
     assert main(["experiment", "compare-designs", "--set", "simulation: {t_final: 3.0}", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
-    for name in ("pole_placement", "lqr", "decoupling", "integral"):
+    for name in ad.controller_kinds():
         assert name in out
     assert "torque limits: [36.7875, 14.715, 2.4525] N m (sizing rule" in out
     # the table and the lines above it fit 100 characters (COLUMNS unset; the tests run without it)

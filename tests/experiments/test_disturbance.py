@@ -33,14 +33,21 @@ def test_the_steady_offset_is_the_static_balance_solved_independently(step_run):
     d = np.array([1.0, 0.0, 0.0])
     for design in step_run["designs"]:
         e = design["disturbance"]
-        if design["kind"] == "integral":
-            assert e["steady_state_offset_rad"] == [0.0, 0.0, 0.0]
-            continue
-        if ad.controller_kind(design["kind"]).needs_arm:  # a model-based law, no affine static law: not guessed
-            assert e["steady_state_offset_rad"] is None and e["steady_state_error_rad"] is None
-            continue
         Kq = np.array(design["K"])[:, :3]
-        q = fsolve(lambda q: model.u0 - Kq @ (q - model.q0) + d - g(q, p), model.q0, xtol=1e-13)
+        if design["kind"] == "integral":  # its integrator brings the output back
+            assert max(abs(v) for v in e["steady_state_offset_rad"]) < 1e-15
+            continue
+        if design["kind"] == "gravity_compensated":  # g(q) - K_q (q - q0) + d = g(q): q - q0 = K_q^-1 d
+            q = model.q0 + np.linalg.solve(Kq, d)
+        elif design["kind"] == "computed_torque":  # M(q) (-kp (q - q0)) + g(q) + d = g(q)
+            kp = np.array(design["kp"])
+            B = symbolic.derive("corrected", s.arm.rotor_model).B
+            q = fsolve(lambda q: B(q, p) @ (kp * (q - model.q0)) - d, model.q0, xtol=1e-13)
+        elif design["kind"] == "gain_scheduled":  # its law interpolated between poses: checked by its run below
+            assert e["steady_state_offset_rad"] is not None
+            continue
+        else:  # the affine law u0 - K_q (q - q0) + d = g(q)
+            q = fsolve(lambda q: model.u0 - Kq @ (q - model.q0) + d - g(q, p), model.q0, xtol=1e-13)
         assert np.allclose(e["steady_state_offset_rad"], q - model.q0, rtol=0, atol=1e-9), design["name"]
         assert e["steady_state_error_rad"] == pytest.approx(np.abs(q - model.q0).tolist(), abs=1e-9)
 
@@ -73,9 +80,7 @@ def test_the_record_ends_near_the_offset_and_a_longer_run_reaches_it():
 def test_json_contract_and_kinds(step_run):
     assert step_run["experiment"] == "disturbance" and step_run["plant"] == "nonlinear"
     assert set(step_run["model"]) == {"A", "B", "C", "x0", "u0"}
-    assert [d["kind"] for d in step_run["designs"]] == ["pole_placement", "lqr", "decoupling", "integral",
-                                                        "computed_torque", "gravity_compensated",
-                                                        "gain_scheduled", "time_varying_lqr"]
+    assert [d["kind"] for d in step_run["designs"]] == list(ad.controller_kinds())
     for d in step_run["designs"]:
         assert {"K", "G", "closed_loop_poles", "disturbance"} <= set(d)
         assert all(re < 0 for re, _ in d["closed_loop_poles"])

@@ -68,10 +68,7 @@ def test_the_json_has_every_design_and_loop_with_its_keys(margins):
                 assert c["gain_margin_db"] is None or abs(c["gain_margin_db"]) <= 100.0
                 assert all(g is None or abs(g) <= 100.0 for g in c["disk_gain_margin_db"])
     assert {"A", "B", "C"} <= set(margins["model"])
-    assert [c["kind"] for c in margins["observer_cost_at_input"]] == ["pole_placement", "lqr", "decoupling",
-                                                                     "integral", "computed_torque",
-                                                                     "gravity_compensated", "gain_scheduled",
-                                                                     "time_varying_lqr"]
+    assert [c["kind"] for c in margins["observer_cost_at_input"]] == list(ad.controller_kinds())
 
 
 @pytest.mark.parametrize("name", ["pole_placement", "lqr+kalman", "integral", "decoupling+luenberger"])
@@ -167,7 +164,10 @@ def test_no_finite_margin_above_100_db_is_reported(margins):
     assert notes and all("gain may grow without bound" in c["gain_margin_note"] for c in notes)
 
 
-@pytest.mark.parametrize("kind", ["pole_placement", "lqr", "decoupling"])
+AFFINE = [k for k in ad.controller_kinds() if ad.controller_kind(k).affine]
+
+
+@pytest.mark.parametrize("kind", AFFINE)
 def test_the_linearized_controller_of_an_affine_kind_is_its_design(margins, model, kind):
     d = next(x for x in margins["designs"] if x["name"] == kind)
     np.testing.assert_allclose(d["margins"]["loop_K"], d["K"], atol=1e-9)

@@ -58,8 +58,7 @@ def test_a_kind_from_a_test_file_loads_validates_designs_simulates_and_runs_an_e
     # an experiment that runs every design runs it, with its JSON entries
     out = ad.run_experiment("disturbance", s).payload
     names = [d["name"] for d in out["designs"]]
-    assert names == ["pole_placement", "lqr", "decoupling", "integral", "computed_torque", "gravity_compensated",
-                     "gain_scheduled", "time_varying_lqr", "double_lqr"]
+    assert names == list(ad.controller_kinds()) and names[-1] == "double_lqr"
     mine = out["designs"][-1]
     assert mine["kind"] == "double_lqr" and mine["rho"] == 0.2 and "test kind" in mine["placement"]
     # stiffer than the plain LQR: a smaller deviation under the same disturbance

@@ -24,6 +24,7 @@ from .registry import (
     design_controller,
     design_state_feedback_of,
     kind_entries,
+    load_plugins,
     register_builtin_kinds,
     register_controller_kind,
     replace_alpha,
@@ -39,5 +40,5 @@ BUILTIN = (pole_placement.KIND, lqr.KIND, decoupling.KIND, integral.KIND, comput
 register_builtin_kinds(BUILTIN)
 
 __all__ = ["BUILTIN", "ControllerKind", "MakeControllerFor", "affine_state_feedback", "controller_kinds",
-           "controller_kind", "design_controller", "design_state_feedback_of", "kind_entries", "register_controller_kind",
+           "controller_kind", "design_controller", "design_state_feedback_of", "kind_entries", "load_plugins", "register_controller_kind",
            "replace_alpha", "sampled_design", "spec_for", "unregister_controller_kind"]

@@ -156,6 +156,8 @@ def register_controller_kind(kind: ControllerKind) -> ControllerKind:
     True
     >>> ad.unregister_controller_kind("half_lqr")
     """
+    if _KINDS.get(getattr(kind, "name", None)) is kind:  # the same kind again (a plugin loaded twice): nothing to do
+        return kind
     check_kind_name(kind)
     register_controller_schema(kind.name, kind.schema)
     _KINDS[kind.name] = kind
@@ -181,6 +183,56 @@ def check_kind_name(kind) -> None:
         if other.schema.__name__ == tag:
             raise ConfigError(f"kind.schema: the tag !{tag} is kind {other.name!r}'s already; expected a schema "
                               "class of another name")
+
+
+#: The entry-point group of plugins: each entry is a module that registers kinds when imported, or a
+#: ``ControllerKind`` (registered as it is loaded).
+PLUGIN_GROUP = "arm_drake.plugins"
+
+
+def load_plugins(modules=(), *, entry_points: bool = True) -> list[str]:
+    """Import the plugin ``modules`` (``--plugin MODULE``) and the installed entry points of
+    :data:`PLUGIN_GROUP`; their kinds are then registered. Returns what was loaded.
+
+    A plugin is a module that calls :func:`register_controller_kind` when imported, or (an entry point
+    only) a ``ControllerKind`` object. A package declares one in its ``pyproject.toml``::
+
+        [project.entry-points."arm_drake.plugins"]
+        my_kinds = "my_package.kinds"
+
+    Raises
+    ------
+    ConfigError
+        For a module that cannot be imported, an entry point that cannot be loaded or is neither a module
+        nor a ControllerKind, or a kind that cannot be registered (one line naming it).
+    """
+    import importlib
+    import types
+    from importlib.metadata import entry_points as installed
+
+    loaded = []
+    for name in modules:
+        try:
+            importlib.import_module(name)
+        except ArmDrakeError:
+            raise
+        except Exception as exc:  # noqa: BLE001 - a user's module: whatever it raises is one line
+            raise ConfigError(f"--plugin: cannot import {name!r} ({type(exc).__name__}: {exc}); expected an "
+                              "importable module that registers controller kinds") from None
+        loaded.append(name)
+    for ep in (installed(group=PLUGIN_GROUP) if entry_points else ()):
+        try:
+            obj = ep.load()
+        except Exception as exc:  # noqa: BLE001 - an installed package's code
+            raise ConfigError(f"plugin {ep.name!r} ({ep.value}): cannot load it ({type(exc).__name__}: {exc})") \
+                from None
+        if isinstance(obj, ControllerKind):
+            register_controller_kind(obj)
+        elif not isinstance(obj, types.ModuleType):
+            raise ConfigError(f"plugin {ep.name!r} ({ep.value}): expected a module or a ControllerKind, got "
+                              f"{type(obj).__name__}")
+        loaded.append(ep.value)
+    return loaded
 
 
 def register_builtin_kinds(kinds) -> None:
@@ -399,5 +451,5 @@ def MakeControllerFor(design, *, C, x0, u0, torque_limits=None, arm=None, trajec
 
 __all__ = ["ControllerKind", "MakeControllerFor", "affine_state_feedback", "controller_kind", "controller_kinds",
            "check_kind_name", "design_controller", "design_state_feedback_of", "kind_entries",
-           "register_builtin_kinds", "register_controller_kind",
+           "PLUGIN_GROUP", "load_plugins", "register_builtin_kinds", "register_controller_kind",
            "replace_alpha", "sampled_design", "spec_for", "unregister_controller_kind"]

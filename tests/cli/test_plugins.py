@@ -1,0 +1,96 @@
+"""A user's controller kind from the command line: a --plugin module and an installed entry point, each
+defined outside the package (in a folder the test makes) and run in a fresh interpreter."""
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+PLUGIN = textwrap.dedent('''
+    """A kind of the user's: the LQR gain halved."""
+    from dataclasses import dataclass
+
+    import arm_drake as ad
+
+
+    @dataclass
+    class HalfLqr:
+        scale: float = 0.5
+
+        def validate(self, path):
+            ad.check_positive(self.scale, path + ".scale", "a scale")
+
+
+    def design(model, spec):
+        sf = ad.controller_kind("lqr").design(model, ad.Lqr())
+        K = spec.scale * sf.K
+        import numpy as np
+        Acl = np.asarray(model.A) - np.asarray(model.B) @ K
+        return ad.StateFeedbackDesign(K=K, G=ad.prescaler(Acl, model.B, model.C), poles=np.linalg.eigvals(Acl),
+                                      placement="half an LQR gain (a user's kind)")
+
+
+    KIND = ad.ControllerKind(name="NAME", schema=HalfLqr, design=design)
+    REGISTER
+''')
+
+
+def _plugin(name, register):
+    return PLUGIN.replace("NAME", name).replace("REGISTER", register)
+
+
+def _run(args, folder):
+    env = {**os.environ, "PYTHONPATH": str(folder), "MPLBACKEND": "Agg"}
+    return subprocess.run([sys.executable, "-m", "arm_drake.cli", *args], capture_output=True, text=True,
+                          env=env, cwd=folder, timeout=300)
+
+
+SIMULATE = ["simulate", "--json", "--set", "design: {controller: !HalfLqr {scale: 0.5}}"]
+
+
+def test_a_plugin_module_adds_a_kind_to_every_command(tmp_path):
+    (tmp_path / "half_lqr_kind.py").write_text(_plugin("half_lqr", "ad.register_controller_kind(KIND)"))
+    r = _run(["--plugin", "half_lqr_kind", *SIMULATE], tmp_path)
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["placement"] == "half an LQR gain (a user's kind)" and len(out["pairs"]) == 9
+    # without the plugin the tag is unknown, in one line
+    r = _run(SIMULATE, tmp_path)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "HalfLqr" in r.stderr
+    # a module that is not there, in one line naming the option
+    r = _run(["--plugin", "no_such_module", *SIMULATE], tmp_path)
+    assert r.returncode == 2 and r.stderr.startswith("arm-drake: error: --plugin: cannot import 'no_such_module'")
+    # a plugin may not take a built-in's name
+    (tmp_path / "bad_kind.py").write_text(_plugin("lqr", "ad.register_controller_kind(KIND)"))
+    r = _run(["--plugin", "bad_kind", *SIMULATE], tmp_path)
+    assert r.returncode == 2 and "kind.name: the name 'lqr' is a built-in kind's" in r.stderr
+    assert r.stderr.count("\n") == 1
+
+
+def test_an_installed_entry_point_adds_a_kind_without_an_option(tmp_path):
+    (tmp_path / "half_lqr_entry.py").write_text(_plugin("half_lqr", ""))
+    info = tmp_path / "half_lqr_entry-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: half-lqr-entry\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text("[arm_drake.plugins]\nhalf_lqr = half_lqr_entry:KIND\n")
+    r = _run([*SIMULATE[:1], "--plant", "nonlinear", *SIMULATE[1:]], tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["diagram"] == "state_feedback_nonlinear"
+    r = _run(["experiment", "disturbance", "--json"], tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "half_lqr" in [d["name"] for d in json.loads(r.stdout)["designs"]]
+
+
+@pytest.mark.parametrize("value", ["half_lqr_entry:NOT_THERE", "half_lqr_entry:design"])
+def test_a_broken_entry_point_is_one_line(tmp_path, value):
+    (tmp_path / "half_lqr_entry.py").write_text(_plugin("half_lqr", ""))
+    info = tmp_path / "broken-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: broken\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text(f"[arm_drake.plugins]\nbroken = {value}\n")
+    r = _run(SIMULATE, tmp_path)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1
+    assert r.stderr.startswith("arm-drake: error: plugin 'broken'")
