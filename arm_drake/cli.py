@@ -11,7 +11,8 @@ import signal
 import sys
 from pathlib import Path
 
-from .config.constants import EXPERIMENTS, POINTS, SOURCES
+from .config.constants import POINTS, SOURCES
+from .experiments.registry import experiment, experiment_names
 from .errors import ArmDrakeError, ConfigError
 
 
@@ -198,17 +199,21 @@ def cmd_experiment(args) -> int:
     from .report.experiments import experiment_table
     from .report.tables import format_table, to_json
 
+    from .experiments.registry import experiment
+
+    exp = experiment(args.name)  # a registered one (a plugin's too): one line otherwise, before any work
     if args.out:
         check_output_dir(args.out, "--out")
         check_replaceable_dir(Path(args.out) / args.name, "--out")
         _check_figures()
-    parallel = args.name == "workspace" or (args.name == "tracking" and args.samples is not None)
+    # the executor runs an experiment's independent work: the workspace map's cells, the tracking samples
+    parallel = exp.executor and (not exp.samples or args.samples is not None)
     for option, given in (("--workers", args.workers is not None), ("--scheduler", args.scheduler is not None)):
         if given and not parallel:
             raise ConfigError(f"{option}: runs the workspace map's cells or the tracking experiment's --samples; "
-                              f"expected no {option} with {args.name}" + (" without --samples" if args.name ==
-                                                                          "tracking" else ""))
-    if args.samples is not None and args.name != "tracking":
+                              f"expected no {option} with {args.name}" + (" without --samples" if exp.samples
+                                                                          else ""))
+    if args.samples is not None and not exp.samples:
         raise ConfigError(f"--samples: the tracking experiment's runs on perturbed arms; expected no --samples "
                           f"with {args.name}")
     if args.samples is not None:
@@ -237,10 +242,11 @@ def cmd_experiment(args) -> int:
     def say(text):
         print(textwrap.fill(text, terminal_width(), subsequent_indent="  "))
 
-    if "disturbance" in payload["designs"][0]:
+    parts = set(payload["parts"])  # what the experiment declared and ran
+    if "disturbance" in parts:
         d = cfg.disturbance
         say(f"disturbance: {d.shape} of {d.torque_Nm} N m on joint {d.joint} from t = {d.start_s} s")
-    if "noise" in payload:
+    if "noise" in parts:
         nz = cfg.noise
         say(f"noise: measurement {nz.measurement_intensity} rad^2 s, torque {nz.process_intensity} N^2 m^2 s, "
             f"held {nz.sample_period_s} s, seed {nz.seed}")
@@ -250,7 +256,7 @@ def cmd_experiment(args) -> int:
             else f"torque limits: {payload['limits_source']}")
     print(f"{args.name}, {args.plant} plant:")
     print(format_table(*experiment_table(payload)))
-    if args.name == "disturbance":
+    if parts == {"disturbance"}:  # the disturbance alone: its per-joint table too
         rows = []
         for des in payload["designs"]:
             e = des["disturbance"]
@@ -566,11 +572,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_reproduce)
 
     p = sub.add_parser("experiment", help="run an experiment beyond the report (each design side by side)")
-    p.add_argument("name", choices=EXPERIMENTS,
-                   help="disturbance, integral, lqr, kalman, decoupling, torque-limits (each beside the report's "
-                        "pole placement); compare-designs: every design through the steps, the disturbance, "
-                        "noise and the torque limits; margins; digital: sampled controllers; tracking: a large "
-                        "motion; workspace: where each design meets the spec for moves across the workspace")
+    p.add_argument("name", metavar="NAME",
+                   help="; ".join(f"{e}: {experiment(e).summary}" for e in experiment_names()))
     _common(p)
     p.add_argument("--plant", choices=("linear", "nonlinear"), default="nonlinear",
                    help="nonlinear: Drake's MultibodyPlant of the URDF, designs at the gravity-compensated "

@@ -20,6 +20,8 @@ __all__ = ["NUM_JOINTS", "POINTS", "ROTOR_MODELS", "SOURCES", *_LOAD, *_SCHEMA]
 
 
 def __getattr__(name):
+    if name == "Controller":  # the union changes as kinds register: read it where it is kept
+        return getattr(import_module(".design", __name__), name)
     if name in _LOAD:
         return getattr(import_module(".load", __name__), name)
     if name in _SCHEMA:

@@ -5,6 +5,3 @@ ROTOR_MODELS = ("full", "reflected")
 #: Linear-model sources and operating points (the model layer implements them).
 SOURCES = ("eq15", "symbolic-as-printed", "symbolic", "drake")
 POINTS = ("report", "equilibrium")
-#: Experiments of ``arm-drake experiment`` (arm_drake.experiments.suite runs them).
-EXPERIMENTS = ("disturbance", "integral", "lqr", "kalman", "decoupling", "torque-limits", "compare-designs",
-               "margins", "digital", "tracking", "workspace")

@@ -25,7 +25,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..config import Kalman, Luenberger
-from ..config.constants import EXPERIMENTS
 from ..config.schema import check_sweep_samples
 from ..design.controller import closed_loop_poles, luenberger_factor, observer_gain
 from ..errors import ConfigError
@@ -42,6 +41,7 @@ from ..systems.kinds import (
 )
 from .disturbance import disturbance_entry, model_entry
 from .metrics import count_meeting_spec
+from .registry import experiment
 from .digital import run_digital
 from .tracking import run_tracking_experiment, run_tracking_samples
 from .workspace import make_workspace_job, run_workspace, workspace_offsets
@@ -311,7 +311,8 @@ def _workspace(scenario, only, executor) -> ExperimentResult:
 
 def run_experiment(name: str, scenario, plant_kind: str = "nonlinear", only=None, *, executor=None,
                    samples: int | None = None) -> ExperimentResult:
-    """Run the experiment ``name`` (one of :data:`EXPERIMENTS`) on ``scenario``.
+    """Run the registered experiment ``name`` (:func:`~arm_drake.experiments.registry.experiment_names`) on
+    ``scenario``.
 
     Parameters
     ----------
@@ -343,80 +344,143 @@ def run_experiment(name: str, scenario, plant_kind: str = "nonlinear", only=None
     >>> [(d["name"], d["meets_spec"]) for d in result.payload["designs"]]
     [('pole_placement', 9), ('decoupling', 9)]
     """
-    if name not in EXPERIMENTS:
-        raise ConfigError(f"experiment: expected one of {', '.join(EXPERIMENTS)}, got {name!r}")
+    exp = experiment(name)
     check_sections(scenario, f"experiment {name}")
     if samples is not None:
-        if name != "tracking":
+        if not exp.samples:
             raise ConfigError(f"samples: the tracking experiment's (its runs on perturbed arms); the {name} "
                               "experiment has none")
         if plant_kind != "nonlinear":
             raise ConfigError("samples: perturbed arms are nonlinear plants; expected --plant nonlinear")
         check_sweep_samples(samples, "samples")
-    if name == "torque-limits" and plant_kind != "nonlinear":
-        raise ConfigError("--plant: the torque-limits experiment limits the absolute torque of the nonlinear arm; "
-                          "expected --plant nonlinear")
-    if name == "workspace":
-        if plant_kind != "nonlinear":
-            raise ConfigError("--plant: the workspace map moves the nonlinear arm far from its design pose (on the "
-                              "linear model every move is the same one scaled); expected --plant nonlinear")
-        return _workspace(scenario, only, executor)
-    model = _model_for(scenario, plant_kind)
+    if exp.nonlinear_only is not None and plant_kind != "nonlinear":
+        raise ConfigError(f"--plant: {exp.nonlinear_only}; expected --plant nonlinear")
+    context = ExperimentContext(name=name, scenario=scenario, plant_kind=plant_kind, only=only, executor=executor,
+                                samples=samples)
+    result = exp.runner()(context)
+    result.payload.setdefault("parts", [p for p in exp.parts if p != "tracking_samples"])
+    return result
 
-    def sf(kind, **kw):
-        return state_feedback_case(model, scenario, kind, **kw)
 
-    def run(cases, **parts):
-        kept = [c for c in cases if only is None or c.name in only]
-        return run_cases(name, scenario, plant_kind, model, cases=kept, **parts)
+@dataclass(kw_only=True)
+class ExperimentContext:
+    """What an experiment's run function gets (:func:`run_experiment` builds it after the common checks)."""
 
-    def no_anti_windup():
-        spec = spec_for("integral", scenario)
-        return sf("integral", spec=dataclasses.replace(spec, anti_windup=False), name="integral_no_anti_windup")
+    name: str
+    scenario: object
+    plant_kind: str
+    only: object = None
+    executor: object = None
+    samples: int | None = None
+    _model: object = None
 
-    every = controller_kinds()  # a registered kind runs wherever every design does
-    if name == "disturbance":
-        return run([sf(k) for k in every], disturbance=True)
-    if name == "integral":
-        return run([sf("pole_placement"), sf("integral"), no_anti_windup()], steps=True, disturbance=True,
-                   limits="windup")
-    if name == "lqr":
-        return run([sf("pole_placement"), sf("lqr")], steps=True)
-    if name == "decoupling":
-        return run([sf("pole_placement"), sf("decoupling")], steps=True)
-    if name == "torque-limits":
-        return run([sf(k) for k in every] + [no_anti_windup()], limits=True)
-    if name == "digital":
-        cases = [sf(k) for k in scenario.digital.designs]
-        parts, runs = run_digital(scenario, plant_kind, model, cases=cases)
-        payload = {**_payload_head(name, plant_kind, model, scenario),
-                   "designs": [design_entry(c, model) for c in cases], **parts}
-        return ExperimentResult(payload, runs)
-    if name == "tracking":
-        cases = [c for c in (sf(k) for k in scenario.trajectory.designs) if only is None or c.name in only]
-        parts, runs = run_tracking_experiment(scenario, plant_kind, model, cases=cases)
-        tracked = {d["name"]: d["tracking"] for d in parts.pop("tracking_designs")}
-        designs = [{**design_entry(c, model), "tracking": tracked[c.name]} for c in cases]
-        if samples is not None:
-            parts["samples"] = run_tracking_samples(scenario, model, cases, samples=samples,
-                                                    executor=executor or InlineExecutor())
-            for d in designs:
-                d["tracking_samples"] = parts["samples"]["designs"][d["name"]]
-        return ExperimentResult({**_payload_head(name, plant_kind, model), **parts, "designs": designs}, runs)
-    if name == "margins":
-        alone = [sf(k) for k in every]
-        every_loop = [c for sf_case in alone for c in (sf_case, with_observer(model, sf_case, "luenberger", scenario),
-                                                       with_observer(model, sf_case, "kalman", scenario))]
-        return run([c for c in every_loop if c is not None], margins=True)
-    if name == "kalman":
-        pp, lq = sf("pole_placement"), sf("lqr")
-        cases = [with_observer(model, pp, "luenberger", scenario), with_observer(model, pp, "kalman", scenario),
-                 with_observer(model, lq, "kalman", scenario)]
-        return run(cases, noise=True)
-    # compare-designs: every design through the steps, the disturbance and the limits on the measured
-    # state, and through the noise with the Kalman filter (one observer for all: a design's name is its kind)
-    # a kind that takes no estimate (computed torque) runs the noise on its measured state
-    cases = [with_observer(model, sf(k), "kalman", scenario) or sf(k) for k in every]
+    @property
+    def model(self):
+        """The design model: at the gravity-compensated equilibrium on the nonlinear arm, the scenario's point
+        on the linear one (made once)."""
+        if self._model is None:
+            self._model = _model_for(self.scenario, self.plant_kind)
+        return self._model
+
+    def sf(self, kind: str, **kw) -> Case:
+        """The state-feedback case of ``kind`` (:func:`state_feedback_case`)."""
+        return state_feedback_case(self.model, self.scenario, kind, **kw)
+
+    def observed(self, case: Case, observer: str) -> Case | None:
+        """``case`` with an observer (:func:`with_observer`), None where its kind takes no estimate."""
+        return with_observer(self.model, case, observer, self.scenario)
+
+    def every(self) -> list:
+        """The state-feedback case of every registered kind: a registered kind runs wherever every design does."""
+        return [self.sf(k) for k in controller_kinds()]
+
+    def no_anti_windup(self) -> Case:
+        """Integral action without its anti-windup (the windup demonstration)."""
+        spec = spec_for("integral", self.scenario)
+        return self.sf("integral", spec=dataclasses.replace(spec, anti_windup=False), name="integral_no_anti_windup")
+
+    def run(self, cases, **parts) -> ExperimentResult:
+        """:func:`run_cases` on the cases ``only`` keeps."""
+        kept = [c for c in cases if c is not None and (self.only is None or c.name in self.only)]
+        return run_cases(self.name, self.scenario, self.plant_kind, self.model, cases=kept, **parts)
+
+
+def run_disturbance(ctx: ExperimentContext) -> ExperimentResult:
+    """Every design under the scenario's disturbance."""
+    return ctx.run(ctx.every(), disturbance=True)
+
+
+def run_integral(ctx: ExperimentContext) -> ExperimentResult:
+    """Integral action beside pole placement, with and without anti-windup, its windup under limits."""
+    return ctx.run([ctx.sf("pole_placement"), ctx.sf("integral"), ctx.no_anti_windup()], steps=True,
+                   disturbance=True, limits="windup")
+
+
+def run_lqr(ctx: ExperimentContext) -> ExperimentResult:
+    """LQR beside pole placement."""
+    return ctx.run([ctx.sf("pole_placement"), ctx.sf("lqr")], steps=True)
+
+
+def run_decoupling(ctx: ExperimentContext) -> ExperimentResult:
+    """Decoupling beside pole placement."""
+    return ctx.run([ctx.sf("pole_placement"), ctx.sf("decoupling")], steps=True)
+
+
+def run_torque_limits(ctx: ExperimentContext) -> ExperimentResult:
+    """Every design with torque limits, and integral action without anti-windup."""
+    return ctx.run(ctx.every() + [ctx.no_anti_windup()], limits=True)
+
+
+def run_kalman(ctx: ExperimentContext) -> ExperimentResult:
+    """The report's observer and the Kalman filter under noise."""
+    pp, lq = ctx.sf("pole_placement"), ctx.sf("lqr")
+    return ctx.run([ctx.observed(pp, "luenberger"), ctx.observed(pp, "kalman"), ctx.observed(lq, "kalman")],
+                   noise=True)
+
+
+def run_margins(ctx: ExperimentContext) -> ExperimentResult:
+    """Every design alone and with each observer (where its kind takes an estimate)."""
+    return ctx.run([c for case in ctx.every() for c in (case, ctx.observed(case, "luenberger"),
+                                                       ctx.observed(case, "kalman"))], margins=True)
+
+
+def run_compare_designs(ctx: ExperimentContext) -> ExperimentResult:
+    """Every design through the steps, the disturbance and the limits on the measured state, and through the
+    noise with the Kalman filter (one observer for all: a design's name is its kind); a kind that takes no
+    estimate (computed torque) runs the noise on its measured state."""
+    cases = [ctx.observed(case, "kalman") or case for case in ctx.every()]
     for c in cases:
         c.name = c.kind
-    return run(cases, steps=True, disturbance=True, noise=True, limits=True)
+    return ctx.run(cases, steps=True, disturbance=True, noise=True, limits=True)
+
+
+def run_digital_experiment(ctx: ExperimentContext) -> ExperimentResult:
+    """``digital.designs`` as sampled controllers over the rates and velocity sources."""
+    cases = [ctx.sf(k) for k in ctx.scenario.digital.designs]
+    parts, runs = run_digital(ctx.scenario, ctx.plant_kind, ctx.model, cases=cases)
+    payload = {**_payload_head(ctx.name, ctx.plant_kind, ctx.model, ctx.scenario),
+               "designs": [design_entry(c, ctx.model) for c in cases], **parts}
+    return ExperimentResult(payload, runs)
+
+
+def run_tracking(ctx: ExperimentContext) -> ExperimentResult:
+    """``trajectory.designs`` along the motion, and on perturbed arms with ``samples``."""
+    model, scenario = ctx.model, ctx.scenario
+    cases = [c for c in (ctx.sf(k) for k in scenario.trajectory.designs) if ctx.only is None or c.name in ctx.only]
+    parts, runs = run_tracking_experiment(scenario, ctx.plant_kind, model, cases=cases)
+    tracked = {d["name"]: d["tracking"] for d in parts.pop("tracking_designs")}
+    designs = [{**design_entry(c, model), "tracking": tracked[c.name]} for c in cases]
+    shown = ["tracking"]
+    if ctx.samples is not None:
+        parts["samples"] = run_tracking_samples(scenario, model, cases, samples=ctx.samples,
+                                                executor=ctx.executor or InlineExecutor())
+        for d in designs:
+            d["tracking_samples"] = parts["samples"]["designs"][d["name"]]
+        shown.append("tracking_samples")
+    return ExperimentResult({**_payload_head(ctx.name, ctx.plant_kind, model), **parts, "designs": designs,
+                             "parts": shown}, runs)
+
+
+def run_workspace_map(ctx: ExperimentContext) -> ExperimentResult:
+    """The workspace map over the executor."""
+    return _workspace(ctx.scenario, ctx.only, ctx.executor)

@@ -34,7 +34,8 @@ def digital_table(payload: dict) -> tuple[list, list]:
 
 def experiment_table(payload: dict) -> tuple[list, list]:
     """(headers, rows): one row per design, the columns of the parts the experiment ran."""
-    if "runs" in payload:
+    parts = set(payload["parts"])  # what the experiment declared and ran (experiments/registry.py)
+    if "digital" in parts:
         return digital_table(payload)
     designs = payload["designs"]
     headers, rows = ["design"], [[d["name"]] for d in designs]
@@ -47,19 +48,18 @@ def experiment_table(payload: dict) -> tuple[list, list]:
     def worst_settling(pairs):
         return max(p["settling_time_s"] for p in pairs) if all(p["settled"] for p in pairs) else "not settled"
 
-    first = designs[0] if designs else {}
-    if "pairs" in first:
+    if "steps" in parts:
         column("pairs meeting spec", lambda d: f"{d['meets_spec']}/9")
         column("worst settling s", lambda d: worst_settling(d["pairs"]))
         column("worst overshoot %", lambda d: max(p["overshoot_pct"] for p in d["pairs"]))
         column("worst ss error", lambda d: max(p["steady_state_error"] for p in d["pairs"] if p["input"] == p["output"]))
         column("off-diagonal peak", lambda d: d["off_diagonal_peak"])
         column("peak command |u - u0| N m/rad", lambda d: max(p["peak_command_Nm_per_rad"] for p in d["pairs"]))
-    if "disturbance" in first:
+    if "disturbance" in parts:
         column("disturbance peak rad (worst joint)", lambda d: max(d["disturbance"]["peak_deviation_rad"]))
         column("disturbance offset rad (worst joint)", lambda d: ("-" if d["disturbance"]["steady_state_error_rad"] is None
                                                     else max(d["disturbance"]["steady_state_error_rad"])))
-    if "noise" in first:
+    if "noise" in parts:
         def worst(values):  # None: the design measures its state (no estimate)
             return "-" if values is None else max(values)
 
@@ -68,18 +68,18 @@ def experiment_table(payload: dict) -> tuple[list, list]:
                lambda d: worst(d["noise"]["rms_velocity_estimation_error_rad_s"]))
         column("rms y rad (worst joint)", lambda d: max(d["noise"]["rms_output_error"]))
         column("rms u N m (worst joint)", lambda d: max(d["noise"]["rms_torque_Nm"]))
-    if "fraction_meeting_spec" in first:
+    if "workspace" in parts:
         column("cells meeting spec", lambda d: f"{round(d['fraction_meeting_spec'] * len(payload['cells']))}"
                                                f"/{len(payload['cells'])}")
         column("fraction", lambda d: d["fraction_meeting_spec"])
         column("diverged cells", lambda d: d["diverged_cells"])
-    if "tracking" in first:
+    if "tracking" in parts:
         column("max error rad (worst joint)", lambda d: max(d["tracking"]["max_error_rad"]))
         column("rms error rad (worst joint)", lambda d: max(d["tracking"]["rms_error_rad"]))
         column("tool path error m", lambda d: d["tracking"]["end_effector_max_error_m"])
         column("final error rad (worst joint)", lambda d: max(d["tracking"]["final_error_rad"]))
         column("peak torque / sizing limit (worst joint)", lambda d: max(d["tracking"]["peak_applied_over_limit"]))
-    if "tracking_samples" in first:
+    if "tracking_samples" in parts:
         def over_samples(key):
             return lambda d: ("-" if d["tracking_samples"][key] is None
                               else max(np.ravel(d["tracking_samples"][key]["worst"])))
@@ -88,7 +88,7 @@ def experiment_table(payload: dict) -> tuple[list, list]:
         column("samples: worst final error rad", over_samples("final_error_rad"))
         column("samples: worst tool path error m", over_samples("end_effector_max_error_m"))
         column("samples diverged", lambda d: f"{d['tracking_samples']['diverged']}/{d['tracking_samples']['samples']}")
-    if "margins" in first:
+    if "margins" in parts:
         def worst(d, point, key):
             values = [c[key] for c in d["margins"][point]["loop_at_a_time"] if c[key] is not None]
             return min(values) if values else "unbounded"
@@ -100,7 +100,7 @@ def experiment_table(payload: dict) -> tuple[list, list]:
         column("input: peak |S|", lambda d: d["margins"]["input"]["peak_sensitivity"])
         column("output: disk margin (multivariable)", lambda d: d["margins"]["output"]["multivariable"]["disk_margin"])
         column("output: peak |T|", lambda d: d["margins"]["output"]["peak_complementary_sensitivity"])
-    if "limits" in first:
+    if "limits" in parts:
         column("limited: meeting spec", lambda d: f"{d['limits']['meets_spec']}/9")
         column("limited: worst settling s", lambda d: worst_settling(d["limits"]["pairs"]))
         column("time saturated s", lambda d: max(d["limits"]["time_saturated_s"]))
@@ -117,17 +117,18 @@ def experiment_figures(result, scenario, stem_prefix: Path) -> list[Path]:
 
     runs, spec = result.runs, scenario.search
     name = result.payload["experiment"]
+    parts = set(result.payload["parts"])
     written = []
-    if name == "workspace":
+    if "workspace" in parts:
         return plotting.workspace_map(result.payload, f"{stem_prefix}_map",
                                       f"{name}: moves from the design pose (q3 held), "
                                       f"{len(result.payload['cells'])} targets")
-    if "tracking" in runs:
+    if "tracking" in parts:
         written += plotting.tracking_plot(runs["tracking"], runs["trajectory"], f"{stem_prefix}_tracking",
                                           f"{name}: the large motion", lengths=scenario.arm.link_lengths,
                                           limits=result.payload["sizing_rule_limits_Nm"])
         return written
-    if "digital" in runs:
+    if "digital" in parts:
         written += plotting.rate_plot(runs["digital"], runs["continuous"], f"{stem_prefix}_rates",
                                       f"{name}: the spec against the controller's sample rate",
                                       settle_max=spec.max_settling_time_s, os_max=spec.max_overshoot_pct)
@@ -174,12 +175,13 @@ def settings_lines(payload: dict) -> list[str]:
     if spec:
         out.append(f"* Spec: overshoot <= {spec['max_overshoot_pct']:g} %, 2 % settling time <= "
                    f"{spec['max_settling_time_s']:g} s, on each of the 9 input-output pairs.")
+    parts = set(payload["parts"])
     first = payload["designs"][0] if payload.get("designs") else {}
-    if "disturbance" in first:
+    if "disturbance" in parts and first:
         d = first["disturbance"]
         out.append(f"* Disturbance: {d['shape']} of {d['torque_Nm']:g} N m on joint {d['joint']} from "
                    f"t = {d['start_s']:g} s.")
-    if "noise" in first:
+    if "noise" in parts and first:
         n = first["noise"]
         out.append(f"* Noise: measurement intensity {n['measurement_intensity']} rad^2 s, torque intensity "
                    f"{n['process_intensity']} N^2 m^2 s, held {n['sample_period_s']:g} s, seed {n['seed']}.")

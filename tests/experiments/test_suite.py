@@ -7,7 +7,8 @@ import pytest
 
 from arm_drake.config import load_scenario
 from arm_drake.errors import ConfigError
-from arm_drake.experiments.suite import EXPERIMENTS, run_experiment
+from arm_drake.experiments.registry import Experiment, experiment_names, register_experiment
+from arm_drake.experiments.suite import run_experiment
 from arm_drake.report.tables import to_json
 
 PAIR_KEYS = {"input", "output", "overshoot_pct", "settling_time_s", "settled", "steady_state_error", "peak_command_Nm_per_rad", "peak_applied_Nm_per_rad"}
@@ -43,8 +44,12 @@ def test_compare_designs_json_contract(compare):
 
 
 def test_every_experiment_name_is_known_and_a_bad_one_is_refused():
-    assert EXPERIMENTS == ("disturbance", "integral", "lqr", "kalman", "decoupling", "torque-limits", "compare-designs",
-                           "margins", "digital", "tracking", "workspace")
+    assert experiment_names() == ("disturbance", "integral", "lqr", "kalman", "decoupling", "torque-limits",
+                                  "compare-designs", "margins", "digital", "tracking", "workspace")
+    with pytest.raises(ConfigError, match=r"^experiment\.name: 'lqr' is registered already"):
+        register_experiment(Experiment(name="lqr", run="x:y", parts=(), summary=""))
+    with pytest.raises(ConfigError, match=r"^experiment\.parts: 'plots' is not a part"):
+        register_experiment(Experiment(name="new", run="x:y", parts=("plots",), summary=""))
     with pytest.raises(ConfigError, match=r"experiment: expected one of disturbance, .*, got 'nope'"):
         run_experiment("nope", load_scenario())
 

@@ -39,3 +39,37 @@ Integral:
 Kalman:
   design:
     observer: !Kalman {}
+
+# Every section and every option set at once (as Drake's hardware_sim "OneOfEverything"): a model-based
+# law sampled at 200 Hz with encoders, differenced and filtered velocities and a delay, torque limits, the
+# Kalman filter, a pulse disturbance, noise, a small sweep, map and motion. A test loads it and runs every
+# command on it: each applies what it honours and refuses the rest in one line.
+OneOfEverything:
+  arm: {gravity: 9.81, effort_limits: [40.0, 20.0, 5.0], rotor_model: full}
+  operating_point: {q: [-1.5, 1.5, 0.1], tau: [0.5, 0.0, 0.0]}
+  design:
+    controller: !GravityCompensated {alpha: [5.0, 7.5, 7.3]}
+    observer: !Kalman {}
+    estimation_error: [0.02, 0.02, 0.02, 0.0, 0.0, 0.0]
+  search:
+    alpha1: [4.8, 5.0, 0.2]
+    alpha2: [7.3, 7.5, 0.2]
+    alpha3: [7.1, 7.3, 0.2]
+    max_overshoot_pct: 5.0
+    max_settling_time_s: 3.0
+  simulation: {t_final: 3.0, log_period: 0.002, nonlinear_step: 0.05}
+  disturbance: {shape: pulse, joint: 2, torque_Nm: 0.5, start_s: 0.5, duration_s: 0.2}
+  noise: {seed: 7, sample_period_s: 0.002}
+  robustness: {samples: 4, seed: 3, block: 2, designs: [pole_placement, gravity_compensated]}
+  implementation:
+    sample_period_s: 0.005
+    delay_samples: 1
+    encoder_counts_per_rev: 4096
+    velocity_source: difference
+    velocity_filter_hz: 40.0
+    gain: emulation
+  digital: {sample_rates_hz: [50.0, 200.0], velocity_sources: [ideal, difference], designs: [pole_placement]}
+  trajectory: {waypoints_rad: [[-1.5, 1.5, 0.1], [-1.2, 1.4, 0.2]],
+               duration_s: 1.0, hold_s: 0.5, designs: [pole_placement, gravity_compensated]}
+  workspace: {cells: [2, 2], q1_offsets_rad: [-0.3, 0.3], q2_offsets_rad: [-0.3, 0.3],
+              designs: [pole_placement, gravity_compensated]}

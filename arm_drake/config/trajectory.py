@@ -1,0 +1,72 @@
+"""The ``trajectory`` section: a large motion for the ``tracking`` experiment, with its validation.
+"""
+
+from dataclasses import dataclass, field
+
+from ..errors import ConfigError
+from .checks import check_finite, check_list, check_positive
+from .constants import NUM_JOINTS
+from .controllers import check_kind_list
+
+
+#: Reference profiles of a trajectory (``trajectory.profile``).
+TRAJECTORY_PROFILES = ("quintic",)
+
+
+@dataclass(kw_only=True)
+class Trajectory:
+    """A large motion for the ``tracking`` experiment: waypoints joined rest to rest.
+
+    Attributes
+    ----------
+    waypoints_rad : list of lists of 3 float
+        Joint angles [rad] (report order), the first where the arm starts. Default: from the design pose
+        (link 1 hanging, link 2 level) to reaching out and up, joint 1 moving 1.17 rad.
+    end_effector_targets_m : list of lists of 3 float or None
+        Instead of ``waypoints_rad``: tool poses (x, y, phi) [m, m, rad] in the report's base frame, turned
+        into joint angles by closed-form inverse kinematics.
+    elbow : str
+        ``down`` (q2 >= 0) or ``up`` (q2 <= 0): the inverse kinematics' branch.
+    duration_s : float
+        Time of each segment [s], > 0.
+    profile : str
+        ``quintic``: minimum jerk, zero velocity and acceleration at every waypoint.
+    hold_s : float
+        Time after the last waypoint [s], >= 0.
+    designs : list of str
+        Registered controller kinds the experiment runs.
+    """
+
+    waypoints_rad: list[list[float]] = field(default_factory=lambda: [[-1.5707963267948966, 1.5707963267948966, 0.0],
+                                                                    [-0.4, 1.2, -0.6]])
+    end_effector_targets_m: list[list[float]] | None = None
+    elbow: str = "down"
+    duration_s: float = 2.0
+    profile: str = "quintic"
+    hold_s: float = 1.0
+    designs: list[str] = field(default_factory=lambda: ["pole_placement", "gravity_compensated", "computed_torque",
+                                                       "gain_scheduled", "time_varying_lqr"])
+
+
+def validate_trajectory(tr: Trajectory) -> None:
+    """Check the trajectory section; ConfigError naming ``trajectory.<field>``."""
+    if tr.end_effector_targets_m is not None:
+        # (whether each target is in reach is the model layer's inverse kinematics, asked before any run)
+        if len(tr.end_effector_targets_m) < 2:
+            raise ConfigError("trajectory.end_effector_targets_m: expected at least two targets [x, y, phi]")
+        for i, t in enumerate(tr.end_effector_targets_m):
+            check_list(t, 3, f"trajectory.end_effector_targets_m[{i}]", "numbers [x m, y m, phi rad]")
+    else:
+        if len(tr.waypoints_rad) < 2:
+            raise ConfigError("trajectory.waypoints_rad: expected at least two waypoints of 3 joint angles")
+        for i, w in enumerate(tr.waypoints_rad):
+            check_list(w, NUM_JOINTS, f"trajectory.waypoints_rad[{i}]", "joint angles [rad]")
+    if tr.elbow not in ("up", "down"):
+        raise ConfigError(f"trajectory.elbow: expected up or down, got {tr.elbow!r}")
+    check_positive(tr.duration_s, "trajectory.duration_s", "a segment duration [s]")
+    check_finite(tr.hold_s, "trajectory.hold_s")
+    if tr.hold_s < 0:
+        raise ConfigError(f"trajectory.hold_s: expected a time >= 0 s, got {tr.hold_s}")
+    if tr.profile not in TRAJECTORY_PROFILES:
+        raise ConfigError(f"trajectory.profile: expected one of {', '.join(TRAJECTORY_PROFILES)}, got {tr.profile!r}")
+    check_kind_list(tr.designs, "trajectory.designs")

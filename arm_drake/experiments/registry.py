@@ -1,0 +1,144 @@
+"""The registry of experiments: one :class:`Experiment` per name, what it runs and what it shows.
+
+An experiment declares its parts (the JSON objects each design gets and the
+table columns and figures the report layer draws for them), its constraints
+(the nonlinear arm only, an executor, perturbed samples) and the function that
+runs it. :func:`~arm_drake.experiments.suite.run_experiment`, the CLI's
+``experiment NAME`` and the report take the experiments from here; a new one
+is its run function plus one :func:`register_experiment`.
+
+This module is light (no Drake, no numpy): the CLI reads the names from it
+before anything heavy is imported; a run function is named by its module path
+and imported on first use.
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass
+from typing import Callable
+
+from ..errors import ConfigError
+
+#: The parts an experiment may declare; the report layer has a table and figures for each.
+PARTS = ("steps", "disturbance", "noise", "limits", "margins", "digital", "tracking", "tracking_samples",
+         "workspace")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Experiment:
+    """Everything about one experiment.
+
+    Attributes
+    ----------
+    name : str
+        ``arm-drake experiment NAME`` and the JSON's ``experiment``.
+    run : str or callable
+        ``run(context) -> ExperimentResult`` (an :class:`~arm_drake.experiments.suite.ExperimentContext`), or
+        ``"module:function"`` imported on first use.
+    parts : tuple of str
+        Of :data:`PARTS`: what each design's JSON carries, the table's columns and the figures.
+    summary : str
+        One line for ``--help``.
+    nonlinear_only : str or None
+        Why it runs on the nonlinear arm only (``--plant linear`` is refused with it).
+    executor : bool
+        Its independent work runs on ``--workers`` / ``--scheduler``.
+    samples : bool
+        It takes ``--samples`` (perturbed arms).
+    """
+
+    name: str
+    run: str | Callable
+    parts: tuple
+    summary: str
+    nonlinear_only: str | None = None
+    executor: bool = False
+    samples: bool = False
+
+    def runner(self) -> Callable:
+        """The run function (imported the first time it is asked for)."""
+        if callable(self.run):
+            return self.run
+        module, _, function = self.run.partition(":")
+        return getattr(importlib.import_module(module), function)
+
+
+_EXPERIMENTS: dict[str, Experiment] = {}
+
+
+def register_experiment(experiment: Experiment) -> Experiment:
+    """Register ``experiment``; its name must be new and its parts known.
+
+    Raises
+    ------
+    ConfigError
+        For a name already taken or a part not in :data:`PARTS`.
+    """
+    if experiment.name in _EXPERIMENTS:
+        raise ConfigError(f"experiment.name: {experiment.name!r} is registered already; expected a new name")
+    unknown = [p for p in experiment.parts if p not in PARTS]
+    if unknown:
+        raise ConfigError(f"experiment.parts: {unknown[0]!r} is not a part; expected one of {', '.join(PARTS)}")
+    _EXPERIMENTS[experiment.name] = experiment
+    return experiment
+
+
+def experiment_names() -> tuple[str, ...]:
+    """The registered experiments, in registration order.
+
+    Examples
+    --------
+    >>> import arm_drake as ad
+    >>> ad.experiment_names()[:3]
+    ('disturbance', 'integral', 'lqr')
+    """
+    return tuple(_EXPERIMENTS)
+
+
+def experiment(name: str) -> Experiment:
+    """The experiment ``name``.
+
+    Raises
+    ------
+    ConfigError
+        For a name of no registered experiment.
+    """
+    if name not in _EXPERIMENTS:
+        raise ConfigError(f"experiment: expected one of {', '.join(_EXPERIMENTS)}, got {name!r}")
+    return _EXPERIMENTS[name]
+
+
+_SUITE = "arm_drake.experiments.suite"
+_LIMITS = "the torque-limits experiment limits the absolute torque of the nonlinear arm"
+for _experiment in (
+    Experiment(name="disturbance", run=f"{_SUITE}:run_disturbance", parts=("disturbance",),
+               summary="every design under the scenario's joint-torque disturbance"),
+    Experiment(name="integral", run=f"{_SUITE}:run_integral", parts=("steps", "disturbance", "limits"),
+               summary="integral action beside the report's design, with and without anti-windup"),
+    Experiment(name="lqr", run=f"{_SUITE}:run_lqr", parts=("steps",), summary="LQR beside the report's design"),
+    Experiment(name="kalman", run=f"{_SUITE}:run_kalman", parts=("noise",),
+               summary="the Kalman filter beside the report's observer, under noise"),
+    Experiment(name="decoupling", run=f"{_SUITE}:run_decoupling", parts=("steps",),
+               summary="decoupling beside the report's design"),
+    Experiment(name="torque-limits", run=f"{_SUITE}:run_torque_limits", parts=("limits",),
+               summary="every design with torque limits", nonlinear_only=_LIMITS),
+    Experiment(name="compare-designs", run=f"{_SUITE}:run_compare_designs",
+               parts=("steps", "disturbance", "noise", "limits"),
+               summary="every design through steps, a disturbance, noise and torque limits"),
+    Experiment(name="margins", run=f"{_SUITE}:run_margins", parts=("margins",),
+               summary="stability margins of every design alone and with each observer"),
+    Experiment(name="digital", run=f"{_SUITE}:run_digital_experiment", parts=("digital",),
+               summary="sampled controllers against the sample rate"),
+    Experiment(name="tracking", run=f"{_SUITE}:run_tracking", parts=("tracking", "tracking_samples"),
+               summary="a large motion per design (and on perturbed arms with --samples)", executor=True,
+               samples=True),
+    Experiment(name="workspace", run=f"{_SUITE}:run_workspace_map", parts=("workspace",),
+               summary="the map of point-to-point moves over the workspace", executor=True,
+               nonlinear_only="the workspace map moves the nonlinear arm far from its design pose (on the "
+                              "linear model every move is the same one scaled)"),
+):
+    register_experiment(_experiment)
+
+
+__all__ = ["Experiment", "PARTS", "experiment", "experiment_names", "register_experiment"]
