@@ -219,8 +219,8 @@ INTEGRAL_METHODS = ("place", "lqr")
 #: ``robustness.designs``; the YAML tag is the class name, ``!PolePlacement``).  The
 #: first is what an untagged mapping means.  :func:`register_controller_schema` adds
 #: one; ``arm_drake.systems.kinds.register_controller_kind`` does that and adds its design
-#: and its controller (the built-in schemas are registered here so that a scenario loads
-#: without importing the layers above).
+#: and its controller. The built-in kinds register through the package's entry point
+#: (:func:`arm_drake.config.design.load_registered_kinds`), so no layer imports upward.
 CONTROLLER_SCHEMAS: dict = {}
 
 

@@ -9,23 +9,14 @@ from typing import Optional, Union
 from ..errors import ConfigError
 from .checks import check_list, check_positive
 from .constants import NUM_JOINTS
-from .controllers import (
-    CONTROLLER_SCHEMAS,
-    ComputedTorque,
-    Decoupling,
-    GainScheduled,
-    GravityCompensated,
-    Integral,
-    Lqr,
-    PolePlacement,
-    TimeVaryingLqr,
-    controller_kind_name,
-)
+from .controllers import CONTROLLER_SCHEMAS, PolePlacement, controller_kind_name
 
 
-#: Controller kinds, a tagged union in YAML (``controller: !Lqr {}``): the registered schemas.
-Controller = Union[PolePlacement, Lqr, Decoupling, Integral, ComputedTorque, GravityCompensated, GainScheduled,
-                   TimeVaryingLqr]
+#: Controller kinds, a tagged union in YAML (``controller: !Lqr {}``) of the registered schemas. The
+#: configuration knows only its default, the report's pole placement; every kind registers its schema with
+#: itself (``arm_drake.systems.kinds.register_controller_kind``), and :func:`load_registered_kinds` brings
+#: the installed ones in (the package's own through its ``arm_drake.plugins`` entry point).
+Controller = PolePlacement
 
 
 @dataclass
@@ -133,17 +124,46 @@ def unregister_controller_schema(name: str) -> None:
 
 def _controller_union_changed() -> None:
     global Controller
-    Controller = Union[tuple(CONTROLLER_SCHEMAS.values())]
+    schemas = tuple(CONTROLLER_SCHEMAS.values())
+    Controller = Union[schemas] if len(schemas) > 1 else schemas[0]
     # yaml_load_typed reads dataclasses.fields(); the loader's walk reads the annotations
     Design.__dataclass_fields__["controller"].type = Controller
     Design.__annotations__["controller"] = Controller
 
 
-for _name, _schema in (("pole_placement", PolePlacement), ("lqr", Lqr), ("decoupling", Decoupling),
-                       ("integral", Integral), ("computed_torque", ComputedTorque),
-                       ("gravity_compensated", GravityCompensated), ("gain_scheduled", GainScheduled),
-                       ("time_varying_lqr", TimeVaryingLqr)):
-    register_controller_schema(_name, _schema)
+#: The entry-point group of the kinds' plugins (the package's own built-in kinds are one).
+PLUGIN_GROUP = "arm_drake.plugins"
+_loaded_plugins = False
+
+
+def load_registered_kinds() -> None:
+    """Import the installed plugins of :data:`PLUGIN_GROUP` once per process, so their kinds' schemas are
+    registered before a scenario's tags are read.
+
+    The package declares its built-in kinds there (``arm_drake.systems.kinds``), so the configuration layer
+    learns them without importing the layers above it; a user's installed package does the same. A plugin
+    that is a ``ControllerKind`` object (not a module) has its schema registered here and the rest when the
+    systems layer loads it. A plugin that fails to load is left to the command line, which says so in one
+    line (``arm-drake``), so reading a scenario never fails on someone else's package.
+    """
+    global _loaded_plugins
+    if _loaded_plugins:
+        return
+    _loaded_plugins = True
+    import types
+    from importlib.metadata import entry_points
+
+    for ep in entry_points(group=PLUGIN_GROUP):
+        try:
+            obj = ep.load()
+        except Exception:  # noqa: BLE001 - reported by the command line's own plugin loading
+            continue
+        if not isinstance(obj, types.ModuleType) and hasattr(obj, "schema") and hasattr(obj, "name"):
+            if obj.name not in CONTROLLER_SCHEMAS:
+                register_controller_schema(obj.name, obj.schema)
+
+
+register_controller_schema("pole_placement", PolePlacement)  # the default every scenario starts from
 
 
 def validate_design(d: Design) -> None:

@@ -22,6 +22,7 @@ from typing import Any, Mapping, Sequence
 import yaml
 
 from ..errors import ConfigError
+from .design import load_registered_kinds
 from .schema import Scenario, normalize
 
 #: The packaged file of named scenarios.
@@ -358,6 +359,7 @@ def load_scenario(filename: str | Path | None = None, scenario_name: str | None 
     >>> ad.load_scenario(text="arm: {gravity: 1.62}").arm.gravity
     1.62
     """
+    load_registered_kinds()  # the installed kinds' tags, the built-in ones among them
     scenario = Scenario()
     name = "default"
     if filename is not None or scenario_name is not None:

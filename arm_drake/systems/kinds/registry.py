@@ -97,8 +97,9 @@ class ControllerKind:
         torque), where that observer's model does not hold: the combination is
         refused in one line.
     discrete_gain : callable or None
-        ``discrete_gain(model, spec, design, T) -> (K, G)``: the gains designed
-        on the zero-order-hold model (``implementation.gain: discrete``);
+        ``discrete_gain(model, spec, design, T) -> K``: the gain designed on
+        the zero-order-hold model (``implementation.gain: discrete``; the
+        prescaler of the sampled loop follows);
         None: the kind has no discrete design (refused in one line).
     """
 
