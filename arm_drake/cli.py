@@ -31,6 +31,19 @@ def _on_sigterm(signum, frame):
     raise Terminated()
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """argparse whose refusals are one line, as every other refusal of arm-drake is: the error, what was
+    expected where argparse knows it, and where the usage is (status 2)."""
+
+    def error(self, message):
+        hint = ""
+        if "invalid int value" in message:
+            hint = "; expected a whole number"
+        elif "invalid float value" in message:
+            hint = "; expected a number"
+        self.exit(2, f"{self.prog}: error: {message}{hint} (see {self.prog} --help)\n")
+
+
 def _scenario(args):
     from .config.load import load_scenario
 
@@ -465,7 +478,7 @@ def script_parser(doc: str) -> argparse.ArgumentParser:
     ('here', 'Lqr')
     """
     first, _, rest = (doc or "").strip().partition("\n")
-    parser = argparse.ArgumentParser(description=first, epilog=rest.strip() or None,
+    parser = OneLineParser(description=first, epilog=rest.strip() or None,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--out", default="out", metavar="DIR", help="output folder (default ./out)")
     _common(parser)
@@ -497,7 +510,7 @@ def run_script(main) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="arm-drake",
         description="Model, linearize and control a geared 3-DOF planar arm with Drake.",
     )

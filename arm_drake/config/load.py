@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import re
+import types
 import typing
 from importlib import resources
 from pathlib import Path
@@ -178,7 +179,9 @@ def check_against_schema(value: Any, schema: Any, path: str) -> None:
     """
     origin = typing.get_origin(schema)
     args = typing.get_args(schema)
-    if origin is typing.Union:
+    # ``Optional[float]`` and ``float | None`` are two spellings of one union (the second was not checked here:
+    # a quoted number reached Drake's loader, which read "  1_0 " as 10 or named its own classes)
+    if origin is typing.Union or origin is types.UnionType:
         options = [a for a in args if a is not type(None)]
         if value is None and type(None) in args:
             return
@@ -264,11 +267,26 @@ def _check_legacy_keys(data: dict) -> None:
                               "!Kalman")
 
 
+#: Keys of one section that say the same thing two ways: (section, key, other key).
+EXCLUSIVE_KEYS = (("trajectory", "end_effector_targets_m", "waypoints_rad"),)
+
+
+def _check_exclusive_keys(data: dict) -> None:
+    """Two keys of one mapping that would each set the motion: refused (the targets replaced the waypoints in
+    silence)."""
+    for section, key, other in EXCLUSIVE_KEYS:
+        part = data.get(section)
+        if isinstance(part, Mapping) and part.get(key) is not None and part.get(other) is not None:
+            raise ConfigError(f"{section}.{key}: given beside {section}.{other}; expected one of them (the "
+                              f"{key} would replace the {other})")
+
+
 def _yaml_load_typed(data: dict, defaults: Scenario, origin: str) -> Scenario:
     from pydrake.common.yaml import yaml_load_typed
 
     check_against_schema(data, Scenario, "")
     _check_legacy_keys(data)
+    _check_exclusive_keys(data)
     try:
         return yaml_load_typed(schema=Scenario, data=yaml.dump(data, Dumper=_Dumper), defaults=defaults)
     except Exception as exc:  # the pre-check makes this rare; never let it escape as a traceback

@@ -4,13 +4,19 @@
 from dataclasses import dataclass, field
 
 from ..errors import ConfigError
-from .checks import check_finite, check_list, check_positive
+from .checks import MAX_RUN_STEPS, check_finite, check_list, check_positive
 from .constants import NUM_JOINTS
 from .controllers import check_kind_list
 
 
 #: Reference profiles of a trajectory (``trajectory.profile``).
 TRAJECTORY_PROFILES = ("quintic",)
+#: The shortest segment [s]: a quintic over less asks accelerations of 1e6 rad/s^2 per rad moved, and Drake's
+#: polynomial breaks need distinct times far above its epsilon.
+MIN_SEGMENT_S = 1e-3
+#: The tracking runs' logging period [s] (``arm_drake.experiments.tracking.LOG_PERIOD_S``): what bounds a
+#: motion's length through the samples a run may record.
+TRACKING_LOG_PERIOD_S = 0.005
 
 
 @dataclass(kw_only=True)
@@ -64,9 +70,19 @@ def validate_trajectory(tr: Trajectory) -> None:
     if tr.elbow not in ("up", "down"):
         raise ConfigError(f"trajectory.elbow: expected up or down, got {tr.elbow!r}")
     check_positive(tr.duration_s, "trajectory.duration_s", "a segment duration [s]")
+    if tr.duration_s < MIN_SEGMENT_S:
+        raise ConfigError(f"trajectory.duration_s: expected a segment of at least {MIN_SEGMENT_S:g} s (a shorter "
+                          f"one asks unbounded accelerations), got {tr.duration_s:g}")
     check_finite(tr.hold_s, "trajectory.hold_s")
     if tr.hold_s < 0:
         raise ConfigError(f"trajectory.hold_s: expected a time >= 0 s, got {tr.hold_s}")
+    segments = max(len(tr.end_effector_targets_m or tr.waypoints_rad) - 1, 1)
+    # before any work: a run records the motion and the hold every TRACKING_LOG_PERIOD_S
+    longest = MAX_RUN_STEPS * TRACKING_LOG_PERIOD_S
+    for name, total in (("duration_s", segments * tr.duration_s), ("hold_s", segments * tr.duration_s + tr.hold_s)):
+        if total > longest:
+            raise ConfigError(f"trajectory.{name}: the motion and its hold would last {total:.3g} s; expected at "
+                              f"most {longest:g} s ({MAX_RUN_STEPS} samples of {TRACKING_LOG_PERIOD_S:g} s)")
     if tr.profile not in TRAJECTORY_PROFILES:
         raise ConfigError(f"trajectory.profile: expected one of {', '.join(TRAJECTORY_PROFILES)}, got {tr.profile!r}")
     check_kind_list(tr.designs, "trajectory.designs")

@@ -20,7 +20,7 @@ from ..model.plant import MakeArmPlant, joint_and_tip_positions
 from ..systems.diagrams import MakeClosedLoopDiagram
 from ..systems.kinds import controller_kinds, design_controller, design_state_feedback_of, sampled_design, spec_for
 from .closed_loops import check_sections, loop_sections
-from .simulate import integrator_for
+from .simulate import check_stable_loop, integrator_for
 from .tracking import desired_angles, trajectory_of
 
 #: What can be animated.
@@ -215,6 +215,8 @@ def _record(scenario, experiment: str, input_index: int, amplitude: float, durat
                                    disturbance=scenario.disturbance if experiment == "disturbance" else None,
                                    t_final=duration, meshcat=meshcat, meshcat_publish_period=1.0 / FRAME_RATE,
                                    name=f"animation_{experiment}", **sections)
+        check_stable_loop(cd.linear_closed_loop_poles(), cd.name, "its motion diverges; the page would show a "
+                          "loop that is not one")
         q0 = np.asarray(model.q0, dtype=float)
         dx0 = None
         if traj is not None:

@@ -52,6 +52,7 @@ import math
 
 import numpy as np
 
+from ..errors import DesignError
 from ..systems.diagrams import MakeLoopController
 from ..systems.linearized import LinearizeController
 from ..systems.plants import operating_point
@@ -199,11 +200,26 @@ def _structured_disk_margins(Lsys, omega, *, coarse: bool = False) -> np.ndarray
                      for i in range(Sw.shape[2])])
 
 
+def check_closed_loop_stable(S) -> None:
+    """A DesignError when the loop closed with unit negative feedback (its sensitivity ``S``) has a pole with
+    Re >= 0: the margins of an unstable loop are not margins (a disk margin there measures nothing)."""
+    poles = np.asarray(S.poles())
+    if poles.size and np.any(poles.real >= 0):
+        bad = poles[np.argmax(poles.real)]
+        raise DesignError(f"margins: the closed loop is unstable (pole {bad:.6g}, Re >= 0); expected a loop "
+                          "that is stable before its margins are taken")
+
+
 def multivariable_disk_margin(Lsys, omega=OMEGA) -> float:
     """The multivariable balanced disk margin (simultaneous independent disk perturbations of every channel),
     minimised over ``omega``'s range: on a coarse grid first, then on fine grids around its three lowest
     local minima. python-control's ``disk_margins`` (slycot's structured singular value) for loops of up to
     three channels, :func:`mu_upper_bound` beyond."""
+    import control as ct
+
+    k = Lsys.ninputs
+    check_closed_loop_stable(ct.feedback(ct.ss(np.zeros((0, 0)), np.zeros((0, k)), np.zeros((k, 0)), np.eye(k)),
+                                         Lsys))
     coarse = np.logspace(np.log10(omega[0]), np.log10(omega[-1]), COARSE_POINTS)
     dm = _structured_disk_margins(Lsys, coarse, coarse=True)
     minima = [i for i in range(dm.size) if (i == 0 or dm[i] <= dm[i - 1]) and (i == dm.size - 1 or dm[i] <= dm[i + 1])]
@@ -230,6 +246,7 @@ def loop_margins(Lsys, names, omega=OMEGA) -> dict:
     k = Lsys.ninputs
     eye = ct.ss(np.zeros((0, 0)), np.zeros((0, k)), np.zeros((k, 0)), np.eye(k))
     S = ct.feedback(eye, Lsys)
+    check_closed_loop_stable(S)
     T = ct.feedback(Lsys, eye)
     Sw = np.asarray(ct.frequency_response(S, omega).complex).reshape(k, k, -1)
     S0 = np.asarray(S(0.0), dtype=complex).reshape(k, k)  # the closed loop is stable: S(0) is finite

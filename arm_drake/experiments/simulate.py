@@ -111,6 +111,19 @@ def held_torque(log, t) -> np.ndarray:
     return data[:, index]
 
 
+def check_stable_loop(poles, name: str, consequence: str) -> None:
+    """A SimulationError, before any run, when a loop's poles on its design model include one with Re >= 0.
+
+    Its results would be numbers that only look like results (a step's metrics, a tracking error, a map's
+    cells, a margin); ``consequence`` says which.
+    """
+    poles = np.asarray(poles)
+    if np.any(poles.real >= 0):
+        bad = poles[np.argmax(poles.real)]
+        raise SimulationError(f"{name}: the closed loop is unstable on its design model (pole {bad:.6g}, Re >= 0): "
+                              f"{consequence}")
+
+
 def check_control_diagram(cd) -> None:
     """A SimulationError unless ``cd`` is a :class:`~arm_drake.systems.diagrams.ControlDiagram`.
 
@@ -343,13 +356,8 @@ def simulate_all(cd, amplitude: float = 1.0, t_final: float = 6.0, *, estimation
         response has no settling time or overshoot), or when a run diverges.
     """
     check_control_diagram(cd)
-    poles = cd.linear_closed_loop_poles()
-    if np.any(poles.real >= 0):
-        bad = poles[np.argmax(poles.real)]
-        raise SimulationError(
-            f"{cd.name}: the closed loop is unstable on its design model (pole {bad:.6g}, Re >= 0): its step "
-            "response diverges and has no settling time or overshoot"
-        )
+    check_stable_loop(cd.linear_closed_loop_poles(), cd.name, "its step response diverges and has no settling "
+                      "time or overshoot")
     metrics, peak_u, peak_applied, runs = {}, {}, {}, []
     for i in (1, 2, 3):
         run = run_step(cd, i, amplitude, t_final, estimation_error=estimation_error, simulator_config=simulator_config,

@@ -21,15 +21,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..config.schema import validate_arm
+from ..config.trajectory import TRACKING_LOG_PERIOD_S
 from ..errors import ArmDrakeError, SimulationError, one_line
 from ..model.kinematics import forward_kinematics, inverse_kinematics, quintic_trajectory
 from ..model.ratings import sized_effort_limits
 from ..systems.diagrams import MakeClosedLoopDiagram
 from .parallel import map_units
 from .robustness import sample_arm, simulator_config_of, simulator_fields
+from .simulate import check_stable_loop
 
-#: The period of the recorded signals [s].
-LOG_PERIOD_S = 0.005
+#: The period of the recorded signals [s] (the configuration bounds a motion's length with it).
+LOG_PERIOD_S = TRACKING_LOG_PERIOD_S
 
 
 def waypoints_of(scenario) -> np.ndarray:
@@ -56,10 +58,12 @@ def run_tracking(cd, trajectory, t_final: float, *, simulator_config=None, x_ini
     Raises
     ------
     SimulationError
-        When Drake's integrator fails.
+        When the loop is unstable on its design model (before any run), or Drake's integrator fails.
     """
     from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
+    check_stable_loop(cd.linear_closed_loop_poles(), cd.name, "it cannot follow a motion; its tracking errors "
+                      "would not be results")
     sim = Simulator(cd.diagram)
     if simulator_config is not None:
         ApplySimulatorConfig(simulator_config, sim)

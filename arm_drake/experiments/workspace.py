@@ -31,7 +31,7 @@ from ..systems.kinds.gain_scheduled import clear_tables
 from .metrics import step_metrics
 from .parallel import map_units
 from .robustness import simulation_fields, simulator_config_of
-from .simulate import run_reference
+from .simulate import check_stable_loop, run_reference
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -73,11 +73,16 @@ def make_workspace_job(scenario) -> WorkspaceJob:
     ------
     DesignError
         When a design cannot be done (the message starts with the kind).
+    SimulationError
+        When a design's loop is unstable at the design pose: its cells would not be results.
     """
     model = linear_model(scenario, "drake", "equilibrium")
     ws = scenario.workspace
     designs = tuple((kind, design_state_feedback_of(model, spec_for(kind, scenario), name_errors=True))
                     for kind in ws.designs)
+    for kind, sf in designs:
+        check_stable_loop(sf.loop_poles(model.A, model.B), kind, "its moves diverge; the map's cells would not "
+                          "be results")
     d1, d2 = workspace_offsets(scenario)
     q0 = np.asarray(model.q0, dtype=float)
     targets = np.array([q0 + [a, b, 0.0] for a in d1 for b in d2])

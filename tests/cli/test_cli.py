@@ -380,3 +380,15 @@ def test_scenarios_lists_each_with_its_description(capsys):
     assert [ln.split()[0] for ln in lines] == scenario_names()
     assert all(len(ln.split(None, 1)) == 2 for ln in lines)  # a description on every line
     assert any(ln.startswith("Moon") and ln.endswith("The same arm on the Moon.") for ln in lines)
+
+
+@pytest.mark.parametrize(("argv", "expected"), [
+    (["experiment", "tracking", "--samples", "abc"], "invalid int value: 'abc'; expected a whole number"),
+    (["experiment", "tracking", "--samples", "1.5"], "invalid int value: '1.5'; expected a whole number"),
+    (["frobnicate"], "invalid choice: 'frobnicate'"),
+    ([], "the following arguments are required: command"),
+])
+def test_argparse_refusals_are_one_line_with_a_hint(argv, expected):
+    r = subprocess.run([sys.executable, "-m", "arm_drake.cli", *argv], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
+    assert expected in r.stderr and r.stderr.rstrip().endswith("--help)")

@@ -332,3 +332,31 @@ def test_the_kinds_schemas_come_from_their_kinds_through_the_plugin_entry_point(
 
     ours = [ep for ep in entry_points(group="arm_drake.plugins") if ep.name == "builtin_kinds"]
     assert [ep.value for ep in ours] == ["arm_drake.systems.kinds"]
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    ('implementation: {sample_period_s: "0x10"}', r"^implementation\.sample_period_s: expected a number, got str '0x10'"),
+    ('implementation: {sample_period_s: "  1_0 "}', r"^implementation\.sample_period_s: expected a number, got str"),
+    ("implementation: {sample_period_s: 0.01, encoder_counts_per_rev: true}",
+     r"^implementation\.encoder_counts_per_rev: expected a whole number, got bool True"),
+    ('implementation: {sample_period_s: 0.01, velocity_source: difference, velocity_filter_hz: "20"}',
+     r"^implementation\.velocity_filter_hz: expected a number, got str '20'"),
+    ('trajectory: {end_effector_targets_m: [["0.5", 0.5, 0.0], [0.8, 0.3, 0.0]]}',
+     r"^trajectory\.end_effector_targets_m\[0\]\[0\]: expected a number, got str '0.5'"),
+])
+def test_an_optional_number_is_a_number_too(text, message):
+    """``float | None`` fields were not checked by the schema walk: a quoted "  1_0 " reached Drake's loader,
+    which read it as 10, and "0x10" or a bool came back in Drake's own words."""
+    with pytest.raises(ConfigError, match=message):
+        load_config(text=text)
+
+
+def test_waypoints_and_tool_targets_together_are_refused():
+    """The targets replaced the waypoints without a word."""
+    with pytest.raises(ConfigError, match=r"^trajectory\.end_effector_targets_m: given beside trajectory\."
+                                          r"waypoints_rad; expected one of them"):
+        load_config(text="trajectory: {waypoints_rad: [[0, 0, 0], [0.1, 0.1, 0.1]], "
+                         "end_effector_targets_m: [[0.5, 0.5, 0.0], [0.8, 0.3, 0.0]]}")
+    # either alone loads
+    assert load_config(text="trajectory: {end_effector_targets_m: [[0.5, 0.5, 0.0], [0.8, 0.3, 0.0]]}")
+    assert load_config(text="trajectory: {waypoints_rad: [[0, 0, 0], [0.1, 0.1, 0.1]]}")

@@ -220,3 +220,15 @@ def test_on_the_linear_model_gravity_compensation_runs_its_linear_equivalent(mod
     np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(A)),
                                np.sort_complex(case.sf.loop_poles(model.A, model.B)), atol=1e-6)
     assert abs(run.y[0, -1] - 1.0) < 1e-3  # and G is the one of that loop: no offset
+
+
+def test_the_margins_of_an_unstable_loop_are_refused(model):
+    """They once came out as numbers (0.943): a disk margin of a loop that is already unstable measures
+    nothing."""
+    sf = _case(model, "pole_placement").sf
+    Kn, measured = loop_controller(model, ad.StateFeedbackDesign(K=-sf.K, G=sf.G, poles=sf.poles))
+    L = Kn * plant_for(model, measured)
+    with pytest.raises(ad.DesignError, match=r"^margins: the closed loop is unstable \(pole .*Re >= 0\)"):
+        ad.loop_margins(L, ["u1", "u2", "u3"])
+    with pytest.raises(ad.DesignError, match=r"^margins: the closed loop is unstable"):
+        ad.multivariable_disk_margin(L)

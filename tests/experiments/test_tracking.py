@@ -121,3 +121,35 @@ def test_samples_from_the_command_line_and_where_they_do_not_apply(capsys):
                            "samples: perturbed arms are nonlinear plants; expected --plant nonlinear")):
         assert main(argv) == 2
         assert capsys.readouterr().err.strip() == f"arm-drake: error: {message}"
+
+
+@pytest.mark.parametrize(("value", "field", "message"), [
+    ("duration_s: 1e-200", "duration_s", "expected a segment of at least 0.001 s"),
+    ("duration_s: 1e-60", "duration_s", "expected a segment of at least 0.001 s"),
+    ("duration_s: 1e70", "duration_s", "expected at most 5000 s"),
+    ("duration_s: 1e6", "duration_s", "expected at most 5000 s"),
+    ("hold_s: 1e6", "hold_s", "expected at most 5000 s"),
+])
+def test_a_trajectory_is_bounded_both_ways_before_any_work(value, field, message):
+    """A segment too short for Drake's breaks (it divided by zero, or aborted the interpreter) or a motion too
+    long to record (it overflowed, or ran for ever) is one line naming the field."""
+    with pytest.raises(ad.ConfigError, match=rf"^trajectory\.{field}: .*{message}"):
+        ad.load_scenario(text=f"trajectory: {{{value}}}")
+    r = subprocess.run([sys.executable, "-m", "arm_drake.cli", "experiment", "tracking", "--set",
+                        f"trajectory: {{{value}}}"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and f"trajectory.{field}" in r.stderr
+
+
+UNSTABLE = "design: {controller: {alpha: [-1.0, 7.5, 7.3], allow_unstable: true}}"
+
+
+def test_an_unstable_loop_is_refused_before_tracking_the_map_or_the_animation():
+    """Its tracking errors, its map cells and its page would be numbers that only look like results."""
+    s = ad.load_scenario(text=[UNSTABLE, "trajectory: {designs: [pole_placement]}",
+                               "workspace: {designs: [pole_placement], cells: [2, 2]}"])
+    with pytest.raises(ad.SimulationError, match=r"the closed loop is unstable on its design model .*tracking"):
+        run_experiment("tracking", s)
+    with pytest.raises(ad.SimulationError, match=r"^pole_placement: the closed loop is unstable .*map's cells"):
+        run_experiment("workspace", s)
+    with pytest.raises(ad.SimulationError, match=r"the closed loop is unstable .*page"):
+        ad.record_animation(s, "step", 1, 0.1, duration=0.2)
