@@ -264,14 +264,14 @@ def cmd_experiment(args) -> int:
         say(f"noise: measurement {nz.measurement_intensity} rad^2 s, torque {nz.process_intensity} N^2 m^2 s, "
             f"held {nz.sample_period_s} s, seed {nz.seed}")
     if "limits_source" in payload:
-        effort = payload["designs"][0]["limits"]["effort_Nm"] if "limits" in payload["designs"][0] else None
+        effort = next((d["limits"]["effort_Nm"] for d in payload["designs"] if "limits" in d), None)
         say(f"torque limits: {effort} N m ({payload['limits_source']})" if effort is not None
             else f"torque limits: {payload['limits_source']}")
     print(f"{args.name}, {args.plant} plant:")
     print(format_table(*experiment_table(payload)))
     if parts == {"disturbance"}:  # the disturbance alone: its per-joint table too
         rows = []
-        for des in payload["designs"]:
+        for des in (d for d in payload["designs"] if "disturbance" in d):
             e = des["disturbance"]
             for j in range(3):
                 rec = e["recovery_time_s"][j]

@@ -120,6 +120,9 @@ def validate_digital(dg: Digital, t_final: float) -> None:
         raise ConfigError("digital.sample_rates_hz: expected at least one rate")
     for i, r in enumerate(rates):
         check_positive(r, f"digital.sample_rates_hz[{i}]", "a rate [Hz]")
+        if 1.0 / r >= t_final:  # not one sample inside the run: refused here, not by a design after the sweep
+            raise ConfigError(f"digital.sample_rates_hz[{i}]: a sample every {1.0 / r:g} s is not inside the run "
+                              f"(simulation.t_final = {t_final:g} s); expected a rate above {1.0 / t_final:g} Hz")
         check_run_count(r * t_final, f"digital.sample_rates_hz[{i}]", "controller samples")
     if not dg.velocity_sources or any(v not in VELOCITY_SOURCES for v in dg.velocity_sources):
         raise ConfigError(f"digital.velocity_sources: expected some of {', '.join(VELOCITY_SOURCES)}, got "

@@ -1,6 +1,7 @@
 """The ``workspace`` section: the map of point-to-point moves, with its validation.
 """
 
+import math
 from dataclasses import dataclass, field
 
 from ..errors import ConfigError
@@ -49,10 +50,18 @@ class Workspace:
     simulation: Simulation = field(default_factory=lambda: sweep_simulation())
 
 
+#: The farthest a map's target may be from the design pose per joint [rad]: one turn (a revolute joint's
+#: targets beyond it are the same poses again, and 1e300 rad is no angle at all).
+MAX_OFFSET_RAD = 2 * math.pi
+
+
 def validate_workspace(ws: Workspace) -> None:
     """Check the workspace section; ConfigError naming ``workspace.<field>``."""
     for name in ("q1_offsets_rad", "q2_offsets_rad"):
         lo, hi = check_list(getattr(ws, name), 2, f"workspace.{name}", "offsets [lower, upper] rad")
+        if max(abs(lo), abs(hi)) > MAX_OFFSET_RAD:
+            raise ConfigError(f"workspace.{name}: expected offsets within one turn of the design pose (|offset| <= "
+                              f"{MAX_OFFSET_RAD:.6g} rad), got [{lo:g}, {hi:g}]")
         if not lo < hi:
             raise ConfigError(f"workspace.{name}: expected lower < upper, got [{lo}, {hi}]")
     check_list(ws.cells, 2, "workspace.cells", "integers (targets over q1, q2)")

@@ -27,7 +27,7 @@ import numpy as np
 from ..config import Kalman, Luenberger
 from ..config.schema import check_sweep_samples
 from ..design.controller import closed_loop_poles, luenberger_factor, observer_gain
-from ..errors import ConfigError
+from ..errors import ConfigError, SimulationError, one_line
 from ..model.linearize import linear_model
 from ..model.plant import MakeArmPlant, dynamics_terms
 from ..model.ratings import SIZING_FACTOR, sized_effort_limits
@@ -257,21 +257,13 @@ def run_cases(name: str, scenario, plant_kind: str, model, *, cases, steps=False
     holding = holding_torques_at_targets(model, scenario) if lim_values is not None else None
     for case in cases:
         entry, rec = design_entry(case, model), {}
-        if steps or lim_values is not None:
-            st, rec["steps"] = steps_entry(case, model, scenario, plant_kind)
-            st["peak_command_Nm"] = _peak_command(rec["steps"])
-            if steps:
-                entry.update({k: st[k] for k in ("pairs", "meets_spec", "off_diagonal_peak", "peak_command_Nm")})
-            if lim_values is not None:
-                entry["limits"], rec["limited"] = limits_entry(case, model, scenario, limits=lim_values, unlimited=st,
-                                                               holding=holding)
-        if disturbance:
-            entry["disturbance"], rec["disturbance"] = disturbance_entry(model, case.sf, scenario, plant_kind)
-        if noise:
-            entry["noise"], rec["noise"] = noise_entry(case, model, scenario, plant_kind)
-        if margins:
-            entry["loop"] = "observer_based" if case.L is not None else "state_feedback"
-            entry["margins"], rec["sigma"] = margins_entry(model, case, plant=plant_kind, arm=scenario.arm)
+        try:
+            _run_parts(entry, rec, case, model, scenario, plant_kind, steps=steps, disturbance=disturbance,
+                       noise=noise, margins=margins, lim_values=lim_values, holding=holding)
+            entry["status"] = "ok"
+        except SimulationError as exc:  # one design's failure is that design's result; the others still run
+            entry = {**design_entry(case, model), "status": "failed", "reason": one_line(exc)}
+            rec = {}
         designs.append(entry)
         runs[case.name] = rec
     payload = {**_payload_head(name, plant_kind, model, scenario), "designs": designs}
@@ -282,8 +274,28 @@ def run_cases(name: str, scenario, plant_kind: str, model, *, cases, steps=False
         payload["noise"] = {"seed": scenario.noise.seed, "sample_period_s": scenario.noise.sample_period_s}
     if margins:
         payload["frequency_grid_rad_s"] = frequency_grid()
-        payload["observer_cost_at_input"] = observer_cost(designs)
+        payload["observer_cost_at_input"] = observer_cost([d for d in designs if d["status"] == "ok"])
     return ExperimentResult(payload, runs)
+
+
+def _run_parts(entry, rec, case, model, scenario, plant_kind, *, steps, disturbance, noise, margins, lim_values,
+               holding) -> None:
+    """The parts of one design, into its JSON ``entry`` and its recorded runs ``rec``."""
+    if steps or lim_values is not None:
+        st, rec["steps"] = steps_entry(case, model, scenario, plant_kind)
+        st["peak_command_Nm"] = _peak_command(rec["steps"])
+        if steps:
+            entry.update({k: st[k] for k in ("pairs", "meets_spec", "off_diagonal_peak", "peak_command_Nm")})
+        if lim_values is not None:
+            entry["limits"], rec["limited"] = limits_entry(case, model, scenario, limits=lim_values, unlimited=st,
+                                                           holding=holding)
+    if disturbance:
+        entry["disturbance"], rec["disturbance"] = disturbance_entry(model, case.sf, scenario, plant_kind)
+    if noise:
+        entry["noise"], rec["noise"] = noise_entry(case, model, scenario, plant_kind)
+    if margins:
+        entry["loop"] = "observer_based" if case.L is not None else "state_feedback"
+        entry["margins"], rec["sigma"] = margins_entry(model, case, plant=plant_kind, arm=scenario.arm)
 
 
 def _workspace(scenario, only, executor) -> ExperimentResult:

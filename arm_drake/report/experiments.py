@@ -43,7 +43,13 @@ def experiment_table(payload: dict) -> tuple[list, list]:
     def column(header, value):
         headers.append(header)
         for row, d in zip(rows, designs):
-            row.append(value(d))
+            row.append("-" if d.get("status") == "failed" else value(d))
+
+    if any(d.get("status") == "failed" for d in designs):  # a design whose run failed: its result is the reason
+        column("status", lambda d: "ok")
+        for row, d in zip(rows, designs):
+            if d.get("status") == "failed":
+                row[-1] = f"failed: {d['reason']}"
 
     def worst_settling(pairs):
         return max(p["settling_time_s"] for p in pairs) if all(p["settled"] for p in pairs) else "not settled"
@@ -176,7 +182,7 @@ def settings_lines(payload: dict) -> list[str]:
         out.append(f"* Spec: overshoot <= {spec['max_overshoot_pct']:g} %, 2 % settling time <= "
                    f"{spec['max_settling_time_s']:g} s, on each of the 9 input-output pairs.")
     parts = set(payload["parts"])
-    first = payload["designs"][0] if payload.get("designs") else {}
+    first = next((d for d in payload.get("designs", []) if d.get("status") != "failed"), {})
     if "disturbance" in parts and first:
         d = first["disturbance"]
         out.append(f"* Disturbance: {d['shape']} of {d['torque_Nm']:g} N m on joint {d['joint']} from "

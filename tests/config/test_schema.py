@@ -360,3 +360,16 @@ def test_waypoints_and_tool_targets_together_are_refused():
     # either alone loads
     assert load_config(text="trajectory: {end_effector_targets_m: [[0.5, 0.5, 0.0], [0.8, 0.3, 0.0]]}")
     assert load_config(text="trajectory: {waypoints_rad: [[0, 0, 0], [0.1, 0.1, 0.1]]}")
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    ("digital: {sample_rates_hz: [0.1, 50]}", r"^digital\.sample_rates_hz\[0\]: a sample every 10 s is not inside "
+                                              r"the run \(simulation\.t_final = 6 s\); expected a rate above"),
+    ("workspace: {q1_offsets_rad: [-1e300, 1e300]}", r"^workspace\.q1_offsets_rad: expected offsets within one turn"),
+    ("workspace: {q2_offsets_rad: [-7.0, 1.0]}", r"^workspace\.q2_offsets_rad: expected offsets within one turn"),
+])
+def test_work_is_bounded_before_work_under_its_own_field(text, message):
+    """A rate slower than the run was refused after the sweep's 42 s, naming an observer's pole; an offset of
+    1e300 rad was a target."""
+    with pytest.raises(ConfigError, match=message):
+        load_config(text=text)

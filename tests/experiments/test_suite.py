@@ -189,3 +189,18 @@ def test_the_integral_experiment_defaults_show_what_anti_windup_does():
     assert aw["meets_spec"] > no_aw["meets_spec"] and max(aw["time_saturated_s"]) < max(no_aw["time_saturated_s"])
     # the other experiments keep the sizing rule
     assert run_experiment("torque-limits", s, only=("pole_placement",)).payload["limits_source"].startswith("sizing")
+
+
+@pytest.mark.slow
+def test_one_designs_failure_is_that_designs_result():
+    """Gain scheduling fails under tight limits and a large step; the experiment once exited 2 for all."""
+    s = load_scenario(text=["arm: {effort_limits: [8, 8, 1.3]}", "simulation: {nonlinear_step: 0.15}"])
+    out = run_experiment("torque-limits", s, only=["pole_placement", "gain_scheduled"]).payload
+    by = {d["name"]: d for d in out["designs"]}
+    assert by["gain_scheduled"]["status"] == "failed" and "limits" not in by["gain_scheduled"]
+    assert by["gain_scheduled"]["reason"].startswith("gain_scheduled_nonlinear: ")
+    assert by["pole_placement"]["status"] == "ok" and by["pole_placement"]["limits"]["meets_spec"] == 6
+    from arm_drake.report.experiments import experiment_table
+
+    headers, rows = experiment_table(out)
+    assert headers[1] == "status" and rows[1][1].startswith("failed: ") and rows[0][1] == "ok"
