@@ -106,7 +106,7 @@ def held_torque(log, t) -> np.ndarray:
     """
     times, data = np.asarray(log.sample_times()), np.asarray(log.data())
     # a sample instant k T and the same instant on the output grid may differ in the last bits: 1 ns apart
-    # is the same instant (sample periods are at least 0.1 ms)
+    # is the same instant (a run has at most 1e6 samples, so a period is far longer than 1 ns)
     index = np.minimum(np.searchsorted(times, np.asarray(t) + 1e-9, side="right"), times.size - 1)
     return data[:, index]
 

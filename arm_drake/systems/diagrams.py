@@ -102,7 +102,7 @@ class ControlDiagram:
         return self.diagram.get_name()
 
 
-def check_loop_options(kind, *, L=None, observer_form: str = "estimator", sampled: bool = False) -> None:
+def check_loop_options(kind, *, L=None, sampled: bool = False) -> None:
     """A one-line ModelError for options that do not compose with ``kind`` (a ControllerKind, or None for a
     design made by hand, which runs the affine law): an observer in front of a kind that does not accept an
     estimate, sampling around a controller with a continuous state of its own, or sampling with an observer
@@ -178,7 +178,7 @@ def MakeLoopController(model, design, *, plant: str, arm=None, L=None, observer_
     if observer_form not in OBSERVER_FORMS:
         raise ModelError(f"observer_form: expected one of {', '.join(OBSERVER_FORMS)}, got {observer_form!r}")
     kind = controller_kind(design.kind) if design.kind is not None else None
-    check_loop_options(kind, L=L, observer_form=observer_form, sampled=sampled)
+    check_loop_options(kind, L=L, sampled=sampled)
     x0, u0 = operating_point(model, plant)
     if plant == "linear" and kind is not None and kind.needs_arm:
         if arm is None:
