@@ -26,6 +26,7 @@ from ..errors import ArmDrakeError, SimulationError, one_line
 from ..model.kinematics import forward_kinematics, inverse_kinematics, quintic_trajectory
 from ..model.ratings import sized_effort_limits
 from ..systems.diagrams import MakeClosedLoopDiagram
+from .closed_loops import loop_sections
 from .parallel import map_units
 from .robustness import sample_arm, simulator_config_of, simulator_fields
 from .simulate import check_stable_loop
@@ -52,8 +53,10 @@ def trajectory_of(scenario, waypoints=None):
     return traj, float(traj.end_time()) + scenario.trajectory.hold_s
 
 
-def run_tracking(cd, trajectory, t_final: float, *, simulator_config=None, x_initial_offset=None):
-    """Simulate ``cd`` (built with ``trajectory``) from rest on the trajectory's start; (t, x, u_applied) logs.
+def run_tracking(cd, trajectory, t_final: float, *, simulator_config=None, x_initial_offset=None,
+                 commanded: bool = False):
+    """Simulate ``cd`` (built with ``trajectory``) from rest on the trajectory's start; (t, x, u_applied) logs,
+    and the commanded u as a fourth with ``commanded`` (it differs from u_applied where a limit cut it).
 
     Raises
     ------
@@ -78,7 +81,8 @@ def run_tracking(cd, trajectory, t_final: float, *, simulator_config=None, x_ini
     except RuntimeError as exc:
         raise SimulationError(f"{cd.name}: the tracking run failed ({one_line(exc)})") from None
     logs = {k: v.FindLog(root) for k, v in cd.loggers.items()}
-    return logs["x"].sample_times(), logs["x"].data(), logs["u_applied"].data()
+    out = (logs["x"].sample_times(), logs["x"].data(), logs["u_applied"].data())
+    return (*out, logs["u"].data()) if commanded else out
 
 
 def desired_angles(trajectory, t) -> np.ndarray:
@@ -101,13 +105,19 @@ def run_tracking_experiment(scenario, plant_kind: str, model, *, cases) -> tuple
     """(payload entries, runs for the figures) of the tracking experiment over ``cases``."""
     W = waypoints_of(scenario)
     traj, t_final = trajectory_of(scenario, W)
-    arm = dataclasses.replace(scenario.arm, effort_limits=None)
+    # the scenario's torque limits act here as on the steps (arm.effort_limits: the motors' own); the sizing
+    # rule's limits only scale the figure's torques
+    torque_limits = loop_sections(scenario, plant_kind)["torque_limits"]
     limits = sized_effort_limits(scenario.arm)
     designs, runs = [], {}
     for case in cases:
-        cd = MakeClosedLoopDiagram(model, case.sf, plant=plant_kind, arm=arm, trajectory=traj, loggers=LOG_PERIOD_S)
-        t, x, u = run_tracking(cd, traj, t_final, simulator_config=scenario.simulation.simulator)
+        cd = MakeClosedLoopDiagram(model, case.sf, plant=plant_kind, arm=scenario.arm, trajectory=traj,
+                                   loggers=LOG_PERIOD_S, torque_limits=torque_limits)
+        t, x, u, u_cmd = run_tracking(cd, traj, t_final, simulator_config=scenario.simulation.simulator,
+                                      commanded=True)
         m = tracking_metrics(t, x, u, trajectory=traj, lengths=scenario.arm.link_lengths)
+        m["peak_command_Nm"] = np.max(np.abs(u_cmd), axis=1)
+        m["effort_limits_Nm"] = None if torque_limits is None else list(torque_limits)
         m["peak_applied_over_limit"] = m["peak_applied_Nm"] / np.asarray(limits)
         designs.append({"name": case.name, "kind": case.kind, "tracking": m})
         runs[case.name] = (t, x, u)
@@ -201,7 +211,7 @@ def run_tracking_samples(scenario, model, cases, *, samples: int, executor, bloc
     """The tracking runs of ``cases`` on ``samples`` arms of the robustness sweep's uncertainty, mapped over
     ``executor``: the payload's ``samples`` part (``count``, ``seed``, per-design summaries, the samples)."""
     tr = scenario.trajectory
-    job = TrackingSamplesJob(arm=dataclasses.replace(scenario.arm, effort_limits=None),
+    job = TrackingSamplesJob(arm=scenario.arm,  # its effort limits clamp the perturbed plants too
                              uncertainty=scenario.robustness.uncertainty, seed=scenario.robustness.seed, model=model,
                              designs=tuple((c.name, c.sf) for c in cases), waypoints=waypoints_of(scenario),
                              duration_s=tr.duration_s, hold_s=tr.hold_s,

@@ -153,3 +153,17 @@ def test_an_unstable_loop_is_refused_before_tracking_the_map_or_the_animation():
         run_experiment("workspace", s)
     with pytest.raises(ad.SimulationError, match=r"the closed loop is unstable .*page"):
         ad.record_animation(s, "step", 1, 0.1, duration=0.2)
+
+
+def test_tracking_honours_the_torque_limits_and_reports_command_and_applied():
+    """Computed torque once applied far more than arm.effort_limits along the motion without a word."""
+    limits = [12.0, 8.0, 2.0]
+    s = ad.load_scenario(text=[f"arm: {{effort_limits: {limits}}}", "trajectory: {designs: [computed_torque]}"])
+    t = run_experiment("tracking", s).payload["designs"][0]["tracking"]
+    assert t["effort_limits_Nm"] == limits
+    assert np.all(np.asarray(t["peak_applied_Nm"]) <= np.asarray(limits) * (1 + 1e-9))
+    assert t["peak_command_Nm"][0] > limits[0]  # it asked for more than the motor gives
+    free = run_experiment("tracking", ad.load_scenario(text="trajectory: {designs: [computed_torque]}"))
+    f = free.payload["designs"][0]["tracking"]
+    assert f["effort_limits_Nm"] is None and f["peak_command_Nm"] == pytest.approx(f["peak_applied_Nm"])
+    assert max(f["max_error_rad"]) < 1e-3 < max(t["max_error_rad"])  # the limit costs it its exactness
