@@ -84,14 +84,31 @@ def validate_disturbance(d: Disturbance, t_final: float) -> None:
         raise ConfigError(f"disturbance.joint: expected 1, 2 or 3 (a joint of the arm), got {d.joint}")
     check_finite(d.torque_Nm, "disturbance.torque_Nm")
     check_finite(d.start_s, "disturbance.start_s")
-    if not 0 <= d.start_s < t_final:
-        raise ConfigError(f"disturbance.start_s: expected 0 <= start < simulation.t_final = {t_final} s, "
-                          f"got {d.start_s}")
+    if d.start_s < 0:
+        raise ConfigError(f"disturbance.start_s: expected a start >= 0 s, got {d.start_s}")
     check_positive(d.duration_s, "disturbance.duration_s")
     check_positive(d.frequency_hz, "disturbance.frequency_hz")
     if d.shape == "sine":  # its source is piecewise linear through 256 samples a period
-        check_run_count(256 * d.frequency_hz * (max(t_final, d.start_s) + 1.0), "disturbance.frequency_hz",
-                        "source samples")
+        check_run_count(256 * d.frequency_hz * (d.start_s + 1.0), "disturbance.frequency_hz", "source samples")
+
+
+def check_noise_horizon(nz: Noise, t_final: float) -> None:
+    """The noise's held samples fit a run of ``t_final`` seconds: checked where noise is used (its runs), not
+    at load, so a command without noise is not refused for it."""
+    if nz.sample_period_s > t_final:
+        raise ConfigError(f"noise.sample_period_s: expected a period <= simulation.t_final = {t_final:g} s, "
+                          f"got {nz.sample_period_s:g}")
+    check_run_count(t_final / nz.sample_period_s, "noise.sample_period_s", "held noise samples")
+
+
+def check_disturbance_horizon(d: Disturbance, t_final: float, horizon: str = "simulation.t_final") -> None:
+    """The disturbance fits in a run of ``t_final`` seconds (``horizon`` names it): checked where a disturbance
+    is used (its source), not at load, so a command without one is not refused for it."""
+    if not d.start_s < t_final:
+        raise ConfigError(f"disturbance.start_s: expected a start before {horizon} = {t_final:g} s, got "
+                          f"{d.start_s:g}")
+    if d.shape == "sine":
+        check_run_count(256 * d.frequency_hz * (t_final + 1.0), "disturbance.frequency_hz", "source samples")
 
 
 def validate_noise(nz: Noise, t_final: float, *, kalman: bool) -> None:
@@ -104,10 +121,6 @@ def validate_noise(nz: Noise, t_final: float, *, kalman: bool) -> None:
                 need = "> 0 (the Kalman filter's W, V must be definite)" if kalman else ">= 0"
                 raise ConfigError(f"noise.{name}[{i}]: expected an intensity {need}, got {v}")
     check_positive(nz.sample_period_s, "noise.sample_period_s")
-    if nz.sample_period_s > t_final:
-        raise ConfigError(f"noise.sample_period_s: expected a period <= simulation.t_final = {t_final} s, "
-                          f"got {nz.sample_period_s}")
-    check_run_count(t_final / nz.sample_period_s, "noise.sample_period_s", "held noise samples")
     if not 0 <= nz.seed < 2**32:
         raise ConfigError(f"noise.seed: expected an integer 0 <= seed < 2^32, got {nz.seed}")
     validate_simulator(nz.simulator, "noise.simulator", t_final)

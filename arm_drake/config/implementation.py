@@ -79,20 +79,22 @@ class Digital:
     coarse_encoder_counts_per_rev: int = 512
 
 
-def _check_sampling(period, delay, counts, t_final: float, *, period_name: str, delay_name: str,
+def _check_sampling(period, delay, counts, t_final: float | None, *, period_name: str, delay_name: str,
                     counts_name: str) -> None:
     """A sample period [s] (or None), a delay of whole samples and encoder counts (or None), each ConfigError
-    naming its own field (the implementation section's, or the digital experiment's coarse run's)."""
+    naming its own field (the implementation section's, or the digital experiment's coarse run's); against the
+    horizon ``t_final`` too unless it is None (the digital section's, checked by its experiment)."""
     if period is not None:
         check_positive(period, period_name, "a sample period [s]")
-        if period >= t_final:
+        if t_final is not None and period >= t_final:
             raise ConfigError(f"{period_name}: expected a period below simulation.t_final = {t_final} s, got {period}")
-        check_run_count(t_final / period, period_name, "controller samples")
+        if t_final is not None:
+            check_run_count(t_final / period, period_name, "controller samples")
     if isinstance(delay, bool) or not isinstance(delay, int) or delay < 0:
         raise ConfigError(f"{delay_name}: expected a whole number of samples >= 0, got {delay!r}")
     if delay and period is None:
         raise ConfigError(f"{delay_name}: a delay of whole samples needs {period_name}")
-    if period is not None and delay * period >= t_final:
+    if period is not None and t_final is not None and delay * period >= t_final:
         raise ConfigError(f"{delay_name}: {delay} samples of {period} s are longer than the horizon "
                           f"simulation.t_final = {t_final} s; expected a shorter delay")
     if counts is not None and (isinstance(counts, bool) or not isinstance(counts, int) or counts < 1):
@@ -113,6 +115,19 @@ def validate_implementation(im: Implementation, path: str, t_final: float) -> No
         raise ConfigError(f"{path}.gain: expected one of {', '.join(SAMPLED_GAINS)}, got {im.gain!r}")
 
 
+def check_digital_horizon(dg: Digital, t_final: float) -> None:
+    """Every rate samples inside a run of ``t_final`` seconds: checked by the digital experiment before any
+    work (not at load, so another command is not refused for the digital section's defaults)."""
+    for i, r in enumerate(dg.sample_rates_hz):
+        if 1.0 / r >= t_final:  # not one sample inside the run: refused here, not by a design after the sweep
+            raise ConfigError(f"digital.sample_rates_hz[{i}]: a sample every {1.0 / r:g} s is not inside the run "
+                              f"(simulation.t_final = {t_final:g} s); expected a rate above {1.0 / t_final:g} Hz")
+        check_run_count(r * t_final, f"digital.sample_rates_hz[{i}]", "controller samples")
+    _check_sampling(1.0 / dg.coarse_rate_hz, dg.coarse_delay_samples, dg.coarse_encoder_counts_per_rev, t_final,
+                    period_name="digital.coarse_rate_hz", delay_name="digital.coarse_delay_samples",
+                    counts_name="digital.coarse_encoder_counts_per_rev")
+
+
 def validate_digital(dg: Digital, t_final: float) -> None:
     """Check the digital experiment's section; ConfigError naming ``digital.<field>``."""
     rates = list(dg.sample_rates_hz)
@@ -120,10 +135,6 @@ def validate_digital(dg: Digital, t_final: float) -> None:
         raise ConfigError("digital.sample_rates_hz: expected at least one rate")
     for i, r in enumerate(rates):
         check_positive(r, f"digital.sample_rates_hz[{i}]", "a rate [Hz]")
-        if 1.0 / r >= t_final:  # not one sample inside the run: refused here, not by a design after the sweep
-            raise ConfigError(f"digital.sample_rates_hz[{i}]: a sample every {1.0 / r:g} s is not inside the run "
-                              f"(simulation.t_final = {t_final:g} s); expected a rate above {1.0 / t_final:g} Hz")
-        check_run_count(r * t_final, f"digital.sample_rates_hz[{i}]", "controller samples")
     if not dg.velocity_sources or any(v not in VELOCITY_SOURCES for v in dg.velocity_sources):
         raise ConfigError(f"digital.velocity_sources: expected some of {', '.join(VELOCITY_SOURCES)}, got "
                           f"{dg.velocity_sources!r}")
@@ -131,6 +142,6 @@ def validate_digital(dg: Digital, t_final: float) -> None:
     if dg.gain not in SAMPLED_GAINS:
         raise ConfigError(f"digital.gain: expected one of {', '.join(SAMPLED_GAINS)}, got {dg.gain!r}")
     check_positive(dg.coarse_rate_hz, "digital.coarse_rate_hz", "a rate [Hz]")
-    _check_sampling(1.0 / dg.coarse_rate_hz, dg.coarse_delay_samples, dg.coarse_encoder_counts_per_rev, t_final,
+    _check_sampling(1.0 / dg.coarse_rate_hz, dg.coarse_delay_samples, dg.coarse_encoder_counts_per_rev, None,
                     period_name="digital.coarse_rate_hz", delay_name="digital.coarse_delay_samples",
                     counts_name="digital.coarse_encoder_counts_per_rev")

@@ -22,6 +22,7 @@ import dataclasses
 
 import numpy as np
 
+from ..config.implementation import check_digital_horizon
 from ..config.schema import Implementation
 from ..design.discrete import discrete_observer_gain, zoh_model
 from ..errors import ConfigError, SimulationError, one_line
@@ -105,6 +106,7 @@ def update_cost(velocity_source: str) -> dict:
 def run_digital(scenario, plant_kind: str, model, *, cases) -> tuple[dict, dict]:
     """(payload entries, runs): the sweep over rates and velocity sources for ``cases``."""
     dg = scenario.digital
+    check_digital_horizon(dg, scenario.simulation.t_final)
     spec = scenario.search
     arm = dataclasses.replace(scenario.arm, effort_limits=None)
     for i, case in enumerate(cases):

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..config.disturbance import check_noise_horizon
 from ..errors import SimulationError, one_line
 from ..systems.diagrams import MakeClosedLoopDiagram
 
@@ -102,6 +103,8 @@ def run_noise(cd, noise, t_final: float, simulator_config=None) -> NoiseRun:
     """
     from pydrake.common import RandomGenerator
     from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+
+    check_noise_horizon(noise, t_final)  # before any work
 
     diagram, loop, sinks = cd.diagram, cd.loop, cd.loggers
     simulator = Simulator(diagram)

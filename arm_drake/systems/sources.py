@@ -11,6 +11,8 @@ import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Adder, MatrixGain
 
+from ..config.disturbance import check_disturbance_horizon
+
 
 def AddTorqueSaturation(builder: DiagramBuilder, port, limits):
     """Drake's ``Saturation`` to +-``limits`` [N m] after ``port``, named ``torque_saturation``; returns its output.
@@ -99,6 +101,7 @@ def AddTorqueDisturbanceSource(builder: DiagramBuilder, disturbance, t_final: fl
     from pydrake.trajectories import PiecewisePolynomial
 
     d = disturbance
+    check_disturbance_horizon(d, t_final)  # before any work: the run must see it start
     e = np.zeros((3, 1))
     e[d.joint - 1, 0] = d.torque_Nm
     t_end = max(t_final, d.start_s) + 1.0

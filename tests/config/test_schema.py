@@ -307,8 +307,7 @@ def test_a_tiny_search_step_costs_nothing_to_validate_and_is_refused_by_size_bef
                                                         r"integrator steps at least per run"),
     ("simulation: {simulator: {target_realtime_rate: 1e-6}}",
      r"simulation\.simulator\.target_realtime_rate: expected 0 \(as fast as it can\) or a rate >= 0\.01"),
-    ("disturbance: {shape: sine, frequency_hz: 1e9}", r"disturbance\.frequency_hz: gives 1\.79e\+12 source samples"),
-    ("noise: {sample_period_s: 1e-7}", r"noise\.sample_period_s: gives 6e\+07 held noise samples per run"),
+    ("disturbance: {shape: sine, frequency_hz: 1e9}", r"disturbance\.frequency_hz: gives 3\.84e\+11 source samples"),
     ("robustness: {samples: 1000000000}", r"robustness\.samples: expected at most 100000 samples"),
     ("robustness: {simulation: {log_period: 1e-9}}", r"robustness\.simulation\.log_period: gives 4e\+09"),
 ])
@@ -363,13 +362,36 @@ def test_waypoints_and_tool_targets_together_are_refused():
 
 
 @pytest.mark.parametrize(("text", "message"), [
-    ("digital: {sample_rates_hz: [0.1, 50]}", r"^digital\.sample_rates_hz\[0\]: a sample every 10 s is not inside "
-                                              r"the run \(simulation\.t_final = 6 s\); expected a rate above"),
     ("workspace: {q1_offsets_rad: [-1e300, 1e300]}", r"^workspace\.q1_offsets_rad: expected offsets within one turn"),
     ("workspace: {q2_offsets_rad: [-7.0, 1.0]}", r"^workspace\.q2_offsets_rad: expected offsets within one turn"),
 ])
 def test_work_is_bounded_before_work_under_its_own_field(text, message):
-    """A rate slower than the run was refused after the sweep's 42 s, naming an observer's pole; an offset of
-    1e300 rad was a target."""
+    """An offset of 1e300 rad was a target; a digital rate slower than the run was refused after the sweep's
+    42 s, naming an observer's pole (now before any work of the experiment, under its own field)."""
     with pytest.raises(ConfigError, match=message):
         load_config(text=text)
+    import arm_drake as ad
+
+    with pytest.raises(ConfigError, match=r"^digital\.sample_rates_hz\[0\]: a sample every 10 s is not inside the run "
+                                          r"\(simulation\.t_final = 6 s\); expected a rate above"):
+        ad.run_experiment("digital", load_config(text="digital: {sample_rates_hz: [0.1, 50]}"))
+
+
+def test_a_section_is_checked_against_the_horizon_only_where_it_is_used():
+    """A short simulate was refused by the disturbance's start and the noise's period, which it does not use;
+    the commands that use them still refuse them before any work, naming the field."""
+    import arm_drake as ad
+    from arm_drake.cli import main
+
+    short = "simulation: {t_final: 0.0008, log_period: 0.0004}"
+    s = load_config(text=short)  # the disturbance starts at 0.5 s, the noise holds 1 ms: not this command's
+    assert s.simulation.t_final == 0.0008
+    assert main(["simulate", "--set", short, "--json"]) == 0
+    with pytest.raises(ConfigError, match=r"^disturbance\.start_s: expected a start before simulation\.t_final"):
+        ad.run_experiment("disturbance", s, only=["pole_placement"])
+    with pytest.raises(ConfigError, match=r"^noise\.sample_period_s: expected a period <= simulation\.t_final"):
+        ad.run_experiment("kalman", s)
+    with pytest.raises(ConfigError, match=r"^digital\.sample_rates_hz\[0\]: a sample every 0\.2 s is not inside"):
+        ad.run_experiment("digital", s)
+    with pytest.raises(ConfigError, match=r"^noise\.sample_period_s: gives 6e\+07 held noise samples per run"):
+        ad.run_experiment("kalman", load_config(text="noise: {sample_period_s: 1e-7}"))

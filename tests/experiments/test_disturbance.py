@@ -123,11 +123,18 @@ def test_on_the_linear_plant_the_offset_is_the_prediction():
     ("disturbance: {shape: ramp}", r"disturbance\.shape: expected one of step, pulse, sine, got 'ramp'"),
     ("disturbance: {duration_s: 0}", r"disturbance\.duration_s: expected a value > 0"),
     ("disturbance: {frequency_hz: -1}", r"disturbance\.frequency_hz: expected a value > 0"),
-    ("disturbance: {start_s: 7}", r"disturbance\.start_s: expected 0 <= start < simulation\.t_final = 6\.0 s"),
+    ("disturbance: {start_s: -1}", r"disturbance\.start_s: expected a start >= 0 s, got -1"),
 ])
 def test_bad_disturbances_rejected(text, match):
     with pytest.raises(ConfigError, match=match):
         load_scenario(text=text)
+
+
+def test_a_disturbance_after_the_horizon_is_refused_where_it_is_used():
+    s = load_scenario(text="disturbance: {start_s: 7}")  # a command without the disturbance runs
+    with pytest.raises(ConfigError, match=r"^disturbance\.start_s: expected a start before simulation\.t_final = "
+                                          r"6 s, got 7"):
+        ad.run_experiment("disturbance", s, only=["pole_placement"])
 
 
 @pytest.mark.parametrize("shape", ["step", "pulse", "sine"])
