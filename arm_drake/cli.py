@@ -356,14 +356,20 @@ def cmd_robustness(args) -> int:
     if args.sample is not None:
         # one sample alone, as the sweep computed it (sample k depends on (seed, k) only)
         rec = evaluate_sample(job, args.sample)
+        import math
+
         from .experiments.metrics import PAIRS
+
+        def finite(v):  # an unsettled pair (inf) or a diverged or invalid run (inf, nan) has no number
+            return float(v) if math.isfinite(v) else None
 
         payload = {"k": args.sample, "seed": rb.seed, "valid": bool(rec["valid"]), "reason": rec["reason"],
                    "parameters": dict(zip(parameter_names(), rec["factors"].ravel().tolist())),
                    "designs": [{"name": name, "diverged": bool(rec["diverged"][d]),
-                                "pairs": [{"input": i, "output": j, "overshoot_pct": rec["overshoot"][d, p],
-                                           "settling_time_s": rec["settling"][d, p],
-                                           "steady_state_error": rec["sse"][d, p]}
+                                "pairs": [{"input": i, "output": j, "overshoot_pct": finite(rec["overshoot"][d, p]),
+                                           "settled": bool(math.isfinite(rec["settling"][d, p])),
+                                           "settling_time_s": finite(rec["settling"][d, p]),
+                                           "steady_state_error": finite(rec["sse"][d, p])}
                                           for p, (i, j) in enumerate(PAIRS)],
                                 "peak_torque_Nm": rec["peak_u"][d].tolist()}
                                for d, (name, _) in enumerate(job.designs)]}
@@ -375,8 +381,10 @@ def cmd_robustness(args) -> int:
         for des in payload["designs"]:
             print(f"{des['name']}:")
             print(format_table(["pair", "overshoot %", "settling s", "ss error"],
-                               [[f"{p['input']}-{p['output']}", p["overshoot_pct"], p["settling_time_s"],
-                                 p["steady_state_error"]] for p in des["pairs"]]))
+                               [[f"{p['input']}-{p['output']}", "-" if p["overshoot_pct"] is None else p["overshoot_pct"],
+                                 p["settling_time_s"] if p["settled"] else "not settled",
+                                 "-" if p["steady_state_error"] is None else p["steady_state_error"]]
+                                for p in des["pairs"]]))
         return 0
     if note:
         print(f"arm-drake: {note}", file=sys.stderr)

@@ -30,6 +30,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from ..config.disturbance import check_disturbance_horizon
 from ..config.schema import UNCERTAIN_PARAMETERS, validate_arm
 from ..errors import ArmDrakeError, ConfigError, SimulationError, one_line
 from ..fileio import (
@@ -269,6 +270,8 @@ def make_job(scenario) -> SweepJob:
     """
     check_sections(scenario, "robustness")
     rb = scenario.robustness
+    if rb.disturbance:  # before any sample: the sweep's runs must see the disturbance start
+        check_disturbance_horizon(scenario.disturbance, rb.simulation.t_final, "robustness.simulation.t_final")
     sim = rb.simulation
     model = linear_model(scenario, "drake", "equilibrium")
     designs = tuple((kind, design_state_feedback_of(model, spec_for(kind, scenario), name_errors=True))

@@ -437,3 +437,22 @@ def test_a_correlation_with_a_constant_is_none_without_a_warning():
     assert entry["fraction_meeting_spec"] == 0.0
     assert set(entry["rank_correlation_with_spec_ratio"].values()) == {None}
     assert entry["most_influential_parameter"] is None
+
+
+def test_one_sample_that_does_not_settle_is_not_settled_and_a_late_disturbance_is_one_line(capsys):
+    """--sample K of a 1 s run wrote `inf` and its --json raised on it; a disturbance after the sweep's
+    horizon raised on empty arrays."""
+    from arm_drake.cli import main
+
+    short = ["--set", "robustness: {simulation: {t_final: 1.0}}"]
+    assert main(["robustness", "--sample", "0", "--json", *short]) == 0
+    pairs = json.loads(capsys.readouterr().out)["designs"][0]["pairs"]
+    unsettled = [p for p in pairs if not p["settled"]]
+    assert unsettled and all(p["settling_time_s"] is None for p in unsettled)
+    assert all(p["settled"] and p["settling_time_s"] > 0 for p in pairs if p not in unsettled)
+    assert main(["robustness", "--sample", "0", *short]) == 0
+    assert "not settled" in capsys.readouterr().out
+    assert main(["robustness", "--samples", "2", "--set",
+                 "robustness: {disturbance: true, simulation: {t_final: 0.4}}"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "disturbance.start_s: expected a start before robustness.simulation.t_final" in err
