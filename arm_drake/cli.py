@@ -661,7 +661,9 @@ def _load_plugins(modules) -> None:
     plain run imports no Drake system for them)."""
     from importlib.metadata import entry_points
 
-    if modules or entry_points(group="arm_drake.plugins"):
+    from .config.design import PLUGIN_GROUP
+
+    if modules or entry_points(group=PLUGIN_GROUP):
         from .systems.kinds import load_plugins
 
         load_plugins(modules)

@@ -131,7 +131,8 @@ def _controller_union_changed() -> None:
     Design.__annotations__["controller"] = Controller
 
 
-#: The entry-point group of the kinds' plugins (the package's own built-in kinds are one).
+#: The entry-point group of plugins: each entry is a module that registers kinds when imported, or a
+#: ``ControllerKind`` (the package's own built-in kinds are one).
 PLUGIN_GROUP = "arm_drake.plugins"
 _loaded_plugins = False
 

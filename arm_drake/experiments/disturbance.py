@@ -29,6 +29,7 @@ from ..model.plant import MakeArmPlant, dynamics_terms
 from ..systems.diagrams import MakeClosedLoopDiagram, MakeLoopController
 from ..systems.linearized import LinearizeController, closed_loop_matrices
 from ..systems.plants import operating_point
+from .closed_loops import loop_sections
 from .metrics import step_metrics
 from .simulate import run_step
 
@@ -90,7 +91,10 @@ def predicted_steady_state(model, design, disturbance, *, plant_kind: str = "non
     for an affine law; with integral action the integrator drives the output back (zero up to rounding).
     ``arm`` is needed by a model-based kind.
     """
-    _, lin = _running(model, design, plant_kind, arm)
+    return _prediction(model, _running(model, design, plant_kind, arm)[1], disturbance)
+
+
+def _prediction(model, lin, disturbance) -> np.ndarray:
     Acl, Bd, Cy = closed_loop_matrices(model, lin)
     return -Cy @ np.linalg.solve(Acl, Bd @ _torque(disturbance, Bd.shape[1]))
 
@@ -114,11 +118,16 @@ def static_offset(model, design, arm, disturbance, *, plant_kind: str = "nonline
         When the static balance has no solution near the operating point (a
         torque the loop cannot hold the arm against).
     """
+    controller, lin = _running(model, design, plant_kind, arm)
     if plant_kind == "linear":
-        return predicted_steady_state(model, design, disturbance, plant_kind="linear", arm=arm)
+        return _prediction(model, lin, disturbance)
+    return _static_offset(model, arm, disturbance, controller, lin)
+
+
+def _static_offset(model, arm, disturbance, controller, lin) -> np.ndarray:
+    """:func:`static_offset` on the nonlinear arm for the running ``controller`` and its linearization."""
     from scipy.optimize import root  # lazy: scipy.optimize, only for a step disturbance's offset
 
-    controller, lin = _running(model, design, plant_kind, arm)
     plant = MakeArmPlant(arm)
     context = plant.CreateDefaultContext()
     q0, u0 = np.asarray(model.q0, dtype=float), np.asarray(model.u0, dtype=float)
@@ -168,12 +177,14 @@ def disturbance_entry(model, sf, scenario, plant_kind: str):
     """
     d, sim = scenario.disturbance, scenario.simulation
     cd = MakeClosedLoopDiagram(model, sf, plant=plant_kind, arm=scenario.arm, disturbance=d, t_final=sim.t_final,
-                               torque_limits=scenario.arm.effort_limits if plant_kind == "nonlinear" else None)
+                               torque_limits=loop_sections(scenario, plant_kind)["torque_limits"])
     run = run_step(cd, 1, 0.0, sim.t_final, simulator_config=sim.simulator, log_period=sim.log_period,
                    divergence_bound=sim.divergence_bound)
-    offset = None
-    if d.shape == "step":
-        offset = static_offset(model, sf, scenario.arm, d, plant_kind=plant_kind)
+    offset = predicted = None
+    if d.shape == "step":  # the running controller built and linearized once for both
+        controller, lin = _running(model, sf, plant_kind, scenario.arm)
+        predicted = _prediction(model, lin, d)
+        offset = predicted if plant_kind == "linear" else _static_offset(model, scenario.arm, d, controller, lin)
     elif d.shape == "pulse":
         offset = np.zeros(3)
     met = disturbance_metrics(run, d.start_s, d.shape, rest=offset)
@@ -187,9 +198,8 @@ def disturbance_entry(model, sf, scenario, plant_kind: str):
         y_end = run.y[:, -1]
         band = 0.02 * np.maximum(np.asarray(met.peak_deviation_rad), 1e-12)
         entry["settled_by_end"] = [bool(v) for v in np.abs(y_end - offset) <= band]
-    if d.shape == "step":
-        entry["predicted_steady_state_rad"] = predicted_steady_state(model, sf, d, plant_kind=plant_kind,
-                                                                     arm=scenario.arm).tolist()
+    if predicted is not None:
+        entry["predicted_steady_state_rad"] = predicted.tolist()
     return entry, run
 
 

@@ -370,7 +370,7 @@ def run_experiment(name: str, scenario, plant_kind: str = "nonlinear", only=None
     context = ExperimentContext(name=name, scenario=scenario, plant_kind=plant_kind, only=only, executor=executor,
                                 samples=samples)
     result = exp.runner()(context)
-    result.payload.setdefault("parts", [p for p in exp.parts if p != "tracking_samples"])
+    result.payload.setdefault("parts", list(exp.parts))  # tracking says which of its parts it ran
     return result
 
 

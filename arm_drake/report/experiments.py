@@ -46,10 +46,9 @@ def experiment_table(payload: dict) -> tuple[list, list]:
             row.append("-" if d.get("status") == "failed" else value(d))
 
     if any(d.get("status") == "failed" for d in designs):  # a design whose run failed: its result is the reason
-        column("status", lambda d: "ok")
+        headers.append("status")
         for row, d in zip(rows, designs):
-            if d.get("status") == "failed":
-                row[-1] = f"failed: {d['reason']}"
+            row.append(f"failed: {d['reason']}" if d.get("status") == "failed" else "ok")
 
     def worst_settling(pairs):
         return max(p["settling_time_s"] for p in pairs) if all(p["settled"] for p in pairs) else "not settled"

@@ -319,8 +319,8 @@ def MakeClosedLoopDiagram(model, design, *, plant: str, arm=None, L=None, observ
     ------
     ModelError
         For an unknown plant or observer form, a nonlinear plant with a model
-        away from an equilibrium, integral action in the compensator form, or a
-        disturbance without ``t_final``.
+        away from an equilibrium, options that do not compose with the kind
+        (:func:`check_loop_options`), or a disturbance without ``t_final``.
 
     Examples
     --------
@@ -332,8 +332,6 @@ def MakeClosedLoopDiagram(model, design, *, plant: str, arm=None, L=None, observ
     >>> cd.name, sorted(cd.diagram.GetInputPort(n).get_name() for n in ("reference", "torque_disturbance"))
     ('state_feedback_nonlinear', ['reference', 'torque_disturbance'])
     """
-    if observer_form not in OBSERVER_FORMS:
-        raise ModelError(f"observer_form: expected one of {', '.join(OBSERVER_FORMS)}, got {observer_form!r}")
     x0, u0 = operating_point(model, plant)
     builder = DiagramBuilder()
     sampled = implementation is not None and implementation.sample_period_s is not None

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 from ...config import register_controller_schema, unregister_controller_schema
+from ...config.design import PLUGIN_GROUP
 from ...design.controller import Compensator, observer_gain
 from ...design.discrete import discrete_design
 from ...design.placement import StateFeedbackDesign
@@ -88,8 +89,7 @@ class ControllerKind:
     continuous_state : bool
         The controller has a continuous state of its own that its torque
         depends on (integral action's integrator): it cannot be sampled by
-        :func:`~arm_drake.systems.sampled.MakeSampledController`, and the
-        report's compensator (Eq20) cannot hold it.
+        :func:`~arm_drake.systems.sampled.MakeSampledController`.
     accepts_estimate : bool
         The law may act on a state estimate (a Luenberger or Kalman observer
         designed on the linear model at the operating point). False for a law
@@ -184,11 +184,6 @@ def check_kind_name(kind) -> None:
         if other.schema.__name__ == tag:
             raise ConfigError(f"kind.schema: the tag !{tag} is kind {other.name!r}'s already; expected a schema "
                               "class of another name")
-
-
-#: The entry-point group of plugins: each entry is a module that registers kinds when imported, or a
-#: ``ControllerKind`` (registered as it is loaded).
-PLUGIN_GROUP = "arm_drake.plugins"
 
 
 def load_plugins(modules=(), *, entry_points: bool = True) -> list[str]:
