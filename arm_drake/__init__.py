@@ -10,6 +10,7 @@ package (and ``arm-drake --help``) costs nothing: Drake, python-control and
 sympy are imported only by the code that needs them.
 """
 
+import inspect
 from importlib import import_module
 
 __version__ = "0.1.0"
@@ -23,7 +24,7 @@ _API = {
                      "scenario_from_mapping", "scenario_names", "scenario_descriptions", "validate", "check_alpha", "check_finite",
                      "check_list", "check_lqr_weights", "check_positive"), "config"),
     # errors
-    **dict.fromkeys(("ArmDrakeError", "ConfigError", "ModelError", "DesignError", "SimulationError", "OutputError"), "errors"),
+    **dict.fromkeys(("ArmDrakeError", "ArgumentError", "ConfigError", "ModelError", "DesignError", "SimulationError", "OutputError"), "errors"),
     # model
     "make_urdf": "model.urdf", "MakeArmPlant": "model.plant", "AddArmPlant": "model.plant",
     "arm_indexing": "model.plant", "SetArmParameters": "model.plant", "derive": "model.symbolic",
@@ -87,6 +88,11 @@ __all__ = sorted(_API)
 
 
 def __getattr__(name):
-    if name in _API:
-        return getattr(import_module(f".{_API[name]}", __name__), name)
-    raise AttributeError(f"module 'arm_drake' has no attribute {name!r}")
+    if name not in _API:
+        raise AttributeError(f"module 'arm_drake' has no attribute {name!r}")
+    value = getattr(import_module(f".{_API[name]}", __name__), name)
+    if inspect.isfunction(value):
+        # every function of the API behind its boundary: one-line errors of the ArmDrakeError family
+        value = import_module(".boundary", __name__).guarded(value, name)
+    globals()[name] = value  # looked up once; the wrapper pickles by its name here
+    return value

@@ -144,14 +144,17 @@ def cmd_search(args) -> int:
 def cmd_simulate(args) -> int:
     from .experiments.closed_loops import build_for
     from .experiments.simulate import simulate_steps
-    from .fileio import check_output_dir
+    from .fileio import atomic_folder, check_folder_name, check_replaceable_dir
     from .report.tables import format_table
 
     if args.out:
-        check_output_dir(args.out, "--out")
+        check_folder_name(args.out, "--out", "DIR/<diagram>/ with the diagram, its step responses and their CSV")
         _check_figures()
     cfg = _scenario(args)
     cd = build_for(cfg, args.diagram, args.plant, source=args.source, alpha=args.alpha and tuple(args.alpha), at=args.at)
+    folder = Path(args.out) / cd.name if args.out else None
+    if folder is not None:  # before the simulation: a folder of the user's is refused now
+        check_replaceable_dir(folder, "--out")
     res = simulate_steps(cd, cfg)
     amp = res.runs[0].amplitude
     alpha = cd.design.alpha
@@ -162,10 +165,10 @@ def cmd_simulate(args) -> int:
         from .report.plotting import write_diagram_outputs
         from .report.tables import write_steps_csv
 
-        out = Path(args.out)
-        written = write_diagram_outputs(cd, res, cfg, out)  # graphviz and the step-response figure
-        written.append(write_steps_csv(res, out / f"{cd.name}_steps.csv"))
-        payload["files"] = [str(p) for p in written]
+        with atomic_folder(folder, "--out") as tmp:  # whole, or the old folder stays; one writer at a time
+            written = write_diagram_outputs(cd, res, cfg, tmp)  # graphviz and the step-response figure
+            written.append(write_steps_csv(res, tmp / f"{cd.name}_steps.csv"))
+        payload["files"] = [str(folder / p.name) for p in written]
     if args.json:
         _json(payload)
         return 0
@@ -412,8 +415,8 @@ def cmd_robustness(args) -> int:
 
 
 def cmd_animate(args) -> int:
-    from .experiments.animation import record_animation
-    from .fileio import check_output_dir, write_text_atomic
+    from .experiments.animation import GENERATOR, record_animation
+    from .fileio import check_folder_name, check_owned_file, owned_file, write_text_atomic
 
     import math
 
@@ -428,7 +431,13 @@ def cmd_animate(args) -> int:
             if getattr(args, option) is not None:
                 raise ConfigError(f"--{option}: sets the reference step; the {args.experiment} animation {what} "
                                   "(expected it with --experiment step only)")
-    check_output_dir(args.out, "--out")
+    out = Path(args.out)
+    if out.suffix.lower() in (".html", ".htm") and not out.is_dir():
+        page = out  # --out page.html: exactly that file
+    else:
+        check_folder_name(out, "--out", f"animation_{args.experiment}.html")
+        page = out / f"animation_{args.experiment}.html"
+    check_owned_file(page, "--out", GENERATOR.encode())  # a page of the user's is refused before the run
     cfg = _scenario(args)
     torque = args.torque
     if torque is None and args.experiment == "disturbance":
@@ -439,8 +448,9 @@ def cmd_animate(args) -> int:
     anim = record_animation(cfg, args.experiment, 1 if args.input is None else args.input,
                             0.3 if args.amplitude is None else args.amplitude, duration=args.duration,
                             torque_Nm=torque, design=args.design)
-    path = write_text_atomic(Path(args.out) / f"animation_{args.experiment}.html", anim.html)
-    print(f"wrote {path} ({anim.frames} frames; open it in a browser, no server needed)")
+    with owned_file(page, "--out", GENERATOR.encode()) as real:  # one writer; a killed run's leftovers removed
+        write_text_atomic(real, anim.html)
+    print(f"wrote {page} ({anim.frames} frames; open it in a browser, no server needed)")
     return 0
 
 

@@ -19,6 +19,15 @@ class ConfigError(ArmDrakeError, ValueError):
     """
 
 
+class ArgumentError(ArmDrakeError, ValueError, TypeError):
+    """An argument of a public function is not what the function expects (a ``None``, a shape, a sign).
+
+    The message starts with the function (and the argument, where it is known: ``run_step(t_final)``)
+    and says what was expected. Raised by the functions' own checks and by the API's boundary
+    (:mod:`arm_drake.boundary`), which also turns Drake's assertions into it.
+    """
+
+
 class ModelError(ArmDrakeError, ValueError):
     """A model cannot be built or linearized as asked."""
 

@@ -197,8 +197,12 @@ def _take_lock(lock: Path, path: Path, name: str) -> None:
             continue
         except OSError as exc:
             raise _disk_error(lock, exc) from None
-        with os.fdopen(fd, "w") as fh:
-            fh.write(f"{os.getpid()}\n")
+        try:
+            with os.fdopen(fd, "w") as fh:
+                fh.write(f"{os.getpid()}\n")
+        except OSError as exc:  # a disk full after the lock's name was made: no lock, one line
+            lock.unlink(missing_ok=True)
+            raise _disk_error(lock, exc) from None
         return
     raise ConfigError(f"{name}: cannot take the lock {lock}; expected to be the only writer of {path}")
 
@@ -302,3 +306,55 @@ def atomic_folder(path: str | Path, name: str = "--out") -> Iterator[Path]:
             if isinstance(exc, OSError):  # name the destination, not the temporary folder it was built in
                 raise _disk_error(path, exc, name) from None
             raise
+
+
+def check_owned_file(path: str | Path, name: str, signature: bytes) -> Path:
+    """Raise a ConfigError naming ``name`` unless a run may write the file ``path``: it is absent, or a file an
+    earlier run wrote (its first 64 KB hold ``signature``). A symbolic link to a file is written through.
+
+    Returns the path the file is really written to.
+    """
+    path = Path(path)
+    check_output_file(path, name)
+    real = _real(path)
+    if real.exists():
+        if not real.is_file():
+            raise ConfigError(f"{name}: {path} is not a file; expected a file name")
+        with open(real, "rb") as fh:
+            head = fh.read(65536)
+        if signature not in head:
+            raise ConfigError(f"{name}: {path} is a file arm-drake did not write; expected a new name, or a file an "
+                              "earlier run wrote (a run replaces it)")
+    lock = real.parent / f".{real.name}.lock"
+    if lock.is_symlink() or (lock.exists() and not lock.is_file()):
+        raise ConfigError(f"{name}: {lock} is in the way (arm-drake did not make it); expected it moved or removed")
+    return real
+
+
+@contextmanager
+def owned_file(path: str | Path, name: str, signature: bytes) -> Iterator[Path]:
+    """Hold the file ``path`` for a run that writes it (:func:`check_owned_file`), from before its work to the end.
+
+    A second run writing the same file is refused at once (the lock ``.NAME.lock`` beside it); what a killed
+    run left beside it (``.NAME*.tmp``) is removed. Write the file with :func:`write_bytes_atomic` into the
+    yielded path, which the checks are repeated for, now that no other writer can change it.
+    """
+    real = check_owned_file(path, name, signature)
+    with writer_lock(real, name):
+        check_owned_file(path, name, signature)
+        remove_stale_temporaries(real.parent, f".{real.name}")
+        yield real
+
+
+#: Suffixes that name a file, not a folder: an ``--out`` folder named so was a user's file name.
+FILE_SUFFIXES = (".csv", ".json", ".png", ".svg", ".pdf", ".html", ".htm", ".txt", ".dot", ".md", ".yaml", ".yml",
+                 ".npz", ".gv")
+
+
+def check_folder_name(path: str | Path, name: str, writes: str) -> Path:
+    """Raise a ConfigError naming ``name`` when ``path`` is no folder yet and its suffix names a file
+    (``--out x.csv`` would make a folder called ``x.csv``); ``writes`` says what the run puts in the folder."""
+    path = Path(path)
+    if not path.is_dir() and path.suffix.lower() in FILE_SUFFIXES:
+        raise ConfigError(f"{name}: {path} names a file ({path.suffix}); expected a folder, which gets {writes}")
+    return check_output_dir(path, name)

@@ -72,3 +72,21 @@ def test_the_scripting_api_has_examples(name):
     doc = obj.__doc__ or ""
     assert "Examples\n    --------" in doc or "Examples\n--------" in doc, name
     assert ">>> " in doc, name
+
+
+def test_every_test_the_reliability_table_names_exists():
+    # a row's promise is only as good as the test it names: each `path::name` (a later `::name` in the same
+    # cell means the same file) is a test function of that file
+    table = (ROOT / "docs" / "reliability.md").read_text(encoding="utf-8")
+    rows = [line for line in table.splitlines() if line.startswith("| ") and "tests/" in line]
+    assert len(rows) > 40
+    missing = []
+    for row in rows:
+        cell = row.rstrip(" |").rsplit(" | ", 1)[-1]
+        current = None
+        for ref in re.findall(r"`([^`]*::[A-Za-z0-9_]+)`", cell):
+            path, _, name = ref.partition("::")
+            current = ROOT / path if path else current
+            if current is None or not current.is_file() or f"def {name}(" not in current.read_text(encoding="utf-8"):
+                missing.append(ref)
+    assert missing == []

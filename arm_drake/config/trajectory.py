@@ -17,6 +17,8 @@ MIN_SEGMENT_S = 1e-3
 #: The tracking runs' logging period [s] (``arm_drake.experiments.tracking.LOG_PERIOD_S``): what bounds a
 #: motion's length through the samples a run may record.
 TRACKING_LOG_PERIOD_S = 0.005
+#: The longest motion and hold [s]: :data:`MAX_RUN_STEPS` samples of :data:`TRACKING_LOG_PERIOD_S`.
+MAX_TOTAL_S = MAX_RUN_STEPS * TRACKING_LOG_PERIOD_S
 
 
 @dataclass(kw_only=True)
@@ -78,7 +80,7 @@ def validate_trajectory(tr: Trajectory) -> None:
         raise ConfigError(f"trajectory.hold_s: expected a time >= 0 s, got {tr.hold_s}")
     segments = max(len(tr.end_effector_targets_m or tr.waypoints_rad) - 1, 1)
     # before any work: a run records the motion and the hold every TRACKING_LOG_PERIOD_S
-    longest = MAX_RUN_STEPS * TRACKING_LOG_PERIOD_S
+    longest = MAX_TOTAL_S
     for name, total in (("duration_s", segments * tr.duration_s), ("hold_s", segments * tr.duration_s + tr.hold_s)):
         if total > longest:
             raise ConfigError(f"trajectory.{name}: the motion and its hold would last {total:.3g} s; expected at "

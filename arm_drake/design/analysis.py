@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..boundary import state_matrix, state_space
 from ..errors import DesignError, one_line
 
 #: Relative tolerance of the numerical rank: sigma > RANK_RTOL * sigma_max.
@@ -155,7 +156,7 @@ def classify_stability(A, tol: float = STABILITY_TOL) -> StabilityResult:
     -------
     StabilityResult
     """
-    A = np.asarray(A, dtype=float)
+    A = state_matrix(A, where="classify_stability")
     n = A.shape[0]
     scale = max(1.0, float(np.linalg.norm(A, 2)))
     atol = tol * scale
@@ -216,7 +217,7 @@ def analyze(A, B, C, rank_rtol: float = RANK_RTOL, *, stability_tol: float = STA
         When the model's magnitudes overflow the analysis (its Krylov matrices
         [B AB ... A^5 B] leave double precision): no rank would mean anything.
     """
-
+    A, B, C = state_space(A, B, C, where="analyze")
     try:
         with np.errstate(over="raise", invalid="raise"):
             P = controllability_matrix(A, B)

@@ -16,7 +16,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..config import Design, Kalman, Luenberger
+from ..boundary import array, instance
 from ..errors import DesignError
+from ..model.linearize import LinearModel
 from .kalman import filter_riccati_check, kalman_gain, noise_covariances
 from .observer import design_observer
 from .placement import (
@@ -72,6 +74,10 @@ class Compensator:
 def closed_loop_poles(model, sf: StateFeedbackDesign, L=None) -> np.ndarray:
     """Poles of a loop on its design model: the design's (eig(A - B K); integral action: the augmented
     loop's, as designed), then eig(A - L C) with an observer gain ``L``."""
+    instance(model, LinearModel, "closed_loop_poles(model)", "a LinearModel (arm_drake.linear_model)")
+    instance(sf, StateFeedbackDesign, "closed_loop_poles(sf)", "a StateFeedbackDesign")
+    if L is not None:
+        L = array(L, (model.A.shape[0], model.C.shape[0]), "closed_loop_poles(L)", "a finite gain, states x outputs")
     poles = sf.loop_poles(model.A, model.B)
     if L is not None:
         A, C = np.asarray(model.A, dtype=float), np.asarray(model.C, dtype=float)

@@ -14,6 +14,7 @@ import dataclasses
 
 import numpy as np
 
+from ..boundary import positive, state_space
 from ..errors import DesignError
 from .placement import place_gain
 
@@ -22,7 +23,8 @@ def zoh_model(A, B, T: float) -> tuple[np.ndarray, np.ndarray]:
     """(Ad, Bd) of the zero-order-hold discretization with period ``T`` [s]."""
     from scipy.signal import cont2discrete  # lazy: scipy.signal, only for sampled controllers
 
-    A, B = np.asarray(A, dtype=float), np.asarray(B, dtype=float)
+    A, B = state_space(A, B, where="zoh_model")
+    T = positive(T, "zoh_model(T)", "a sample period [s]")
     Ad, Bd, *_ = cont2discrete((A, B, np.eye(A.shape[0]), np.zeros((A.shape[0], B.shape[1]))), T, method="zoh")
     return np.asarray(Ad), np.asarray(Bd)
 
@@ -62,6 +64,7 @@ def discrete_design(model, design, *, T: float, gain: str, discrete_gain=None):
     StateFeedbackDesign
         With ``poles`` the discrete loop's eigenvalues (z) for ``discrete``, the continuous ones otherwise.
     """
+    positive(T, "discrete_design(T)", "a sample period [s]")
     if gain == "emulation":
         return design
     if gain != "discrete":
@@ -74,6 +77,7 @@ def discrete_design(model, design, *, T: float, gain: str, discrete_gain=None):
 
 def discrete_observer_gain(model, poles, T: float) -> np.ndarray:
     """Ld with eig(Ad - Ld C) = exp(poles T): a predictor observer on the sampled angles."""
+    T = positive(T, "discrete_observer_gain(T)", "a sample period [s]")
     Ad, _ = zoh_model(model.A, model.B, T)
     z = np.exp(np.asarray(poles, dtype=complex) * T)
     return place_gain(Ad.T, np.asarray(model.C, dtype=float).T, z, allow_unstable=True,

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..boundary import state_space
 from ..errors import DesignError
 from .observer import check_observable
 
@@ -67,7 +68,7 @@ def kalman_gain(A, B, C, *, process_intensity, measurement_intensity) -> np.ndar
     """
     from pydrake.systems.estimators import SteadyStateKalmanFilter
 
-    A, C = np.asarray(A, dtype=float), np.asarray(C, dtype=float)
+    A, B, C = state_space(A, B, C, where="kalman_gain")
     for name, v in (("noise.process_intensity", process_intensity), ("noise.measurement_intensity", measurement_intensity)):
         v = np.asarray(v, dtype=float)
         if v.ndim != 1 or not np.all(np.isfinite(v)) or np.any(v <= 0):

@@ -19,6 +19,7 @@ from typing import Sequence
 
 import numpy as np
 
+from ..boundary import state_space
 from ..errors import DesignError
 from .analysis import format_mode, numerical_rank, uncontrollable_modes
 
@@ -134,8 +135,7 @@ def place_gain(A, B, poles, allow_unstable: bool = False, *, what: str = "poles"
     """
     from scipy.signal import place_poles  # lazy: scipy.signal is slow to import, only where a gain is placed
 
-    A = np.asarray(A, dtype=float)
-    B = np.asarray(B, dtype=float)
+    A, B = state_space(A, B, where="place_gain")
     check_controllable(A, B)  # first: an uncontrollable model is the diagnosis, not the pole set
     p = check_poles(poles, A.shape[0], numerical_rank(B), allow_unstable, what=what)
     import warnings
@@ -190,6 +190,7 @@ def prescaler(A_cl, B, C) -> np.ndarray:
     DesignError
         If the DC gain is singular or not square.
     """
+    A_cl, B, C = state_space(A_cl, B, C, where="prescaler")
     dc = dc_gain(A_cl, B, C)
     if dc.shape[0] != dc.shape[1]:
         raise DesignError(f"closed loop: DC gain is {dc.shape[0]}x{dc.shape[1]}; a prescaler needs a square one")
@@ -256,6 +257,7 @@ def design_state_feedback(A, B, C, poles, *, allow_unstable: bool = False, alpha
     alpha : sequence of float, optional
         Recorded for provenance.
     """
+    A, B, C = state_space(A, B, C, where="design_state_feedback")
     K = place_gain(A, B, poles, allow_unstable, what="poles")
     G = prescaler(np.asarray(A) - np.asarray(B) @ K, B, C)
     return StateFeedbackDesign(K=K, G=G, poles=np.asarray(poles, dtype=complex),

@@ -78,6 +78,18 @@ OPEN_CONTROLS_JS = """
 """
 
 
+#: Marks a page arm-drake wrote (``animate --out`` replaces only such a page, never a user's own file).
+GENERATOR = '<meta name="generator" content="arm-drake">'
+
+
+def signed(html: str) -> str:
+    """The page with :data:`GENERATOR` first in its head (or first of all, for a page with no ``<head>``)."""
+    head = html.find("<head>")
+    if head < 0:
+        return GENERATOR + "\n" + html
+    return html[:head + len("<head>")] + GENERATOR + html[head + len("<head>"):]
+
+
 def open_controls(html: str) -> str:
     """The page with :data:`OPEN_CONTROLS_JS` after the viewer's creation (unchanged if Meshcat's page differs)."""
     marker = "new MeshCat.Viewer("
@@ -240,7 +252,7 @@ def _record(scenario, experiment: str, input_index: int, amplitude: float, durat
         cd.visualizer.StopRecording()
         cd.visualizer.PublishRecording()
         frames = int(round(duration * FRAME_RATE)) + 1
-        return Animation(open_controls(meshcat.StaticHtml()), meshcat.web_url(), frames)
+        return Animation(signed(open_controls(meshcat.StaticHtml())), meshcat.web_url(), frames)
     finally:
         drake_log.setLevel(level)
         # the server thread ends with the last reference to the Meshcat instance

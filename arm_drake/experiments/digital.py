@@ -22,10 +22,11 @@ import dataclasses
 
 import numpy as np
 
-from ..config.implementation import check_digital_horizon
+from ..config.implementation import VELOCITY_SOURCES, check_digital_horizon
 from ..config.schema import Implementation
 from ..design.discrete import discrete_observer_gain, zoh_model
-from ..errors import ConfigError, SimulationError, one_line
+from ..boundary import array, positive
+from ..errors import ArgumentError, ConfigError, SimulationError, one_line
 from ..systems.diagrams import MakeClosedLoopDiagram
 from ..systems.kinds import controller_kind, sampled_design
 from .metrics import count_meeting_spec
@@ -49,9 +50,16 @@ def sampled_loop_matrix(model, K, *, T: float, velocity_source: str, delay_sampl
     observer_poles : array_like, optional
         Continuous observer poles (``observer``), mapped by z = exp(s T).
     """
+    T = positive(T, "sampled_loop_matrix(T)", "a sample period [s]")
+    if velocity_source not in VELOCITY_SOURCES:
+        raise ArgumentError(f"sampled_loop_matrix(velocity_source): expected one of {', '.join(VELOCITY_SOURCES)}, "
+                            f"got {velocity_source!r}")
+    if delay_samples < 0:
+        raise ArgumentError(f"sampled_loop_matrix(delay_samples): expected a whole number of samples >= 0, got "
+                            f"{delay_samples}")
     Ad, Bd = zoh_model(model.A, model.B, T)
     C = np.asarray(model.C, dtype=float)
-    K = np.asarray(K, dtype=float)
+    K = array(K, (Bd.shape[1], Ad.shape[0]), "sampled_loop_matrix(K)", "a finite gain, inputs x states")
     n, m = Ad.shape[0], Bd.shape[1]
     Sq = np.hstack([np.eye(3), np.zeros((3, 3))])
     if velocity_source == "ideal":

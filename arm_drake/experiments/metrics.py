@@ -24,7 +24,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ..errors import SimulationError
+from ..boundary import array, state_space
+from ..errors import ArgumentError, SimulationError
 
 #: The 9 (input, output) pairs of the 3x3 step responses, numbered from 1, in report order.
 PAIRS = [(i, j) for i in range(1, 4) for j in range(1, 4)]
@@ -121,9 +122,13 @@ def step_metrics(t, y, target: float | None = None, yfinal: float | None = None,
     t = np.asarray(t, dtype=float)
     y = np.asarray(y, dtype=float)
     if t.ndim != 1 or t.shape != y.shape or t.size < 2:
-        raise ValueError(f"t, y: expected two 1-D arrays of the same length >= 2, got {t.shape} and {y.shape}")
-    if not (np.all(np.isfinite(y)) and np.all(np.isfinite(t))):
-        raise ValueError("y: the response holds non-finite values (the simulation diverged)")
+        raise ArgumentError(f"step_metrics(t, y): expected two 1-D arrays of the same length >= 2, got {t.shape} "
+                            f"and {y.shape}")
+    if not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
+        # decreasing times would give a negative rise time, repeated ones a division by zero
+        raise ArgumentError("step_metrics(t): expected finite, strictly increasing times")
+    if not np.all(np.isfinite(y)):
+        raise ArgumentError("step_metrics(y): the response holds non-finite values (the simulation diverged)")
     yf = float(y[-1]) if yfinal is None else float(yfinal)
     target = yf if target is None else float(target)
     e = np.abs(y - yf)
@@ -240,6 +245,12 @@ def exact_step_metrics(A, B, C, targets=None, *, n_grid: int = 4000, threshold: 
     dict
         ``(input, output)`` numbered from 1 -> :class:`StepMetrics`.
     """
+    A, B, C = state_space(A, B, C, where="exact_step_metrics")
+    if n_grid < 2:
+        raise ArgumentError(f"exact_step_metrics(n_grid): expected a grid of at least 2 times, got {n_grid}")
+    if targets is not None:
+        targets = array(targets, (C.shape[0], B.shape[1]), "exact_step_metrics(targets)",
+                        "finite targets, outputs x inputs")
     resp = ExactStepResponse(A, B, C)
     T = resp.horizon()
     t = np.linspace(0.0, T, n_grid)

@@ -23,6 +23,7 @@ import numpy as np
 from ..config.disturbance import check_noise_horizon
 from ..errors import SimulationError, one_line
 from ..systems.diagrams import MakeClosedLoopDiagram
+from .simulate import check_control_diagram, check_run_arguments
 
 
 @dataclass(kw_only=True)
@@ -104,7 +105,9 @@ def run_noise(cd, noise, t_final: float, simulator_config=None) -> NoiseRun:
     from pydrake.common import RandomGenerator
     from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
-    check_noise_horizon(noise, t_final)  # before any work
+    check_control_diagram(cd)
+    check_noise_horizon(noise, t_final)  # before any work, naming the scenario's field
+    check_run_arguments(cd, t_final, noise.sample_period_s, where="run_noise")
 
     diagram, loop, sinks = cd.diagram, cd.loop, cd.loggers
     simulator = Simulator(diagram)

@@ -32,7 +32,8 @@ import numpy as np
 
 from ..config.disturbance import check_disturbance_horizon
 from ..config.schema import UNCERTAIN_PARAMETERS, validate_arm
-from ..errors import ArmDrakeError, ConfigError, SimulationError, one_line
+from ..boundary import count, instance
+from ..errors import ArgumentError, ArmDrakeError, ConfigError, SimulationError, one_line
 from ..fileio import (
     check_output_dir,
     check_replaceable_dir,
@@ -249,6 +250,10 @@ def evaluate_sample(job: SweepJob, k: int) -> dict:
 
 def evaluate_block(job: SweepJob, ks) -> dict:
     """Samples ``ks`` stacked into arrays (leading axis: sample); a pure function of its arguments."""
+    instance(job, SweepJob, "evaluate_block(job)", "a SweepJob (arm_drake.make_job)")
+    ks = [int(k) for k in ks]
+    if not ks or min(ks) < 0:
+        raise ArgumentError(f"evaluate_block(ks): expected sample indices >= 0, at least one, got {ks}")
     rows = [evaluate_sample(job, k) for k in ks]
     return {key: np.stack([np.asarray(r[key]) for r in rows]) for key in rows[0]}
 
@@ -391,6 +396,9 @@ def run_sweep(job: SweepJob, samples: int, *, block: int, executor, out_dir=None
     >>> sweep.arrays["k"].tolist(), sweep.computed
     ([0, 1], 2)
     """
+    instance(job, SweepJob, "run_sweep(job)", "a SweepJob (arm_drake.make_job)")
+    count(samples, "run_sweep(samples)", "a number of samples")
+    count(block, "run_sweep(block)", "samples per block")
     ranges = block_ranges(samples, block)
     if out_dir is None:
         return _sweep(job, ranges, {}, executor, None, None, progress)

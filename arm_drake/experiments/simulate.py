@@ -15,7 +15,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..config.schema import Simulation
-from ..errors import SimulationError, one_line
+from ..boundary import array, positive
+from ..config.checks import check_run_count
+from ..errors import ArgumentError, SimulationError, one_line
 from ..systems.diagrams import ControlDiagram
 from .metrics import PAIRS, step_metrics
 
@@ -135,6 +137,22 @@ def check_control_diagram(cd) -> None:
                               f"{type(cd).__name__}; a plain Diagram has no handles to its plant and design")
 
 
+def check_run_arguments(cd, t_final, log_period, divergence_bound=1.0, *, where: str) -> None:
+    """An ArgumentError naming ``where`` for a horizon, logging period or bound that is not > 0, a log period
+    longer than the run, or a sampled controller's delay as long as the run (its response would be the
+    operating point held still, which reads as settled)."""
+    t_final = positive(t_final, f"{where}(t_final)", "a horizon [s]")
+    log_period = positive(log_period, f"{where}(log_period)", "a logging period [s]")
+    positive(divergence_bound, f"{where}(divergence_bound)", "a bound [rad, rad/s]")
+    if log_period > t_final:
+        raise ArgumentError(f"{where}(log_period): expected a period of at most t_final = {t_final:g} s, got "
+                            f"{log_period:g}")
+    check_run_count(t_final / log_period, f"{where}(log_period)", "logged samples")
+    if cd.delay_s >= t_final:
+        raise ArgumentError(f"{where}(t_final): the controller's delay of {cd.delay_s:g} s is as long as the run "
+                            f"({t_final:g} s); expected a longer run")
+
+
 def _fast_loop_note(cd) -> str:
     """Evidence for a failed run: the designed loop's fastest pole, when it is far beyond the arm's own."""
     try:
@@ -229,7 +247,12 @@ def run_reference(cd, r, t_final: float = 6.0, *, estimation_error=None, x_initi
 
 
     check_control_diagram(cd)
-    r = np.asarray(r, dtype=float)
+    check_run_arguments(cd, t_final, log_period, divergence_bound, where="run_reference")
+    r = array(r, (3,), "run_reference(r)", "3 finite reference angles [rad]")
+    for value, n, argument in ((estimation_error, 6, "estimation_error"), (x_initial_offset, 6, "x_initial_offset"),
+                               (disturbance, 3, "disturbance")):
+        if value is not None:
+            array(value, (n,), f"run_reference({argument})", f"{n} finite numbers")
     diagram, loop = cd.diagram, cd.loop
     simulator = Simulator(diagram)
     ApplySimulatorConfig(simulator_config or Simulation().simulator, simulator)

@@ -309,7 +309,8 @@ def _workspace(scenario, only, executor) -> ExperimentResult:
     model = job.model
     designs = [{**design_entry(Case(name=n, kind=sf.kind, spec=None, sf=sf), model),
                 "fraction_meeting_spec": fractions[n]["fraction_meeting_spec"],
-                "diverged_cells": fractions[n]["diverged_cells"]} for n, sf in job.designs]
+                **{key: fractions[n][key] for key in ("diverged_cells", "peak_command_Nm", "peak_applied_Nm",
+                                                      "effort_limits_Nm")}} for n, sf in job.designs]
     d1, d2 = workspace_offsets(scenario)
     ws = scenario.workspace
     head = _payload_head("workspace", "nonlinear", model, scenario)

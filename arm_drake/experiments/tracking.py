@@ -29,7 +29,7 @@ from ..systems.diagrams import MakeClosedLoopDiagram
 from .closed_loops import loop_sections
 from .parallel import map_units
 from .robustness import sample_arm, simulator_config_of, simulator_fields
-from .simulate import check_stable_loop
+from .simulate import check_control_diagram, check_run_arguments, check_stable_loop
 
 #: The period of the recorded signals [s] (the configuration bounds a motion's length with it).
 LOG_PERIOD_S = TRACKING_LOG_PERIOD_S
@@ -65,6 +65,8 @@ def run_tracking(cd, trajectory, t_final: float, *, simulator_config=None, x_ini
     """
     from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
+    check_control_diagram(cd)
+    check_run_arguments(cd, t_final, TRACKING_LOG_PERIOD_S, where="run_tracking")
     check_stable_loop(cd.linear_closed_loop_poles(), cd.name, "it cannot follow a motion; its tracking errors "
                       "would not be results")
     sim = Simulator(cd.diagram)

@@ -23,12 +23,14 @@ from functools import lru_cache
 
 import numpy as np
 
+from ..boundary import count, instance
 from ..errors import SimulationError
 from ..model.linearize import linear_model
 from ..systems.diagrams import MakeClosedLoopDiagram
 from ..systems.kinds import design_state_feedback_of, spec_for
 from ..systems.kinds.gain_scheduled import clear_tables
 from .metrics import step_metrics
+from .closed_loops import loop_sections
 from .parallel import map_units
 from .robustness import simulation_fields, simulator_config_of
 from .simulate import check_stable_loop, run_reference
@@ -50,6 +52,8 @@ class WorkspaceJob:
         ``t_final``, ``log_period``, ``divergence_bound``, ``simulator`` (Drake's ``SimulatorConfig`` fields).
     spec : tuple
         (max overshoot %, max settling s, max final error % of the largest move).
+    torque_limits : tuple of 3 float or None
+        ``arm.effort_limits`` [N m]: a Drake ``Saturation`` before the arm, as in the step experiments.
     """
 
     arm: object
@@ -58,6 +62,7 @@ class WorkspaceJob:
     targets: np.ndarray
     simulation: dict
     spec: tuple
+    torque_limits: tuple | None = None
 
 
 def workspace_offsets(scenario) -> tuple[np.ndarray, np.ndarray]:
@@ -86,8 +91,10 @@ def make_workspace_job(scenario) -> WorkspaceJob:
     d1, d2 = workspace_offsets(scenario)
     q0 = np.asarray(model.q0, dtype=float)
     targets = np.array([q0 + [a, b, 0.0] for a in d1 for b in d2])
+    limits = loop_sections(scenario, "nonlinear")["torque_limits"]
     return WorkspaceJob(arm=scenario.arm, model=model, designs=designs, targets=targets,
                         simulation=simulation_fields(ws.simulation),
+                        torque_limits=None if limits is None else tuple(float(v) for v in limits),
                         spec=(scenario.search.max_overshoot_pct, scenario.search.max_settling_time_s,
                               ws.max_final_error_pct))
 
@@ -96,7 +103,8 @@ def make_workspace_job(scenario) -> WorkspaceJob:
 def _loops(job_bytes: bytes):
     # one set of diagrams per worker process and job, reused for every cell
     job = pickle.loads(job_bytes)
-    return [(name, MakeClosedLoopDiagram(job.model, sf, plant="nonlinear", arm=job.arm)) for name, sf in job.designs]
+    return [(name, MakeClosedLoopDiagram(job.model, sf, plant="nonlinear", arm=job.arm, torque_limits=job.torque_limits))
+            for name, sf in job.designs]
 
 
 def clear_caches() -> None:
@@ -150,6 +158,9 @@ def evaluate_cells(job: WorkspaceJob, indices) -> list[dict]:
                 entry["designs"][name], entry["metrics"][name] = False, {"diverged": True}
                 continue
             m = move_metrics(run.t, run.y, r, job.spec)
+            # what the law asked and what the arm got (the same without limits) [N m, absolute]
+            m["peak_command_Nm"] = np.max(np.abs(run.u), axis=1).tolist()
+            m["peak_applied_Nm"] = np.max(np.abs(run.u_applied), axis=1).tolist()
             entry["designs"][name] = m.pop("meets_spec")
             entry["metrics"][name] = m
         out.append(entry)
@@ -164,13 +175,21 @@ def run_workspace(job: WorkspaceJob, *, executor, block: int) -> dict:
     SimulationError
         A worker or the Dask scheduler was lost (one line).
     """
+    instance(job, WorkspaceJob, "run_workspace(job)", "a WorkspaceJob (arm_drake.make_workspace_job)")
+    block = count(block, "run_workspace(block)", "cells per block")
     n = len(job.targets)
     units = [list(range(a, min(a + block, n))) for a in range(0, n, block)]
     cells = [c for part in map_units(executor, evaluate_cells, job, units,
                                      kept="nothing of the map is kept; run it again") for c in part]
+    def peak(name, key):  # over the cells that ran to the end (a diverged move has no torques)
+        ran = [c["metrics"][name][key] for c in cells if not c["metrics"][name]["diverged"]]
+        return np.max(ran, axis=0).tolist() if ran else None
+
     designs = [{"name": name, "kind": sf.kind,
                 "fraction_meeting_spec": sum(c["designs"][name] for c in cells) / n,
-                "diverged_cells": sum(c["metrics"][name]["diverged"] for c in cells)}
+                "diverged_cells": sum(c["metrics"][name]["diverged"] for c in cells),
+                "peak_command_Nm": peak(name, "peak_command_Nm"), "peak_applied_Nm": peak(name, "peak_applied_Nm"),
+                "effort_limits_Nm": None if job.torque_limits is None else list(job.torque_limits)}
                for name, sf in job.designs]
     return {"cells": cells, "workspace_designs": designs}
 

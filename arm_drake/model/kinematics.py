@@ -18,6 +18,8 @@ import math
 
 import numpy as np
 
+from ..boundary import array
+from ..config.trajectory import MAX_TOTAL_S, MIN_SEGMENT_S
 from ..errors import ConfigError
 
 #: Reach tolerance of the inverse kinematics [-]: |cos q2| may exceed 1 by this much (rounding at full reach).
@@ -26,10 +28,17 @@ REACH_TOL = 1e-12
 
 def forward_kinematics(q, lengths) -> np.ndarray:
     """(x, y, phi) of the tip [m, m, rad] at joint angles ``q`` [rad] for link lengths ``lengths`` [m]."""
-    q = np.asarray(q, dtype=float)
-    a = np.asarray(lengths, dtype=float)
+    q = array(q, (3,), "forward_kinematics(q)", "3 finite joint angles [rad]")
+    a = _lengths(lengths, "forward_kinematics")
     cum = np.cumsum(q)
     return np.array([np.sum(a * np.cos(cum)), np.sum(a * np.sin(cum)), cum[-1]])
+
+
+def _lengths(lengths, where: str) -> np.ndarray:
+    a = array(lengths, (3,), f"{where}(lengths)", "3 link lengths [m] > 0")
+    if np.any(a <= 0):
+        raise ConfigError(f"{where}(lengths): expected 3 link lengths [m] > 0, got {a.tolist()}")
+    return a
 
 
 def inverse_kinematics(target, lengths, elbow: str = "down", name: str = "trajectory.end_effector_targets_m"
@@ -43,8 +52,9 @@ def inverse_kinematics(target, lengths, elbow: str = "down", name: str = "trajec
     """
     if elbow not in ("up", "down"):
         raise ConfigError(f"trajectory.elbow: expected up or down, got {elbow!r}")
-    x, y, phi = (float(v) for v in target)
-    a1, a2, a3 = (float(v) for v in lengths)
+    # a NaN target would give NaN angles that look like a pose
+    x, y, phi = (float(v) for v in array(target, (3,), name, "a target (x [m], y [m], phi [rad]), finite"))
+    a1, a2, a3 = (float(v) for v in _lengths(lengths, "inverse_kinematics"))
     xw, yw = x - a3 * math.cos(phi), y - a3 * math.sin(phi)
     r2 = xw * xw + yw * yw
     c2 = (r2 - a1 * a1 - a2 * a2) / (2.0 * a1 * a2)
@@ -66,10 +76,14 @@ def quintic_trajectory(waypoints, duration_s: float):
     from pydrake.polynomial import Polynomial
     from pydrake.trajectories import PiecewisePolynomial
 
-    W = np.asarray(waypoints, dtype=float)
-    if W.ndim != 2 or W.shape[1] != 3 or W.shape[0] < 2:
+    W = array(waypoints, (None, 3), "trajectory.waypoints_rad", "waypoints of 3 finite angles [rad]")
+    if W.shape[0] < 2:
         raise ConfigError(f"trajectory.waypoints_rad: expected at least two waypoints of 3 angles, got {W.tolist()}")
     T = float(duration_s)
+    # Drake's PiecewisePolynomial aborts on segments shorter than its epsilon; 1 / T**5 overflows before
+    if not MIN_SEGMENT_S <= T <= MAX_TOTAL_S / (W.shape[0] - 1):
+        raise ConfigError(f"quintic_trajectory(duration_s): expected a segment of {MIN_SEGMENT_S:g} to "
+                          f"{MAX_TOTAL_S / (W.shape[0] - 1):g} s, got {duration_s!r}")
     shape = np.array([0.0, 0.0, 0.0, 10.0 / T**3, -15.0 / T**4, 6.0 / T**5])  # in local time t
     segments = []
     for qa, qb in zip(W[:-1], W[1:]):

@@ -51,7 +51,7 @@ from ..design.placement import (
     prescaler,
     report_poles,
 )
-from ..errors import DesignError, SimulationError, one_line
+from ..errors import DesignError, SimulationError
 from ..experiments.metrics import PAIRS, SETTLING_THRESHOLD, ZERO_RESPONSE_TOL
 from ..experiments.parallel import default_executor
 from ..fileio import atomic_open
@@ -581,8 +581,11 @@ def _results(iterator):
 
     try:
         yield from iterator
-    except BrokenProcessPool as exc:
-        raise SimulationError(f"search: a worker process ended before its block was done ({one_line(exc)})") from None
+    except BrokenProcessPool:
+        # the pool's own words ("terminated abruptly while the future was running or pending") say less
+        raise SimulationError("search: a worker process died (killed, e.g. by the out-of-memory killer) before its "
+                              "block was done; nothing of the search is kept (--csv is unchanged); run it again"
+                              ) from None
 
 
 def place_rows(A, B, poles) -> tuple[np.ndarray, np.ndarray]:

@@ -15,8 +15,12 @@ import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Adder, ConstantVectorSource, Demultiplexer, LogVectorOutput, TrajectorySource
 
+from ..config.implementation import Implementation, validate_implementation
 from ..design.controller import closed_loop_poles
+from ..boundary import instance
+from ..design.placement import StateFeedbackDesign
 from ..errors import ModelError
+from ..model.linearize import LinearModel
 from .closed_loop import AddClosedLoop, ClosedLoop, ExportClosedLoopPorts
 from .controllers import (
     MakeObserverBasedController,
@@ -74,6 +78,8 @@ class ControlDiagram:
     law : StateFeedbackDesign or None
         With ``affine_u``: the K and G the affine law runs (the design's, the default, or a model-based
         kind's linear equivalent on the linear model).
+    delay_s : float
+        A sampled controller's computation delay [s] (``delay_samples`` x the period): a run must be longer.
     """
 
     diagram: Diagram
@@ -87,6 +93,7 @@ class ControlDiagram:
     sample_period_s: float | None = None
     held_torque_logs: dict = field(default_factory=dict)
     law: object = None
+    delay_s: float = 0.0
 
     def __post_init__(self):
         if self.law is None and self.affine_u:  # a loop wired by hand runs its design's own K and G
@@ -241,6 +248,17 @@ def AddTrajectoryReference(builder: DiagramBuilder, loop, trajectory):
     return source
 
 
+def check_loop_arguments(model, design, implementation, t_final, *, where: str) -> None:
+    """An ArgumentError (or the implementation's ConfigError) naming ``where`` before a loop is built of
+    arguments that are not a model, a design and an implementation section."""
+    instance(model, LinearModel, f"{where}(model)", "a LinearModel (arm_drake.linear_model)")
+    instance(design, StateFeedbackDesign, f"{where}(design)",
+             "a StateFeedbackDesign (arm_drake.design_controller(model, scenario.design).sf)")
+    if implementation is not None:
+        instance(implementation, Implementation, f"{where}(implementation)", "an Implementation section")
+        validate_implementation(implementation, "implementation", t_final)
+
+
 def MakeClosedLoopDiagram(model, design, *, plant: str, arm=None, L=None, observer_form: str = "estimator",
                           noise=None, disturbance=None, t_final: float | None = None, torque_limits=None,
                           loggers: float | None = None, reference=None, inserts=(), meshcat=None,
@@ -332,6 +350,7 @@ def MakeClosedLoopDiagram(model, design, *, plant: str, arm=None, L=None, observ
     >>> cd.name, sorted(cd.diagram.GetInputPort(n).get_name() for n in ("reference", "torque_disturbance"))
     ('state_feedback_nonlinear', ['reference', 'torque_disturbance'])
     """
+    check_loop_arguments(model, design, implementation, t_final, where="MakeClosedLoopDiagram")
     x0, u0 = operating_point(model, plant)
     builder = DiagramBuilder()
     sampled = implementation is not None and implementation.sample_period_s is not None
@@ -389,6 +408,8 @@ def MakeClosedLoopDiagram(model, design, *, plant: str, arm=None, L=None, observ
                           L=None if L is None else np.asarray(L, dtype=float), affine_u=affine and not sampled, loggers=sinks, visualizer=visualizer,
                           sample_period_s=float(implementation.sample_period_s) if sampled else None,
                           law=made.law,
+                          delay_s=implementation.delay_samples * float(implementation.sample_period_s) if sampled
+                          else 0.0,
                           held_torque_logs=held)
 
 

@@ -34,7 +34,9 @@ from pydrake.systems.primitives import (
     ZeroOrderHold,
 )
 
+from ..config.implementation import Implementation, validate_implementation
 from ..design.discrete import discrete_observer_gain, zoh_model
+from ..boundary import array, instance, positive
 from ..errors import ModelError
 
 
@@ -48,7 +50,10 @@ class EncoderQuantizer(LeafSystem):
 
     def __init__(self, resolution_rad):
         super().__init__()
-        self.resolution = np.asarray(resolution_rad, dtype=float)
+        self.resolution = array(resolution_rad, (3,), "EncoderQuantizer(resolution_rad)", "3 resolutions [rad] > 0")
+        if np.any(self.resolution <= 0):
+            raise ModelError(f"EncoderQuantizer(resolution_rad): expected 3 resolutions [rad] > 0, got "
+                             f"{self.resolution.tolist()}")
         self.q = self.DeclareVectorInputPort("q", 3)
         self.q_measured = self.DeclareVectorOutputPort("q_measured", 3, self._calc)
 
@@ -68,7 +73,9 @@ def AddBackwardDifference(builder: DiagramBuilder, q_port, period: float, filter
     ``v[k] = a v[k-1] + (1 - a) d[k]``, ``a = exp(-2 pi f T)``.
     Ports: ``q`` [rad] in, ``v`` [rad/s] out (3 each).
     """
-    T = float(period)
+    T = positive(period, "AddBackwardDifference(period)", "a sample period [s]")
+    if filter_hz is not None:
+        positive(filter_hz, "AddBackwardDifference(filter_hz)", "a cut-off frequency [Hz]")
     previous = builder.AddNamedSystem("previous_angles", ZeroOrderHold(T, 3))
     builder.Connect(q_port, previous.get_input_port())
     both = builder.AddNamedSystem("angle_pair", Multiplexer([3, 3]))
@@ -138,12 +145,10 @@ def MakeSampledController(controller, *, model, implementation, x0, u0, gear_rat
         Without a sample period, an unknown velocity source, or a controller with a continuous state
         (integral action) or without a ``state`` input.
     """
-    im = implementation
+    im = instance(implementation, Implementation, "MakeSampledController(implementation)", "an Implementation section")
     if im.sample_period_s is None:
         raise ModelError("implementation.sample_period_s: a sampled controller needs a period")
-    if im.velocity_source not in ("ideal", "difference", "observer"):
-        raise ModelError(f"implementation.velocity_source: expected ideal, difference or observer, got "
-                         f"{im.velocity_source!r}")
+    validate_implementation(im, "implementation", None)  # a period > 0, a known velocity source, a delay >= 0
     if controller.num_continuous_states() > 0 and not inert_continuous_state:
         raise ModelError(f"implementation: the controller {controller.get_name()!r} has a continuous state of its own "
                          "(integral action); expected a controller without one to sample")

@@ -11,7 +11,9 @@ import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Adder, MatrixGain
 
+from ..boundary import array, positive
 from ..config.disturbance import check_disturbance_horizon
+from ..errors import ArgumentError
 
 
 def AddTorqueSaturation(builder: DiagramBuilder, port, limits):
@@ -31,7 +33,9 @@ def AddTorqueSaturation(builder: DiagramBuilder, port, limits):
     """
     from pydrake.systems.primitives import Saturation
 
-    limits = np.asarray(limits, dtype=float)
+    limits = array(limits, (3,), "AddTorqueSaturation(limits)", "3 torque limits [N m] > 0")
+    if np.any(limits <= 0):
+        raise ArgumentError(f"AddTorqueSaturation(limits): expected 3 torque limits [N m] > 0, got {limits.tolist()}")
     sat = builder.AddNamedSystem("torque_saturation", Saturation(-limits, limits))
     builder.Connect(port, sat.get_input_port())
     return sat.get_output_port()
@@ -63,6 +67,7 @@ def AddLoggers(builder: DiagramBuilder, loop, period: float, names=("y", "u", "x
     """
     from pydrake.systems.primitives import LogVectorOutput
 
+    period = positive(period, "AddLoggers(period)", "a publish period [s]")
     sinks = {}
     for name in names:
         port = getattr(loop, name)
@@ -152,7 +157,11 @@ def AddWhiteNoiseSource(builder: DiagramBuilder, intensity, sample_period_s: flo
     from pydrake.common import RandomDistribution
     from pydrake.systems.primitives import RandomSource
 
-    intensity = np.asarray(intensity, dtype=float)
+    intensity = array(intensity, (None,), f"AddWhiteNoiseSource({name}: intensity)", "intensities >= 0")
+    if intensity.size == 0 or np.any(intensity < 0):
+        raise ArgumentError(f"AddWhiteNoiseSource({name}: intensity): expected intensities >= 0, got "
+                            f"{intensity.tolist()}")
+    sample_period_s = positive(sample_period_s, f"AddWhiteNoiseSource({name}: sample_period_s)", "a period [s]")
     source = builder.AddNamedSystem(f"{name}_random_source",
                                     RandomSource(RandomDistribution.kGaussian, intensity.size, sample_period_s))
     scale = builder.AddNamedSystem(f"{name}_scale", MatrixGain(np.diag(np.sqrt(intensity / sample_period_s))))
@@ -171,6 +180,8 @@ def MeasurementNoise(intensity, sample_period_s: float):
     >>> callable(insert)  # pass it to AddClosedLoop(..., measurement_inserts=[insert])
     True
     """
+
+    positive(sample_period_s, "MeasurementNoise(sample_period_s)", "a period [s]")
 
     def insert(builder: DiagramBuilder, port):
         noise = AddWhiteNoiseSource(builder, intensity, sample_period_s, "measurement_noise")

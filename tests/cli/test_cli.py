@@ -97,17 +97,18 @@ def test_simulate_json(small_cfg, tmp_path, capsys, diagram, plant):
     out = json.loads(capsys.readouterr().out)
     assert len(out["pairs"]) == 9
     assert {"overshoot_pct", "settling_time_s", "rise_time_s", "peak", "steady_state_error", "peak_command_Nm_per_rad", "peak_applied_Nm_per_rad"} <= set(out["pairs"][0])
-    assert (tmp_path / f"{out['diagram']}.dot").is_file()
-    assert out["at"] == ("equilibrium" if plant == "nonlinear" else "report")
     name = out["diagram"]
-    assert {f"{name}_steps.png", f"{name}_steps.svg", f"{name}_steps.csv"} <= {p.name for p in tmp_path.iterdir()}
-    assert {str(tmp_path / f"{name}_steps.csv"), str(tmp_path / f"{name}.dot")} <= set(out["files"])
+    folder = tmp_path / name  # the run's own folder, written whole
+    assert (folder / f"{name}.dot").is_file()
+    assert out["at"] == ("equilibrium" if plant == "nonlinear" else "report")
+    assert {f"{name}_steps.png", f"{name}_steps.svg", f"{name}_steps.csv"} <= {p.name for p in folder.iterdir()}
+    assert {str(folder / f"{name}_steps.csv"), str(folder / f"{name}.dot")} <= set(out["files"])
     # the CSV holds the series the metrics were computed from: the settling times recomputed from it agree
     import csv
 
     from arm_drake.experiments.metrics import step_metrics
 
-    rows = list(csv.DictReader((tmp_path / f"{name}_steps.csv").open()))
+    rows = list(csv.DictReader((folder / f"{name}_steps.csv").open()))
     assert list(rows[0]) == ["step", "t", "y1", "y2", "y3", "u1", "u2", "u3", "u_applied1", "u_applied2", "u_applied3"]
     assert [r["step"] for r in rows[:1]] == ["input1"] and {r["step"] for r in rows} == {"input1", "input2", "input3"}
     amp = out["step_rad"]
@@ -392,3 +393,34 @@ def test_argparse_refusals_are_one_line_with_a_hint(argv, expected):
     r = subprocess.run([sys.executable, "-m", "arm_drake.cli", *argv], capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
     assert expected in r.stderr and r.stderr.rstrip().endswith("--help)")
+
+
+@pytest.mark.slow
+def test_a_killed_search_worker_is_one_line_and_keeps_the_previous_csv(tmp_path):
+    import os
+    import time
+
+    csv = tmp_path / "search.csv"
+    csv.write_text("the previous table\n")
+    argv = [sys.executable, "-m", "arm_drake.cli", "search", "--workers", "2", "--allow-large", "--no-progress",
+            "--csv", str(csv), "--set", "search: {alpha1: [1, 10, 0.02]}"]  # 198 891 combinations: some seconds
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        deadline, workers = time.monotonic() + 120, []
+        while time.monotonic() < deadline and len(workers) < 2:
+            time.sleep(0.2)
+            workers = [int(p) for p in subprocess.run(["pgrep", "-P", str(proc.pid)], capture_output=True,
+                                                      text=True).stdout.split()]
+        time.sleep(1.0)
+        os.kill(workers[0], signal.SIGKILL)  # what the out-of-memory killer does
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 2, err
+    errors = [line for line in err.splitlines() if "error" in line or "Traceback" in line]
+    assert errors == ["arm-drake: error: search: a worker process died (killed, e.g. by the out-of-memory killer) "
+                      "before its block was done; nothing of the search is kept (--csv is unchanged); run it again"]
+    assert all(line.startswith("arm-drake: ") for line in err.splitlines()), err  # no multiprocessing noise
+    assert csv.read_text() == "the previous table\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["search.csv"]

@@ -165,4 +165,183 @@ def test_an_invalid_mplbackend_is_one_line_before_any_work_and_a_gui_one_is_not_
     done = subprocess.run([sys.executable, "-m", "arm_drake.cli", "simulate", "--out", str(tmp_path / "d")],
                           capture_output=True, text=True, env=env, timeout=120)
     assert done.returncode == 0 and done.stderr == "", done.stderr  # and no warning of any kind on stderr
-    assert (tmp_path / "d" / "state_feedback_linear_steps.png").stat().st_size > 1000
+    assert (tmp_path / "d" / "state_feedback_linear" / "state_feedback_linear_steps.png").stat().st_size > 1000
+
+
+# simulate --out and animate --out: the protection experiment --out has
+
+@pytest.fixture
+def no_simulation(monkeypatch):
+    """A simulate or animate run that reaches its simulation is a failure: the refusal must come before."""
+    import arm_drake.experiments.animation as A
+    import arm_drake.experiments.simulate as S
+
+    def boom(*a, **k):
+        raise AssertionError("the run started before its destination was checked")
+
+    monkeypatch.setattr(S, "simulate_steps", boom)
+    monkeypatch.setattr(A, "record_animation", boom)
+
+
+def test_simulate_writes_one_folder_whole_and_replaces_only_its_own(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["simulate", "--out", str(out)]) == 0
+    folder = out / "state_feedback_linear"
+    names = sorted(p.name for p in folder.iterdir())
+    assert MARKER in names and "state_feedback_linear_steps.csv" in names and "state_feedback_linear_steps.png" in names
+    first = (folder / "state_feedback_linear_steps.csv").read_text()
+    (out / "my_notes.txt").write_text("mine\n")  # beside the run's folder: never touched
+    assert main(["simulate", "--out", str(out), "--set", "simulation: {nonlinear_step: 0.05, t_final: 4.0}"]) == 0
+    assert (folder / "state_feedback_linear_steps.csv").read_text() != first  # the new run, whole
+    assert (out / "my_notes.txt").read_text() == "mine\n"
+    assert sorted(p.name for p in out.iterdir()) == ["my_notes.txt", "state_feedback_linear"]  # no .tmp, no lock
+
+
+def test_simulate_never_replaces_a_users_folder_of_the_same_name(tmp_path, capsys, no_simulation):
+    folder = tmp_path / "state_feedback_linear"
+    folder.mkdir()
+    (folder / "state_feedback_linear_steps.csv").write_text("my own data\n")
+    assert main(["simulate", "--out", str(tmp_path)]) == 2
+    _one_line(capsys, r"--out: .*state_feedback_linear holds files arm-drake did not write")
+    assert (folder / "state_feedback_linear_steps.csv").read_text() == "my own data\n"
+
+
+@pytest.mark.parametrize("command", [["simulate"], ["animate"]])
+def test_an_out_that_names_a_file_is_refused_not_made_a_folder(tmp_path, capsys, no_simulation, command):
+    assert main([*command, "--out", str(tmp_path / "x.csv")]) == 2
+    _one_line(capsys, r"--out: .*x\.csv names a file \(\.csv\); expected a folder, which gets ")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_simulate_writes_through_a_symlinked_folder(tmp_path):
+    real, link = tmp_path / "real", tmp_path / "link"
+    real.mkdir()
+    link.symlink_to(real, target_is_directory=True)
+    assert main(["simulate", "--out", str(link)]) == 0
+    assert link.is_symlink() and (real / "state_feedback_linear" / "state_feedback_linear_steps.csv").is_file()
+
+
+def test_a_second_simulate_into_the_same_folder_is_refused_while_the_first_writes(tmp_path, capsys):
+    from arm_drake.fileio import writer_lock
+
+    out = tmp_path / "out"
+    out.mkdir()
+    # a live writer (this process, as another run would be) holds the destination's lock
+    (out / ".state_feedback_linear.lock").write_text(f"{os.getppid()}\n")
+    assert main(["simulate", "--out", str(out)]) == 2
+    _one_line(capsys, r"--out: another run \(pid \d+\) is writing .*state_feedback_linear; expected one writer")
+    assert sorted(p.name for p in out.iterdir()) == [".state_feedback_linear.lock"]
+    (out / ".state_feedback_linear.lock").unlink()
+    with writer_lock(out / "animation_step.html"):
+        pass  # the same lock guards a page
+
+
+def test_a_full_disk_leaves_nothing_new_from_simulate(tmp_path, monkeypatch, capsys):
+    import errno
+
+    import arm_drake.fileio as F
+
+    out = tmp_path / "out"
+    assert main(["simulate", "--out", str(out)]) == 0
+    before = (out / "state_feedback_linear" / "state_feedback_linear_steps.csv").read_text()
+    real = F.os.fdopen
+    calls = {"n": 0}
+
+    def full(fd, *a, **k):
+        calls["n"] += 1
+        if calls["n"] == 2:
+            os.close(fd)
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real(fd, *a, **k)
+
+    monkeypatch.setattr(F.os, "fdopen", full)
+    assert main(["simulate", "--out", str(out), "--set", "simulation: {t_final: 4.0}"]) == 2
+    _one_line(capsys, r"--out: cannot write .*state_feedback_linear \(No space left on device\); .*earlier outputs "
+                      r"are unchanged")
+    assert (out / "state_feedback_linear" / "state_feedback_linear_steps.csv").read_text() == before
+    assert sorted(p.name for p in out.iterdir()) == ["state_feedback_linear"]
+
+
+def test_sigterm_during_simulate_leaves_the_old_folder_and_a_rerun_leaves_no_tmp(tmp_path, capsys, monkeypatch):
+    import arm_drake.report.tables as T
+    from arm_drake.cli import Terminated
+
+    out = tmp_path / "out"
+    assert main(["simulate", "--out", str(out)]) == 0
+    before = (out / "state_feedback_linear" / "state_feedback_linear_steps.csv").read_text()
+    written = T.write_steps_csv
+
+    def terminated(res, path):  # SIGTERM (the CLI's handler raises Terminated) after the figures, mid-CSV
+        written(res, path)
+        raise Terminated()
+
+    monkeypatch.setattr(T, "write_steps_csv", terminated)
+    assert main(["simulate", "--out", str(out), "--set", "simulation: {t_final: 4.0}"]) == 143
+    _one_line(capsys, r"^arm-drake: terminated \(SIGTERM\); earlier outputs are unchanged$")
+    assert (out / "state_feedback_linear" / "state_feedback_linear_steps.csv").read_text() == before
+    assert sorted(p.name for p in out.iterdir()) == ["state_feedback_linear"]  # no .tmp, no lock
+    monkeypatch.undo()
+    # SIGKILL while writing leaves a hidden temporary folder: the next clean run removes it
+    stale = out / ".state_feedback_linear.abc.tmp"
+    stale.mkdir()
+    (stale / MARKER).write_text("x")
+    assert main(["simulate", "--out", str(out)]) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["state_feedback_linear"]
+
+
+def _fake_animation(monkeypatch):
+    import arm_drake.experiments.animation as A
+
+    def record(*a, **k):
+        return A.Animation(A.signed("<html><head></head><body>frames</body></html>"), "http://127.0.0.1", 3)
+
+    monkeypatch.setattr(A, "record_animation", record)
+
+
+def test_animate_replaces_only_its_own_page_and_writes_an_html_out_exactly(tmp_path, capsys, monkeypatch):
+    _fake_animation(monkeypatch)
+    mine = tmp_path / "animation_step.html"
+    mine.write_text("<html>my own page</html>")
+    assert main(["animate", "--out", str(tmp_path)]) == 2
+    _one_line(capsys, r"--out: .*animation_step\.html is a file arm-drake did not write; expected a new name")
+    assert mine.read_text() == "<html>my own page</html>"
+    mine.unlink()
+    assert main(["animate", "--out", str(tmp_path)]) == 0
+    assert main(["animate", "--out", str(tmp_path)]) == 0  # its own page: replaced
+    page = tmp_path / "page.html"
+    assert main(["animate", "--out", str(page)]) == 0  # exactly that file
+    assert 'name="generator" content="arm-drake"' in page.read_text()
+    target = tmp_path / "real.html"
+    target.write_text(page.read_text())
+    link = tmp_path / "link.html"
+    link.symlink_to(target)
+    (tmp_path / ".real.html.x1.tmp").write_text("left by a killed run")
+    assert main(["animate", "--out", str(link)]) == 0  # written through the link, the link kept
+    assert link.is_symlink() and "frames" in target.read_text()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["animation_step.html", "link.html", "page.html",
+                                                          "real.html"]
+
+
+def test_animate_on_a_full_disk_leaves_the_old_page(tmp_path, capsys, monkeypatch):
+    import errno
+
+    import arm_drake.fileio as F
+
+    _fake_animation(monkeypatch)
+    assert main(["animate", "--out", str(tmp_path)]) == 0
+    before = (tmp_path / "animation_step.html").read_text()
+
+    real = F.os.fdopen
+
+    def full(fd, mode="r", *a, **k):
+        if mode != "wb":  # the lock's pid is written; the page is not
+            return real(fd, mode, *a, **k)
+        os.close(fd)
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(F.os, "fdopen", full)
+    assert main(["animate", "--out", str(tmp_path)]) == 2
+    _one_line(capsys, r"animation_step\.html: cannot write \(No space left on device\); .*earlier outputs are "
+                      r"unchanged")
+    assert (tmp_path / "animation_step.html").read_text() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["animation_step.html"]

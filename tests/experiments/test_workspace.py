@@ -128,3 +128,25 @@ def test_the_command_writes_a_heat_map_per_design_and_checks_its_options(tmp_pat
         assert main(argv) == 2
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and err.startswith(f"arm-drake: error: {message}"), err
+
+
+def test_the_map_honours_the_torque_limits_and_reports_command_and_applied_peaks(small):
+    # without limits the arm gets what the law asks, in every cell
+    for c in small["cells"]:
+        for name, m in c["metrics"].items():
+            assert m["peak_applied_Nm"] == m["peak_command_Nm"]
+    free = {d["name"]: d for d in small["designs"]}["computed_torque"]
+    assert free["effort_limits_Nm"] is None
+    limits = [12.0, 8.0, 2.0]
+    assert max(free["peak_command_Nm"]) > 12.0  # a 1.5 rad move asks more than the limits give
+    text = SMALL.replace("designs: [pole_placement, computed_torque]", "designs: [computed_torque]")
+    limited = ad.run_experiment("workspace", ad.load_scenario(text=[text, "arm: {effort_limits: [12, 8, 2]}"])).payload
+    d = limited["designs"][0]
+    assert d["effort_limits_Nm"] == limits
+    for c in limited["cells"]:
+        m = c["metrics"]["computed_torque"]
+        if m["diverged"]:
+            continue
+        assert np.all(np.array(m["peak_applied_Nm"]) <= np.array(limits) + 1e-9)  # the Saturation held
+    assert np.any(np.array(d["peak_command_Nm"]) > np.array(limits))  # and the law asked for more
+    assert np.all(np.array(d["peak_applied_Nm"]) <= np.array(limits) + 1e-9)

@@ -15,10 +15,13 @@ from dataclasses import dataclass
 from typing import Callable
 
 from ...config import register_controller_schema, unregister_controller_schema
+from ...config.schema import Design
 from ...config.design import PLUGIN_GROUP
 from ...design.controller import Compensator, observer_gain
 from ...design.discrete import discrete_design
 from ...design.placement import StateFeedbackDesign
+from ...boundary import instance, positive
+from ...model.linearize import LinearModel
 from ...errors import ArmDrakeError, ConfigError, DesignError, ModelError
 from ..controllers import MakeStateFeedbackController
 
@@ -364,6 +367,8 @@ def design_controller(model, design, *, alpha=None, noise=None) -> Compensator:
     >>> comp.sf.kind, comp.sf.K.shape, comp.L.shape
     ('lqr', (3, 6), (6, 3))
     """
+    instance(model, LinearModel, "design_controller(model)", "a LinearModel (arm_drake.linear_model)")
+    instance(design, Design, "design_controller(design)", "a Design section (scenario.design)")
     spec = design.controller
     if alpha is not None:
         spec = controller_kind(spec).with_alpha(spec, alpha)
@@ -391,6 +396,7 @@ def sampled_design(model, design, *, T: float, gain: str, spec=None):
     >>> ad.sampled_design(model, sf, T=0.01, gain="discrete", spec=s.design.controller).K.shape
     (3, 6)
     """
+    positive(T, "sampled_design(T)", "a sample period [s]")
     if gain == "discrete":
         k = controller_kind(design.kind) if design.kind is not None else _KINDS["pole_placement"]
         if k.discrete_gain is None:
