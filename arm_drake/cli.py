@@ -13,7 +13,7 @@ from pathlib import Path
 
 from .config.constants import POINTS, SOURCES
 from .experiments.registry import experiment, experiment_names
-from .errors import ArmDrakeError, ConfigError
+from .errors import STOP, ArmDrakeError, ConfigError
 
 
 #: The disturbance ``animate`` shows by default [N m] (the experiment's 1 N m is invisible on screen).
@@ -28,7 +28,13 @@ class Terminated(KeyboardInterrupt):
 
 
 def _on_sigterm(signum, frame):
+    STOP["asked"] = Terminated  # kept: raised again should a library swallow the first (errors.raise_if_stopped)
     raise Terminated()
+
+
+def _on_sigint(signum, frame):
+    STOP["asked"] = KeyboardInterrupt
+    raise KeyboardInterrupt()
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -697,6 +703,10 @@ def main(argv: list[str] | None = None) -> int:
     root.addHandler(handler)
     root.setLevel(logging.INFO)
     previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    # Python's own SIGINT handler, unless the shell that started us ignores SIGINT (a background job)
+    previous_int = (signal.signal(signal.SIGINT, _on_sigint)
+                    if signal.getsignal(signal.SIGINT) is signal.default_int_handler else None)
+    STOP["asked"] = None
     try:
         _load_plugins(args.plugin)
         status = int(args.func(args) or 0)
@@ -728,6 +738,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     finally:
         signal.signal(signal.SIGTERM, previous)
+        if previous_int is not None:
+            signal.signal(signal.SIGINT, previous_int)
+        STOP["asked"] = None
         root.removeHandler(handler)
 
 

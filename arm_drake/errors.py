@@ -50,3 +50,17 @@ class OutputError(ArmDrakeError, OSError):
 def one_line(exc: BaseException) -> str:
     """A library's message on one line (Drake's span several), for a domain error that wraps it."""
     return " ".join(str(exc).split()) or type(exc).__name__
+
+
+#: A stop a signal asked for: the exception the CLI's handler raised (KeyboardInterrupt for SIGINT, its
+#: subclass for SIGTERM), or None. A library may swallow that exception (a pybind11 overload that catches a
+#: failed conversion and tries the next one clears whatever was raised), so long loops call
+#: :func:`raise_if_stopped` and the stop is raised again within a step.
+STOP: dict = {"asked": None}
+
+
+def raise_if_stopped() -> None:
+    """Raise the stop a signal asked for (:data:`STOP`), if any."""
+    asked = STOP["asked"]
+    if asked is not None:
+        raise asked()

@@ -74,12 +74,48 @@ def _on_worker_sigterm(signum, frame):
         raise WorkerStopped("stopped")
 
 
-def _quiet_worker() -> None:
+#: How often a worker without Linux's parent-death signal looks whether its parent is still there [s].
+ORPHAN_POLL_S = 0.5
+
+
+def _die_with_parent(parent: int) -> None:
+    """End this worker when the process that made it dies, even by SIGKILL (which no cleanup of the parent
+    survives): Linux's ``PR_SET_PDEATHSIG``, else a daemon thread that watches the parent's pid.
+
+    Written by hand: neither ``concurrent.futures`` nor ``multiprocessing`` ends a pool's workers when their
+    parent is killed; they wait for work that never comes (an idle worker also ignores SIGTERM, see
+    :func:`_on_worker_sigterm`).
+    """
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        try:
+            PR_SET_PDEATHSIG = 1
+            if ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0) == 0:
+                if os.getppid() != parent:  # the parent died before the signal was set
+                    os._exit(1)
+                return
+        except (OSError, AttributeError):
+            pass
+    import threading
+    import time
+
+    def watch():
+        while os.getppid() == parent:
+            time.sleep(ORPHAN_POLL_S)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="arm_drake-orphan-watch", daemon=True).start()
+
+
+def _quiet_worker(parent: int) -> None:
     # Signals only, no state that results depend on: Ctrl-C (and a container stop) reaches the whole process
     # group, and the parent is the one that handles it: it cancels the queued work, stops the running units
-    # (SIGTERM, see _on_worker_sigterm), cleans up and prints one line.
+    # (SIGTERM, see _on_worker_sigterm), cleans up and prints one line. A parent killed outright takes its
+    # workers with it.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _on_worker_sigterm)
+    _die_with_parent(parent)
 
 
 def _guarded(fn, *args, **kwargs):
@@ -142,7 +178,7 @@ def default_executor(workers: int) -> Executor:
     if workers <= 1:
         return InlineExecutor()
     ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() and sys.platform != "darwin" else None
-    return ProcessPool(max_workers=workers, mp_context=ctx, initializer=_quiet_worker)
+    return ProcessPool(max_workers=workers, mp_context=ctx, initializer=_quiet_worker, initargs=(os.getpid(),))
 
 
 def map_units(executor, fn, job, units, *, kept: str):
@@ -221,6 +257,8 @@ class DaskExecutor:
     def check(self) -> None:
         """Raise a ConfigError at once for a malformed address, and within the timeout for one where no
         scheduler answers; call it before any work (``with`` calls it too, once)."""
+        if not self._checked:
+            self._silent_check()  # before importing distributed, which takes seconds on a loaded machine
         try:
             import distributed  # noqa: F401
         except ImportError:
@@ -254,6 +292,35 @@ class DaskExecutor:
         return ConfigError(f"--scheduler: cannot reach a Dask scheduler at {self.address!r} within "
                            f"{self.timeout_s:g} s ({reason}); expected a running scheduler's address, "
                            "e.g. tcp://host:8786")
+
+    def _silent_check(self) -> None:
+        """A ConfigError within the timeout when a plain ``tcp://`` address accepts and says nothing.
+
+        A Dask scheduler speaks first on a connection: it sends its handshake the moment it accepts
+        (``distributed.comm.core.Listener.on_connection`` writes before it reads), so a listener silent for
+        the whole timeout is no scheduler. Only the standard library runs here; an address this parse does not
+        take is left to distributed's own (``_probe``).
+        """
+        import socket
+        from urllib.parse import urlsplit
+
+        try:
+            parts = urlsplit(self.address)
+            host, port = parts.hostname, parts.port
+        except ValueError:
+            return
+        if parts.scheme != "tcp" or not host or port is None:
+            return
+        try:
+            with socket.create_connection((host, port), timeout=self.timeout_s) as sock:
+                sock.settimeout(self.timeout_s)
+                first = sock.recv(1)
+        except TimeoutError:
+            raise self._error(TimeoutError("connected, but nothing answered")) from None
+        except OSError as exc:
+            raise self._error(exc) from None
+        if not first:
+            raise self._error(ConnectionError("the connection was closed before any answer"))
 
     def _probe(self) -> None:
         """Connect once in a child process first: whatever fails there (no scheduler, something else

@@ -17,7 +17,7 @@ import numpy as np
 from ..config.schema import Simulation
 from ..boundary import array, positive
 from ..config.checks import check_run_count
-from ..errors import ArgumentError, SimulationError, one_line
+from ..errors import ArgumentError, SimulationError, one_line, raise_if_stopped
 from ..systems.diagrams import ControlDiagram
 from .metrics import PAIRS, step_metrics
 
@@ -267,6 +267,7 @@ def run_reference(cd, r, t_final: float = 6.0, *, estimation_error=None, x_initi
     z0 = root.get_continuous_state_vector().CopyToVector()
 
     def monitor(context):
+        raise_if_stopped()  # Ctrl-C or SIGTERM within a step, even if a library swallowed its exception
         # stop at once when the response runs away: an unstable loop would
         # otherwise take minutes and end in numbers that look like a result
         z = context.get_continuous_state_vector().CopyToVector()

@@ -78,10 +78,6 @@ def experiment_table(payload: dict) -> tuple[list, list]:
                                                f"/{len(payload['cells'])}")
         column("fraction", lambda d: d["fraction_meeting_spec"])
         column("diverged cells", lambda d: d["diverged_cells"])
-        column("peak command N m (worst joint)", lambda d: "-" if d["peak_command_Nm"] is None
-               else max(d["peak_command_Nm"]))
-        column("peak applied N m (worst joint)", lambda d: "-" if d["peak_applied_Nm"] is None
-               else max(d["peak_applied_Nm"]))
     if "tracking" in parts:
         column("max error rad (worst joint)", lambda d: max(d["tracking"]["max_error_rad"]))
         column("rms error rad (worst joint)", lambda d: max(d["tracking"]["rms_error_rad"]))

@@ -424,3 +424,25 @@ def test_a_killed_search_worker_is_one_line_and_keeps_the_previous_csv(tmp_path)
     assert all(line.startswith("arm-drake: ") for line in err.splitlines()), err  # no multiprocessing noise
     assert csv.read_text() == "the previous table\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["search.csv"]
+
+
+@pytest.mark.slow
+def test_sigint_ends_experiment_digital_within_two_seconds():
+    import time
+
+    argv = [sys.executable, "-m", "arm_drake.cli", "experiment", "digital", "--json"]
+    # a terminal's default SIGINT, whatever the test runner inherited
+    proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    try:
+        time.sleep(12.0)  # inside the sampled runs
+        assert proc.poll() is None
+        sent = time.monotonic()
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+        took = time.monotonic() - sent
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130 and err.strip() == "arm-drake: interrupted; earlier outputs are unchanged", err
+    assert took < 2.0, f"SIGINT took {took:.2f} s"  # a behaviour bound the issue sets, not a speed benchmark

@@ -40,3 +40,82 @@ def test_workers_validated_and_capped():
     n, note = check_workers(10_000)
     assert n >= 1 and "capped at the" in note
     assert check_workers(1) == (1, "")
+
+
+def _alive(pid: int) -> bool:
+    import os
+
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().split(") ")[-1].split()[0] != "Z"  # a zombie is gone, only not yet reaped
+    except FileNotFoundError:
+        return False
+    except OSError:
+        return os.path.exists(f"/proc/{pid}")
+
+
+@pytest.mark.parametrize("busy", [True, False], ids=["busy workers", "idle workers"])
+def test_a_parent_killed_outright_takes_its_pool_workers_with_it(tmp_path, busy):
+    # SIGKILL of the parent (no cleanup of its own runs): its pool's workers, busy or idle, end too, instead of
+    # staying alive, reparented, waiting for work that never comes (they also ignore SIGTERM while idle)
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    pids = tmp_path / "pids"
+    script = (
+        "import os, sys, time\n"
+        "from arm_drake.experiments.parallel import default_executor\n"
+        "pool = default_executor(2)\n"
+        f"futures = [pool.submit(time.sleep, {60 if busy else 0}) for _ in range(2)]\n"
+        "time.sleep(1.0)\n"
+        "open(sys.argv[1], 'w').write(' '.join(str(p) for p in pool._processes))\n"
+        "time.sleep(120)\n")
+    proc = subprocess.Popen([sys.executable, "-c", script, str(pids)])
+    try:
+        deadline = time.monotonic() + 60
+        while not (pids.exists() and pids.read_text().strip()) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        workers = [int(p) for p in pids.read_text().split()]
+        assert len(workers) == 2 and all(_alive(p) for p in workers)
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=30)
+        deadline = time.monotonic() + 20
+        while any(_alive(p) for p in workers) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        left = [p for p in workers if _alive(p)]
+        for p in left:  # do not leave them to the next test
+            os.kill(p, signal.SIGKILL)
+        assert left == [], f"workers {left} outlived their parent"
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+
+
+def test_a_silent_scheduler_is_refused_before_distributed_is_imported():
+    # a listener that accepts and never speaks is refused by the standard library alone: distributed's
+    # import (seconds on a loaded machine) is not part of the time to the refusal. A scheduler speaks first.
+    import socket
+    import subprocess
+    import sys
+
+    with socket.socket() as silent:
+        silent.bind(("127.0.0.1", 0))
+        silent.listen(8)
+        port = silent.getsockname()[1]
+        code = ("import sys\n"
+                "from arm_drake.errors import ConfigError\n"
+                "from arm_drake.experiments.parallel import DaskExecutor\n"
+                "try:\n"
+                "    DaskExecutor(sys.argv[1], timeout_s=1.0).check()\n"
+                "except ConfigError as exc:\n"
+                "    print(exc)\n"
+                "print('distributed' in sys.modules)\n")
+        done = subprocess.run([sys.executable, "-c", code, f"tcp://127.0.0.1:{port}"], capture_output=True,
+                              text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.splitlines() == [
+        f"--scheduler: cannot reach a Dask scheduler at 'tcp://127.0.0.1:{port}' within 1 s (connected, but nothing "
+        "answered); expected a running scheduler's address, e.g. tcp://host:8786", "False"]

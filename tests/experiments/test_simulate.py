@@ -101,3 +101,19 @@ def test_u_from_the_port_equals_the_affine_shortcut(cfg):
         slow = run_step(dataclasses.replace(cd, affine_u=False), 2, 0.05, 2.0,
                         simulator_config=cfg.simulation.simulator, log_period=0.01)
         assert np.allclose(fast.u, slow.u, rtol=0, atol=1e-9), kind
+
+
+def test_a_stop_a_library_swallowed_is_raised_again_within_a_step(eq15_model, eq15_design):
+    # Ctrl-C's exception can be cleared by a library on its way (a pybind11 overload tried after a failed
+    # conversion); the stop the CLI's handler recorded is raised again at the next step of the run
+    import arm_drake as ad
+    from arm_drake.errors import STOP
+
+    cd = ad.MakeClosedLoopDiagram(eq15_model, eq15_design.sf, plant="linear")
+    STOP["asked"] = KeyboardInterrupt
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            ad.run_step(cd, 1, 0.1, 1.0)
+    finally:
+        STOP["asked"] = None
+    assert ad.run_step(cd, 1, 0.1, 1.0).t[-1] == pytest.approx(1.0)  # and only while asked
