@@ -107,8 +107,8 @@ def guarded(fn, name: str):
                 raise  # a deliberate exit, not Drake's assertion
             raise ArgumentError(f"{name}: Drake refused the arguments: {one_line(exc)}") from None
         except ARGUMENT_FAULTS as exc:
-            raise ArgumentError(f"{name}: the arguments are not what it expects "
-                                f"({type(exc).__name__}: {one_line(exc)})") from exc
+            raise ArgumentError(f"{name}: cannot be done with the arguments given ({type(exc).__name__}: "
+                                f"{one_line(exc)}); expected the arguments its docstring lists") from exc
         except RuntimeError as exc:
             raise SimulationError(f"{name}: {one_line(exc)}") from exc
 

@@ -244,11 +244,13 @@ def cmd_experiment(args) -> int:
         check_sweep_samples(args.samples, "--samples")
     context = _executor_context(args) if parallel else None
     cfg = _scenario(args)
+    progress = not args.json  # a bar on stderr, on a terminal only; stdout stays the JSON alone
     if context is None:
-        result = run_experiment(args.name, cfg, args.plant)
+        result = run_experiment(args.name, cfg, args.plant, progress=progress)
     else:
         with context as executor:
-            result = run_experiment(args.name, cfg, args.plant, executor=executor, samples=args.samples)
+            result = run_experiment(args.name, cfg, args.plant, executor=executor, samples=args.samples,
+                                    progress=progress)
     payload = result.payload
     if args.out:
         from .report.experiments import write_experiment

@@ -190,8 +190,9 @@ def test_a_bare_python_error_becomes_one_line_naming_the_function():
     def divide(x):
         return 1 / x
 
-    with pytest.raises(ad.ArgumentError, match=r"^divide: the arguments are not what it expects "
-                                               r"\(ZeroDivisionError: division by zero\)"):
+    with pytest.raises(ad.ArgumentError, match=r"^divide: cannot be done with the arguments given "
+                                               r"\(ZeroDivisionError: division by zero\); expected the arguments "
+                                               r"its docstring lists$"):
         guarded(divide, "divide")(0)
 
     def scale(x: float, n: int = 1):

@@ -30,6 +30,7 @@ from ..errors import ArgumentError, ConfigError, SimulationError, one_line
 from ..systems.diagrams import MakeClosedLoopDiagram
 from ..systems.kinds import controller_kind, sampled_design
 from .metrics import count_meeting_spec
+from .progress import progress_bar
 from .simulate import simulate_steps
 
 
@@ -111,8 +112,9 @@ def update_cost(velocity_source: str) -> dict:
     return {"multiply_adds": law + extra, "law": law, "velocity_source": extra}
 
 
-def run_digital(scenario, plant_kind: str, model, *, cases) -> tuple[dict, dict]:
-    """(payload entries, runs): the sweep over rates and velocity sources for ``cases``."""
+def run_digital(scenario, plant_kind: str, model, *, cases, progress: bool = False) -> tuple[dict, dict]:
+    """(payload entries, runs): the sweep over rates and velocity sources for ``cases``; ``progress``: a bar
+    counting its runs (the continuous ones, then design x source x rate, then the coarse one)."""
     dg = scenario.digital
     check_digital_horizon(dg, scenario.simulation.t_final)
     spec = scenario.search
@@ -123,16 +125,19 @@ def run_digital(scenario, plant_kind: str, model, *, cases) -> tuple[dict, dict]
                               "state-feedback kind (pole_placement, lqr, decoupling)")
     rates = sorted(float(r) for r in dg.sample_rates_hz)
     continuous, runs, records = {}, [], {}
+    plan = [(case, src, rate, 0, None) for case in cases for src in dg.velocity_sources for rate in rates]
+    plan.append((cases[0], "difference", float(dg.coarse_rate_hz), dg.coarse_delay_samples,
+                 dg.coarse_encoder_counts_per_rev))
+    bar = progress_bar(len(cases) + len(plan), "digital", "run", progress)
     for case in cases:
+        bar.update()
         cd = MakeClosedLoopDiagram(model, case.sf, plant=plant_kind, arm=arm)
         res = simulate_steps(cd, scenario)
         m = _spec_metrics(res.payload()["pairs"], spec)
         continuous[case.name] = {"max_settling_time_s": m["max_settling_time_s"],
                                  "max_overshoot_pct": m["max_overshoot_pct"], "n_meeting_spec": m["n_meeting_spec"]}
-    plan = [(case, src, rate, 0, None) for case in cases for src in dg.velocity_sources for rate in rates]
-    plan.append((cases[0], "difference", float(dg.coarse_rate_hz), dg.coarse_delay_samples,
-                 dg.coarse_encoder_counts_per_rev))
     for case, src, rate, delay, counts in plan:
+        bar.update()
         T = 1.0 / rate
         sd = sampled_design(model, case.sf, T=T, gain=dg.gain, spec=case.spec)
         observer_poles = 5.0 * np.asarray(case.sf.estimate_poles(model.A, model.B))
@@ -162,6 +167,7 @@ def run_digital(scenario, plant_kind: str, model, *, cases) -> tuple[dict, dict]
         runs.append(entry)
         if delay == 0 and counts is None:
             records[(case.name, src, rate)] = entry
+    bar.close()
     slowest = {}
     for case in cases:
         for src in dg.velocity_sources:

@@ -152,6 +152,76 @@ COARSE_POINTS, REFINE_POINTS = 200, 30
 SLYCOT_MAX_CHANNELS = 3
 
 
+def response(sys, omega) -> np.ndarray:
+    """The frequency response ``C (j w I - A)^-1 B + D`` of a python-control state-space ``sys`` at every
+    ``omega`` [rad/s] at once, ``(outputs, inputs, len(omega))``: one batched solve (python-control's
+    ``frequency_response`` loops over the frequencies in Python)."""
+    A, B, C, D = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D))
+    w = np.atleast_1d(np.asarray(omega, dtype=float))
+    if A.shape[0] == 0:
+        G = np.broadcast_to(D.astype(complex), (w.size, *D.shape))
+    else:
+        G = C @ np.linalg.solve(1j * w[:, None, None] * np.eye(A.shape[0]) - A, B) + D
+    return np.moveaxis(G, 0, -1)
+
+
+def channel_crossings(S, j: int, omega) -> tuple[np.ndarray, np.ndarray]:
+    """(gain margins [-], phase margins [deg]) of channel ``j``'s loop ``l_j = 1 / S_jj - 1``: every crossing on
+    ``omega``'s range, as python-control's ``stability_margins(..., returnall=True)`` finds them in a frequency
+    response (a sign change between grid points, then brentq), but brentq runs on the exact response here,
+    not on a spline of the grid.
+
+    Written by hand: the spline's evaluations (half a million ``splev`` calls for the margins experiment) were
+    a third of its time.
+    """
+    from scipy.optimize import brentq  # lazy: scipy.optimize, only for these loops
+
+    def l_of(w):
+        return 1.0 / response(S, w)[j, j] - 1.0
+
+    lw = l_of(omega)
+    # phase crossovers: angle(-l) through 0, where Re l <= 0 (its jump by 2 pi, where l crosses the positive
+    # real axis, is no crossover)
+    idx = np.nonzero(np.diff(np.sign(np.angle(-lw))))[0]
+    idx = idx[np.real(lw[idx]) <= 0]
+    w180 = np.array([brentq(lambda w: float(np.angle(-l_of(w))[0]), omega[i], omega[i + 1]) for i in idx])
+    # gain crossovers: |l| through 1
+    idc = np.nonzero(np.diff(np.sign(np.abs(lw) - 1.0)))[0]
+    wc = np.array([brentq(lambda w: float(np.abs(l_of(w))[0] - 1.0), omega[i], omega[i + 1]) for i in idc])
+    with np.errstate(divide="ignore"):
+        gm = 1.0 / np.abs(l_of(w180)) if w180.size else np.zeros(0)
+    pm = np.remainder(np.angle(l_of(wc), deg=True), 360.0) - 180.0 if wc.size else np.zeros(0)
+    return gm, pm
+
+
+#: The largest |log d| the D-scaling search tries (scalings of e^+-20, 5e8).
+MAX_LOG_SCALING = 20.0
+#: Sweeps of Osborne's balancing (each equalizes every channel's off-diagonal row and column norms once).
+OSBORNE_SWEEPS = 30
+
+
+def osborne_scalings(Ms: np.ndarray) -> np.ndarray:
+    """log d (``(..., k)``, d[0] = 1) of Osborne's balancing of ``|M|`` for a stack ``Ms`` (``(..., k, k)``):
+    the off-diagonal row and column norms of D |M| D^-1 made equal, every matrix of the stack at once."""
+    a = np.abs(np.asarray(Ms, dtype=complex)) ** 2
+    k = a.shape[-1]
+    a[..., np.arange(k), np.arange(k)] = 0.0
+    d = np.ones(a.shape[:-1])
+    for _ in range(OSBORNE_SWEEPS):
+        for i in range(k):
+            row = np.sum(a[..., i, :] / d ** 2, axis=-1) * d[..., i] ** 2
+            col = np.sum(a[..., :, i] * d ** 2, axis=-1) / d[..., i] ** 2
+            ok = (row > 0) & (col > 0)
+            d[..., i] = np.where(ok, d[..., i] * (np.where(ok, col, 1.0) / np.where(ok, row, 1.0)) ** 0.25, d[..., i])
+    return np.log(d / d[..., :1])
+
+
+def _scaled_norms(Ms: np.ndarray, logd: np.ndarray) -> np.ndarray:
+    """sigma_max(D M D^-1) for each matrix of the stack, D = diag(exp(logd))."""
+    e = np.exp(logd)
+    return np.linalg.svd(e[..., :, None] * Ms / e[..., None, :], compute_uv=False)[..., 0]
+
+
 def mu_upper_bound(M: np.ndarray, *, optimize: bool = True) -> float:
     """The D-scaling upper bound of the structured singular value for independent complex scalar
     perturbations of each channel: min over positive diagonal D of sigma_max(D M D^-1).
@@ -159,32 +229,34 @@ def mu_upper_bound(M: np.ndarray, *, optimize: bool = True) -> float:
     Written here because slycot's AB13MD (which python-control's ``disk_margins``
     calls for the same bound) stalls for minutes at some frequencies of the
     six-channel output loops of state feedback (136 s for the decoupling
-    design's). A start from Osborne's balancing of |M|, then Nelder-Mead on log D;
-    ``tests/experiments/test_margins.py`` checks it against slycot on the
-    three-channel loops.
+    design's). The start is Osborne's balancing of |M|. From there, L-BFGS-B runs on
+    log D (sigma_max is a convex function of it), with its exact gradient
+    ``sigma (|u_i|^2 - |v_i|^2)`` from the top singular vectors.
+    ``tests/experiments/test_margins.py`` checks it against slycot on
+    three-channel loops and random matrices.
     """
     from scipy.optimize import minimize  # lazy: scipy.optimize, only for these loops
 
     M = np.asarray(M, dtype=complex)
-    k = M.shape[0]
-    a = np.abs(M) ** 2
-    np.fill_diagonal(a, 0.0)
-    d = np.ones(k)
-    for _ in range(30):  # Osborne: equal off-diagonal row and column norms of D M D^-1
-        for i in range(k):
-            row, col = np.sum(a[i] / d ** 2) * d[i] ** 2, np.sum(a[:, i] * d ** 2) / d[i] ** 2
-            if row > 0 and col > 0:
-                d[i] *= (col / row) ** 0.25
-
-    def sigma(x):
-        e = np.exp(np.concatenate([[0.0], x]))
-        return np.linalg.norm(e[:, None] * M / e[None, :], 2)
-
-    x0 = np.log(d[1:] / d[0])
+    x0 = osborne_scalings(M)[1:]
+    start = float(min(_scaled_norms(M, np.concatenate([[0.0], x0])), np.linalg.norm(M, 2)))
     if not optimize:  # Osborne's scaling alone: a valid, slightly looser bound (to locate the worst frequencies)
-        return float(min(sigma(x0), np.linalg.norm(M, 2)))
-    res = minimize(sigma, x0, method="Nelder-Mead", options={"xatol": 1e-7, "fatol": 1e-11, "maxiter": 3000})
-    return float(min(res.fun, sigma(x0), np.linalg.norm(M, 2)))
+        return start
+
+    def sigma_and_gradient(x):
+        e = np.exp(np.concatenate([[0.0], x]))
+        U, s, Vh = np.linalg.svd(e[:, None] * M / e[None, :])
+        return s[0], (s[0] * (np.abs(U[:, 0]) ** 2 - np.abs(Vh[0]) ** 2))[1:]
+
+    # bounded: where the bound decreases towards a reducible limit (D -> infinity decouples M) the search
+    # stops at scalings of e^+-20, which double precision still holds
+    bound = [(-MAX_LOG_SCALING, MAX_LOG_SCALING)] * x0.size
+    try:
+        res = minimize(sigma_and_gradient, np.clip(x0, -MAX_LOG_SCALING, MAX_LOG_SCALING), jac=True,
+                       method="L-BFGS-B", bounds=bound, options={"ftol": 1e-15, "gtol": 1e-12, "maxiter": 400})
+    except np.linalg.LinAlgError:  # an SVD that LAPACK cannot finish at an extreme scaling: Osborne's stays
+        return start
+    return float(min(res.fun, start))
 
 
 def _structured_disk_margins(Lsys, omega, *, coarse: bool = False) -> np.ndarray:
@@ -195,9 +267,12 @@ def _structured_disk_margins(Lsys, omega, *, coarse: bool = False) -> np.ndarray
     if k <= SLYCOT_MAX_CHANNELS:
         return np.atleast_1d(np.asarray(ct.disk_margins(Lsys, omega, skew=0.0, returnall=True)[0], dtype=float))
     eye = ct.ss(np.zeros((0, 0)), np.zeros((0, k)), np.zeros((k, 0)), np.eye(k))
-    Sw = np.asarray(ct.frequency_response(ct.feedback(eye, Lsys), omega).complex).reshape(k, k, -1)
-    return np.array([1.0 / mu_upper_bound(Sw[:, :, i] - 0.5 * np.eye(k), optimize=not coarse)
-                     for i in range(Sw.shape[2])])
+    Ms = np.moveaxis(response(ct.feedback(eye, Lsys), omega), -1, 0) - 0.5 * np.eye(k)
+    if coarse:  # Osborne's scaling alone, every frequency at once
+        logd = osborne_scalings(Ms)
+        bound = np.minimum(_scaled_norms(Ms, logd), np.linalg.svd(Ms, compute_uv=False)[:, 0])
+        return 1.0 / bound
+    return np.array([1.0 / mu_upper_bound(M) for M in Ms])
 
 
 def check_closed_loop_stable(S) -> None:
@@ -236,8 +311,8 @@ def loop_margins(Lsys, names, omega=OMEGA) -> dict:
 
     The loop-at-a-time values come from the diagonal of S = (I + L)^-1 on
     ``omega``: S_jj is channel j's sensitivity with the other loops closed, its
-    loop is ``l_j = 1 / S_jj - 1`` (classical margins by python-control's
-    ``stability_margins`` of that frequency response) and its balanced disk
+    loop is ``l_j = 1 / S_jj - 1`` (classical margins at its crossings,
+    :func:`channel_crossings`) and its balanced disk
     margin ``1 / max |S_jj - 1/2|`` (python-control's formula for a SISO loop,
     evaluated here on the response already computed).
     """
@@ -248,12 +323,12 @@ def loop_margins(Lsys, names, omega=OMEGA) -> dict:
     S = ct.feedback(eye, Lsys)
     check_closed_loop_stable(S)
     T = ct.feedback(Lsys, eye)
-    Sw = np.asarray(ct.frequency_response(S, omega).complex).reshape(k, k, -1)
-    S0 = np.asarray(S(0.0), dtype=complex).reshape(k, k)  # the closed loop is stable: S(0) is finite
+    Sw = response(S, omega)
+    S0 = response(S, [0.0])[:, :, 0]  # the closed loop is stable: S(0) is finite
     per = []
     for j, name in enumerate(names):
         sjj = Sw[j, j]
-        gms, pms, *_ = ct.stability_margins(ct.frd(1.0 / sjj - 1.0, omega), returnall=True)
+        gms, pms = channel_crossings(S, j, omega)
         gains = [20 * math.log10(g) for g in np.atleast_1d(gms) if np.isfinite(g) and g > 0]
         l0 = 1.0 / S0[j, j] - 1.0 if abs(S0[j, j]) > 1e-12 else np.inf
         if np.isfinite(l0) and abs(l0.imag) <= 1e-9 * max(1.0, abs(l0)) and l0.real < 0:
@@ -269,8 +344,9 @@ def loop_margins(Lsys, names, omega=OMEGA) -> dict:
         if not phases:
             entry["phase_margin_note"] = "no gain crossover: |l_j| stays on one side of 1"
         per.append(entry)
-    sS = np.asarray(ct.singular_values_response(S, omega).magnitude).reshape(k, -1)
-    sT = np.asarray(ct.singular_values_response(T, omega).magnitude).reshape(k, -1)
+    # singular values per frequency, largest first (python-control's singular_values_response, batched)
+    sS = np.linalg.svd(np.moveaxis(Sw, -1, 0), compute_uv=False).T
+    sT = np.linalg.svd(np.moveaxis(response(T, omega), -1, 0), compute_uv=False).T
     return {"loop_at_a_time": per, "multivariable": _disk(multivariable_disk_margin(Lsys, omega)),
             "peak_sensitivity": float(sS.max()), "peak_complementary_sensitivity": float(sT.max()),
             "_sigma": {"S": sS, "T": sT}}

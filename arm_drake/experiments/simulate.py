@@ -137,6 +137,34 @@ def check_control_diagram(cd) -> None:
                               f"{type(cd).__name__}; a plain Diagram has no handles to its plant and design")
 
 
+#: At most how long [s] (and how many samples) a sampled loop runs between two checks of its divergence bound
+#: and of a stop asked for: a diverging loop is caught within 10 ms of simulated time, before its state
+#: overflows.
+CHECK_INTERVAL_S, CHECK_SAMPLES = 0.01, 20
+
+
+def _advance_in_chunks(simulator, t_final: float, period: float, diverged):
+    """``simulator.AdvanceTo(t_final)`` in chunks of whole samples of ``period`` [s] (:data:`CHECK_INTERVAL_S`,
+    :data:`CHECK_SAMPLES`); None as soon as ``diverged(context)`` (the run stops there, as the monitor's
+    termination would), else the last status.
+
+    Each chunk ends at ``m * period`` for an integer m, the very double Drake computes for a periodic event's
+    time (``offset + k * period``, offset 0): the integrator lands there anyway, so the run takes the same
+    steps as one call of AdvanceTo (a boundary an ulp off would add a step of 1e-16 s).
+    """
+    m = max(1, min(CHECK_SAMPLES, int(CHECK_INTERVAL_S / period)))
+    k, status = 1, None
+    while True:
+        t_next = min(float(k * m) * period, t_final)
+        status = simulator.AdvanceTo(t_next)
+        if diverged(simulator.get_context()):
+            return None
+        raise_if_stopped()
+        if t_next >= t_final:
+            return status
+        k += 1
+
+
 def check_run_arguments(cd, t_final, log_period, divergence_bound=1.0, *, where: str) -> None:
     """An ArgumentError naming ``where`` for a horizon, logging period or bound that is not > 0, a log period
     longer than the run, or a sampled controller's delay as long as the run (its response would be the
@@ -266,24 +294,37 @@ def run_reference(cd, r, t_final: float = 6.0, *, estimation_error=None, x_initi
     loop.set_initial_state(root, x_initial_offset, estimation_error)
     z0 = root.get_continuous_state_vector().CopyToVector()
 
-    def monitor(context):
-        raise_if_stopped()  # Ctrl-C or SIGTERM within a step, even if a library swallowed its exception
+    def diverged(context) -> bool:
         # stop at once when the response runs away: an unstable loop would
         # otherwise take minutes and end in numbers that look like a result
         z = context.get_continuous_state_vector().CopyToVector()
-        if not np.all(np.abs(z - z0) <= divergence_bound):
-            return EventStatus.ReachedTermination(diagram, "diverged")
-        return EventStatus.Succeeded()
+        return not np.all(np.abs(z - z0) <= divergence_bound)
 
-    simulator.set_monitor(monitor)
+    def monitor(context):
+        raise_if_stopped()  # Ctrl-C or SIGTERM within a step, even if a library swallowed its exception
+        return EventStatus.ReachedTermination(diagram, "diverged") if diverged(context) else EventStatus.Succeeded()
+
     integrator = simulator.get_mutable_integrator()
+    # A sampled loop on a fixed-step integrator stops at every sample anyway: there the bound is checked
+    # every CHECK_SAMPLES samples, at sample times, between calls of AdvanceTo. A Python monitor per step
+    # (one call from C++ into Python per sample) cost two thirds of such a run.
+    chunked = cd.sample_period_s is not None and integrator.get_fixed_step_mode()
+    if not chunked:
+        simulator.set_monitor(monitor)
     simulator.Initialize()
     integrator.StartDenseIntegration()
     try:
-        status = simulator.AdvanceTo(t_final)
+        if chunked:
+            status = _advance_in_chunks(simulator, t_final, cd.sample_period_s, diverged)
+        else:
+            status = simulator.AdvanceTo(t_final)
     except RuntimeError as exc:
-        raise SimulationError(f"{cd.name}: the simulation failed ({one_line(exc)}){_fast_loop_note(cd)}") from None
-    if status.reason() == SimulatorStatus.ReturnReason.kReachedTerminationCondition:
+        if chunked and "NaN" in str(exc):  # it ran away between two checks of the bound
+            status = None
+        else:
+            raise SimulationError(f"{cd.name}: the simulation failed ({one_line(exc)}){_fast_loop_note(cd)}"
+                                  ) from None
+    if status is None or status.reason() == SimulatorStatus.ReturnReason.kReachedTerminationCondition:
         raise SimulationError(
             f"{cd.name}: diverged: a state left its initial value by more than simulation.divergence_bound = "
             f"{divergence_bound:g} at t = {root.get_time():.3g} s ({what or f'reference {r.tolist()} rad'}); "

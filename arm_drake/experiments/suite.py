@@ -44,6 +44,7 @@ from .metrics import count_meeting_spec
 from .registry import experiment
 from .digital import run_digital
 from .tracking import run_tracking_experiment, run_tracking_samples
+from .progress import progress_bar
 from .workspace import make_workspace_job, run_workspace, workspace_offsets
 from .closed_loops import check_sections
 from .margins import frequency_grid, margins_entry, observer_cost
@@ -245,17 +246,20 @@ def _payload_head(name: str, plant_kind: str, model, scenario=None) -> dict:
 
 
 def run_cases(name: str, scenario, plant_kind: str, model, *, cases, steps=False, disturbance=False, noise=False,
-              limits=False, margins=False) -> ExperimentResult:
+              limits=False, margins=False, progress: bool = False) -> ExperimentResult:
     """Run ``cases`` (designed on ``model``) through the chosen parts of the set; the experiment's result.
 
     ``limits``: False, True (the scenario's or the sizing rule's limits) or
-    ``"windup"`` (the integral experiment's, see :func:`experiment_limits`).
+    ``"windup"`` (the integral experiment's, see :func:`experiment_limits`). ``progress``: a bar counting
+    the designs (on a terminal).
     """
     designs, runs = [], {}
     lim_values, lim_source = (experiment_limits(scenario, model=model, demonstrate_windup=limits == "windup")
                               if limits and plant_kind == "nonlinear" else (None, None))
     holding = holding_torques_at_targets(model, scenario) if lim_values is not None else None
+    bar = progress_bar(len(cases), name, "design", progress)
     for case in cases:
+        bar.update(0)
         entry, rec = design_entry(case, model), {}
         try:
             _run_parts(entry, rec, case, model, scenario, plant_kind, steps=steps, disturbance=disturbance,
@@ -266,6 +270,8 @@ def run_cases(name: str, scenario, plant_kind: str, model, *, cases, steps=False
             rec = {}
         designs.append(entry)
         runs[case.name] = rec
+        bar.update()
+    bar.close()
     payload = {**_payload_head(name, plant_kind, model, scenario), "designs": designs}
     if limits:
         payload["limits_source"] = lim_source if lim_values is not None else (
@@ -298,13 +304,14 @@ def _run_parts(entry, rec, case, model, scenario, plant_kind, *, steps, disturba
         entry["margins"], rec["sigma"] = margins_entry(model, case, plant=plant_kind, arm=scenario.arm)
 
 
-def _workspace(scenario, only, executor) -> ExperimentResult:
+def _workspace(scenario, only, executor, progress: bool = False) -> ExperimentResult:
     """The workspace map (:mod:`.workspace`) over ``executor``: its designs' entries and fractions, its cells."""
     if only is not None:
         scenario = dataclasses.replace(scenario, workspace=dataclasses.replace(scenario.workspace, designs=[
             k for k in scenario.workspace.designs if k in only]))
     job = make_workspace_job(scenario)
-    parts = run_workspace(job, executor=executor or InlineExecutor(), block=scenario.workspace.block)
+    parts = run_workspace(job, executor=executor or InlineExecutor(), block=scenario.workspace.block,
+                          progress=progress)
     fractions = {d["name"]: d for d in parts.pop("workspace_designs")}
     model = job.model
     designs = [{**design_entry(Case(name=n, kind=sf.kind, spec=None, sf=sf), model),
@@ -323,7 +330,7 @@ def _workspace(scenario, only, executor) -> ExperimentResult:
 
 
 def run_experiment(name: str, scenario, plant_kind: str = "nonlinear", only=None, *, executor=None,
-                   samples: int | None = None) -> ExperimentResult:
+                   samples: int | None = None, progress: bool = False) -> ExperimentResult:
     """Run the registered experiment ``name`` (:func:`~arm_drake.experiments.registry.experiment_names`) on
     ``scenario``.
 
@@ -342,6 +349,8 @@ def run_experiment(name: str, scenario, plant_kind: str = "nonlinear", only=None
     samples : int, optional
         ``tracking`` only: also run every design on this many arms of ``robustness.uncertainty``
         (``robustness.seed``), the designs made on the nominal arm.
+    progress : bool
+        A bar on stderr counting the experiment's designs, runs or cells (shown on a terminal only).
 
     Raises
     ------
@@ -369,7 +378,7 @@ def run_experiment(name: str, scenario, plant_kind: str = "nonlinear", only=None
     if exp.nonlinear_only is not None and plant_kind != "nonlinear":
         raise ConfigError(f"--plant: {exp.nonlinear_only}; expected --plant nonlinear")
     context = ExperimentContext(name=name, scenario=scenario, plant_kind=plant_kind, only=only, executor=executor,
-                                samples=samples)
+                                samples=samples, progress=progress)
     result = exp.runner()(context)
     result.payload.setdefault("parts", list(exp.parts))  # tracking says which of its parts it ran
     return result
@@ -385,6 +394,7 @@ class ExperimentContext:
     only: object = None
     executor: object = None
     samples: int | None = None
+    progress: bool = False
     _model: object = None
 
     @property
@@ -415,7 +425,8 @@ class ExperimentContext:
     def run(self, cases, **parts) -> ExperimentResult:
         """:func:`run_cases` on the cases ``only`` keeps."""
         kept = [c for c in cases if c is not None and (self.only is None or c.name in self.only)]
-        return run_cases(self.name, self.scenario, self.plant_kind, self.model, cases=kept, **parts)
+        return run_cases(self.name, self.scenario, self.plant_kind, self.model, cases=kept, progress=self.progress,
+                         **parts)
 
 
 def run_disturbance(ctx: ExperimentContext) -> ExperimentResult:
@@ -470,7 +481,7 @@ def run_compare_designs(ctx: ExperimentContext) -> ExperimentResult:
 def run_digital_experiment(ctx: ExperimentContext) -> ExperimentResult:
     """``digital.designs`` as sampled controllers over the rates and velocity sources."""
     cases = [ctx.sf(k) for k in ctx.scenario.digital.designs]
-    parts, runs = run_digital(ctx.scenario, ctx.plant_kind, ctx.model, cases=cases)
+    parts, runs = run_digital(ctx.scenario, ctx.plant_kind, ctx.model, cases=cases, progress=ctx.progress)
     payload = {**_payload_head(ctx.name, ctx.plant_kind, ctx.model, ctx.scenario),
                "designs": [design_entry(c, ctx.model) for c in cases], **parts}
     return ExperimentResult(payload, runs)
@@ -496,4 +507,4 @@ def run_tracking(ctx: ExperimentContext) -> ExperimentResult:
 
 def run_workspace_map(ctx: ExperimentContext) -> ExperimentResult:
     """The workspace map over the executor."""
-    return _workspace(ctx.scenario, ctx.only, ctx.executor)
+    return _workspace(ctx.scenario, ctx.only, ctx.executor, ctx.progress)

@@ -32,6 +32,7 @@ from ..systems.kinds.gain_scheduled import clear_tables
 from .metrics import step_metrics
 from .closed_loops import loop_sections
 from .parallel import map_units
+from .progress import progress_bar
 from .robustness import simulation_fields, simulator_config_of
 from .simulate import check_stable_loop, run_reference
 
@@ -167,8 +168,9 @@ def evaluate_cells(job: WorkspaceJob, indices) -> list[dict]:
     return out
 
 
-def run_workspace(job: WorkspaceJob, *, executor, block: int) -> dict:
-    """Map the cells over ``executor`` in blocks of ``block``; the payload's ``cells`` and ``designs`` parts.
+def run_workspace(job: WorkspaceJob, *, executor, block: int, progress: bool = False) -> dict:
+    """Map the cells over ``executor`` in blocks of ``block``; the payload's ``cells`` and ``designs`` parts
+    (``progress``: a bar counting the cells).
 
     Raises
     ------
@@ -179,8 +181,12 @@ def run_workspace(job: WorkspaceJob, *, executor, block: int) -> dict:
     block = count(block, "run_workspace(block)", "cells per block")
     n = len(job.targets)
     units = [list(range(a, min(a + block, n))) for a in range(0, n, block)]
-    cells = [c for part in map_units(executor, evaluate_cells, job, units,
-                                     kept="nothing of the map is kept; run it again") for c in part]
+    bar = progress_bar(n, "workspace", "cell", progress)
+    cells = []
+    for part in map_units(executor, evaluate_cells, job, units, kept="nothing of the map is kept; run it again"):
+        cells += part
+        bar.update(len(part))
+    bar.close()
     def peak(name, key):  # over the cells that ran to the end (a diverged move has no torques)
         ran = [c["metrics"][name][key] for c in cells if not c["metrics"][name]["diverged"]]
         return np.max(ran, axis=0).tolist() if ran else None

@@ -446,3 +446,37 @@ def test_sigint_ends_experiment_digital_within_two_seconds():
             proc.kill()
     assert proc.returncode == 130 and err.strip() == "arm-drake: interrupted; earlier outputs are unchanged", err
     assert took < 2.0, f"SIGINT took {took:.2f} s"  # a behaviour bound the issue sets, not a speed benchmark
+
+
+@pytest.mark.parametrize("extra, shown", [([], True), (["--json"], False)], ids=["terminal", "json"])
+def test_an_experiment_shows_its_progress_on_a_terminal_and_not_with_json(extra, shown):
+    # stderr a terminal (a pseudo-terminal here): a bar counting the designs; --json keeps stderr quiet too
+    import os
+    import pty
+
+    import fcntl
+    import struct
+    import termios
+
+    master, slave = pty.openpty()
+    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))  # a terminal's size: 100 columns
+    try:
+        done = subprocess.run([sys.executable, "-m", "arm_drake.cli", "experiment", "decoupling", *extra],
+                              stdout=subprocess.PIPE, stderr=slave, timeout=300)
+        os.close(slave)
+        err = b""
+        while True:
+            try:
+                chunk = os.read(master, 65536)
+            except OSError:  # the terminal's other end is closed: all read
+                break
+            if not chunk:
+                break
+            err += chunk
+    finally:
+        os.close(master)
+    assert done.returncode == 0
+    text = err.decode(errors="replace")
+    assert ("decoupling" in text and "2/2" in text and "design" in text) == shown, text
+    if not shown:
+        assert text.strip() == ""

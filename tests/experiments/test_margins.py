@@ -140,6 +140,31 @@ def test_the_d_scaling_bound_agrees_with_slycot():
     assert mu_upper_bound(D) == pytest.approx(3.0)  # diagonal: the largest entry, whatever the scaling
 
 
+def test_the_d_scaling_bound_on_badly_scaled_matrices_agrees_with_slycot_and_its_bounds():
+    # rows and columns scaled over decades, as the loops' channels are (torques against angles): slycot's
+    # value for three channels; for six, between the spectral radius (a lower bound of mu) and Osborne's bound
+    import slycot
+
+    from arm_drake.experiments.margins import osborne_scalings
+
+    rng = np.random.default_rng(7)
+    stack = []
+    for trial in range(40):
+        k = 3 if trial % 2 else 6
+        M = rng.normal(size=(k, k)) + 1j * rng.normal(size=(k, k))
+        M *= np.exp(2 * rng.normal(size=(k, 1))) / np.exp(2 * rng.normal(size=(1, k)))
+        got = mu_upper_bound(M)
+        osborne = mu_upper_bound(M, optimize=False)
+        assert np.max(np.abs(np.linalg.eigvals(M))) <= got * (1 + 1e-9) and got <= osborne * (1 + 1e-12)
+        if k == 3:
+            want = slycot.ab13md(M, np.ones(3, dtype=np.int64), 2 * np.ones(3, dtype=np.int64))[0]
+            assert got == pytest.approx(want, rel=1e-6)
+        else:
+            stack.append(M)
+    # the stack's balancing is each matrix's own
+    np.testing.assert_allclose(osborne_scalings(np.array(stack)), [osborne_scalings(M) for M in stack])
+
+
 def _walk_numbers(obj, path=""):
     if isinstance(obj, dict):
         for k, v in obj.items():
@@ -232,3 +257,27 @@ def test_the_margins_of_an_unstable_loop_are_refused(model):
         ad.loop_margins(L, ["u1", "u2", "u3"])
     with pytest.raises(ad.DesignError, match=r"^margins: the closed loop is unstable"):
         ad.multivariable_disk_margin(L)
+
+
+def test_each_loop_crossing_agrees_with_python_controls_on_its_spline(model):
+    # the margins' crossings are found on the exact response; python-control finds the same ones on a spline
+    # of the grid's response, to the spline's accuracy. The batched response is python-control's too.
+    import control as ct
+
+    from arm_drake.experiments.margins import channel_crossings, response
+
+    K = ad.design_report_controller(model, [5.0, 7.5, 7.3]).sf.K
+    Lsys = ct.ss(np.zeros((0, 0)), np.zeros((0, 6)), np.zeros((3, 0)), K) * plant_for(model, "state")  # at u
+    k = Lsys.ninputs
+    S = ct.feedback(ct.ss(np.zeros((0, 0)), np.zeros((0, k)), np.zeros((k, 0)), np.eye(k)), Lsys)
+    Sw = response(S, OMEGA)
+    np.testing.assert_allclose(Sw, np.asarray(ct.frequency_response(S, OMEGA).complex).reshape(k, k, -1),
+                               rtol=1e-10, atol=1e-12)
+    found = 0
+    for j in range(k):
+        gm, pm = channel_crossings(S, j, OMEGA)
+        want_gm, want_pm, *_ = ct.stability_margins(ct.frd(1.0 / Sw[j, j] - 1.0, OMEGA), returnall=True)
+        np.testing.assert_allclose(np.sort(gm), np.sort(np.atleast_1d(want_gm)), rtol=1e-3)
+        np.testing.assert_allclose(np.sort(pm), np.sort(np.atleast_1d(want_pm)), atol=1e-3)
+        found += gm.size + pm.size
+    assert found > 0
