@@ -228,11 +228,15 @@ def cmd_experiment(args) -> int:
         check_output_dir(args.out, "--out")
         check_replaceable_dir(Path(args.out) / args.name, "--out")
         _check_figures()
-    # the executor runs an experiment's independent work: the workspace map's cells, the tracking samples
+    # the executor runs an experiment's independent work: its designs, the digital sweep's runs, the workspace
+    # map's cells, the tracking samples
     parallel = exp.executor and (not exp.samples or args.samples is not None)
     for option, given in (("--workers", args.workers is not None), ("--scheduler", args.scheduler is not None)):
         if given and not parallel:
-            raise ConfigError(f"{option}: runs the workspace map's cells or the tracking experiment's --samples; "
+            from .experiments.registry import experiment_names
+
+            takers = [n for n in experiment_names() if experiment(n).executor and not experiment(n).samples]
+            raise ConfigError(f"{option}: runs the independent work of {', '.join(takers)} and tracking --samples; "
                               f"expected no {option} with {args.name}" + (" without --samples" if exp.samples
                                                                           else ""))
     if args.samples is not None and not exp.samples:
@@ -623,9 +627,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--samples", type=int, metavar="N",
                    help="tracking: also run every design on N arms of robustness.uncertainty (seed robustness.seed)")
     p.add_argument("--workers", type=int, default=None,
-                   help="workspace, tracking --samples: local processes (default: all cores)")
+                   help="margins, compare-designs, torque-limits, digital, workspace, tracking --samples: local "
+                        "processes (default: all cores)")
     p.add_argument("--scheduler", metavar="ADDRESS",
-                   help="workspace, tracking --samples: a Dask scheduler (tcp://host:8786) to run on "
+                   help="the experiments --workers names: a Dask scheduler (tcp://host:8786) to run on "
                         "(pip install 'arm_drake[distributed]')")
     p.set_defaults(func=cmd_experiment)
 

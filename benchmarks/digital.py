@@ -30,6 +30,7 @@ def main(argv=None) -> int:
 
     import arm_drake as ad
     from arm_drake.config.schema import Implementation
+    from arm_drake.experiments.robustness import simulator_config_of, simulator_fields
 
     scenario = ad.default_scenario()
     model = ad.linear_model(scenario, "drake", "equilibrium")
@@ -41,7 +42,7 @@ def main(argv=None) -> int:
         im = Implementation(sample_period_s=1.0 / rate, velocity_source=source)
         # a sampled loop's own integrator (fixed-step RK3 landing on the samples, what simulate_steps picks for
         # the default settings), or the continuous runs' RK5 with error control, set explicitly
-        rk5 = dataclasses.replace(scenario.simulation.simulator, max_step_size=0.1 - 1e-12)
+        rk5 = simulator_config_of({**simulator_fields(scenario.simulation.simulator), "max_step_size": 0.1 - 1e-12})
         s = scenario if scheme != "rk5" else dataclasses.replace(
             scenario, simulation=dataclasses.replace(scenario.simulation, simulator=rk5))
         return lambda: ad.simulate_steps(ad.MakeClosedLoopDiagram(model, sf, plant="nonlinear", arm=arm,

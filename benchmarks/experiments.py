@@ -9,7 +9,12 @@ integrator restarts a run) and the steps again under torque limits: n x (3 + 1
 in-process runs; absolute times drift by 2x within a day on these machines,
 the ratios are the result.  The per-part lines time one design's part alone.
 
-    python benchmarks/experiments.py [--repeat N]
+With ``--processes`` it times whole commands instead, as a user runs them, each a fresh process, against
+the process ``arm-drake simulate --plant nonlinear --json`` measured in the same run (interleaved, the
+median of ``--repeat``): ``experiment margins``, ``experiment digital``, ``experiment workspace --workers
+2`` and ``reproduce`` (into a temporary folder).
+
+    python benchmarks/experiments.py [--repeat N] [--processes]
 """
 
 from __future__ import annotations
@@ -22,7 +27,10 @@ from interleaved import median_times, print_ratios
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3, help="runs per measurement (the median is printed)")
+    ap.add_argument("--processes", action="store_true", help="time whole commands, each a fresh process")
     args = ap.parse_args(argv)
+    if args.processes:
+        return processes(args.repeat)
 
     from arm_drake.config import load_scenario
     from arm_drake.experiments.closed_loops import build_for
@@ -59,6 +67,30 @@ def main(argv=None) -> int:
     b = run_experiment("kalman", tight, only=("pole_placement+kalman",)).payload["designs"][0]["noise"]
     rel = abs(a["rms_estimation_error_total"] / b["rms_estimation_error_total"] - 1)
     print(f"noise.simulator (RK3 1e-6) vs RK5 1e-9: rms estimation error differs by {rel:.1e} (relative)")
+    return 0
+
+
+def processes(repeat: int) -> int:
+    """Whole commands against ``simulate --plant nonlinear --json``, each a fresh process."""
+    import subprocess
+    import sys
+    import tempfile
+
+    def command(*argv):
+        def run():
+            subprocess.run([sys.executable, "-m", "arm_drake.cli", *argv], check=True, stdout=subprocess.DEVNULL,
+                           stderr=subprocess.DEVNULL)
+        return run
+
+    with tempfile.TemporaryDirectory() as tmp:
+        jobs = [("simulate --plant nonlinear --json (baseline)", command("simulate", "--plant", "nonlinear", "--json")),
+                ("experiment margins --json", command("experiment", "margins", "--json")),
+                ("experiment digital --json", command("experiment", "digital", "--json")),
+                ("experiment workspace --json --workers 2", command("experiment", "workspace", "--json", "--workers",
+                                                                    "2")),
+                ("reproduce", command("reproduce", "--quiet", "--out", f"{tmp}/out"))]
+        print_ratios(jobs, median_times(jobs, repeat), 46)
+    print(f"ratios against the baseline (first line); medians of {repeat} interleaved runs, each a fresh process")
     return 0
 
 

@@ -19,6 +19,7 @@ with the delay line for a delay.
 from __future__ import annotations
 
 import dataclasses
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -30,6 +31,7 @@ from ..errors import ArgumentError, ConfigError, SimulationError, one_line
 from ..systems.diagrams import MakeClosedLoopDiagram
 from ..systems.kinds import controller_kind, sampled_design
 from .metrics import count_meeting_spec
+from .parallel import InlineExecutor, map_units
 from .progress import progress_bar
 from .simulate import simulate_steps
 
@@ -112,9 +114,67 @@ def update_cost(velocity_source: str) -> dict:
     return {"multiply_adds": law + extra, "law": law, "velocity_source": extra}
 
 
-def run_digital(scenario, plant_kind: str, model, *, cases, progress: bool = False) -> tuple[dict, dict]:
-    """(payload entries, runs): the sweep over rates and velocity sources for ``cases``; ``progress``: a bar
-    counting its runs (the continuous ones, then design x source x rate, then the coarse one)."""
+@dataclass(frozen=True, kw_only=True)
+class DigitalJob:
+    """What every run of the digital sweep needs, picklable (no Drake objects but the scenario's simulator
+    settings, which :func:`~arm_drake.experiments.parallel.register_pickling` lets pickle).
+
+    ``plan``: (index into ``cases``, velocity source, rate [Hz], delay [samples], encoder counts or None).
+    """
+
+    scenario: object
+    plant_kind: str
+    model: object
+    arm: object
+    cases: tuple
+    plan: tuple
+
+
+def evaluate_digital_runs(job: DigitalJob, indices) -> list[dict]:
+    """The entries of the plan's runs ``indices`` (``diverged`` with its reason where the sampled loop ran away).
+    A pure function of its arguments."""
+    return [_digital_run(job, i) for i in indices]
+
+
+def _digital_run(job: DigitalJob, i: int) -> dict:
+    c, src, rate, delay, counts = job.plan[i]
+    case, model, gain = job.cases[c], job.model, job.scenario.digital.gain
+    T = 1.0 / rate
+    sd = sampled_design(model, case.sf, T=T, gain=gain, spec=case.spec)
+    observer_poles = 5.0 * np.asarray(case.sf.estimate_poles(model.A, model.B))
+    im = Implementation(sample_period_s=T, delay_samples=delay, encoder_counts_per_rev=counts,
+                        velocity_source=src, gain=gain)
+    cd = MakeClosedLoopDiagram(model, sd, plant=job.plant_kind, arm=job.arm, implementation=im,
+                               observer_poles=observer_poles)
+    try:
+        metrics = _spec_metrics(simulate_steps(cd, job.scenario).payload()["pairs"], job.scenario.search)
+        metrics["diverged"] = False
+    except SimulationError as exc:  # too slow a rate: the sampled loop is unstable, which is the result
+        metrics = {"n_meeting_spec": 0, "max_overshoot_pct": None, "max_settling_time_s": None,
+                   "diverged": True, "reason": one_line(exc)}
+    eig = None
+    if counts is None:
+        M = sampled_loop_matrix(model, sd.K, T=T, velocity_source=src, delay_samples=delay,
+                                observer_poles=observer_poles)
+        if M is not None:
+            z = np.linalg.eigvals(M)
+            z = z[np.lexsort((z.imag, z.real))]
+            eig = [[float(v.real), float(v.imag)] for v in z]
+    entry = {"design": case.name, "velocity_source": src, "sample_rate_hz": rate, "delay_samples": delay,
+             "encoder_counts_per_rev": counts, "gain": gain, "K": sd.K, "closed_loop_eigenvalues_z": eig,
+             **metrics}
+    if eig is not None:
+        entry["spectral_radius"] = float(max(np.hypot(*zz) for zz in eig))
+    return entry
+
+
+def run_digital(scenario, plant_kind: str, model, *, cases, executor=None, progress: bool = False
+                ) -> tuple[dict, dict]:
+    """(payload entries, runs): the sweep over rates and velocity sources for ``cases``.
+
+    The sampled runs (design x source x rate, then the coarse one) go over ``executor`` (inline by default),
+    one run per unit, with results identical to an inline run; ``progress``: a bar counting the runs.
+    """
     dg = scenario.digital
     check_digital_horizon(dg, scenario.simulation.t_final)
     spec = scenario.search
@@ -124,50 +184,29 @@ def run_digital(scenario, plant_kind: str, model, *, cases, progress: bool = Fal
             raise ConfigError(f"digital.designs[{i}]: {case.kind!r} has no sampled form here; expected an affine "
                               "state-feedback kind (pole_placement, lqr, decoupling)")
     rates = sorted(float(r) for r in dg.sample_rates_hz)
-    continuous, runs, records = {}, [], {}
-    plan = [(case, src, rate, 0, None) for case in cases for src in dg.velocity_sources for rate in rates]
-    plan.append((cases[0], "difference", float(dg.coarse_rate_hz), dg.coarse_delay_samples,
+    continuous, records = {}, {}
+    plan = [(c, src, rate, 0, None) for c in range(len(cases)) for src in dg.velocity_sources for rate in rates]
+    plan.append((0, "difference", float(dg.coarse_rate_hz), dg.coarse_delay_samples,
                  dg.coarse_encoder_counts_per_rev))
     bar = progress_bar(len(cases) + len(plan), "digital", "run", progress)
     for case in cases:
-        bar.update()
         cd = MakeClosedLoopDiagram(model, case.sf, plant=plant_kind, arm=arm)
         res = simulate_steps(cd, scenario)
         m = _spec_metrics(res.payload()["pairs"], spec)
         continuous[case.name] = {"max_settling_time_s": m["max_settling_time_s"],
                                  "max_overshoot_pct": m["max_overshoot_pct"], "n_meeting_spec": m["n_meeting_spec"]}
-    for case, src, rate, delay, counts in plan:
         bar.update()
-        T = 1.0 / rate
-        sd = sampled_design(model, case.sf, T=T, gain=dg.gain, spec=case.spec)
-        observer_poles = 5.0 * np.asarray(case.sf.estimate_poles(model.A, model.B))
-        im = Implementation(sample_period_s=T, delay_samples=delay, encoder_counts_per_rev=counts,
-                            velocity_source=src, gain=dg.gain)
-        cd = MakeClosedLoopDiagram(model, sd, plant=plant_kind, arm=arm, implementation=im,
-                                   observer_poles=observer_poles)
-        try:
-            metrics = _spec_metrics(simulate_steps(cd, scenario).payload()["pairs"], spec)
-            metrics["diverged"] = False
-        except SimulationError as exc:  # too slow a rate: the sampled loop is unstable, which is the result
-            metrics = {"n_meeting_spec": 0, "max_overshoot_pct": None, "max_settling_time_s": None,
-                       "diverged": True, "reason": one_line(exc)}
-        eig = None
-        if counts is None:
-            M = sampled_loop_matrix(model, sd.K, T=T, velocity_source=src, delay_samples=delay,
-                                    observer_poles=observer_poles)
-            if M is not None:
-                z = np.linalg.eigvals(M)
-                z = z[np.lexsort((z.imag, z.real))]
-                eig = [[float(v.real), float(v.imag)] for v in z]
-        entry = {"design": case.name, "velocity_source": src, "sample_rate_hz": rate, "delay_samples": delay,
-                 "encoder_counts_per_rev": counts, "gain": dg.gain, "K": sd.K, "closed_loop_eigenvalues_z": eig,
-                 **metrics}
-        if eig is not None:
-            entry["spectral_radius"] = float(max(np.hypot(*zz) for zz in eig))
-        runs.append(entry)
-        if delay == 0 and counts is None:
-            records[(case.name, src, rate)] = entry
+    job = DigitalJob(scenario=scenario, plant_kind=plant_kind, model=model, arm=arm, cases=tuple(cases),
+                     plan=tuple(plan))
+    runs = []
+    for part in map_units(executor or InlineExecutor(), evaluate_digital_runs, job,
+                          [[i] for i in range(len(plan))], kept="nothing of the sweep is kept; run it again"):
+        runs += part
+        bar.update(len(part))
     bar.close()
+    for (c, src, rate, delay, counts), entry in zip(plan, runs):
+        if delay == 0 and counts is None:
+            records[(cases[c].name, src, rate)] = entry
     slowest = {}
     for case in cases:
         for src in dg.velocity_sources:
@@ -184,4 +223,4 @@ def run_digital(scenario, plant_kind: str, model, *, cases, progress: bool = Fal
     return payload, {"digital": runs, "continuous": continuous}
 
 
-__all__ = ["run_digital", "sampled_loop_matrix", "update_cost"]
+__all__ = ["DigitalJob", "evaluate_digital_runs", "run_digital", "sampled_loop_matrix", "update_cost"]

@@ -49,7 +49,7 @@ from ..systems.kinds import design_state_feedback_of, spec_for
 from .closed_loops import check_sections
 from .disturbance import disturbance_metrics
 from .metrics import PAIRS
-from .parallel import map_units
+from .parallel import map_units, simulator_config_of, simulator_fields
 from .simulate import run_step, simulate_all
 
 _log = logging.getLogger("arm_drake.robustness")
@@ -90,20 +90,6 @@ class SweepJob:
     simulation: dict
     spec: tuple
     disturbance: object = None
-
-
-def simulator_config_of(fields: dict):
-    """Drake's ``SimulatorConfig`` from :func:`simulator_fields`' dict (in a worker)."""
-    from pydrake.systems.analysis import SimulatorConfig
-
-    return SimulatorConfig(**fields)
-
-
-def simulator_fields(config) -> dict:
-    """Drake's ``SimulatorConfig`` as a plain dict (it does not pickle)."""
-    names = ("integration_scheme", "max_step_size", "accuracy", "use_error_control", "target_realtime_rate",
-             "publish_every_time_step", "start_time")
-    return {n: getattr(config, n) for n in names}
 
 
 def simulation_fields(sim) -> dict:

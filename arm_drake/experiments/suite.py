@@ -49,7 +49,7 @@ from .workspace import make_workspace_job, run_workspace, workspace_offsets
 from .closed_loops import check_sections
 from .margins import frequency_grid, margins_entry, observer_cost
 from .noise import MakeNoisyLoop, run_noise
-from .parallel import InlineExecutor
+from .parallel import InlineExecutor, map_units
 from .simulate import simulate_steps
 
 
@@ -246,31 +246,28 @@ def _payload_head(name: str, plant_kind: str, model, scenario=None) -> dict:
 
 
 def run_cases(name: str, scenario, plant_kind: str, model, *, cases, steps=False, disturbance=False, noise=False,
-              limits=False, margins=False, progress: bool = False) -> ExperimentResult:
+              limits=False, margins=False, executor=None, progress: bool = False) -> ExperimentResult:
     """Run ``cases`` (designed on ``model``) through the chosen parts of the set; the experiment's result.
 
     ``limits``: False, True (the scenario's or the sizing rule's limits) or
-    ``"windup"`` (the integral experiment's, see :func:`experiment_limits`). ``progress``: a bar counting
-    the designs (on a terminal).
+    ``"windup"`` (the integral experiment's, see :func:`experiment_limits`). The designs go over
+    ``executor`` (inline by default), one design per unit, with the inline run's results; ``progress``: a bar
+    counting the designs (on a terminal).
     """
     designs, runs = [], {}
     lim_values, lim_source = (experiment_limits(scenario, model=model, demonstrate_windup=limits == "windup")
                               if limits and plant_kind == "nonlinear" else (None, None))
     holding = holding_torques_at_targets(model, scenario) if lim_values is not None else None
+    job = CasesJob(scenario=scenario, plant_kind=plant_kind, model=model, cases=tuple(cases),
+                   parts={"steps": steps, "disturbance": disturbance, "noise": noise, "margins": margins,
+                          "lim_values": lim_values, "holding": holding})
     bar = progress_bar(len(cases), name, "design", progress)
-    for case in cases:
-        bar.update(0)
-        entry, rec = design_entry(case, model), {}
-        try:
-            _run_parts(entry, rec, case, model, scenario, plant_kind, steps=steps, disturbance=disturbance,
-                       noise=noise, margins=margins, lim_values=lim_values, holding=holding)
-            entry["status"] = "ok"
-        except SimulationError as exc:  # one design's failure is that design's result; the others still run
-            entry = {**design_entry(case, model), "status": "failed", "reason": one_line(exc)}
-            rec = {}
-        designs.append(entry)
-        runs[case.name] = rec
-        bar.update()
+    for part in map_units(executor or InlineExecutor(), evaluate_cases, job, [[i] for i in range(len(cases))],
+                          kept="nothing of the experiment is kept; run it again"):
+        for entry, rec in part:
+            runs[cases[len(designs)].name] = rec
+            designs.append(entry)
+        bar.update(len(part))
     bar.close()
     payload = {**_payload_head(name, plant_kind, model, scenario), "designs": designs}
     if limits:
@@ -282,6 +279,37 @@ def run_cases(name: str, scenario, plant_kind: str, model, *, cases, steps=False
         payload["frequency_grid_rad_s"] = frequency_grid()
         payload["observer_cost_at_input"] = observer_cost([d for d in designs if d["status"] == "ok"])
     return ExperimentResult(payload, runs)
+
+
+@dataclass(frozen=True, kw_only=True)
+class CasesJob:
+    """What every design of :func:`run_cases` needs, picklable (the scenario through
+    :func:`~arm_drake.experiments.parallel.register_pickling`): the parts to run are ``parts``' keywords of
+    :func:`_run_parts`."""
+
+    scenario: object
+    plant_kind: str
+    model: object
+    cases: tuple
+    parts: dict
+
+
+def evaluate_cases(job: CasesJob, indices) -> list[tuple[dict, dict]]:
+    """(JSON entry, recorded runs) of the designs ``indices``: a design whose simulation fails or diverges is
+    that design's result (``status: failed`` and the ``reason``), and the others still run. A pure function of
+    its arguments."""
+    out = []
+    for i in indices:
+        case = job.cases[i]
+        entry, rec = design_entry(case, job.model), {}
+        try:
+            _run_parts(entry, rec, case, job.model, job.scenario, job.plant_kind, **job.parts)
+            entry["status"] = "ok"
+        except SimulationError as exc:  # one design's failure is that design's result; the others still run
+            entry = {**design_entry(case, job.model), "status": "failed", "reason": one_line(exc)}
+            rec = {}
+        out.append((entry, rec))
+    return out
 
 
 def _run_parts(entry, rec, case, model, scenario, plant_kind, *, steps, disturbance, noise, margins, lim_values,
@@ -425,8 +453,8 @@ class ExperimentContext:
     def run(self, cases, **parts) -> ExperimentResult:
         """:func:`run_cases` on the cases ``only`` keeps."""
         kept = [c for c in cases if c is not None and (self.only is None or c.name in self.only)]
-        return run_cases(self.name, self.scenario, self.plant_kind, self.model, cases=kept, progress=self.progress,
-                         **parts)
+        return run_cases(self.name, self.scenario, self.plant_kind, self.model, cases=kept, executor=self.executor,
+                         progress=self.progress, **parts)
 
 
 def run_disturbance(ctx: ExperimentContext) -> ExperimentResult:
@@ -481,7 +509,8 @@ def run_compare_designs(ctx: ExperimentContext) -> ExperimentResult:
 def run_digital_experiment(ctx: ExperimentContext) -> ExperimentResult:
     """``digital.designs`` as sampled controllers over the rates and velocity sources."""
     cases = [ctx.sf(k) for k in ctx.scenario.digital.designs]
-    parts, runs = run_digital(ctx.scenario, ctx.plant_kind, ctx.model, cases=cases, progress=ctx.progress)
+    parts, runs = run_digital(ctx.scenario, ctx.plant_kind, ctx.model, cases=cases, executor=ctx.executor,
+                              progress=ctx.progress)
     payload = {**_payload_head(ctx.name, ctx.plant_kind, ctx.model, ctx.scenario),
                "designs": [design_entry(c, ctx.model) for c in cases], **parts}
     return ExperimentResult(payload, runs)

@@ -160,3 +160,16 @@ def test_discrete_gains_place_the_mapped_poles_and_match_scipys_discrete_lqr(mod
     K = np.linalg.solve(R + Bd.T @ P @ Bd, Bd.T @ P @ Ad)
     np.testing.assert_allclose(d.K, K, rtol=1e-7, atol=1e-9)
     assert sampled_design(model, pp.sf, T=T, gain="emulation") is pp.sf
+
+
+def test_two_processes_give_the_inline_sweep_exactly(digital):
+    # the sampled runs go over the executor one run per unit: the same JSON, bit for bit (a diverged run's
+    # reason too), as the inline run of the module's fixture
+    from arm_drake.experiments.parallel import default_executor
+
+    s = ad.load_scenario(text=f"digital: {{sample_rates_hz: [5, 100, {FAST}], velocity_sources: [ideal, difference], "
+                              "designs: [pole_placement], coarse_encoder_counts_per_rev: 1}")
+    with default_executor(2) as ex:
+        parallel = json.loads(ad.to_json(run_experiment("digital", s, executor=ex).payload))
+    assert parallel == digital
+    assert any(r["diverged"] for r in parallel["runs"]) and any(not r["diverged"] for r in parallel["runs"])

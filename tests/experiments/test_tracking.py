@@ -115,7 +115,8 @@ def test_samples_from_the_command_line_and_where_they_do_not_apply(capsys):
                           (["experiment", "tracking", "--samples", "0"],
                            "--samples: expected a number of samples > 0, got 0"),
                           (["experiment", "tracking", "--workers", "2"],
-                           "--workers: runs the workspace map's cells or the tracking experiment's --samples; "
+                           "--workers: runs the independent work of torque-limits, compare-designs, margins, "
+                           "digital, workspace and tracking --samples; "
                            "expected no --workers with tracking without --samples"),
                           (["experiment", "tracking", "--samples", "2", "--plant", "linear"],
                            "samples: perturbed arms are nonlinear plants; expected --plant nonlinear")):
