@@ -159,6 +159,7 @@ def test_the_tracking_animation_plays_the_trajectory_and_its_hold(tracking_anima
     assert tracking_animation.frames == round(duration * FRAME_RATE) + 1
 
 
+@pytest.mark.slow
 def test_headless_chromium_shows_the_desired_path_the_framed_arm_and_the_open_controls(tracking_animation, tmp_path,
                                                                                        chromium):
     page = tmp_path / "tracking.html"

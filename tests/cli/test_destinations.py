@@ -150,6 +150,7 @@ def test_stdout_on_a_full_device_is_one_line():
                                    "expected room for it on the disk it is redirected to")
 
 
+@pytest.mark.slow
 def test_an_invalid_mplbackend_is_one_line_before_any_work_and_a_gui_one_is_not_needed(tmp_path):
     env = {**os.environ, "MPLBACKEND": "nonsense"}
     for argv in (["experiment", "lqr", "--out", str(tmp_path / "a")], ["simulate", "--out", str(tmp_path / "b")],
@@ -262,6 +263,7 @@ def test_a_full_disk_leaves_nothing_new_from_simulate(tmp_path, monkeypatch, cap
     assert sorted(p.name for p in out.iterdir()) == ["state_feedback_linear"]
 
 
+@pytest.mark.slow
 def test_sigterm_during_simulate_leaves_the_old_folder_and_a_rerun_leaves_no_tmp(tmp_path, capsys, monkeypatch):
     import arm_drake.report.tables as T
     from arm_drake.cli import Terminated

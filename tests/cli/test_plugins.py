@@ -70,6 +70,7 @@ def test_a_plugin_module_adds_a_kind_to_every_command(tmp_path):
     assert r.stderr.count("\n") == 1
 
 
+@pytest.mark.slow
 def test_an_installed_entry_point_adds_a_kind_without_an_option(tmp_path):
     (tmp_path / "half_lqr_entry.py").write_text(_plugin("half_lqr", ""))
     info = tmp_path / "half_lqr_entry-0.1.dist-info"

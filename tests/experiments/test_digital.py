@@ -21,7 +21,7 @@ FAST = 2000.0
 def digital():
     s = ad.load_scenario(text=f"digital: {{sample_rates_hz: [5, 100, {FAST}], velocity_sources: [ideal, difference], "
                               "designs: [pole_placement], coarse_encoder_counts_per_rev: 1}")
-    return json.loads(ad.to_json(run_experiment("digital", s).payload))
+    return json.loads(ad.to_json(run_experiment("digital", s).payload))  # inline: the parallel run's reference
 
 
 @pytest.fixture(scope="module")

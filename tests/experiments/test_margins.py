@@ -10,7 +10,10 @@ from arm_drake.experiments.suite import run_experiment, state_feedback_case, wit
 
 @pytest.fixture(scope="module")
 def margins():
-    return run_experiment("margins", ad.default_scenario()).payload
+    from arm_drake.experiments.parallel import default_executor
+
+    with default_executor(2) as ex:  # its designs on two processes (the inline JSON: tested below)
+        return run_experiment("margins", ad.default_scenario(), executor=ex).payload
 
 
 @pytest.fixture(scope="module")
@@ -281,3 +284,11 @@ def test_each_loop_crossing_agrees_with_python_controls_on_its_spline(model):
         np.testing.assert_allclose(np.sort(pm), np.sort(np.atleast_1d(want_pm)), atol=1e-3)
         found += gm.size + pm.size
     assert found > 0
+
+
+@pytest.mark.slow
+def test_two_processes_give_the_inline_margins_exactly(margins):
+    import json
+
+    inline = run_experiment("margins", ad.default_scenario()).payload
+    assert json.loads(ad.to_json(margins)) == json.loads(ad.to_json(inline))

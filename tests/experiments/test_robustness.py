@@ -366,6 +366,7 @@ def test_sigterm_stops_a_two_worker_sweep_within_two_seconds(tmp_path):
     assert not any(os.path.exists(f"/proc/{pid}") for pid in workers)  # no worker left behind
 
 
+@pytest.mark.slow
 def test_a_silent_scheduler_and_a_malformed_address_fail_fast(tmp_path):
     import socket
 
