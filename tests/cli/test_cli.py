@@ -477,6 +477,9 @@ def test_an_experiment_shows_its_progress_on_a_terminal_and_not_with_json(extra,
         os.close(master)
     assert done.returncode == 0
     text = err.decode(errors="replace")
-    assert ("decoupling" in text and "2/2" in text and "design" in text) == shown, text
+    # tqdm draws "decoupling:   0%| | 0/2 [...design/s]" at once; later counts only after its refresh interval
+    import re
+
+    assert bool(re.search(r"decoupling: .*\d/2 .*design", text)) == shown, text
     if not shown:
         assert text.strip() == ""

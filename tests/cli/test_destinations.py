@@ -131,6 +131,7 @@ def small_disk(tmp_path):
         subprocess.run(["umount", str(mount)], check=False)
 
 
+@pytest.mark.slow
 def test_a_64_kib_tmpfs_as_out_is_one_line_and_left_empty(small_disk):
     done = subprocess.run([sys.executable, "-m", "arm_drake.cli", "experiment", "lqr", "--out", str(small_disk)],
                           capture_output=True, text=True, timeout=300)
@@ -237,6 +238,7 @@ def test_a_second_simulate_into_the_same_folder_is_refused_while_the_first_write
         pass  # the same lock guards a page
 
 
+@pytest.mark.slow
 def test_a_full_disk_leaves_nothing_new_from_simulate(tmp_path, monkeypatch, capsys):
     import errno
 

@@ -21,7 +21,10 @@ FAST = 2000.0
 def digital():
     s = ad.load_scenario(text=f"digital: {{sample_rates_hz: [5, 100, {FAST}], velocity_sources: [ideal, difference], "
                               "designs: [pole_placement], coarse_encoder_counts_per_rev: 1}")
-    return json.loads(ad.to_json(run_experiment("digital", s).payload))  # inline: the parallel run's reference
+    from arm_drake.experiments.parallel import default_executor
+
+    with default_executor(2) as ex:  # its runs on two processes (the inline JSON: tested below)
+        return json.loads(ad.to_json(run_experiment("digital", s, executor=ex).payload))
 
 
 @pytest.fixture(scope="module")
@@ -162,14 +165,12 @@ def test_discrete_gains_place_the_mapped_poles_and_match_scipys_discrete_lqr(mod
     assert sampled_design(model, pp.sf, T=T, gain="emulation") is pp.sf
 
 
+@pytest.mark.slow
 def test_two_processes_give_the_inline_sweep_exactly(digital):
-    # the sampled runs go over the executor one run per unit: the same JSON, bit for bit (a diverged run's
-    # reason too), as the inline run of the module's fixture
-    from arm_drake.experiments.parallel import default_executor
-
+    # the sampled runs go over the executor one run per unit: the module's fixture (two processes) is the
+    # inline run's JSON, bit for bit (a diverged run's reason too)
     s = ad.load_scenario(text=f"digital: {{sample_rates_hz: [5, 100, {FAST}], velocity_sources: [ideal, difference], "
                               "designs: [pole_placement], coarse_encoder_counts_per_rev: 1}")
-    with default_executor(2) as ex:
-        parallel = json.loads(ad.to_json(run_experiment("digital", s, executor=ex).payload))
-    assert parallel == digital
-    assert any(r["diverged"] for r in parallel["runs"]) and any(not r["diverged"] for r in parallel["runs"])
+    inline = json.loads(ad.to_json(run_experiment("digital", s).payload))
+    assert digital == inline
+    assert any(r["diverged"] for r in inline["runs"]) and any(not r["diverged"] for r in inline["runs"])

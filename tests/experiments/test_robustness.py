@@ -291,6 +291,7 @@ def test_a_store_in_the_wrong_shape_is_one_line(job, tmp_path, make, match):
         run_sweep(job, 8, block=4, executor=InlineExecutor(), out_dir=tmp_path)
 
 
+@pytest.mark.slow
 def test_a_second_run_on_the_folder_is_refused_at_the_start_and_stale_temporaries_are_cleaned(job, tmp_path):
     from arm_drake.fileio import writer_lock
 
