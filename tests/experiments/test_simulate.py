@@ -117,3 +117,16 @@ def test_a_stop_a_library_swallowed_is_raised_again_within_a_step(eq15_model, eq
     finally:
         STOP["asked"] = None
     assert ad.run_step(cd, 1, 0.1, 1.0).t[-1] == pytest.approx(1.0)  # and only while asked
+    # a sampled loop on its fixed-step integrator checks between chunks of samples, not in a monitor
+    from arm_drake.experiments.simulate import integrator_for
+
+    sampled = ad.MakeClosedLoopDiagram(eq15_model, eq15_design.sf, plant="linear",
+                                       implementation=ad.Implementation(sample_period_s=0.01))
+    config = integrator_for(sampled, ad.default_scenario().simulation)
+    STOP["asked"] = KeyboardInterrupt
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            ad.run_step(sampled, 1, 0.1, 1.0, simulator_config=config)
+    finally:
+        STOP["asked"] = None
+    assert ad.run_step(sampled, 1, 0.1, 1.0, simulator_config=config).t[-1] == pytest.approx(1.0)
