@@ -298,8 +298,12 @@ def multivariable_disk_margin(Lsys, omega=OMEGA) -> float:
     coarse = np.logspace(np.log10(omega[0]), np.log10(omega[-1]), COARSE_POINTS)
     dm = _structured_disk_margins(Lsys, coarse, coarse=True)
     minima = [i for i in range(dm.size) if (i == 0 or dm[i] <= dm[i - 1]) and (i == dm.size - 1 or dm[i] <= dm[i + 1])]
-    best = float(dm.min())
-    for i in sorted(minima, key=lambda i: dm[i])[:3]:
+    worst = sorted(minima, key=lambda i: dm[i])[:3]
+    if k <= SLYCOT_MAX_CHANNELS:
+        best = float(dm.min())  # the coarse values are the structured value itself
+    else:  # Osborne's coarse values only locate the minima: a looser bound, never the margin reported
+        best = float(_structured_disk_margins(Lsys, coarse[worst]).min())
+    for i in worst:
         lo, hi = coarse[max(i - 1, 0)], coarse[min(i + 1, dm.size - 1)]
         fine = np.logspace(np.log10(lo), np.log10(hi), REFINE_POINTS)
         best = min(best, float(_structured_disk_margins(Lsys, fine).min()))

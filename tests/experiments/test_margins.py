@@ -292,3 +292,30 @@ def test_two_processes_give_the_inline_margins_exactly(margins):
 
     inline = run_experiment("margins", ad.default_scenario()).payload
     assert json.loads(ad.to_json(margins)) == json.loads(ad.to_json(inline))
+
+
+def test_a_six_channel_margin_is_the_d_scaled_value_not_osbornes_looser_bound(margins):
+    # the coarse grid of a six-channel loop is Osborne's bound (it only locates the minima); the margin reported
+    # is the D-scaled bound's own minimum: no deeper on a dense grid around it, and above Osborne's coarse value
+    import control as ct
+
+    from arm_drake.experiments import margins as M
+    from arm_drake.experiments.suite import ExperimentContext
+
+    s = ad.default_scenario()
+    ctx = ExperimentContext(name="margins", scenario=s, plant_kind="nonlinear")
+    Kn, measured, _ = M.running_controller(ctx.model, ctx.sf("decoupling"), plant="nonlinear", arm=s.arm)
+    L = M.plant_for(ctx.model, measured) * Kn
+    assert L.ninputs == 6
+    reported = next(d for d in margins["designs"] if d["name"] == "decoupling")["margins"]["output"]
+    reported = reported["multivariable"]["disk_margin"]
+    coarse = np.logspace(-2, 4, M.COARSE_POINTS)
+    osborne = M._structured_disk_margins(L, coarse, coarse=True)
+    w0 = coarse[np.argmin(osborne)]
+    dense = np.logspace(np.log10(w0) - 0.2, np.log10(w0) + 0.2, 200)
+    k = 6
+    S = ct.feedback(ct.ss(np.zeros((0, 0)), np.zeros((0, k)), np.zeros((k, 0)), np.eye(k)), L)
+    Ms = np.moveaxis(M.response(S, dense), -1, 0) - 0.5 * np.eye(k)
+    deepest = min(1.0 / mu_upper_bound(m) for m in Ms)
+    assert osborne.min() < reported  # Osborne's coarse bound is looser there (it was reported before)
+    assert reported <= deepest + 1e-6 and reported >= deepest - 1e-3
