@@ -233,8 +233,6 @@ def cmd_experiment(args) -> int:
     parallel = exp.executor and (not exp.samples or args.samples is not None)
     for option, given in (("--workers", args.workers is not None), ("--scheduler", args.scheduler is not None)):
         if given and not parallel:
-            from .experiments.registry import experiment_names
-
             takers = [n for n in experiment_names() if experiment(n).executor and not experiment(n).samples]
             raise ConfigError(f"{option}: runs the independent work of {', '.join(takers)} and tracking --samples; "
                               f"expected no {option} with {args.name}" + (" without --samples" if exp.samples

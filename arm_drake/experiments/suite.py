@@ -372,8 +372,9 @@ def run_experiment(name: str, scenario, plant_kind: str = "nonlinear", only=None
     only : sequence of str, optional
         Keep only the designs of these names (all by default).
     executor : Executor, optional
-        Where the ``workspace`` map's cells and the tracking samples run (a process pool, a Dask client's
-        executor); inline by default.
+        Where the independent work runs (a process pool, a Dask client's executor): the designs of the
+        experiments that go through :func:`run_cases`, the digital sweep's runs, the ``workspace`` map's cells,
+        the tracking samples; inline by default. The results are the inline run's.
     samples : int, optional
         ``tracking`` only: also run every design on this many arms of ``robustness.uncertainty``
         (``robustness.seed``), the designs made on the nominal arm.
