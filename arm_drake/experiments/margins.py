@@ -148,8 +148,10 @@ def channel_names(measured: str, loop_point: str) -> list[str]:
 
 #: Points of the coarse grid the multivariable disk margin is first evaluated on, and of each refinement.
 COARSE_POINTS, REFINE_POINTS = 200, 30
-#: Loops with more channels than this get the structured value from :func:`mu_upper_bound`, not slycot.
-SLYCOT_MAX_CHANNELS = 3
+#: Loops of up to this many channels get the structured value on the coarse grid too (python-control's
+#: ``disk_margins`` with slycot's AB13MD did, before :func:`mu_upper_bounds`); beyond, Osborne's looser bound
+#: only locates the worst frequencies there (AB13MD stalled for minutes on six channels).
+PRECISE_COARSE_MAX_CHANNELS = 3
 
 
 def response(sys, omega) -> np.ndarray:
@@ -222,6 +224,78 @@ def _scaled_norms(Ms: np.ndarray, logd: np.ndarray) -> np.ndarray:
     return np.linalg.svd(e[..., :, None] * Ms / e[..., None, :], compute_uv=False)[..., 0]
 
 
+def _norms_and_gradients(Ms: np.ndarray, x: np.ndarray):
+    """sigma_max(D M D^-1) and its gradient in x = log d[1:] (d[0] = 1) for each matrix of the stack:
+    ``sigma (|u_i|^2 - |v_i|^2)`` from the top singular vectors."""
+    e = np.exp(np.concatenate([np.zeros((x.shape[0], 1)), x], axis=1))
+    U, s, Vh = np.linalg.svd(e[:, :, None] * Ms / e[:, None, :])
+    g = s[:, :1] * (np.abs(U[:, :, 0]) ** 2 - np.abs(Vh[:, 0, :]) ** 2)
+    return s[:, 0], g[:, 1:]
+
+
+#: Frequencies whose bound is within this of the grid's largest get it polished one at a time (six channels).
+POLISH_RTOL = 1e-3
+#: Iterations of the batched BFGS on log D, and backtracking halvings of a step.
+BFGS_ITERATIONS, LINE_SEARCH_HALVINGS = 200, 40
+
+
+def mu_upper_bounds(Ms: np.ndarray) -> np.ndarray:
+    """:func:`mu_upper_bound` of every matrix of the stack ``Ms`` (``(N, k, k)``) at once.
+
+    BFGS on log D, the stack's matrices side by side: Osborne's start, the exact gradient, an Armijo
+    backtracking step per matrix. A matrix stops when a step no longer lowers its bound by 1e-13 relative.
+    Written by hand because no library minimizes many small problems in one batch (scipy's minimize takes one
+    at a time, at about 5 ms each here). Against slycot's AB13MD on three-channel loops and random matrices it
+    agrees to 1e-7 or is lower (a tighter valid bound); tested.
+    """
+    Ms = np.asarray(Ms, dtype=complex)
+    N, k = Ms.shape[0], Ms.shape[1]
+    x = np.clip(osborne_scalings(Ms)[:, 1:], -MAX_LOG_SCALING, MAX_LOG_SCALING)
+    f, g = _norms_and_gradients(Ms, x)
+    start = np.minimum(f, np.linalg.svd(Ms, compute_uv=False)[:, 0])
+    n = k - 1
+    eye = np.eye(n)
+    H = np.broadcast_to(eye, (N, n, n)).copy()  # inverse Hessian approximations
+    active, reset = np.ones(N, dtype=bool), np.zeros(N, dtype=bool)
+    for _ in range(BFGS_ITERATIONS):
+        p = -np.einsum("nij,nj->ni", H, g)
+        slope = np.einsum("ni,ni->n", g, p)
+        uphill = slope >= 0  # not a descent direction: steepest descent, and the approximation reset
+        H[uphill], p[uphill] = eye, -g[uphill]
+        slope[uphill] = -np.einsum("ni,ni->n", g[uphill], g[uphill])
+        alpha, accepted = np.ones(N), np.zeros(N, dtype=bool)
+        x_new, f_new, g_new = x.copy(), f.copy(), g.copy()
+        for _ in range(LINE_SEARCH_HALVINGS):
+            todo = np.nonzero(active & ~accepted)[0]
+            if todo.size == 0:
+                break
+            xt = np.clip(x[todo] + alpha[todo, None] * p[todo], -MAX_LOG_SCALING, MAX_LOG_SCALING)
+            ft, gt = _norms_and_gradients(Ms[todo], xt)
+            ok = ft <= f[todo] + 1e-4 * alpha[todo] * slope[todo]
+            x_new[todo[ok]], f_new[todo[ok]], g_new[todo[ok]] = xt[ok], ft[ok], gt[ok]
+            accepted[todo[ok]] = True
+            alpha[todo[~ok]] *= 0.5
+        s_, y_ = x_new - x, g_new - g
+        sy = np.einsum("ni,ni->n", s_, y_)
+        update = accepted & (sy > 1e-300)
+        if update.any():
+            rho = 1.0 / sy[update]
+            V = eye - rho[:, None, None] * np.einsum("ni,nj->nij", s_[update], y_[update])
+            H[update] = (np.einsum("nij,njk,nlk->nil", V, H[update], V)
+                         + rho[:, None, None] * np.einsum("ni,nj->nij", s_[update], s_[update]))
+        lowered = f - f_new
+        x, f, g = x_new, f_new, g_new
+        # where the curvature model has gone stale at a kink (two top singular values meet), one more try by
+        # steepest descent before a matrix stops
+        retry = active & ~accepted & ~reset
+        H[retry] = eye
+        active = (active & accepted & (lowered > 1e-13 * np.abs(f))) | retry
+        reset = retry
+        if not active.any():
+            break
+    return np.minimum(f, start)
+
+
 def mu_upper_bound(M: np.ndarray, *, optimize: bool = True) -> float:
     """The D-scaling upper bound of the structured singular value for independent complex scalar
     perturbations of each channel: min over positive diagonal D of sigma_max(D M D^-1).
@@ -264,15 +338,19 @@ def _structured_disk_margins(Lsys, omega, *, coarse: bool = False) -> np.ndarray
     import control as ct
 
     k = Lsys.ninputs
-    if k <= SLYCOT_MAX_CHANNELS:
-        return np.atleast_1d(np.asarray(ct.disk_margins(Lsys, omega, skew=0.0, returnall=True)[0], dtype=float))
     eye = ct.ss(np.zeros((0, 0)), np.zeros((0, k)), np.zeros((k, 0)), np.eye(k))
     Ms = np.moveaxis(response(ct.feedback(eye, Lsys), omega), -1, 0) - 0.5 * np.eye(k)
-    if coarse:  # Osborne's scaling alone, every frequency at once
+    if coarse and k > PRECISE_COARSE_MAX_CHANNELS:  # Osborne's scaling alone, every frequency at once
         logd = osborne_scalings(Ms)
         bound = np.minimum(_scaled_norms(Ms, logd), np.linalg.svd(Ms, compute_uv=False)[:, 0])
         return 1.0 / bound
-    return np.array([1.0 / mu_upper_bound(M) for M in Ms])
+    mu = mu_upper_bounds(Ms)
+    if k > PRECISE_COARSE_MAX_CHANNELS:
+        # six channels: the batched BFGS can stall at a kink (two top singular values meeting) 1e-5 above the
+        # bound; where the margin is decided, the bound is polished one frequency at a time (L-BFGS-B)
+        for i in np.nonzero(mu >= mu.max() * (1.0 - POLISH_RTOL))[0]:
+            mu[i] = min(mu[i], mu_upper_bound(Ms[i]))
+    return 1.0 / mu
 
 
 def check_closed_loop_stable(S) -> None:
@@ -288,8 +366,9 @@ def check_closed_loop_stable(S) -> None:
 def multivariable_disk_margin(Lsys, omega=OMEGA) -> float:
     """The multivariable balanced disk margin (simultaneous independent disk perturbations of every channel),
     minimised over ``omega``'s range: on a coarse grid first, then on fine grids around its three lowest
-    local minima. python-control's ``disk_margins`` (slycot's structured singular value) for loops of up to
-    three channels, :func:`mu_upper_bound` beyond."""
+    local minima; the structured value from :func:`mu_upper_bounds` (python-control's ``disk_margins`` with
+    slycot's AB13MD gives the same to 1e-6 where it finishes), Osborne's bound alone on the coarse grid of a loop
+    of more than three channels."""
     import control as ct
 
     k = Lsys.ninputs
@@ -299,7 +378,7 @@ def multivariable_disk_margin(Lsys, omega=OMEGA) -> float:
     dm = _structured_disk_margins(Lsys, coarse, coarse=True)
     minima = [i for i in range(dm.size) if (i == 0 or dm[i] <= dm[i - 1]) and (i == dm.size - 1 or dm[i] <= dm[i + 1])]
     worst = sorted(minima, key=lambda i: dm[i])[:3]
-    if k <= SLYCOT_MAX_CHANNELS:
+    if k <= PRECISE_COARSE_MAX_CHANNELS:
         best = float(dm.min())  # the coarse values are the structured value itself
     else:  # Osborne's coarse values only locate the minima: a looser bound, never the margin reported
         best = float(_structured_disk_margins(Lsys, coarse[worst]).min())

@@ -319,3 +319,28 @@ def test_a_six_channel_margin_is_the_d_scaled_value_not_osbornes_looser_bound(ma
     deepest = min(1.0 / mu_upper_bound(m) for m in Ms)
     assert osborne.min() < reported  # Osborne's coarse bound is looser there (it was reported before)
     assert reported <= deepest + 1e-6 and reported >= deepest - 1e-3
+
+
+def test_the_batched_bound_agrees_with_slycot_and_python_controls_disk_margins(model):
+    # every matrix of a stack at once: slycot's AB13MD to 1e-6 (or lower: a tighter valid bound) on random
+    # badly scaled matrices, never above Osborne's; and python-control's disk_margins (slycot) on a whole
+    # three-channel loop, frequency by frequency
+    import control as ct
+    import slycot
+
+    from arm_drake.experiments import margins as M
+
+    rng = np.random.default_rng(11)
+    Ms = rng.normal(size=(200, 3, 3)) + 1j * rng.normal(size=(200, 3, 3))
+    Ms *= np.exp(2 * rng.normal(size=(200, 3, 1))) / np.exp(2 * rng.normal(size=(200, 1, 3)))
+    got = M.mu_upper_bounds(Ms)
+    want = np.array([slycot.ab13md(m, np.ones(3, dtype=np.int64), 2 * np.ones(3, dtype=np.int64))[0] for m in Ms])
+    assert np.all(got <= want * (1 + 1e-6)) and np.all(got >= want * (1 - 1e-6))
+    osborne = np.array([mu_upper_bound(m, optimize=False) for m in Ms])
+    assert np.all(got <= osborne * (1 + 1e-12))
+    K = ad.design_report_controller(model, [5.0, 7.5, 7.3]).sf.K
+    L = ct.ss(np.zeros((0, 0)), np.zeros((0, 6)), np.zeros((3, 0)), K) * plant_for(model, "state")
+    w = np.logspace(-1, 2, 60)
+    np.testing.assert_allclose(M._structured_disk_margins(L, w),
+                               np.asarray(ct.disk_margins(L, w, skew=0.0, returnall=True)[0], dtype=float),
+                               rtol=1e-6)
