@@ -122,9 +122,7 @@ def guarded(fn, name: str):
 
 def positive(x, where: str, what: str = "a value") -> float:
     """``x`` as a float if it is a finite number > 0; else an :class:`ArgumentError` naming ``where``."""
-    if not _is_real(x) or not math.isfinite(float(x)):
-        raise ArgumentError(f"{where}: expected {what} > 0, got {x!r}")
-    if x <= 0:
+    if not _is_real(x) or not math.isfinite(float(x)) or x <= 0:
         raise ArgumentError(f"{where}: expected {what} > 0, got {x!r}")
     return float(x)
 

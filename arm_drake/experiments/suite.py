@@ -262,11 +262,12 @@ def run_cases(name: str, scenario, plant_kind: str, model, *, cases, steps=False
                    parts={"steps": steps, "disturbance": disturbance, "noise": noise, "margins": margins,
                           "lim_values": lim_values, "holding": holding})
     bar = progress_bar(len(cases), name, "design", progress)
-    for part in map_units(executor or InlineExecutor(), evaluate_cases, job, [[i] for i in range(len(cases))],
-                          kept="nothing of the experiment is kept; run it again"):
-        for entry, rec in part:
-            runs[cases[len(designs)].name] = rec
+    units = [[i] for i in range(len(cases))]
+    for unit, part in zip(units, map_units(executor or InlineExecutor(), evaluate_cases, job, units,
+                                           kept="nothing of the experiment is kept; run it again")):
+        for i, (entry, rec) in zip(unit, part):
             designs.append(entry)
+            runs[cases[i].name] = rec
         bar.update(len(part))
     bar.close()
     payload = {**_payload_head(name, plant_kind, model, scenario), "designs": designs}
