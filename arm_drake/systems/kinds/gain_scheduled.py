@@ -19,6 +19,7 @@ pole placement there (``K`` and ``G`` of its design).
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -58,8 +59,10 @@ class SchedulingTable:
         self.counts = np.asarray(spec.poses_per_joint, dtype=int)
         self.breakpoints = tuple(np.linspace(-np.pi, np.pi, n) for n in self.counts)
         self._spacing = 2 * np.pi / (self.counts - 1)
+        self._spacing_list, self._top = self._spacing.tolist(), (self.counts - 2).tolist()
         self._linearize = EquilibriumLinearizer(arm)
         self._nodes: dict = {}
+        self._last = None  # (cell key, stacked corners) of the last call of _cell
 
     @property
     def designed(self) -> int:
@@ -96,19 +99,43 @@ class SchedulingTable:
         Written here rather than with scipy's ``RegularGridInterpolator``, which needs every node's value
         before the first call; this blends the 8 corners of the one cell ``q`` is in.
         """
-        s = (wrap(q) + np.pi) / self._spacing
-        lower = np.minimum(np.floor(s).astype(int), self.counts - 2)
-        w = s - lower
-        weights = np.prod(np.where(_CORNERS == 1, w, 1.0 - w), axis=1)
-        u0, K, G = np.zeros(3), np.zeros((3, 6)), np.zeros((3, 3))
-        for corner, weight in zip(_CORNERS, weights):
-            if weight == 0.0:
-                continue  # a corner that does not count need not be designed
-            cu, cK, cG = self.node(lower + corner)
-            u0 += weight * cu
-            K += weight * cK
-            G += weight * cG
-        return u0, K, G
+        weights, (u0s, Ks, Gs, _) = self._cell(q)
+        return weights @ u0s, (weights @ Ks.reshape(8, 18)).reshape(3, 6), (weights @ Gs.reshape(8, 9)).reshape(3, 3)
+
+    def torque(self, q, error, qdot) -> np.ndarray:
+        """``u0(q) + G(q) error - K(q) [0; qdot]`` [N m]: the law's torque, the corners' torques blended (the same
+        value as blending the gains first, in one product per step)."""
+        weights, (u0s, _, _, M) = self._cell(q)
+        return weights @ (u0s + (M @ np.concatenate((error, qdot))).reshape(8, 3))
+
+    def _cell(self, q):
+        """The 8 corner weights at ``q`` and the corners' (u0, K, G) stacked, (8, 3), (8, 3, 6), (8, 3, 3), with
+        ``[G, -K[:, 3:]]`` of every corner stacked as a (24, 6) matrix.
+
+        A run stays in one cell for many integrator steps, and the law is evaluated at each of them: the
+        stacked corners of the last cell are kept, so a step costs one weighted sum instead of 8 lookups.
+        A corner whose weight is 0 is left undesigned (zeros): it does not count.
+        """
+        # three angles: Python floats cost less per call than numpy's small-array operations
+        lower, pairs = [], []
+        for qk, spacing, top in zip(np.asarray(q, dtype=float).tolist(), self._spacing_list, self._top):
+            sk = ((qk + math.pi) % (2 * math.pi)) / spacing  # wrap() into [0, 2 pi), in grid steps
+            lk = min(math.floor(sk), top)
+            lower.append(lk)
+            pairs.append((1.0 - (sk - lk), sk - lk))
+        (a0, a1), (b0, b1), (c0, c1) = pairs  # the corners in np.ndindex(2, 2, 2) order
+        weights = np.array([a0 * b0 * c0, a0 * b0 * c1, a0 * b1 * c0, a0 * b1 * c1,
+                            a1 * b0 * c0, a1 * b0 * c1, a1 * b1 * c0, a1 * b1 * c1])
+        used = weights != 0.0
+        key = (tuple(lower), tuple(used.tolist()))
+        lower = np.array(lower)
+        if self._last is None or self._last[0] != key:
+            u0s, Ks, Gs = np.zeros((8, 3)), np.zeros((8, 3, 6)), np.zeros((8, 3, 3))
+            for k in np.flatnonzero(used):
+                u0s[k], Ks[k], Gs[k] = self.node(lower + _CORNERS[k])
+            M = np.concatenate((Gs, -Ks[:, :, 3:]), axis=2).reshape(24, 6)
+            self._last = (key, (u0s, Ks, Gs, M))
+        return weights, self._last[1]
 
 
 _TABLES: dict = {}
@@ -171,8 +198,7 @@ class GainScheduledLaw(LeafSystem):
     def _calc_u(self, context, output):
         x = self._state.Eval(context)
         q, qdot = x[:3], x[3:]
-        u0, K, G = self._table.at(q)
-        output.SetFromVector(u0 + G @ (self._q0 + self._reference.Eval(context) - q) - K[:, 3:] @ qdot)
+        output.SetFromVector(self._table.torque(q, self._q0 + self._reference.Eval(context) - q, qdot))
 
 
 def design(model, spec: GainScheduled):
