@@ -129,7 +129,7 @@ def cmd_search(args) -> int:
     if args.placement:
         cfg.search.placement = args.placement
     model = linear_model(cfg, args.source, args.at)
-    res = search(model, cfg.search, args.csv, progress=not args.no_progress, fast=not args.slow, workers=workers,
+    res = search(model, cfg.search, args.csv, progress=not (args.no_progress or args.json), fast=not args.slow, workers=workers,
                  allow_large=args.allow_large)
     if args.json:
         _json(res.payload())
@@ -409,7 +409,7 @@ def cmd_robustness(args) -> int:
     with writer_lock(Path(args.out) / "blocks") if args.out else contextlib.nullcontext():
         with context as executor:
             sweep = run_sweep(job, rb.samples, block=rb.block, executor=executor, out_dir=args.out,
-                              progress=not args.no_progress)
+                              progress=not (args.no_progress or args.json))
         payload = summarize(sweep)
         if args.out:
             write_robustness(sweep, payload, Path(args.out))

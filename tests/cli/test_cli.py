@@ -448,9 +448,8 @@ def test_sigint_ends_experiment_digital_within_two_seconds():
     assert took < 2.0, f"SIGINT took {took:.2f} s"  # a behaviour bound the issue sets, not a speed benchmark
 
 
-@pytest.mark.parametrize("extra, shown", [([], True), (["--json"], False)], ids=["terminal", "json"])
-def test_an_experiment_shows_its_progress_on_a_terminal_and_not_with_json(extra, shown):
-    # stderr a terminal (a pseudo-terminal here): a bar counting the designs; --json keeps stderr quiet too
+def _stderr_on_a_terminal(argv) -> str:
+    """What ``arm-drake argv`` writes to stderr when stderr is a terminal (a pseudo-terminal of 100 columns)."""
     import os
     import pty
 
@@ -461,8 +460,8 @@ def test_an_experiment_shows_its_progress_on_a_terminal_and_not_with_json(extra,
     master, slave = pty.openpty()
     fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))  # a terminal's size: 100 columns
     try:
-        done = subprocess.run([sys.executable, "-m", "arm_drake.cli", "experiment", "decoupling", *extra],
-                              stdout=subprocess.PIPE, stderr=slave, timeout=300)
+        done = subprocess.run([sys.executable, "-m", "arm_drake.cli", *argv], stdout=subprocess.PIPE, stderr=slave,
+                              timeout=300)
         os.close(slave)
         err = b""
         while True:
@@ -476,10 +475,24 @@ def test_an_experiment_shows_its_progress_on_a_terminal_and_not_with_json(extra,
     finally:
         os.close(master)
     assert done.returncode == 0
-    text = err.decode(errors="replace")
+    return err.decode(errors="replace")
+
+
+@pytest.mark.parametrize("extra, shown", [([], True), (["--json"], False)], ids=["terminal", "json"])
+def test_an_experiment_shows_its_progress_on_a_terminal_and_not_with_json(extra, shown):
+    # stderr a terminal: a bar counting the designs; --json keeps stderr quiet too
+    text = _stderr_on_a_terminal(["experiment", "decoupling", *extra])
     # tqdm draws "decoupling:   0%| | 0/2 [...design/s]" at once; later counts only after its refresh interval
     import re
 
     assert bool(re.search(r"decoupling: .*\d/2 .*design", text)) == shown, text
     if not shown:
         assert text.strip() == ""
+
+
+@pytest.mark.parametrize("argv", [["robustness", "--samples", "2", "--workers", "1", "--json"],
+                                  ["search", "--set", "search: {alpha1: [5, 5, 1], alpha2: [7, 7.5, 0.5], "
+                                   "alpha3: [7, 7.5, 0.5]}", "--json"]], ids=["robustness", "search"])
+def test_json_keeps_a_terminal_quiet(argv):
+    # --json alone (without --no-progress) keeps stderr free of progress bars, as for the experiments
+    assert _stderr_on_a_terminal(argv).strip() == ""
