@@ -468,10 +468,16 @@ def cmd_reproduce(args) -> int:
     from .fileio import check_replaceable_dir
     from .report.reproduce import reproduce
 
+    from .experiments.parallel import check_workers, default_executor
+
     check_replaceable_dir(args.out, "--out")
     _check_figures()
-    reproduce(args.config, Path(args.out), progress=not args.quiet, scenario_name=args.scenario,
-              overrides=args.set, allow_large=args.allow_large)
+    workers, note = check_workers(args.workers)
+    if note:
+        print(f"arm-drake: {note}", file=sys.stderr)
+    with default_executor(workers) as executor:
+        reproduce(args.config, Path(args.out), progress=not args.quiet, scenario_name=args.scenario,
+                  overrides=args.set, allow_large=args.allow_large, executor=executor)
     return 0
 
 
@@ -610,6 +616,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress output")
     p.add_argument("--allow-large", action="store_true",
                    help="run a search grid of more than 1,000,000 combinations (refused otherwise)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="local processes for the experiments' independent parts (default: all cores)")
     p.set_defaults(func=cmd_reproduce)
 
     p = sub.add_parser("experiment", help="run an experiment beyond the report (each design side by side)")

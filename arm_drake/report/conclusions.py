@@ -20,27 +20,37 @@ from .tables import format_table
 CONCLUSION_RATES_HZ = [5.0, 10.0, 20.0, 50.0, 200.0]
 
 
+#: What the evidence keeps of each sampled run.
+RUN_FIELDS = ("sample_rate_hz", "delay_samples", "encoder_counts_per_rev", "velocity_source", "n_meeting_spec")
+
+
 def _fmt(v, digits=3):
     return "-" if v is None else f"{v:.{digits}g}"
 
 
-def conclusions_evidence(cfg, results: dict) -> dict:
-    """The numbers the verdicts rest on (into ``results["conclusions"]``)."""
+def conclusions_evidence(cfg, results: dict, *, executor=None) -> dict:
+    """The numbers the verdicts rest on (into ``results["conclusions"]``); ``executor`` runs the margins' designs
+    and the sampled runs."""
     pairs = results["compare"]["pairs"]
     diag = [p for p in pairs if p["input"] == p["output"]]
     worst = {k: max(p[k] for p in diag) for k in ("sf_settling_time_s", "obc_settling_time_s",
                                                    "obc_estimation_error_settling_time_s")}
     names = ("pole_placement", "pole_placement+luenberger", "pole_placement+kalman")
-    margins = run_experiment("margins", cfg, "nonlinear", only=names).payload
+    margins = run_experiment("margins", cfg, "nonlinear", only=names, executor=executor).payload
     by = {d["name"]: d["margins"] for d in margins["designs"]}
     disk = {point: {n: by[n][point]["multivariable"]["disk_margin"] for n in names} for point in ("input", "output")}
+    # the margins with the gain range [dB] and phase [deg] each guarantees, for the bottom line
+    disk_full = {point: {n: by[n][point]["multivariable"] for n in names} for point in ("input", "output")}
     digital_cfg = dataclasses.replace(cfg, digital=dataclasses.replace(
         cfg.digital, sample_rates_hz=list(CONCLUSION_RATES_HZ), designs=["pole_placement"]))
-    digital = run_experiment("digital", digital_cfg, "nonlinear").payload
+    digital = run_experiment("digital", digital_cfg, "nonlinear", executor=executor).payload
+    coarse = next(r for r in digital["runs"] if r["delay_samples"] or r["encoder_counts_per_rev"] is not None)
     disturbance = {d["kind"]: d["disturbance"] for d in results["compare_designs"]["designs"]}
     offset = {k: max(v["steady_state_error_rad"]) if v.get("steady_state_error_rad") else None
               for k, v in disturbance.items()}
-    return {"fig5_worst_diagonal_settling_s": worst, "disk_margin": disk,
+    return {"fig5_worst_diagonal_settling_s": worst, "disk_margin": disk, "disk": disk_full,
+            "digital_coarse": {k: coarse[k] for k in RUN_FIELDS},
+            "digital_runs": [{k: r[k] for k in RUN_FIELDS} for r in digital["runs"]],
             "slowest_rate_meeting_spec_hz": digital["slowest_rate_meeting_spec_hz"]["pole_placement"],
             "digital_rates_hz": digital["sample_rates_hz"], "update_cost": digital["update_cost"],
             "disturbance_offset_rad": offset}
@@ -96,10 +106,10 @@ def conclusion_rows(ev: dict) -> list[list[str]]:
     return rows
 
 
-def conclusions_section(cfg, results: dict, progress) -> list[str]:
+def conclusions_section(cfg, results: dict, progress, *, executor=None) -> list[str]:
     """Section 9's Markdown; the evidence goes into ``results["conclusions"]``."""
     progress("the report's conclusions, tested: margins and sampled runs of its design")
-    ev = conclusions_evidence(cfg, results)
+    ev = conclusions_evidence(cfg, results, executor=executor)
     rows = conclusion_rows(ev)
     results["conclusions"] = {"evidence": ev, "rows": [dict(zip(("claim", "evidence", "verdict"), r)) for r in rows]}
     return [

@@ -29,6 +29,8 @@ from ..model.linearize import linear_model
 from ..systems.diagrams import MakeReportDiagram
 from ..systems.graphviz import export_graphviz
 from ..systems.kinds import design_controller
+from .bottom_line import BOTTOM_LINE_SAMPLES, beyond_pose_evidence, beyond_pose_section, bottom_line_findings, \
+    bottom_line_section
 from .conclusions import conclusions_section
 from .experiments import experiment_figures, experiment_table
 from .tables import format_table, model_payload, to_json, versus_rows
@@ -143,11 +145,11 @@ def decoupling_section(cfg, eq15, comp, results: dict, *, progress, allow_large:
     ]
 
 
-def designs_section(cfg, out: Path, results: dict, progress) -> list[str]:
+def designs_section(cfg, out: Path, results: dict, progress, *, executor=None) -> list[str]:
     """Section 7: every design through the steps, a disturbance, noise and torque limits (``compare-designs``)."""
 
     progress("designs compared on the nonlinear arm: steps, disturbance, noise, torque limits")
-    result = run_experiment("compare-designs", cfg, "nonlinear")
+    result = run_experiment("compare-designs", cfg, "nonlinear", executor=executor)
     results["compare_designs"] = result.payload
     figures = experiment_figures(result, cfg, out / "designs")
     d, nz = cfg.disturbance, cfg.noise
@@ -169,8 +171,10 @@ def designs_section(cfg, out: Path, results: dict, progress) -> list[str]:
     return lines + [""]
 
 
-def control_section(cfg, progress, out: Path, allow_large: bool = False) -> tuple[list[str], dict]:
-    """Search, Fig2, Fig5, the nonlinear arm, figures and graphviz."""
+def control_section(cfg, progress, out: Path, allow_large: bool = False, *, executor=None
+                    ) -> tuple[list[str], dict]:
+    """Search, Fig2, Fig5, the nonlinear arm, figures and graphviz, the conclusions and the bottom line's evidence
+    (``results["bottom_line"]``); ``executor`` runs the experiments' independent parts."""
     # lazy: scipy's and python-control's placement, only for a search
     from ..search import search
     # lazy: matplotlib, only for figures
@@ -311,7 +315,7 @@ def control_section(cfg, progress, out: Path, allow_large: bool = False) -> tupl
 
     # --- beyond the report: decoupling and the designs compared -------------------------
     lines += decoupling_section(cfg, eq15, comp, results, progress=progress, allow_large=allow_large)
-    lines += designs_section(cfg, out, results, progress)
+    lines += designs_section(cfg, out, results, progress, executor=executor)
 
     # --- figures and graphviz ------------------------------------------------------------
     progress("figures and graphviz")
@@ -346,13 +350,22 @@ def control_section(cfg, progress, out: Path, allow_large: bool = False) -> tupl
         "![landscape](search_landscape.png) ![poles](pole_map.png)",
         "",
     ]
-    lines += conclusions_section(cfg, results, progress)
+    lines += conclusions_section(cfg, results, progress, executor=executor)
+    progress(f"beyond the pose: {BOTTOM_LINE_SAMPLES} perturbed arms, the workspace map and the large motion")
+    beyond = beyond_pose_evidence(cfg, executor=executor)
+    lines += beyond_pose_section(beyond)
+    findings = bottom_line_findings(results, beyond, scfg)
+    results["bottom_line"] = {"evidence": beyond, "findings": findings}
     return lines, results
 
 
 def reproduce(config_path, out: Path, progress: bool = True, sections=("model", "control"),
-              *, scenario_name: str | None = None, overrides=None, allow_large: bool = False) -> dict:
+              *, scenario_name: str | None = None, overrides=None, allow_large: bool = False, executor=None) -> dict:
     """Run every section and write ``report.md``, ``results.json`` and the figures into ``out``.
+
+    ``report.md`` opens with the bottom line (:mod:`~arm_drake.report.bottom_line`) when the control
+    sections run. ``executor`` (a process pool, a Dask client's executor; inline by default) runs the
+    experiments' independent parts, with the inline run's results.
 
     The folder is built beside ``out`` and swapped in at the end
     (:func:`~arm_drake.fileio.atomic_folder`): an interrupted or failed run
@@ -370,12 +383,12 @@ def reproduce(config_path, out: Path, progress: bool = True, sections=("model", 
     say(f"configuration: {cfg.name}")
     out = Path(out)
     with atomic_folder(out) as work:
-        results = _write_report(cfg, work, say, sections, allow_large)
+        results = _write_report(cfg, work, say, sections, allow_large, executor=executor)
     say(f"wrote {out / 'report.md'} and {out / 'results.json'}")
     return results
 
 
-def _write_report(cfg, out: Path, say, sections, allow_large: bool = False) -> dict:
+def _write_report(cfg, out: Path, say, sections, allow_large: bool = False, *, executor=None) -> dict:
     lines = [
         "# arm_drake: the report reproduced",
         "",
@@ -383,15 +396,17 @@ def _write_report(cfg, out: Path, say, sections, allow_large: bool = False) -> d
         "by this run, beside the report's printed one where it prints one.",
         "",
     ]
+    header = len(lines)
     results: dict = {"config": cfg.name}
     if "model" in sections:
         text, data = model_section(cfg, say)
         lines += text
         results.update(data)
     if "control" in sections:
-        text, data = control_section(cfg, say, out, allow_large)
+        text, data = control_section(cfg, say, out, allow_large, executor=executor)
         lines += text
         results.update(data)
+        lines[header:header] = bottom_line_section(data["bottom_line"]["findings"])  # the answer first
     write_text_atomic(out / "results.json", to_json(results) + "\n")
     write_text_atomic(out / "report.md", "\n".join(lines) + "\n")
     return results

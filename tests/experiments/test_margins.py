@@ -344,3 +344,20 @@ def test_the_batched_bound_agrees_with_slycot_and_python_controls_disk_margins(m
     np.testing.assert_allclose(M._structured_disk_margins(L, w),
                                np.asarray(ct.disk_margins(L, w, skew=0.0, returnall=True)[0], dtype=float),
                                rtol=1e-6)
+
+
+def test_the_disk_gain_and_phase_a_margin_guarantees_equal_python_controls():
+    # python-control's disk_margins (skew 0) returns the disk margin with the gain [dB] and phase [deg] it
+    # guarantees; a SISO loop's loop-at-a-time entry must give the same three numbers
+    import control as ct
+
+    from arm_drake.experiments.margins import loop_margins
+
+    w = np.logspace(-2, 3, 2000)
+    for L in (ct.tf([1.0], [1.0, 2.0, 1.0, 0.0]), ct.tf([25.0], [1.0, 3.0, 25.0]) * ct.tf([1.0, 1.0], [1.0, 0.0])):
+        dm, dgm, dpm = ct.disk_margins(L, w, skew=0.0)
+        entry = loop_margins(ct.ss(L), ["u"], w)["loop_at_a_time"][0]
+        assert entry["disk_margin"] == pytest.approx(dm, rel=1e-9)
+        assert entry["disk_gain_margin_db"][1] == pytest.approx(dgm, rel=1e-9)
+        assert entry["disk_gain_margin_db"][0] == pytest.approx(-dgm, rel=1e-9)
+        assert entry["disk_phase_margin_deg"] == pytest.approx(dpm, rel=1e-9)
