@@ -1,4 +1,7 @@
 import os
+import shutil
+import signal
+import subprocess
 
 os.environ.setdefault("MPLBACKEND", "Agg")
 
@@ -68,3 +71,58 @@ def eq15_design(eq15_model):
     from arm_drake.model import report_data
 
     return design_report_controller(eq15_model, report_data.EQ19_ALPHA)
+
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser") or shutil.which("google-chrome")
+REQUIRE_BROWSER = os.environ.get("ARM_DRAKE_REQUIRE_BROWSER") == "1"
+
+
+class Chromium:
+    """Headless Chromium at ``path``: :meth:`run` one invocation, :meth:`render` a page to a screenshot."""
+
+    def __init__(self, path: str):
+        self.path = path
+
+    def run(self, profile, *args, window: str = "800,600"):
+        """One headless Chromium run with its own profile folder (two runs never wait on one profile's lock).
+
+        Headless Chromium on this software renderer now and then never exits after its screenshot (seen once
+        in a few dozen runs, on a page that renders in 3 s): such a run is killed after 60 s and tried once
+        more, in a fresh profile, so the browser's own hang is not read as the page's failure.
+        """
+        argv = [self.path, "--headless=new", "--no-sandbox", "--disable-gpu", "--use-gl=swiftshader",
+                "--enable-unsafe-swiftshader", f"--window-size={window}", "--virtual-time-budget=4000",
+                "--no-first-run", *args]
+        for attempt in range(2):
+            # its own process group: on a timeout the whole browser goes (a child left holding the pipes open
+            # would keep the wait for its output going for ever)
+            proc = subprocess.Popen(argv[:1] + [f"--user-data-dir={profile}.{attempt}"] + argv[1:],
+                                    stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                    start_new_session=True)
+            try:
+                out, err = proc.communicate(timeout=60)
+                return subprocess.CompletedProcess(proc.args, proc.returncode, out, err)
+            except subprocess.TimeoutExpired:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.communicate()
+                if attempt == 1:
+                    raise
+
+    def render(self, html_path, png_path, *, window: str = "800,600"):
+        """Render the page to ``png_path``; returns its console lines."""
+        done = self.run(png_path.with_suffix(".profile"), "--enable-logging=stderr", "--v=0",
+                        f"--screenshot={png_path}", f"file://{html_path}", window=window)
+        assert png_path.is_file(), done.stderr[-2000:]
+        return [ln for ln in done.stderr.splitlines() if ":CONSOLE" in ln]
+
+
+@pytest.fixture
+def chromium():
+    """Headless Chromium (:class:`Chromium`), or a skip with the reason (a failure where
+    ARM_DRAKE_REQUIRE_BROWSER=1, as ``.ci/run`` sets)."""
+    if CHROMIUM is None:
+        reason = "no chromium, chromium-browser or google-chrome on the PATH (apt-get install chromium)"
+        if REQUIRE_BROWSER:
+            pytest.fail(f"ARM_DRAKE_REQUIRE_BROWSER=1 but {reason}")
+        pytest.skip(reason)
+    return Chromium(CHROMIUM)

@@ -17,6 +17,7 @@ import numpy as np
 
 from ..experiments.margins import OMEGA
 from ..fileio import atomic_folder, write_text_atomic
+from .html import markdown_to_html
 from .tables import format_table, to_json
 
 
@@ -210,14 +211,17 @@ def experiment_markdown(payload: dict, figures: list[Path], header: str | None =
 
 
 def write_experiment(result, scenario, out: Path) -> Path:
-    """``out/<name>/``: results.json, report.md and the figures, swapped in whole."""
+    """``out/<name>/``: results.json, report.md (and the same as a self-contained report.html) and the figures,
+    swapped in whole."""
 
     name = result.payload["experiment"]
     target = Path(out) / name
     with atomic_folder(target) as work:
         write_text_atomic(work / "results.json", to_json(result.payload) + "\n")
         figures = experiment_figures(result, scenario, work / name)
-        write_text_atomic(work / "report.md", experiment_markdown(result.payload, figures))
+        text = experiment_markdown(result.payload, figures)
+        write_text_atomic(work / "report.md", text)
+        write_text_atomic(work / "report.html", markdown_to_html(text, work, f"arm-drake experiment {name}"))
     return target
 
 

@@ -1,7 +1,8 @@
 """``arm-drake reproduce``: the report, recomputed, into a folder.
 
 Writes ``report.md`` (each of our numbers beside the report's printed one, with
-the reason for every difference) and ``results.json``.  Each file is written
+the reason for every difference), the same as one self-contained page
+``report.html``, and ``results.json``.  Each file is written
 whole or not at all.
 """
 
@@ -33,6 +34,7 @@ from .bottom_line import BOTTOM_LINE_SAMPLES, beyond_pose_evidence, beyond_pose_
     bottom_line_section
 from .conclusions import conclusions_section
 from .experiments import experiment_figures, experiment_table
+from .html import markdown_to_html
 from .tables import format_table, model_payload, to_json, versus_rows
 
 
@@ -408,5 +410,7 @@ def _write_report(cfg, out: Path, say, sections, allow_large: bool = False, *, e
         results.update(data)
         lines[header:header] = bottom_line_section(data["bottom_line"]["findings"])  # the answer first
     write_text_atomic(out / "results.json", to_json(results) + "\n")
-    write_text_atomic(out / "report.md", "\n".join(lines) + "\n")
+    text = "\n".join(lines) + "\n"
+    write_text_atomic(out / "report.md", text)
+    write_text_atomic(out / "report.html", markdown_to_html(text, out, "arm_drake: the report reproduced"))
     return results

@@ -6,12 +6,8 @@ installing it) they fail instead, so CI never skips them.
 """
 
 import base64
-import os
 import re
-import shutil
-import signal
 import socket
-import subprocess
 from urllib.parse import urlparse
 
 import numpy as np
@@ -21,57 +17,9 @@ from arm_drake.cli import main
 from arm_drake.config import load_scenario
 from arm_drake.experiments.animation import FRAME_RATE, record_animation
 
-CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser") or shutil.which("google-chrome")
-REQUIRE_BROWSER = os.environ.get("ARM_DRAKE_REQUIRE_BROWSER") == "1"
-
-
-@pytest.fixture
-def chromium():
-    """The headless browser, or a skip with the reason (a failure where ARM_DRAKE_REQUIRE_BROWSER=1)."""
-    if CHROMIUM is None:
-        reason = "no chromium, chromium-browser or google-chrome on the PATH (apt-get install chromium)"
-        if REQUIRE_BROWSER:
-            pytest.fail(f"ARM_DRAKE_REQUIRE_BROWSER=1 but {reason}")
-        pytest.skip(reason)
-    return CHROMIUM
-
-
 @pytest.fixture(scope="module")
 def animation():
     return record_animation(load_scenario(), "step", 2, 0.3, duration=2.0)
-
-
-def _chromium(chromium, profile, *args):
-    """One headless Chromium run with its own profile folder (two runs never wait on one profile's lock).
-
-    Headless Chromium on this software renderer now and then never exits after its screenshot (seen once in
-    a few dozen runs, on a page that renders in 3 s): such a run is killed after 60 s and tried once more,
-    in a fresh profile, so the browser's own hang is not read as the page's failure.
-    """
-    argv = [chromium, "--headless=new", "--no-sandbox", "--disable-gpu", "--use-gl=swiftshader",
-            "--enable-unsafe-swiftshader", "--window-size=800,600", "--virtual-time-budget=4000", "--no-first-run",
-            *args]
-    for attempt in range(2):
-        # its own process group: on a timeout the whole browser goes (a child left holding the pipes open
-        # would keep the wait for its output going for ever)
-        proc = subprocess.Popen(argv[:1] + [f"--user-data-dir={profile}.{attempt}"] + argv[1:],
-                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
-        try:
-            out, err = proc.communicate(timeout=60)
-            return subprocess.CompletedProcess(proc.args, proc.returncode, out, err)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.communicate()
-            if attempt == 1:
-                raise
-
-
-def _headless(chromium, html_path, png_path):
-    """Render the page in headless Chromium; returns its console lines."""
-    done = _chromium(chromium, png_path.with_suffix(".profile"), "--enable-logging=stderr", "--v=0",
-                     f"--screenshot={png_path}", f"file://{html_path}")
-    assert png_path.is_file(), done.stderr[-2000:]
-    return [ln for ln in done.stderr.splitlines() if ":CONSOLE" in ln]
 
 
 def _js_errors(console):
@@ -107,7 +55,7 @@ def test_meshcat_listened_on_localhost_only_and_is_closed(animation):
 def test_headless_chromium_renders_the_arm_without_javascript_errors(animation, tmp_path, chromium):
     page = tmp_path / "anim.html"
     page.write_text(animation.html, encoding="utf-8")
-    console = _headless(chromium, page, tmp_path / "shot.png")
+    console = chromium.render(page, tmp_path / "shot.png")
     assert _js_errors(console) == [], console
     import matplotlib.image
 
@@ -119,7 +67,7 @@ def test_headless_chromium_renders_the_arm_without_javascript_errors(animation, 
     # the target marker (red) is on screen, and the controls opened themselves
     red = (img[..., 0] > 0.5) & (img[..., 0] > img[..., 2] + 0.3) & (img[..., 1] < 0.3)
     assert red.sum() > 20, red.sum()
-    dom = _chromium(chromium, tmp_path / "dom.profile", "--dump-dom", f"file://{page}").stdout
+    dom = chromium.run(tmp_path / "dom.profile", "--dump-dom", f"file://{page}").stdout
     # dat.GUI's button (the page's script holds both words, its button only the current one)
     assert ">Close Controls<" in dom and ">Open Controls<" not in dom
 
@@ -128,7 +76,7 @@ def test_the_check_would_see_a_javascript_error(tmp_path, chromium):
     # the same check on a page that throws: it must fail there, or the test above proves nothing
     page = tmp_path / "bad.html"
     page.write_text("<html><body><script>undefinedFunction();</script></body></html>", encoding="utf-8")
-    assert _js_errors(_headless(chromium, page, tmp_path / "bad.png"))
+    assert _js_errors(chromium.render(page, tmp_path / "bad.png"))
 
 
 def test_cli_writes_the_page_and_rejects_bad_input(tmp_path, capsys):
@@ -164,7 +112,7 @@ def test_headless_chromium_shows_the_desired_path_the_framed_arm_and_the_open_co
                                                                                        chromium):
     page = tmp_path / "tracking.html"
     page.write_text(tracking_animation.html, encoding="utf-8")
-    console = _headless(chromium, page, tmp_path / "tracking.png")
+    console = chromium.render(page, tmp_path / "tracking.png")
     assert _js_errors(console) == [], console
     import matplotlib.image
 
@@ -179,7 +127,7 @@ def test_headless_chromium_shows_the_desired_path_the_framed_arm_and_the_open_co
     # framed: the arm and its path span most of the free view, and none of it runs off its edges
     assert np.ptp(cols) > 0.6 * view.shape[1] and np.ptp(rows) > 0.3 * view.shape[0], (np.ptp(cols), np.ptp(rows))
     assert cols.min() > 5 and cols.max() < view.shape[1] - 5 and rows.min() > 5 and rows.max() < view.shape[0] - 5
-    dom = _chromium(chromium, tmp_path / "tracking_dom.profile", "--dump-dom", f"file://{page}").stdout
+    dom = chromium.run(tmp_path / "tracking_dom.profile", "--dump-dom", f"file://{page}").stdout
     assert ">Close Controls<" in dom and ">desired_path<" in dom
 
 
