@@ -202,17 +202,21 @@ def versus_rows(a: LinearModel, b: LinearModel) -> list[list[Any]]:
     return rows
 
 
-#: Columns of :func:`write_steps_csv`.
-STEPS_CSV_COLUMNS = ("step", "t", "y1", "y2", "y3", "u1", "u2", "u3", "u_applied1", "u_applied2", "u_applied3")
+#: Columns of :func:`write_steps_csv`, each naming its unit and convention: ``_dev`` a deviation from the
+#: operating point, ``_abs`` an absolute value.
+STEPS_CSV_COLUMNS = ("step", "t_s", "y1_dev_rad", "y2_dev_rad", "y3_dev_rad", "u1_abs_Nm", "u2_abs_Nm", "u3_abs_Nm",
+                     "u_applied1_abs_Nm", "u_applied2_abs_Nm", "u_applied3_abs_Nm")
 
 
 def write_steps_csv(res, path) -> Path:
     """The time series of a step simulation as CSV, written whole or not at all.
 
     One row per sample and step: ``step`` names the step (``input1`` ...),
-    ``t`` [s], ``y1..y3`` the output deviation from y0 [rad], ``u1..u3`` the
-    commanded torque [N m] (absolute), ``u_applied1..3`` the torque the plant
-    received (after any torque limit) [N m].
+    ``t_s`` [s], ``y1_dev_rad..y3_dev_rad`` the output's deviation from y0
+    [rad], ``u1_abs_Nm..u3_abs_Nm`` the commanded torque [N m] (absolute, the
+    hold torque u0 included), ``u_applied1_abs_Nm..`` the torque the plant
+    received (after any torque limit) [N m]. Each header names its unit and
+    whether it is a deviation (``_dev``) or absolute (``_abs``).
 
     Parameters
     ----------
@@ -226,7 +230,7 @@ def write_steps_csv(res, path) -> Path:
     >>> s = ad.default_scenario()
     >>> res = ad.simulate_steps(ad.build_for(s, "sf", "linear", source="eq15"), s)
     >>> rows = list(csv.DictReader(open(ad.write_steps_csv(res, "steps.csv"))))
-    >>> len(rows) == 3 * res.runs[0].t.size, rows[0]["step"], float(rows[-1]["y3"]) > 0.99
+    >>> len(rows) == 3 * res.runs[0].t.size, rows[0]["step"], float(rows[-1]["y3_dev_rad"]) > 0.99
     (True, 'input1', True)
     """
     import csv

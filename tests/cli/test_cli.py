@@ -109,13 +109,17 @@ def test_simulate_json(small_cfg, tmp_path, capsys, diagram, plant):
     from arm_drake.experiments.metrics import step_metrics
 
     rows = list(csv.DictReader((folder / f"{name}_steps.csv").open()))
-    assert list(rows[0]) == ["step", "t", "y1", "y2", "y3", "u1", "u2", "u3", "u_applied1", "u_applied2", "u_applied3"]
+    # the header names each column's unit and convention: y a deviation from q0, u absolute torques
+    assert list(rows[0]) == ["step", "t_s", "y1_dev_rad", "y2_dev_rad", "y3_dev_rad", "u1_abs_Nm", "u2_abs_Nm",
+                             "u3_abs_Nm", "u_applied1_abs_Nm", "u_applied2_abs_Nm", "u_applied3_abs_Nm"]
     assert [r["step"] for r in rows[:1]] == ["input1"] and {r["step"] for r in rows} == {"input1", "input2", "input3"}
+    # at t = 0 the output is at q0: a deviation of 0
+    assert [float(rows[0][f"y{j}_dev_rad"]) for j in (1, 2, 3)] == pytest.approx([0, 0, 0], abs=1e-12)
     amp = out["step_rad"]
     for p in out["pairs"]:
         mine = [r for r in rows if r["step"] == f"input{p['input']}"]
-        t = np.array([float(r["t"]) for r in mine])
-        y = np.array([float(r[f"y{p['output']}"]) for r in mine]) / amp
+        t = np.array([float(r["t_s"]) for r in mine])
+        y = np.array([float(r[f"y{p['output']}_dev_rad"]) for r in mine]) / amp
         m = step_metrics(t, y, target=1.0 if p["input"] == p["output"] else 0.0)
         assert m.settling_time_s == pytest.approx(p["settling_time_s"], abs=1e-9)
 
