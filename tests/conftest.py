@@ -73,6 +73,22 @@ def eq15_design(eq15_model):
     return design_report_controller(eq15_model, report_data.EQ19_ALPHA)
 
 
+DOT = shutil.which("dot")
+REQUIRE_GRAPHVIZ = os.environ.get("ARM_DRAKE_REQUIRE_GRAPHVIZ") == "1"
+
+
+@pytest.fixture
+def graphviz():
+    """Graphviz's ``dot`` (its path), or a skip with the reason (a failure where ARM_DRAKE_REQUIRE_GRAPHVIZ=1,
+    as ``.ci/run`` sets)."""
+    if DOT is None:
+        reason = "no graphviz 'dot' on the PATH (apt-get install graphviz): the diagrams' SVG is not rendered"
+        if REQUIRE_GRAPHVIZ:
+            pytest.fail(f"ARM_DRAKE_REQUIRE_GRAPHVIZ=1 but {reason}")
+        pytest.skip(reason)
+    return DOT
+
+
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser") or shutil.which("google-chrome")
 REQUIRE_BROWSER = os.environ.get("ARM_DRAKE_REQUIRE_BROWSER") == "1"
 

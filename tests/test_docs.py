@@ -49,6 +49,61 @@ def test_every_python_block_runs_in_order_from_an_empty_folder(doc, tmp_path):
     assert r.returncode == 0, f"{doc.name}:\n{r.stderr[-3000:]}"
 
 
+@pytest.mark.slow
+def test_the_tutorial_runs_as_a_notebook(tmp_path):
+    # jupytext reads the Markdown as a notebook (one code cell per block), nbclient runs it in a Jupyter kernel
+    jupytext = pytest.importorskip("jupytext", reason="the notebook needs jupytext (the test extra installs it)")
+    nbclient = pytest.importorskip("nbclient", reason="the notebook needs nbclient (the test extra installs it)")
+    nb = jupytext.read(ROOT / "docs" / "python-api.md")
+    assert sum(c.cell_type == "code" for c in nb.cells) == len(_blocks(ROOT / "docs" / "python-api.md"))
+    nbclient.NotebookClient(nb, timeout=600, kernel_name="python3",
+                            resources={"metadata": {"path": str(tmp_path)}}).execute()
+    printed = "".join(o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])
+                      if o.get("output_type") == "stream")
+    errors = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])
+              if o.get("output_type") == "error"]
+    assert errors == []
+    # the inverse kinematics' check prints the error itself, a number
+    fk = re.search(r"FK\(IK\) error \[m\]: (\S+)", printed)
+    assert fk and float(fk.group(1)) < 1e-9, printed[:2000]
+    assert (tmp_path / "out" / "steps.csv").is_file()
+
+
+def _paste_errors(block: str) -> list[str]:
+    """What the plain Python REPL (``code.InteractiveConsole``, as ``python`` reads a paste line by line) refuses
+    in ``block``: a dedent with no blank line after an indented block, a blank line inside one. Compiled only,
+    nothing runs."""
+    import code
+
+    errors = []
+
+    class Console(code.InteractiveConsole):
+        def runcode(self, compiled):
+            pass
+
+        def showsyntaxerror(self, filename=None, **kwargs):
+            errors.append(f"line {n}: {sys.exc_info()[1]!r}")
+
+    console = Console()
+    for n, line in enumerate(block.splitlines(), 1):
+        console.push(line)
+    console.push("")
+    return errors
+
+
+@pytest.mark.parametrize("doc", [d for d in DOCS if _blocks(d)], ids=lambda p: p.name)
+def test_every_python_block_pastes_into_the_plain_python_repl(doc):
+    # the tutorial says its blocks can be pasted one after the other: the classic REPL must accept each
+    bad = {i + 1: e for i, b in enumerate(_blocks(doc)) if (e := _paste_errors(b))}
+    assert bad == {}
+
+
+def test_the_paste_check_would_see_a_dedent_without_a_blank_line():
+    assert _paste_errors("for j in range(3):\n    x = j\ny = 1\n")
+    assert _paste_errors("class A:\n    a = 1\n\n    b = 2\n")
+    assert _paste_errors("for j in range(3):\n    x = j\n\ny = 1\n") == []
+
+
 def _modules():
     for info in pkgutil.walk_packages(arm_drake.__path__, "arm_drake."):
         yield info.name

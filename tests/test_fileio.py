@@ -63,5 +63,13 @@ def test_figures_and_graphviz_are_byte_reproducible(tmp_path, eq15_model, eq15_d
     assert (tmp_path / "a.svg").read_bytes() == (tmp_path / "b.svg").read_bytes()
     assert (tmp_path / "a.png").read_bytes() == (tmp_path / "b.png").read_bytes()
     assert (tmp_path / "a_graph.dot").read_bytes() == (tmp_path / "b_graph.dot").read_bytes()
-    if (tmp_path / "a_graph.svg").exists():  # graphviz installed: the renumbered graph still renders
-        assert (tmp_path / "a_graph.svg").read_bytes() == (tmp_path / "b_graph.svg").read_bytes()
+
+
+def test_the_rendered_graph_is_byte_reproducible(tmp_path, eq15_model, eq15_design, graphviz):
+    from arm_drake.systems.diagrams import MakeClosedLoopDiagram
+    from arm_drake.systems.graphviz import export_graphviz
+
+    for name in ("a", "b"):  # a new diagram each time: Drake's system ids differ between the two
+        cd = MakeClosedLoopDiagram(eq15_model, eq15_design.sf, plant="linear", L=eq15_design.L, observer_form="compensator")
+        export_graphviz(cd.diagram, tmp_path / f"{name}_graph")
+    assert (tmp_path / "a_graph.svg").read_bytes() == (tmp_path / "b_graph.svg").read_bytes()

@@ -3,6 +3,7 @@ replaced or deleted; a symlinked folder is written through; a full disk is one l
 outputs stay."""
 
 import os
+import shutil
 import subprocess
 import sys
 
@@ -166,7 +167,10 @@ def test_an_invalid_mplbackend_is_one_line_before_any_work_and_a_gui_one_is_not_
     env["MPLBACKEND"] = "tkagg"
     done = subprocess.run([sys.executable, "-m", "arm_drake.cli", "simulate", "--out", str(tmp_path / "d")],
                           capture_output=True, text=True, env=env, timeout=120)
-    assert done.returncode == 0 and done.stderr == "", done.stderr  # and no warning of any kind on stderr
+    # and no warning of any kind on stderr (but graphviz's note, where dot is missing: the .dot alone is written)
+    expected = "" if shutil.which("dot") else (
+        "graphviz 'dot' not on PATH: wrote .dot only (apt-get install graphviz for .svg)\n")
+    assert done.returncode == 0 and done.stderr == expected, done.stderr
     assert (tmp_path / "d" / "state_feedback_linear" / "state_feedback_linear_steps.png").stat().st_size > 1000
 
 

@@ -137,11 +137,18 @@ def test_graphviz_export(eq15, tmp_path, monkeypatch):
     info = export_graphviz(cd.diagram, tmp_path / "obc")
     text = (tmp_path / "obc.dot").read_text()
     assert "luenberger_observer" in text and "prescaler_G" in text
-    if shutil.which("dot"):
-        assert info["svg"].read_text().lstrip().startswith(("<?xml", "<svg"))
+    # without graphviz: the .dot alone, and a note saying why there is no SVG
     monkeypatch.setattr(shutil, "which", lambda name: None)
     info = export_graphviz(cd.diagram, tmp_path / "nodot")
     assert info["svg"] is None and "graphviz 'dot' not on PATH" in info["note"]
+
+
+def test_graphviz_export_renders_the_svg(eq15, tmp_path, graphviz):
+    m, c = eq15
+    cd = MakeClosedLoopDiagram(m, c.sf, plant="linear", L=c.L, observer_form="compensator")
+    info = export_graphviz(cd.diagram, tmp_path / "obc")
+    assert info["note"] == "" and info["svg"].read_text().lstrip().startswith(("<?xml", "<svg"))
+    assert "luenberger_observer" in info["svg"].read_text()
 
 
 def test_loggers_on_request_record_what_the_dense_output_gives(eq15_model, eq15_design):
