@@ -11,6 +11,7 @@ sympy are imported only by the code that needs them.
 """
 
 import inspect
+import sys
 from importlib import import_module
 
 __version__ = "0.1.0"
@@ -91,6 +92,11 @@ def __getattr__(name):
     if name not in _API:
         raise AttributeError(f"module 'arm_drake' has no attribute {name!r}")
     value = getattr(import_module(f".{_API[name]}", __name__), name)
+    package = sys.modules.get(f"{__name__}.{name}")
+    if package is not None and callable(package):
+        # a subpackage of the function's name (arm_drake.search): the import system has set it as this
+        # attribute and would set it again; it calls the function behind the boundary, so it is the answer
+        return package
     if inspect.isfunction(value):
         # every function of the API behind its boundary: one-line errors of the ArmDrakeError family
         value = import_module(".boundary", __name__).guarded(value, name)

@@ -7,6 +7,8 @@ a delay longer than the run reported as settled).
 
 import inspect
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -242,3 +244,20 @@ def test_every_api_function_refuses_none_in_one_line(name, tmp_path, monkeypatch
     except ad.ArmDrakeError as exc:
         assert "\n" not in str(exc)
         assert str(exc).startswith(name) or ":" in str(exc).split(" ")[0]
+
+
+def test_ad_search_is_the_search_even_after_its_package_is_imported():
+    # importing any module of arm_drake.search makes Python set the package as arm_drake.search, the API's
+    # name of the search function: the package calls the function, behind the same boundary
+    code = ("import arm_drake as ad\nimport inspect\nfirst = ad.search\n"
+            "import arm_drake.search.batched as bt\n"  # the package's modules still import by their dotted names
+            "assert ad.search is first and inspect.ismodule(ad.search) and callable(ad.search)\n"
+            "s = ad.load_scenario(text='search: {alpha1: [5, 5, 1], alpha2: [7.5, 7.5, 1], alpha3: [7.3, 7.3, 1]}')\n"
+            "r = ad.search(ad.linear_model(s, 'eq15', 'report'), s.search)\n"
+            "print(tuple(r.best.alpha))\n"
+            "try:\n    ad.search(None)\nexcept ad.ArgumentError as exc:\n    print(exc)\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+    first, second = done.stdout.strip().splitlines()
+    assert first == "(5.0, 7.5, 7.3)"
+    assert second == "search(model): expected a LinearModel (from arm_drake.linear_model), got NoneType None"

@@ -69,6 +69,45 @@ def test_the_tutorial_runs_as_a_notebook(tmp_path):
     assert (tmp_path / "out" / "steps.csv").is_file()
 
 
+def test_the_readme_is_one_page():
+    # what the project answers, the quick start, the bottom line and a tour; the guide is the docs site
+    assert len((ROOT / "README.md").read_text(encoding="utf-8").splitlines()) <= 300
+
+
+def test_the_docs_site_builds_strictly_with_the_api_reference(tmp_path):
+    pytest.importorskip("mkdocs", reason="the docs site needs mkdocs (the test extra installs it)")
+    done = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "-d", str(tmp_path / "site")],
+                          cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-3000:]
+    api = (tmp_path / "site" / "api" / "index.html").read_text(encoding="utf-8")
+    # the reference is generated from the docstrings: a parameter's description is there
+    assert 'id="arm_drake.experiments.suite.run_experiment"' in api and "Keep only the designs of these names" in api
+
+
+def test_every_docs_page_is_in_the_site_and_the_api_reference_names_every_export():
+    import yaml
+
+    nav = yaml.safe_load((ROOT / "mkdocs.yml").read_text(encoding="utf-8"))["nav"]
+
+    def pages(entries):
+        for entry in entries:
+            for value in entry.values():
+                yield from (pages(value) if isinstance(value, list) else [value])
+
+    assert sorted(pages(nav)) == sorted(p.name for p in (ROOT / "docs").glob("*.md"))
+    api = (ROOT / "docs" / "api.md").read_text(encoding="utf-8")
+    listed = set(re.findall(r"^        - (\w+)$", api, re.M))
+    assert listed == set(arm_drake.__all__)
+    import inspect
+
+    for name in arm_drake.__all__:  # each under the module that defines it
+        value = inspect.unwrap(getattr(arm_drake, name))
+        # ad.search is the search package itself once one of its modules is imported (it calls the function)
+        module = value.__name__ if inspect.ismodule(value) else value.__module__
+        section = api.split(f"::: {module}\n", 1)[1].split(":::", 1)[0]
+        assert f"        - {name}\n" in section, (name, module)
+
+
 def _paste_errors(block: str) -> list[str]:
     """What the plain Python REPL (``code.InteractiveConsole``, as ``python`` reads a paste line by line) refuses
     in ``block``: a dedent with no blank line after an indented block, a blank line inside one. Compiled only,

@@ -328,6 +328,8 @@ def derive(variant: str = "corrected", rotor_model: str = "full", *, use_cache: 
         Reuse this process's earlier derivation.  ``False`` always derives
         anew, e.g. for the cold benchmark.
 
+    Notes
+    -----
     Nothing is cached on disk: a derivation is cheap (``benchmarks/model.py``
     times it), less than a disk cache would be worth its risks (a corrupt or
     foreign file, code executed by unpickling).

@@ -390,5 +390,5 @@ def write_diagram_outputs(cd, res, scenario, out) -> list[Path]:
     if info["note"]:  # graphviz missing: say so, on stderr (stdout may carry JSON)
         import sys
 
-        print(info["note"], file=sys.stderr)
+        print(f"arm-drake: {info['note']}", file=sys.stderr)
     return [p for p in (info["dot"], info["svg"]) if p] + list(paths)

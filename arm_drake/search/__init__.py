@@ -2,9 +2,14 @@
 
 from __future__ import annotations
 
+import inspect
+import sys
+import types
 from pathlib import Path
 
+from ..boundary import guarded, instance
 from ..errors import ConfigError
+from ..model.linearize import LinearModel
 from .grid import SearchConfig, SearchResult
 
 #: Above this many combinations a search runs only when asked to (``allow_large``).
@@ -49,6 +54,7 @@ def search(model, spec: SearchConfig | None = None, csv_path: str | Path | None 
     allow_large : bool
         Run grids above :data:`MAX_COMBINATIONS` (refused otherwise, before any work).
     """
+    instance(model, LinearModel, "search(model)", "a LinearModel (from arm_drake.linear_model)")
     check_size(spec, allow_large)
     if fast:
         # lazy: each path imports scipy's placement and its block machinery
@@ -59,3 +65,17 @@ def search(model, spec: SearchConfig | None = None, csv_path: str | Path | None 
     from .reference import run_search
 
     return run_search(model, spec, csv_path, progress)
+
+
+class _CallableSearchPackage(types.ModuleType):
+    """``arm_drake.search`` names both this package and the API's :func:`search`: once any module of the
+    package is imported, Python's import system sets the package itself as the attribute ``search`` of
+    ``arm_drake``, so ``ad.search`` may be either. The package calls the function (through the API's boundary,
+    as ``ad.search`` does), so ``ad.search(model, ...)`` is the search whichever the name holds."""
+
+    def __call__(self, *args, **kwargs):
+        return guarded(search, "search")(*args, **kwargs)
+
+
+sys.modules[__name__].__class__ = _CallableSearchPackage
+sys.modules[__name__].__signature__ = inspect.signature(search)  # what help() and the boundary's checks see

@@ -75,7 +75,7 @@ class PlantPorts:
         applied generalized force, which no motor limit touches; on a linear
         plant an adder in front of ``actuation`` (it has no limits).
     state : OutputPort
-        x = [q; qdot] [rad, rad/s].
+        x = [q; qdot], in rad and rad/s.
     selector : ndarray or None
         x_report = selector x_plant (nonlinear arm).
     """

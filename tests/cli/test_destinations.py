@@ -15,10 +15,14 @@ from arm_drake.fileio import MARKER, atomic_folder, write_text_atomic
 from arm_drake.report.reproduce import reproduce
 
 
+#: What a run that exports a diagram says on a machine without graphviz (a note, not the error under test).
+NO_DOT = "arm-drake: graphviz 'dot' not on PATH: wrote .dot only (apt-get install graphviz for .svg)"
+
+
 def _one_line(capsys, pattern):
     import re
 
-    err = capsys.readouterr().err.strip()
+    err = "\n".join(line for line in capsys.readouterr().err.strip().splitlines() if line != NO_DOT)
     assert len(err.splitlines()) == 1 and "Traceback" not in err, err
     assert re.search(pattern, err), err
 
@@ -168,8 +172,7 @@ def test_an_invalid_mplbackend_is_one_line_before_any_work_and_a_gui_one_is_not_
     done = subprocess.run([sys.executable, "-m", "arm_drake.cli", "simulate", "--out", str(tmp_path / "d")],
                           capture_output=True, text=True, env=env, timeout=120)
     # and no warning of any kind on stderr (but graphviz's note, where dot is missing: the .dot alone is written)
-    expected = "" if shutil.which("dot") else (
-        "graphviz 'dot' not on PATH: wrote .dot only (apt-get install graphviz for .svg)\n")
+    expected = "" if shutil.which("dot") else NO_DOT + "\n"
     assert done.returncode == 0 and done.stderr == expected, done.stderr
     assert (tmp_path / "d" / "state_feedback_linear" / "state_feedback_linear_steps.png").stat().st_size > 1000
 
