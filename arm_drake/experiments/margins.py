@@ -432,7 +432,7 @@ def loop_margins(Lsys, names, omega=OMEGA) -> dict:
     sT = np.linalg.svd(np.moveaxis(response(T, omega), -1, 0), compute_uv=False).T
     return {"loop_at_a_time": per, "multivariable": _disk(multivariable_disk_margin(Lsys, omega)),
             "peak_sensitivity": float(sS.max()), "peak_complementary_sensitivity": float(sT.max()),
-            "_sigma": {"S": sS, "T": sT}}
+            "_sigma": {"S": sS, "T": sT, "Sjj": np.array([Sw[j, j] for j in range(k)])}}
 
 
 def running_controller(model, case, *, plant: str = "nonlinear", arm=None):

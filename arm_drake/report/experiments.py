@@ -162,8 +162,17 @@ def experiment_figures(result, scenario, stem_prefix: Path) -> list[Path]:
         for point in ("input", "output"):
             written += plotting.singular_value_plot({k: v[point] for k, v in sigma.items()}, OMEGA,
                                                     f"{stem_prefix}_sigma_{point}",
-                                                    f"{name}: loop broken at the plant {point} (solid: state "
-                                                    "feedback, dashed: Luenberger, dotted: Kalman)")
+                                                    f"{name}: loop broken at the plant {point}, the linear model "
+                                                    "at the equilibrium")
+        # one kind's loops, alone and with each observer (all kinds' 24 would hide each other): the report's
+        # pole placement where it ran, else the first kind
+        kinds = {d["name"]: d["kind"] for d in result.payload["designs"] if d["name"] in sigma}
+        kind = "pole_placement" if "pole_placement" in kinds.values() else next(iter(kinds.values()))
+        chosen = {k: v["input"]["Sjj"] for k, v in sigma.items() if kinds[k] == kind}
+        written += plotting.channel_loop_plot(chosen, OMEGA, f"{stem_prefix}_loops_input",
+                                              f"{name}: {kind}, each torque channel's loop l_j = 1/S_jj - 1, broken "
+                                              "at the plant input with the other channels closed (linear model at "
+                                              "the equilibrium)", names=["u1", "u2", "u3"])
     noise = {k: v["noise"] for k, v in runs.items() if "noise" in v and v["noise"].x_hat is not None}
     if noise:
         # the same filter on every design: the traces differ by a hair (separation), so they are drawn once

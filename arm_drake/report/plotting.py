@@ -55,7 +55,33 @@ def spec_band(ax, target, settle_max, os_max, *, t_end):
     ax.set_xlim(0, t_end)
 
 
-def step_grid(series: dict, stem, title: str, *, settle_max: float = 3.0, os_max: float = 5.0, metrics=None):
+#: Line styles of the series of one figure, with colours C0..C9 in turn: 10 series are told apart by colour,
+#: and a style set repeats only past that.
+STYLES = ["-", "--", "-.", ":"]
+
+
+def series_style(k: int) -> dict:
+    """Colour and line style of a figure's series ``k``: a colour each (matplotlib's C0..C9), the style
+    changing with each colour and again after ten."""
+    return {"color": f"C{k % 10}", "ls": STYLES[(k + k // 10) % len(STYLES)]}
+
+
+def legend_outside(fig, axes, *, ncol: int = 4, **kwargs):
+    """One legend for the figure, below its panels (outside the data): the labelled lines of ``axes``, each
+    label once."""
+    handles, labels = [], []
+    for ax in np.atleast_1d(axes).flat:
+        for h, label in zip(*ax.get_legend_handles_labels()):
+            if label not in labels:
+                handles.append(h)
+                labels.append(label)
+    if handles:
+        fig.legend(handles, labels, loc="outside lower center", ncol=min(ncol, len(labels)), fontsize=8,
+                   frameon=False, **kwargs)
+
+
+def step_grid(series: dict, stem, title: str, *, settle_max: float = 3.0, os_max: float = 5.0, metrics=None,
+              merge_rtol: float = 1e-6):
     """A 3x3 grid: row = output, column = input.
 
     Parameters
@@ -64,15 +90,18 @@ def step_grid(series: dict, stem, title: str, *, settle_max: float = 3.0, os_max
         label -> (t, Y) with Y of shape (T, 3 outputs, 3 inputs).
     metrics : dict, optional
         (input, output) -> StepMetrics of the first series, annotated per panel.
+    merge_rtol : float
+        Series within this of each other (relative to the largest value) are drawn once, named together
+        (:func:`merge_close_series`): two identical designs would hide each other.
     """
-    fig, axes = new_figure(3, 3, figsize=(11, 8), sharex=True, layout="constrained")
-    styles = ["-", "--", "-.", ":"]
+    series = merge_close_series(series, merge_rtol)
+    fig, axes = new_figure(3, 3, figsize=(11, 8.6), sharex=True, layout="constrained")
     t_end = 0
     for k, (label, (t, Y)) in enumerate(series.items()):
         t_end = max(t_end, float(t[-1]))
         for i in range(3):
             for j in range(3):
-                axes[j, i].plot(t, Y[:, j, i], styles[k % 4], lw=1.6, label=label)
+                axes[j, i].plot(t, Y[:, j, i], lw=1.6, label=label, **series_style(k))
     for i in range(3):
         for j in range(3):
             ax = axes[j, i]
@@ -87,7 +116,7 @@ def step_grid(series: dict, stem, title: str, *, settle_max: float = 3.0, os_max
                 ax.set_xlabel("t [s]")
             if i == 0:
                 ax.set_ylabel("output / step [-]")
-    axes[0, 0].legend(fontsize=8, loc="center right")
+    legend_outside(fig, axes)
     fig.suptitle(title + f"\n(green: the 2 % settling band; red dotted: {os_max:g} % overshoot and {settle_max:g} s)")
     return save_figure(fig, stem)
 
@@ -102,13 +131,14 @@ def torque_grid(limited: dict, effort, stem, title: str):
     effort : sequence of 3 float
         The limits [N m].
     """
-    fig, axes = new_figure(3, 3, figsize=(11, 8), sharex=True, layout="constrained")
-    styles = ["-", "--", "-.", ":"]
-    for k, (label, runs) in enumerate(limited.items()):
-        for i, run in enumerate(runs):
-            u = run.u_applied
+    merged = merge_close_series({label: (runs[0].t, np.stack([r.u_applied for r in runs]))
+                                 for label, runs in limited.items()
+                                 if all(r.t.shape == runs[0].t.shape for r in runs)}, 1e-6)
+    fig, axes = new_figure(3, 3, figsize=(11, 8.6), sharex=True, layout="constrained")
+    for k, (label, (t, U)) in enumerate(merged.items()):
+        for i in range(U.shape[0]):
             for j in range(3):
-                axes[j, i].plot(run.t, u[j], styles[k % 4], lw=1.4, label=label)
+                axes[j, i].plot(t, U[i, j], lw=1.4, label=label, **series_style(k))
     for i in range(3):
         for j in range(3):
             ax = axes[j, i]
@@ -120,14 +150,16 @@ def torque_grid(limited: dict, effort, stem, title: str):
             for value in shown:
                 ax.axhline(value, color="tab:red", lw=0.8, ls=":")
             off = [f"{v:+.3g}" for v in limits if v not in shown]
-            note = f" (limit {' and '.join(off)} N m off scale)" if off else ""
-            ax.set_title(f"step on input {i + 1}: joint {j + 1}{note}", fontsize=9)
+            if off:  # inside the panel, so the titles stay one short line each
+                ax.text(0.98, 0.04, f"limit {' and '.join(off)} N m off scale", transform=ax.transAxes,
+                        ha="right", va="bottom", fontsize=7, color="tab:red")
+            ax.set_title(f"step on input {i + 1}: joint {j + 1}", fontsize=9)
             ax.grid(alpha=0.3)
             if j == 2:
                 ax.set_xlabel("t [s]")
             if i == 0:
                 ax.set_ylabel("applied torque [N m]")
-    axes[0, 0].legend(fontsize=8, loc="best")
+    legend_outside(fig, axes)
     fig.suptitle(title + "\n(red dotted: the limits)")
     return save_figure(fig, stem)
 
@@ -141,8 +173,8 @@ def merge_close_series(series: dict, rtol: float) -> dict:
     >>> import numpy as np
     >>> from arm_drake.report.plotting import merge_close_series
     >>> t, y = np.arange(3.0), np.ones((3, 3))
-    >>> list(merge_close_series({"a": (t, y), "b": (t, y + 1e-9), "c": (t, 2 * y)}, 1e-6))
-    ['a, b (within 1e-09 of each other)', 'c']
+    >>> list(merge_close_series({"a": (t, y), "b": (t, y + 1e-9), "c": (t, 2 * y), "d": (t, 2 * y)}, 1e-6))
+    ['a = b (within 1e-09)', 'c = d']
     """
     merged: dict = {}  # first label -> (t, Y, names, largest difference)
     for label, (t, Y) in series.items():
@@ -154,7 +186,7 @@ def merge_close_series(series: dict, rtol: float) -> dict:
                 break
         else:
             merged[label] = (t, Y, [label], 0.0)
-    return {(names[0] if len(names) == 1 else f"{', '.join(names)} (within {diff:.2g} of each other)"): (t, Y)
+    return {(" = ".join(names) + (f" (within {diff:.2g})" if diff > 0 else "")): (t, Y)
             for t, Y, names, diff in merged.values()}
 
 
@@ -166,16 +198,15 @@ def joint_traces(series: dict, stem, title: str, ylabel: str, *, merge_rtol: flo
     four traces on top of each other would only hide each other.
     """
     series = merge_close_series(series, merge_rtol)
-    fig, axes = new_figure(3, 1, figsize=(9, 7), sharex=True, layout="constrained")
-    styles = ["-", "--", "-.", ":"]
+    fig, axes = new_figure(3, 1, figsize=(9, 7.6), sharex=True, layout="constrained")
     for k, (label, (t, Y)) in enumerate(series.items()):
         for j in range(3):
-            axes[j].plot(t, Y[j], styles[k % 4], lw=1.2, label=label)
+            axes[j].plot(t, Y[j], lw=1.2, label=label, **series_style(k))
     for j in range(3):
         axes[j].set_ylabel(f"joint {j + 1}: {ylabel}", fontsize=8)
         axes[j].grid(alpha=0.3)
     axes[2].set_xlabel("t [s]")
-    axes[0].legend(fontsize=8, loc="best")
+    legend_outside(fig, axes, ncol=3)
     fig.suptitle(title)
     return save_figure(fig, stem)
 
@@ -239,37 +270,52 @@ def pole_map(sets: dict, stem, title: str = "poles"):
 
 
 def tracking_plot(runs: dict, trajectory, stem, title: str, *, lengths, limits):
-    """Desired and actual angles per joint, the tool path in the base frame (desired in black), the errors and
-    the torques with the sizing-rule limits: four panels, every design (line style per design)."""
-    fig, axes = new_figure(2, 2, figsize=(13, 8), layout="constrained")
-    (ax_q, ax_path), (ax_e, ax_u) = axes
-    styles = ["-", "--", ":", "-."]
-    for d, (name, (t, x, u)) in enumerate(runs.items()):
-        ls = styles[d % len(styles)]
+    """The large motion: desired and actual angles, the tracking error and the torques with the sizing-rule
+    limits down the left, the tool path in the base frame on the right, where it has the room of all three.
+
+    A colour per design (the desired motion black), a line style per joint (1 solid, 2 dashed, 3 dotted);
+    designs whose runs are identical are drawn once, named together. The legends are below the panels."""
+    fig = Figure(figsize=(14, 9), layout="constrained")
+    grid = fig.add_gridspec(3, 2, width_ratios=[1.5, 1.0])
+    ax_q = fig.add_subplot(grid[0, 0])
+    ax_e = fig.add_subplot(grid[1, 0], sharex=ax_q)
+    ax_u = fig.add_subplot(grid[2, 0], sharex=ax_q)
+    ax_path = fig.add_subplot(grid[:, 1])
+    joint_ls = ["-", "--", ":"]
+    merged = merge_close_series({name: (t, np.vstack([x[:3], u])) for name, (t, x, u) in runs.items()}, 1e-9)
+    t0 = next(iter(merged.values()))[0]
+    qd = desired_angles(trajectory, t0)
+    for j in range(3):
+        ax_q.plot(t0, qd[j], color="k", lw=0.8, ls=joint_ls[j])
+    path = np.array([forward_kinematics(qd[:, k], lengths)[:2] for k in range(qd.shape[1])])
+    ax_path.plot(path[:, 0], path[:, 1], color="k", lw=1.0, label="desired")
+    for d, (name, (t, xu)) in enumerate(merged.items()):
+        color = f"C{d % 10}"
+        q, u = xu[:3], xu[3:]
         qd = desired_angles(trajectory, t)
-        if d == 0:
-            for j in range(3):
-                ax_q.plot(t, qd[j], color="k", lw=0.7, label="desired" if j == 0 else None)
-            path = np.array([forward_kinematics(qd[:, k], lengths)[:2] for k in range(qd.shape[1])])
-            ax_path.plot(path[:, 0], path[:, 1], color="k", lw=0.8, label="desired")
         for j in range(3):
-            ax_q.plot(t, x[j], color=f"C{j}", ls=ls, lw=1.2, label=f"q{j + 1}, {name}")
-            ax_e.semilogy(t, np.maximum(np.abs(qd[j] - x[j]), 1e-16), color=f"C{j}", ls=ls, lw=1.0,
-                          label=f"joint {j + 1}, {name}")
-            ax_u.plot(t, u[j], color=f"C{j}", ls=ls, lw=1.0)
-        tool = np.array([forward_kinematics(x[:3, k], lengths)[:2] for k in range(x.shape[1])])
-        ax_path.plot(tool[:, 0], tool[:, 1], ls=ls, lw=1.2, label=name)
+            ax_q.plot(t, q[j], color=color, ls=joint_ls[j], lw=1.2)
+            ax_e.semilogy(t, np.maximum(np.abs(qd[j] - q[j]), 1e-16), color=color, ls=joint_ls[j], lw=1.0)
+            ax_u.plot(t, u[j], color=color, ls=joint_ls[j], lw=1.0)
+        tool = np.array([forward_kinematics(q[:, k], lengths)[:2] for k in range(q.shape[1])])
+        ax_path.plot(tool[:, 0], tool[:, 1], color=color, lw=1.3, label=name)
     for j, lim in enumerate(limits):
         for sign in (1, -1):
-            ax_u.axhline(sign * lim, color=f"C{j}", lw=0.6, ls=(0, (1, 2)))
-    ax_q.set(xlabel="t [s]", ylabel="joint angle [rad]", title="desired (black) and actual angles")
-    ax_e.set(xlabel="t [s]", ylabel="|q_d - q| [rad]", title="tracking error")
-    ax_u.set(xlabel="t [s]", ylabel="torque [N m]", title="applied torque (dotted: sizing-rule limits)")
-    ax_path.set(xlabel="x [m]", ylabel="y [m]", title="tool path in the report's base frame", aspect="equal")
+            ax_u.axhline(sign * lim, color="0.45", lw=0.7, ls=joint_ls[j])
+    ax_q.set(ylabel="joint angle [rad]", title="desired (black) and actual angles")
+    ax_e.set(ylabel="|q_d - q| [rad]", title="tracking error")
+    ax_u.set(xlabel="t [s]", ylabel="torque [N m]", title="applied torque (grey: the sizing-rule limits)")
+    ax_path.set(xlabel="x [m]", ylabel="y [m]", title="tool path in the report's base frame")
+    ax_path.set_aspect("equal", adjustable="datalim")  # true proportions, the panel's whole area used
     for ax in (ax_q, ax_e, ax_u, ax_path):
         ax.grid(alpha=0.3)
-    ax_q.legend(fontsize=6, ncol=2)
-    ax_path.legend(fontsize=8)
+    from matplotlib.lines import Line2D
+
+    # one legend below the panels: the designs by colour, then the joints by line style
+    handles, labels = ax_path.get_legend_handles_labels()
+    handles += [Line2D([], [], color="0.3", ls=ls) for ls in joint_ls]
+    labels += ["joint 1 (left panels)", "joint 2", "joint 3"]
+    fig.legend(handles, labels, loc="outside lower center", ncol=4, fontsize=8, frameon=False)
     fig.suptitle(title)
     return save_figure(fig, stem)
 
@@ -300,14 +346,26 @@ def workspace_map(payload: dict, stem_prefix, title: str) -> list[Path]:
         fig, ax = new_figure(figsize=(6.4, 5.2), layout="constrained")
         mesh = ax.pcolormesh(d2, d1, err, shading="nearest", cmap="viridis",
                              norm=LogNorm(vmin=1e-6, vmax=max(100.0, np.nanmax(err) if np.any(np.isfinite(err)) else 100.0)))
-        fig.colorbar(mesh, ax=ax, label="worst final error [% of the move]")
+        threshold = payload["spec"]["max_final_error_pct"]
+        bar = fig.colorbar(mesh, ax=ax, label="worst final error [% of the move]")
+        # the spec's threshold on the colour scale, and where the map crosses it
+        bar.ax.axhline(threshold, color="tab:red", lw=2.0)
+        bar.ax.text(1.05, threshold, f" {threshold:g} %", transform=bar.ax.get_yaxis_transform(), color="tab:red",
+                    va="center", ha="left", fontsize=8, clip_on=False)
+        finite = np.where(np.isfinite(err), err, np.nan)
+        if d1.size > 1 and d2.size > 1 and np.nanmin(finite) < threshold < np.nanmax(finite):
+            ax.contour(d2, d1, finite, levels=[threshold], colors="tab:red", linewidths=1.2)
         ii, jj = np.nonzero(meets)
         ax.plot(d2[jj], d1[ii], "o", color="white", mec="black", ms=5, ls="none", label="meets the spec")
         ii, jj = np.nonzero(diverged)
         ax.plot(d2[jj], d1[ii], "x", color="tab:red", ms=7, ls="none", label="diverged")
         ax.set(xlabel="q2 - q2,0 [rad]", ylabel="q1 - q1,0 [rad]",
                title=f"{name}: {design['fraction_meeting_spec']:.0%} of the cells meet the spec")
-        ax.legend(fontsize=7, loc="upper right")
+        from matplotlib.lines import Line2D
+
+        handles = ax.get_legend_handles_labels()[0] + [Line2D([], [], color="tab:red", lw=1.2)]
+        labels = ax.get_legend_handles_labels()[1] + [f"{threshold:g} % of the move"]
+        fig.legend(handles, labels, loc="outside lower center", ncol=3, fontsize=7, frameon=False)
         fig.suptitle(title, fontsize=9)
         written += save_figure(fig, f"{stem_prefix}_{name}")
     return written
@@ -346,21 +404,73 @@ def rate_plot(runs: list, continuous: dict, stem, title: str, *, settle_max: flo
 
 
 def singular_value_plot(sigmas: dict, omega, stem, title: str):
-    """Largest singular value of S and of T [dB] against omega [rad/s], one line per design, two panels."""
-    fig, axes = new_figure(1, 2, figsize=(13, 4.8), layout="constrained", sharex=True)
-    styles = {"state_feedback": "-", "luenberger": "--", "kalman": ":"}
-    for k, (name, sv) in enumerate(sigmas.items()):
-        loop = name.partition("+")[2] or "state_feedback"
-        for ax, key in zip(axes, ("S", "T")):
-            ax.semilogx(omega, 20 * np.log10(np.max(sv[key], axis=0)), styles.get(loop, "-"),
-                        color=f"C{k // 3 % 10}", lw=1.2, label=name)
-    for ax, key, what in zip(axes, ("S", "T"), ("sensitivity S", "complementary sensitivity T")):
-        ax.axhline(0.0, color="k", lw=0.6)
-        ax.set_title(f"largest singular value of the {what}", fontsize=10)
+    """Largest singular value of S and of T [dB] against omega [rad/s]: a row per loop (state feedback, with
+    the Luenberger observer, with the Kalman filter), S left and T right, a colour per kind in every row.
+
+    Designs whose curves agree to 1e-6 are one line, named together (several kinds share a loop at the
+    operating point)."""
+    loops = ("state_feedback", "luenberger", "kalman")
+    rows = [lp for lp in loops if any((n.partition("+")[2] or "state_feedback") == lp for n in sigmas)]
+    kinds = list(dict.fromkeys(n.partition("+")[0] for n in sigmas))
+    fig, axes = new_figure(len(rows), 2, figsize=(13, 2.2 + 3.0 * len(rows)), layout="constrained", sharex=True,
+                           squeeze=False)
+    distinct = 0
+    for r, loop in enumerate(rows):
+        curves = {name: (np.asarray(omega), 20 * np.log10(np.vstack([np.max(sv["S"], axis=0),
+                                                                      np.max(sv["T"], axis=0)])))
+                  for name, sv in sigmas.items() if (name.partition("+")[2] or "state_feedback") == loop}
+        merged = merge_close_series(curves, 1e-6)
+        distinct += len(merged)
+        for label, (w, db) in merged.items():
+            k = kinds.index(label.split(" = ")[0].partition("+")[0])
+            for ax, row in zip(axes[r], db):
+                ax.semilogx(w, row, lw=1.2, label=label, **series_style(k))
+        for ax, what in zip(axes[r], ("S", "T")):
+            ax.axhline(0.0, color="k", lw=0.6)
+            ax.set_title(f"{loop.replace('_', ' ')}: largest singular value of {what}", fontsize=10)
+            ax.set_ylabel("sigma_max [dB]")
+            ax.grid(alpha=0.3, which="both")
+        axes[r, 1].legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5), frameon=False)
+    for ax in axes[-1]:
         ax.set_xlabel("omega [rad/s]")
-        ax.set_ylabel("sigma_max [dB]")
-        ax.grid(alpha=0.3, which="both")
-    axes[1].legend(fontsize=7, ncol=2, loc="lower left")
+    fig.suptitle(title + f"\n({len(sigmas)} loops, {distinct} distinct curves)")
+    return save_figure(fig, stem)
+
+
+def channel_loop_plot(sensitivities: dict, omega, stem, title: str, *, names):
+    """Per channel j of the loop broken at the plant input, ``l_j = 1 / S_jj - 1`` (the others closed): its
+    Bode magnitude [dB] and phase [deg], and its Nyquist curve with the critical point -1 and the unit circle.
+
+    ``sensitivities``: design -> the diagonal S_jj of S on ``omega``, complex (channels, frequencies). Designs
+    whose S_jj agree to 1e-6 (S is bounded where l is not) are one line, named together."""
+    merged = {label: (w, 1.0 / S - 1.0) for label, (w, S) in merge_close_series(
+        {k: (np.asarray(omega), np.asarray(v)) for k, v in sensitivities.items()}, 1e-6).items()}
+    n = len(names)
+    fig, axes = new_figure(3, n, figsize=(4.3 * n, 10), layout="constrained", squeeze=False)
+    circle = np.exp(1j * np.linspace(0, 2 * np.pi, 361))
+    for k, (label, (w, L)) in enumerate(merged.items()):
+        style = series_style(k)
+        for j in range(n):
+            lj = L[j]
+            axes[0, j].semilogx(w, 20 * np.log10(np.abs(lj)), lw=1.2, label=label, **style)
+            axes[1, j].semilogx(w, np.degrees(np.unwrap(np.angle(lj))), lw=1.2, **style)
+            axes[2, j].plot(lj.real, lj.imag, lw=1.2, **style)
+            axes[2, j].plot(lj.real, -lj.imag, lw=0.6, alpha=0.5, **style)  # negative frequencies
+    for j, name in enumerate(names):
+        axes[0, j].axhline(0.0, color="k", lw=0.6)
+        axes[0, j].set(title=f"channel {name}: |l| [dB]", xlabel="omega [rad/s]")
+        axes[1, j].set(title=f"channel {name}: phase of l [deg]", xlabel="omega [rad/s]")
+        for ref in (-180.0, 180.0):
+            axes[1, j].axhline(ref, color="tab:red", lw=0.7, ls=":")
+        ax = axes[2, j]
+        ax.plot(circle.real, circle.imag, color="0.6", lw=0.7)
+        ax.plot([-1.0], [0.0], "x", color="tab:red", ms=9, mew=2)
+        ax.set(title=f"channel {name}: Nyquist (x: -1)", xlabel="Re l", ylabel="Im l", aspect="equal")
+        ax.set_xlim(-3, 3)
+        ax.set_ylim(-3, 3)
+        for row in range(3):
+            axes[row, j].grid(alpha=0.3, which="both")
+    legend_outside(fig, axes, ncol=3)
     fig.suptitle(title)
     return save_figure(fig, stem)
 
