@@ -218,7 +218,7 @@ def cmd_compare(args) -> int:
 def cmd_experiment(args) -> int:
     from .experiments.suite import run_experiment
     from .fileio import check_output_dir, check_replaceable_dir
-    from .report.experiments import experiment_table
+    from .report.experiments import experiment_sections
     from .report.tables import format_table, to_json
 
     from .experiments.registry import experiment
@@ -280,8 +280,9 @@ def cmd_experiment(args) -> int:
         effort = next((d["limits"]["effort_Nm"] for d in payload["designs"] if "limits" in d), None)
         say(f"torque limits: {effort} N m ({payload['limits_source']})" if effort is not None
             else f"torque limits: {payload['limits_source']}")
-    print(f"{args.name}, {args.plant} plant:")
-    print(format_table(*experiment_table(payload)))
+    for k, (caption, headers, rows) in enumerate(experiment_sections(payload)):
+        print(("\n" if k else "") + f"{caption}:")
+        print(format_table(headers, rows))
     if parts == {"disturbance"}:  # the disturbance alone: its per-joint table too
         rows = []
         for des in (d for d in payload["designs"] if "disturbance" in d):

@@ -18,7 +18,7 @@ import numpy as np
 from ..experiments.margins import OMEGA
 from ..fileio import atomic_folder, write_text_atomic
 from .html import markdown_to_html
-from .tables import format_table, to_json
+from .tables import format_table, merge_identical_rows, to_json
 
 
 def digital_table(payload: dict) -> tuple[list, list]:
@@ -207,12 +207,48 @@ def settings_lines(payload: dict) -> list[str]:
     return out + ([""] if out else [])
 
 
+def experiment_heading(payload: dict) -> str:
+    """What the experiment's table is of: the experiment and its plant, or, for the margins, the linear loop
+    they are taken on."""
+    name, plant = payload["experiment"], payload["plant"]
+    if "margins" in set(payload["parts"]):
+        point = "the gravity-compensated equilibrium" if plant == "nonlinear" else "the scenario's operating point"
+        return f"{name}: each controller that runs, linearized with the linear model at {point} ({plant} plant)"
+    return f"{name}, {plant} plant"
+
+
+def slowest_rate_table(payload: dict) -> tuple[list, list]:
+    """(headers, rows) of the digital sweep's slowest rates: per design and velocity source, the slowest rate
+    from which every faster rate of the sweep meets the spec."""
+    rows = [[design, source, "none of the rates" if rate is None else rate]
+            for design, by in payload["slowest_rate_meeting_spec_hz"].items() for source, rate in by.items()]
+    return ["design", "velocity", "slowest rate Hz meeting the spec"], rows
+
+
+def experiment_sections(payload: dict) -> list[tuple[str, list, list]]:
+    """The experiment's tables as ``(caption, headers, rows)``: its main table (designs equal as printed merged
+    into one row, ``lqr = time_varying_lqr``, said in the caption) and, for the digital sweep, its slowest
+    rates."""
+    headers, rows = experiment_table(payload)
+    caption = experiment_heading(payload)
+    if "digital" in set(payload["parts"]):
+        return [(caption, headers, rows),
+                ("slowest sample rate meeting the spec, every faster rate of the sweep meeting it too",
+                 *slowest_rate_table(payload))]
+    headers, rows, merged = merge_identical_rows(headers, rows)
+    if merged:
+        caption += (f"; {merged} design{'s' if merged > 1 else ''} equal as printed to another merged into its row "
+                    "(a = b)")
+    return [(caption, headers, rows)]
+
+
 def experiment_markdown(payload: dict, figures: list[Path], header: str | None = None) -> str:
-    """The settings, the table and the figures (PNG) as Markdown."""
+    """The settings, the tables and the figures (PNG) as Markdown."""
 
     lines = [header or f"# arm-drake experiment {payload['experiment']} ({payload['plant']} plant)", ""]
     lines += settings_lines(payload)
-    lines += [format_table(*experiment_table(payload), markdown=True), ""]
+    for caption, headers, rows in experiment_sections(payload):
+        lines += [f"{caption}:", "", format_table(headers, rows, markdown=True), ""]
     for f in figures:
         if f.suffix == ".png":
             lines += [f"![{f.stem}]({f.name})", ""]
@@ -234,4 +270,5 @@ def write_experiment(result, scenario, out: Path) -> Path:
     return target
 
 
-__all__ = ["experiment_figures", "experiment_markdown", "experiment_table", "write_experiment"]
+__all__ = ["experiment_figures", "experiment_heading", "experiment_markdown", "experiment_sections", "experiment_table",
+           "slowest_rate_table", "write_experiment"]

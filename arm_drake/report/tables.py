@@ -44,7 +44,9 @@ def format_table(headers: Sequence[str], rows: Iterable[Sequence[Any]], markdown
 
     A plain-text table fits ``max_width`` characters (default
     :func:`terminal_width`): long headers wrap onto several lines, and a table
-    still too wide is split into column groups, each repeating the first column.
+    still too wide is split into column groups, each repeating the columns that
+    name its rows: the fewest leading columns whose values tell every row apart
+    (the design, or the design, velocity source and rate of a digital run).
 
     Examples
     --------
@@ -70,11 +72,14 @@ def format_table(headers: Sequence[str], rows: Iterable[Sequence[Any]], markdown
     else:  # wrap the headers down to their cells (or their longest word)
         widths = [max(c, MIN_HEADER_WIDTH if len(h) > MIN_HEADER_WIDTH else len(h), *(len(w) for w in h.split()))
                   for h, c in zip(headers, cells)]
-    groups, current = [], [0]
-    for i in range(1, len(headers)):
-        if sum(widths[k] for k in current + [i]) + 2 * len(current) > max_width and len(current) > 1:
+    key = _key_columns(rows, len(headers))
+    if sum(widths[:key]) + 2 * key + max(widths[key:], default=0) > max_width:
+        key = 1  # names too wide to repeat beside the widest other column: the first column alone
+    groups, current = [], list(range(key))
+    for i in range(key, len(headers)):
+        if sum(widths[k] for k in current + [i]) + 2 * len(current) > max_width and len(current) > key:
             groups.append(current)
-            current = [0]
+            current = list(range(key))
         current.append(i)
     groups.append(current)
     blocks = []
@@ -87,6 +92,33 @@ def format_table(headers: Sequence[str], rows: Iterable[Sequence[Any]], markdown
         lines += ["  ".join(r[i].ljust(widths[i]) for i in cols).rstrip() for r in rows]
         blocks.append("\n".join(lines))
     return "\n\n".join(blocks)
+
+
+def _key_columns(rows, n: int) -> int:
+    """The fewest leading columns (at least 1) whose values tell the rows apart."""
+    for k in range(1, n):
+        if len({tuple(r[:k]) for r in rows}) == len(rows):
+            return k
+    return 1
+
+
+def merge_identical_rows(headers: Sequence[str], rows: Iterable[Sequence[Any]]) -> tuple[list, list, int]:
+    """``(headers, rows, merged)``: rows whose cells after the first agree as printed (6 significant digits)
+    kept once, their first cells joined with " = " (``lqr = time_varying_lqr``); ``merged`` counts the rows
+    folded into another.
+
+    Examples
+    --------
+    >>> from arm_drake.report.tables import merge_identical_rows
+    >>> merge_identical_rows(["design", "margin"], [["lqr", 0.5], ["pp", 1.0], ["tvlqr", 0.5]])
+    (['design', 'margin'], [['lqr = tvlqr', '0.5'], ['pp', '1']], 1)
+    """
+    kept: dict = {}
+    for r in rows:
+        cells = [_cell(c) for c in r]
+        kept.setdefault(tuple(cells[1:]), []).append(cells[0])
+    out = [[" = ".join(names), *rest] for rest, names in kept.items()]
+    return list(headers), out, sum(len(names) - 1 for names in kept.values())
 
 
 def _cell(c: Any) -> str:

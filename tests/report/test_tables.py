@@ -40,3 +40,29 @@ def test_a_wide_table_fits_the_width_by_wrapping_headers_and_splitting_columns(m
     assert terminal_width() == 100
     # a narrow table is printed as it was
     assert format_table(["a", "b"], [[1, 2]]) == "a  b\n-  -\n1  2"
+
+
+def test_every_column_group_of_a_split_table_names_its_rows():
+    # a digital run is named by its design, velocity source and rate: each group repeats all three
+    from arm_drake.report.tables import format_table
+
+    headers = ["design", "velocity", "rate Hz", "a long column one", "a long column two", "a long column three"]
+    rows = [["pp", src, rate, 1.0, 2.0, 3.0] for src in ("ideal", "difference") for rate in (10.0, 20.0)]
+    text = format_table(headers, rows, max_width=50)
+    groups = text.split("\n\n")
+    assert len(groups) >= 2
+    for group in groups:
+        lines = group.splitlines()
+        assert lines[0].startswith("design") and "velocity" in lines[0] and "rate" in lines[0]
+        body = [ln for ln in lines if ln.startswith("pp")]
+        assert [ln.split()[:3] for ln in body] == [["pp", s, r] for s in ("ideal", "difference")
+                                                   for r in ("10", "20")]
+
+
+def test_rows_equal_as_printed_are_merged_under_both_names():
+    from arm_drake.report.tables import merge_identical_rows
+
+    headers, rows, merged = merge_identical_rows(["design", "a", "b"], [["lqr", 1.0, 2.0], ["pp", 1.0, 2.5],
+                                                                       ["tvlqr", 1.0000000001, 2.0]])
+    assert merged == 1 and rows == [["lqr = tvlqr", "1", "2"], ["pp", "1", "2.5"]]
+    assert merge_identical_rows(["design", "a"], [["x", 1.0], ["y", 1.001]])[2] == 0
