@@ -309,7 +309,9 @@ def MakeClosedLoopDiagram(model, design, *, plant: str, arm=None, L=None, observ
         The visualizer's period [s].
     name : str, optional
         Default ``<controller>_<plant>`` (``state_feedback_nonlinear``,
-        ``observer_compensator_linear``), with ``_disturbed`` / ``_noisy``.
+        ``observer_compensator_linear``), ``<controller>_with_estimator_<plant>``
+        when the law runs on an estimate (``L`` with the default
+        ``observer_form``), with ``_disturbed`` / ``_noisy``.
     implementation : Implementation, optional
         With a ``sample_period_s``: the kind's controller runs sampled
         (:func:`~arm_drake.systems.sampled.MakeSampledController` wraps it:
@@ -403,7 +405,9 @@ def MakeClosedLoopDiagram(model, design, *, plant: str, arm=None, L=None, observ
                                                     MeshcatVisualizerParams(publish_period=meshcat_publish_period))
     diagram = builder.Build()
     suffix = ("_disturbed" if disturbance is not None else "") + ("_noisy" if noise is not None else "")
-    diagram.set_name(name or f"{controller.get_name()}_{plant}{suffix}")
+    # a law fed a state estimate says so: with L, "state_feedback_nonlinear" would read as the observer ignored
+    estimated = "" if estimator is None else "_with_estimator"
+    diagram.set_name(name or f"{controller.get_name()}{estimated}_{plant}{suffix}")
     return ControlDiagram(diagram=diagram, loop=loop, model=model, design=design,
                           L=None if L is None else np.asarray(L, dtype=float), affine_u=affine and not sampled, loggers=sinks, visualizer=visualizer,
                           sample_period_s=float(implementation.sample_period_s) if sampled else None,

@@ -203,3 +203,12 @@ def test_torque_limits_saturate_the_applied_torque(cfg):
     # the limits are in the URDF too, where Drake reads them
     plant = MakeArmPlant(limited_cfg.arm)
     assert [plant.GetJointActuatorByName(f"motor{i}_actuator").effort_limit() for i in (1, 2, 3)] == [9.0, 9.0, 3.0]
+
+
+def test_a_loop_on_an_estimate_is_named_as_such(eq15):
+    # with L the law runs on the observer's estimate: its name says so, not "state_feedback_linear" alone
+    m, c = eq15
+    assert MakeClosedLoopDiagram(m, c.sf, plant="linear").name == "state_feedback_linear"
+    assert MakeClosedLoopDiagram(m, c.sf, plant="linear", L=c.L).name == "state_feedback_with_estimator_linear"
+    assert MakeClosedLoopDiagram(m, c.sf, plant="linear", L=c.L,
+                                 observer_form="compensator").name == "observer_compensator_linear"
