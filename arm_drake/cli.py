@@ -56,6 +56,18 @@ def _scenario(args):
     return load_scenario(args.config, args.scenario, args.set)
 
 
+def _used(source: str, at: str, plant: str) -> dict:
+    """What a command ran on, for its JSON: the model source, the operating point, the plant."""
+    return {"source": source, "at": at, "plant": plant}
+
+
+def _used_line(source: str, at: str, plant: str) -> str:
+    """The same, as the first line of a command's text output."""
+    point = {"report": "the report's point (tau = 0, not an equilibrium)",
+             "equilibrium": "the gravity-compensated equilibrium u0 = g(q0)"}.get(at, at)
+    return f"model {source} at {point}; {plant} plant"
+
+
 def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--config", metavar="FILE",
                    help="YAML scenario merged over the defaults (with --scenario: a file of named scenarios)")
@@ -65,8 +77,14 @@ def _common(p: argparse.ArgumentParser) -> None:
                    help="YAML merged last, e.g. --set 'arm: {gravity: 1.62}' (repeatable)")
 
 
+#: Why each command's default model source is what it is (the defaults differ between commands).
+SOURCE_WHY = {"eq15": "the report's printed model, which the report's own search and Fig5 used",
+              "drake": "Drake's linearization of the URDF, the corrected model"}
+
+
 def _source(p: argparse.ArgumentParser, default: str = "drake") -> None:
-    p.add_argument("--source", choices=SOURCES, default=default, help=f"linear model to use (default {default})")
+    p.add_argument("--source", choices=SOURCES, default=default,
+                   help=f"linear model to use (default {default}: {SOURCE_WHY[default]})")
 
 
 def _check_figures() -> None:
@@ -132,10 +150,11 @@ def cmd_search(args) -> int:
     res = search(model, cfg.search, args.csv, progress=not (args.no_progress or args.json), fast=not args.slow, workers=workers,
                  allow_large=args.allow_large)
     if args.json:
-        _json(res.payload())
+        _json({**res.payload(), **_used(args.source, model.at, "linear")})
         return 0
     from .report.tables import format_table
 
+    print(_used_line(args.source, model.at, "linear"))
     print(res.message)
     print(f"placement: {res.placement}")
     print(PAIR_NOTE)
@@ -164,7 +183,7 @@ def cmd_simulate(args) -> int:
     res = simulate_steps(cd, cfg)
     amp = res.runs[0].amplitude
     alpha = cd.design.alpha
-    payload = {"diagram": cd.name, "source": args.source, "at": cd.model.at,
+    payload = {"diagram": cd.name, **_used(args.source, cd.model.at, args.plant),
                "alpha": list(alpha) if alpha is not None else None, "step_rad": amp,
                "placement": cd.design.placement, **res.payload()}
     if args.out:
@@ -178,7 +197,8 @@ def cmd_simulate(args) -> int:
     if args.json:
         _json(payload)
         return 0
-    print(f"{cd.name}: source {args.source} at {cd.model.at}, alpha {alpha}, step {amp} rad")
+    print(_used_line(args.source, cd.model.at, args.plant))
+    print(f"{cd.name}: alpha {alpha}, step {amp} rad")
     print(PAIR_NOTE)
     print(format_table(["pair", "overshoot %", "settling s", "rise s", "ss error", "peak command N m/rad", "peak applied N m/rad"],
                        [[f"{p['input']}-{p['output']}", p["overshoot_pct"], p["settling_time_s"],
@@ -204,10 +224,11 @@ def cmd_compare(args) -> int:
     comp = design_report_controller(model, alpha, luenberger_factor(dcfg), pp.allow_unstable)
     res = compare(model, comp, dcfg.estimation_error, max(simcfg.t_final, 8.0), log_period=simcfg.log_period,
                   simulator_config=simcfg.simulator)
-    payload = res.payload()
+    payload = {**res.payload(), **_used(args.source, model.at, "linear")}
     if args.json:
         _json(payload)
         return 0
+    print(_used_line(args.source, model.at, "linear"))
     print(format_table(["pair", "SF s", "OBC Eq20 s", "OBC Eq20 + error s", "report code s"],
                        [[f"{p['input']}-{p['output']}", p["sf_settling_time_s"], p["obc_settling_time_s"],
                          p["obc_estimation_error_settling_time_s"], p["obc_report_code_settling_time_s"]]
@@ -590,10 +611,14 @@ def build_parser() -> argparse.ArgumentParser:
     _common(p)
     _source(p)
     p.add_argument("--at", choices=POINTS, default=None,
-                   help="default: report for the linear plant, equilibrium for the nonlinear one")
+                   help="default: report for the linear plant (the report's point), equilibrium for the "
+                        "nonlinear one (the arm is held only where gravity is compensated)")
     p.add_argument("--diagram", choices=("sf", "obc"), default="sf", help="state feedback or observer-based")
     p.add_argument("--plant", choices=("linear", "nonlinear"), default="linear",
-                   help="linear: the linear model as the plant (default); nonlinear: Drake's MultibodyPlant of the URDF")
+                   help="linear: the linear model as the plant (default, the report's own setting; unit steps, "
+                        "as the report's); nonlinear: Drake's MultibodyPlant of the URDF (steps of "
+                        "simulation.nonlinear_step, small enough for the linear design to hold; the "
+                        "experiments' default)")
     p.add_argument("--alpha", type=float, nargs=3, metavar="A", help="override the pole-placement alpha")
     p.add_argument("--out", metavar="DIR",
                    help="also write DIR/<diagram>.dot (.svg with graphviz), the step responses as "
@@ -627,7 +652,9 @@ def build_parser() -> argparse.ArgumentParser:
     _common(p)
     p.add_argument("--plant", choices=("linear", "nonlinear"), default="nonlinear",
                    help="nonlinear: Drake's MultibodyPlant of the URDF, designs at the gravity-compensated "
-                        "equilibrium (default); linear: the linear model at the scenario's point")
+                        "equilibrium (default: the experiments ask how the design does on the real arm, where "
+                        "simulate defaults to the report's linear plant); linear: the linear model at the "
+                        "scenario's point")
     p.add_argument("--out", metavar="DIR",
                    help="also write DIR/<name>/ (results.json, report.md, figures; whole or not at all)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the tables")

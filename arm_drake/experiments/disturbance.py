@@ -204,5 +204,6 @@ def disturbance_entry(model, sf, scenario, plant_kind: str):
 
 
 def model_entry(model) -> dict:
-    """The ``model`` object of the JSON contract: the linearization the designs used."""
-    return {"A": model.A, "B": model.B, "C": model.C, "x0": model.x0, "u0": model.u0}
+    """The ``model`` object of the JSON contract: the linearization the designs used, its source and point."""
+    return {"A": model.A, "B": model.B, "C": model.C, "x0": model.x0, "u0": model.u0, "source": model.source,
+            "at": model.at}

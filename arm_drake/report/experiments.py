@@ -214,7 +214,9 @@ def experiment_heading(payload: dict) -> str:
     if "margins" in set(payload["parts"]):
         point = "the gravity-compensated equilibrium" if plant == "nonlinear" else "the scenario's operating point"
         return f"{name}: each controller that runs, linearized with the linear model at {point} ({plant} plant)"
-    return f"{name}, {plant} plant"
+    model = payload.get("model", {})
+    used = f", designed on the {model['source']} model at {model['at']}" if "source" in model else ""
+    return f"{name}, {plant} plant{used}"
 
 
 def slowest_rate_table(payload: dict) -> tuple[list, list]:

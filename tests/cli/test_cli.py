@@ -500,3 +500,18 @@ def test_an_experiment_shows_its_progress_on_a_terminal_and_not_with_json(extra,
 def test_json_keeps_a_terminal_quiet(argv):
     # --json alone (without --no-progress) keeps stderr free of progress bars, as for the experiments
     assert _stderr_on_a_terminal(argv).strip() == ""
+
+
+@pytest.mark.parametrize("command, source, at, plant", [
+    (["model"], "drake", "report", None), (["search"], "eq15", "report", "linear"),
+    (["compare"], "eq15", "report", "linear"), (["simulate"], "drake", "report", "linear"),
+    (["simulate", "--plant", "nonlinear"], "drake", "equilibrium", "nonlinear")])
+def test_every_command_records_its_model_source_point_and_plant(small_cfg, capsys, command, source, at, plant):
+    # the defaults differ between commands (the help says why): each run says what it used
+    assert main([*command, "--config", small_cfg, "--json"] + (["--no-progress"] if command == ["search"] else [])) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert (out["source"], out["at"], out.get("plant")) == (source, at, plant)
+    assert main([*command, "--config", small_cfg] + (["--no-progress"] if command == ["search"] else [])) == 0
+    text = capsys.readouterr().out
+    if plant is not None:
+        assert text.splitlines()[0].startswith(f"model {source} at ") and text.splitlines()[0].endswith(f"; {plant} plant")

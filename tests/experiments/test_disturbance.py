@@ -79,7 +79,7 @@ def test_the_record_ends_near_the_offset_and_a_longer_run_reaches_it():
 
 def test_json_contract_and_kinds(step_run):
     assert step_run["experiment"] == "disturbance" and step_run["plant"] == "nonlinear"
-    assert set(step_run["model"]) == {"A", "B", "C", "x0", "u0"}
+    assert set(step_run["model"]) == {"A", "B", "C", "x0", "u0", "source", "at"}
     assert [d["kind"] for d in step_run["designs"]] == list(ad.controller_kinds())
     for d in step_run["designs"]:
         assert {"K", "G", "closed_loop_poles", "disturbance"} <= set(d)
@@ -167,7 +167,7 @@ def test_source_values_and_a_start_at_zero(shape):
 def test_compare_designs_json_contract_with_limits():
     r = run_experiment("compare-designs", load_scenario(text="arm: {effort_limits: [40, 40, 20]}"),
                        only=("pole_placement", "decoupling", "integral")).payload
-    assert r["experiment"] == "compare-designs" and set(r["model"]) == {"A", "B", "C", "x0", "u0"}
+    assert r["experiment"] == "compare-designs" and set(r["model"]) == {"A", "B", "C", "x0", "u0", "source", "at"}
     for d in r["designs"]:
         assert {"name", "kind", "K", "G", "closed_loop_poles", "pairs", "meets_spec", "disturbance", "limits"} <= set(d)
         assert len(d["pairs"]) == 9

@@ -24,7 +24,8 @@ def compare():
 def test_compare_designs_json_contract(compare):
     r = compare
     assert r["experiment"] == "compare-designs" and r["plant"] == "nonlinear"
-    assert set(r["model"]) == {"A", "B", "C", "x0", "u0"} and np.shape(r["model"]["A"]) == (6, 6)
+    assert set(r["model"]) == {"A", "B", "C", "x0", "u0", "source", "at"} and np.shape(r["model"]["A"]) == (6, 6)
+    assert (r["model"]["source"], r["model"]["at"]) == ("drake", "equilibrium")  # what the designs were made on
     assert r["limits_source"] == "arm.effort_limits"
     for d in r["designs"]:
         assert {"name", "kind", "K", "G", "L", "W", "V", "closed_loop_poles", "pairs", "meets_spec",
