@@ -268,17 +268,16 @@ def cmd_experiment(args) -> int:
     context = _executor_context(args) if parallel else None
     cfg = _scenario(args)
     progress = not args.json  # a bar on stderr, on a terminal only; stdout stays the JSON alone
-    if context is None:
-        result = run_experiment(args.name, cfg, args.plant, progress=progress)
-    else:
-        with context as executor:
-            result = run_experiment(args.name, cfg, args.plant, executor=executor, samples=args.samples,
-                                    progress=progress)
-    payload = result.payload
-    if args.out:
-        from .report.experiments import write_experiment
+    import contextlib
 
-        write_experiment(result, cfg, Path(args.out))
+    with context if context is not None else contextlib.nullcontext() as executor:
+        result = run_experiment(args.name, cfg, args.plant, executor=executor, samples=args.samples,
+                                progress=progress)
+        if args.out:  # the figures drawn side by side on the same workers
+            from .report.experiments import write_experiment
+
+            write_experiment(result, cfg, Path(args.out), executor=executor)
+    payload = result.payload
     if args.json:
         print(to_json(payload))
         return 0
@@ -302,7 +301,9 @@ def cmd_experiment(args) -> int:
         say(f"torque limits: {effort} N m ({payload['limits_source']})" if effort is not None
             else f"torque limits: {payload['limits_source']}")
     for k, (caption, headers, rows) in enumerate(experiment_sections(payload)):
-        print(("\n" if k else "") + f"{caption}:")
+        if k:
+            print()
+        say(f"{caption}:")
         print(format_table(headers, rows))
     if parts == {"disturbance"}:  # the disturbance alone: its per-joint table too
         rows = []

@@ -116,15 +116,22 @@ def experiment_table(payload: dict) -> tuple[list, list]:
     return headers, rows
 
 
-def experiment_figures(result, scenario, stem_prefix: Path) -> list[Path]:
-    """Write the experiment's figures as ``<stem_prefix>_<figure>.png/.svg``; returns the paths."""
+def experiment_figures(result, scenario, stem_prefix: Path, *, executor=None) -> list[Path]:
+    """Write the experiment's figures as ``<stem_prefix>_<figure>.png/.svg``; returns the paths.
+
+    ``executor`` (a process pool) draws the figures side by side, each in a worker (they are independent);
+    inline by default."""
     # lazy: matplotlib, only for figures
     from . import plotting
 
     runs, spec = result.runs, scenario.search
     name = result.payload["experiment"]
     parts = set(result.payload["parts"])
-    written = []
+    written, jobs = [], []  # jobs: (plotting function, args, kwargs), drawn at the end
+
+    def draw(fn, *args, **kwargs):
+        jobs.append((fn, args, kwargs))
+
     if "workspace" in parts:
         return plotting.workspace_map(result.payload, f"{stem_prefix}_map",
                                       f"{name}: moves from the design pose (q3 held), "
@@ -141,26 +148,26 @@ def experiment_figures(result, scenario, stem_prefix: Path) -> list[Path]:
         return written
     steps = {k: plotting.runs_series(v["steps"]) for k, v in runs.items() if "steps" in v}
     if steps:
-        written += plotting.step_grid(steps, f"{stem_prefix}_steps", f"{name}: unit-normalized steps",
+        draw(plotting.step_grid, steps, f"{stem_prefix}_steps", f"{name}: unit-normalized steps",
                                       settle_max=spec.max_settling_time_s, os_max=spec.max_overshoot_pct)
     limited = {k: v["limited"] for k, v in runs.items() if "limited" in v}
     if limited:
-        written += plotting.step_grid({k: plotting.runs_series(v) for k, v in limited.items()},
+        draw(plotting.step_grid, {k: plotting.runs_series(v) for k, v in limited.items()},
                                       f"{stem_prefix}_limited_steps", f"{name}: steps with torque limits",
                                       settle_max=spec.max_settling_time_s, os_max=spec.max_overshoot_pct)
         effort = next(d["limits"]["effort_Nm"] for d in result.payload["designs"] if "limits" in d)
-        written += plotting.torque_grid(limited, effort, f"{stem_prefix}_limited_torques",
+        draw(plotting.torque_grid, limited, effort, f"{stem_prefix}_limited_torques",
                                         f"{name}: applied torque with limits")
     dist = {k: v["disturbance"] for k, v in runs.items() if "disturbance" in v}
     if dist:
         d = scenario.disturbance
-        written += plotting.joint_traces({k: (r.t, r.y) for k, r in dist.items()}, f"{stem_prefix}_disturbance",
+        draw(plotting.joint_traces, {k: (r.t, r.y) for k, r in dist.items()}, f"{stem_prefix}_disturbance",
                                          f"{name}: {d.shape} of {d.torque_Nm:g} N m on joint {d.joint}",
                                          "deviation [rad]")
     sigma = {k: v["sigma"] for k, v in runs.items() if "sigma" in v}
     if sigma:
         for point in ("input", "output"):
-            written += plotting.singular_value_plot({k: v[point] for k, v in sigma.items()}, OMEGA,
+            draw(plotting.singular_value_plot, {k: v[point] for k, v in sigma.items()}, OMEGA,
                                                     f"{stem_prefix}_sigma_{point}",
                                                     f"{name}: loop broken at the plant {point}, the linear model "
                                                     "at the equilibrium")
@@ -169,18 +176,18 @@ def experiment_figures(result, scenario, stem_prefix: Path) -> list[Path]:
         kinds = {d["name"]: d["kind"] for d in result.payload["designs"] if d["name"] in sigma}
         kind = "pole_placement" if "pole_placement" in kinds.values() else next(iter(kinds.values()))
         chosen = {k: v["input"]["Sjj"] for k, v in sigma.items() if kinds[k] == kind}
-        written += plotting.channel_loop_plot(chosen, OMEGA, f"{stem_prefix}_loops_input",
+        draw(plotting.channel_loop_plot, chosen, OMEGA, f"{stem_prefix}_loops_input",
                                               f"{name}: {kind}, each torque channel's loop l_j = 1/S_jj - 1, broken "
                                               "at the plant input with the other channels closed (linear model at "
                                               "the equilibrium)", names=["u1", "u2", "u3"])
     noise = {k: v["noise"] for k, v in runs.items() if "noise" in v and v["noise"].x_hat is not None}
     if noise:
         # the same filter on every design: the traces differ by a hair (separation), so they are drawn once
-        written += plotting.joint_traces({k: (r.t, (r.x_hat - r.dx)[:3]) for k, r in noise.items()},
+        draw(plotting.joint_traces, {k: (r.t, (r.x_hat - r.dx)[:3]) for k, r in noise.items()},
                                          f"{stem_prefix}_estimation_error",
                                          f"{name}: estimation error of the joint angles, seed {scenario.noise.seed}",
                                          "x_hat - x [rad]", merge_rtol=0.02)
-    return written
+    return written + plotting.render(jobs, executor)
 
 
 def settings_lines(payload: dict) -> list[str]:
@@ -257,7 +264,7 @@ def experiment_markdown(payload: dict, figures: list[Path], header: str | None =
     return "\n".join(lines)
 
 
-def write_experiment(result, scenario, out: Path) -> Path:
+def write_experiment(result, scenario, out: Path, *, executor=None) -> Path:
     """``out/<name>/``: results.json, report.md (and the same as a self-contained report.html) and the figures,
     swapped in whole."""
 
@@ -265,7 +272,7 @@ def write_experiment(result, scenario, out: Path) -> Path:
     target = Path(out) / name
     with atomic_folder(target) as work:
         write_text_atomic(work / "results.json", to_json(result.payload) + "\n")
-        figures = experiment_figures(result, scenario, work / name)
+        figures = experiment_figures(result, scenario, work / name, executor=executor)
         text = experiment_markdown(result.payload, figures)
         write_text_atomic(work / "report.md", text)
         write_text_atomic(work / "report.html", markdown_to_html(text, work, f"arm-drake experiment {name}"))

@@ -38,9 +38,25 @@ def save_figure(fig, stem: str | Path) -> list[Path]:
         buf = io.BytesIO()
         metadata = {"Date": None, "Creator": None} if ext == "svg" else {"Software": None}
         with matplotlib.rc_context({"svg.hashsalt": "arm_drake"}):
-            fig.savefig(buf, format=ext, dpi=110, bbox_inches="tight", metadata=metadata)
+            # a figure with a layout engine (constrained) is laid out already: "tight" would lay it out again
+            tight = None if fig.get_layout_engine() is not None else "tight"
+            fig.savefig(buf, format=ext, dpi=110, bbox_inches=tight, metadata=metadata)
         out.append(write_bytes_atomic(stem.with_suffix("." + ext), buf.getvalue()))
     return out
+
+
+def render(jobs, executor=None) -> list[Path]:
+    """Draw figure jobs ``(plotting function, args, kwargs)``, each writing its own files; the paths, in the
+    jobs' order.
+
+    On ``executor`` (a process pool) each job is drawn in a worker, side by side: the figures are
+    independent, and drawing them is most of a report's serial time. Inline without one, or for a single
+    job (nothing to overlap).
+    """
+    if executor is None or len(jobs) < 2:
+        return [p for fn, args, kwargs in jobs for p in fn(*args, **kwargs)]
+    futures = [executor.submit(fn, *args, **kwargs) for fn, args, kwargs in jobs]
+    return [p for f in futures for p in f.result()]
 
 
 def spec_band(ax, target, settle_max, os_max, *, t_end):

@@ -153,7 +153,7 @@ def designs_section(cfg, out: Path, results: dict, progress, *, executor=None) -
     progress("designs compared on the nonlinear arm: steps, disturbance, noise, torque limits")
     result = run_experiment("compare-designs", cfg, "nonlinear", executor=executor)
     results["compare_designs"] = result.payload
-    figures = experiment_figures(result, cfg, out / "designs")
+    figures = experiment_figures(result, cfg, out / "designs", executor=executor)
     d, nz = cfg.disturbance, cfg.noise
     lines = [
         "## 7. Beyond the report: the designs compared on the nonlinear arm",
@@ -322,19 +322,22 @@ def control_section(cfg, progress, out: Path, allow_large: bool = False, *, exec
     # --- figures and graphviz ------------------------------------------------------------
     progress("figures and graphviz")
     t_end = 4.0
-    plotting.step_grid({"SF (exact, eq15)": plotting.exact_series(Acl, Br, eq15.C, t_end)}, out / "fig2_step_grid",
-                       "Fig2: closed loop at alpha = (5, 7.5, 7.3), Eq15", settle_max=scfg.max_settling_time_s,
-                       os_max=scfg.max_overshoot_pct, metrics=fig2)
     A_aug, B_aug, C_aug = report_code_matrices(eq15.A, eq15.B, eq15.C, K=comp.sf.K, L=comp.L)
-    plotting.step_grid(
-        {"SF": plotting.runs_series(cmp.sf.runs), "OBC Eq20": plotting.runs_series(cmp.obc.runs),
-         "OBC Eq20 + estimation error": plotting.runs_series(cmp.obc_error.runs),
-         "report code A_aug": plotting.exact_series(A_aug, B_aug, C_aug, float(cmp.sf.runs[0].t[-1]))},
-        out / "fig5_sf_vs_obc", "Fig5: SF vs OBC", settle_max=scfg.max_settling_time_s, os_max=scfg.max_overshoot_pct)
-    plotting.landscape(s15, out / "search_landscape")
-    plotting.pole_map({"open loop (eq15)": np.linalg.eigvals(eq15.A), "closed loop": comp.sf.poles,
-                       "observer": comp.observer_poles, "report code A_aug": cmp.report_code_eigenvalues},
-                      out / "pole_map", "poles at alpha = (5, 7.5, 7.3)")
+    spec = {"settle_max": scfg.max_settling_time_s, "os_max": scfg.max_overshoot_pct}
+    plotting.render([  # side by side on the executor's workers
+        (plotting.step_grid, ({"SF (exact, eq15)": plotting.exact_series(Acl, Br, eq15.C, t_end)},
+                              out / "fig2_step_grid", "Fig2: closed loop at alpha = (5, 7.5, 7.3), Eq15"),
+         {**spec, "metrics": fig2}),
+        (plotting.step_grid, ({"SF": plotting.runs_series(cmp.sf.runs), "OBC Eq20": plotting.runs_series(cmp.obc.runs),
+                               "OBC Eq20 + estimation error": plotting.runs_series(cmp.obc_error.runs),
+                               "report code A_aug": plotting.exact_series(A_aug, B_aug, C_aug,
+                                                                          float(cmp.sf.runs[0].t[-1]))},
+                              out / "fig5_sf_vs_obc", "Fig5: SF vs OBC"), spec),
+        (plotting.landscape, (s15, out / "search_landscape"), {}),
+        (plotting.pole_map, ({"open loop (eq15)": np.linalg.eigvals(eq15.A), "closed loop": comp.sf.poles,
+                              "observer": comp.observer_poles, "report code A_aug": cmp.report_code_eigenvalues},
+                             out / "pole_map", "poles at alpha = (5, 7.5, 7.3)"), {}),
+    ], executor)
     notes = []
     for key, cd in diagrams.items():
         info = export_graphviz(cd.diagram, out / "diagrams" / key)
