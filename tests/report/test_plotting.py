@@ -1,3 +1,5 @@
+import pytest
+
 from arm_drake.design.controller import design_report_controller
 from arm_drake.model import report_data
 from arm_drake.model.linearize import eq15_model
@@ -14,3 +16,20 @@ def test_figures_written(tmp_path):
         assert p.stat().st_size > 1000
     assert (tmp_path / "g.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert b"<svg" in (tmp_path / "p.svg").read_bytes()[:400]
+
+
+@pytest.mark.slow
+def test_figures_drawn_on_a_pool_are_the_inline_ones_byte_for_byte(tmp_path):
+    from arm_drake.config import load_scenario
+    from arm_drake.experiments.parallel import default_executor
+    from arm_drake.experiments.suite import run_experiment
+    from arm_drake.report.experiments import experiment_figures
+
+    s = load_scenario(text="simulation: {t_final: 3.0}")
+    result = run_experiment("compare-designs", s, only=("pole_placement", "lqr"))
+    inline = experiment_figures(result, s, tmp_path / "inline" / "d")
+    with default_executor(2) as pool:
+        pooled = experiment_figures(result, s, tmp_path / "pool" / "d", executor=pool)
+    assert [p.name for p in inline] == [p.name for p in pooled] and len(inline) == 10
+    for a, b in zip(inline, pooled):
+        assert a.read_bytes() == b.read_bytes(), a.name
