@@ -439,6 +439,8 @@ def cmd_robustness(args) -> int:
     if args.json:
         print(to_json(payload))
         return 0
+    print(_used_line(payload["model"]["source"], payload["model"]["at"], payload["plant"]) +
+          " (each sample's arm; the designs made on the nominal one's model)")
     print(f"robustness: {payload['samples']} samples (seed {payload['seed']}, {payload['n_valid']} valid, "
           f"{sweep.computed} computed, {sweep.reused} reused), spreads {payload['uncertainty']}")
     if payload["truncated"]:

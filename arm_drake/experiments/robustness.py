@@ -533,7 +533,10 @@ def summarize(sweep: Sweep) -> dict:
                                     "final_deviation_rad": _stats(np.max(a["dist_final"][valid, d], axis=1))}
         designs.append(entry)
     paths = {p: ("context" if p in CONTEXT_PARAMETERS else "rebuild") for p in UNCERTAIN_PARAMETERS}
-    return {"experiment": "robustness", "samples": int(a["k"].size), "seed": job.seed,
+    return {"experiment": "robustness", "plant": "nonlinear",
+            # the designs are made on the nominal arm's model (make_job), and run on each sample
+            "model": {"source": job.model.source, "at": job.model.at}, "samples": int(a["k"].size),
+            "seed": job.seed,
             "n_valid": int(valid.sum()), "invalid_samples": [int(k) for k in a["k"][~valid]],
             "n_rebuilt": int(a["rebuilt"].sum()), "parameter_paths": paths,
             "uncertainty": dataclasses.asdict(job.uncertainty),

@@ -515,3 +515,9 @@ def test_every_command_records_its_model_source_point_and_plant(small_cfg, capsy
     text = capsys.readouterr().out
     if plant is not None:
         assert text.splitlines()[0].startswith(f"model {source} at ") and text.splitlines()[0].endswith(f"; {plant} plant")
+
+
+def test_robustness_records_the_model_its_designs_were_made_on(capsys):
+    assert main(["robustness", "--samples", "2", "--workers", "1", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["plant"] == "nonlinear" and out["model"] == {"source": "drake", "at": "equilibrium"}
