@@ -353,6 +353,66 @@ def _structured_disk_margins(Lsys, omega, *, coarse: bool = False) -> np.ndarray
     return 1.0 / mu
 
 
+#: Frequencies handed to the batched bound at a time, from the largest Osborne bound down.
+PRUNE_CHUNK = 16
+
+
+def _largest_structured_mu(Ms: np.ndarray) -> float:
+    """The largest value over the stack ``Ms`` of the bound :func:`_structured_disk_margins` takes (the batched
+    BFGS, polished where it decides the margin for six channels), computing only the frequencies that can
+    decide it.
+
+    Each matrix's bound is at most its start, Osborne's scaled norm (or the plain norm): a frequency whose
+    start is below the largest bound found so far cannot be the largest, so the frequencies go to the batched
+    BFGS from the largest start down and stop there (for six channels, below ``1 - POLISH_RTOL`` of it, so that
+    every frequency the polish would touch is computed). The result is the full computation's, exactly: the
+    same per-matrix iterations on fewer matrices.
+    """
+    N, k = Ms.shape[0], Ms.shape[1]
+    x = np.clip(osborne_scalings(Ms)[:, 1:], -MAX_LOG_SCALING, MAX_LOG_SCALING)
+    start = np.minimum(_scaled_norms(Ms, np.concatenate([np.zeros((N, 1)), x], axis=1)),
+                       np.linalg.svd(Ms, compute_uv=False)[:, 0])
+    keep = 1.0 - POLISH_RTOL if k > PRECISE_COARSE_MAX_CHANNELS else 1.0
+    order = np.argsort(-start, kind="stable")
+    mu = np.full(N, np.nan)
+    largest = -np.inf
+    for pos in range(0, N, PRUNE_CHUNK):
+        chunk = [i for i in order[pos:pos + PRUNE_CHUNK] if not start[i] < keep * largest]
+        if not chunk:
+            break  # sorted: every later start is below too
+        mu[chunk] = mu_upper_bounds(Ms[chunk])
+        largest = max(largest, float(np.max(mu[chunk])))
+    done = ~np.isnan(mu)
+    if k <= PRECISE_COARSE_MAX_CHANNELS:
+        return largest
+    # six channels: the polish of the frequencies within POLISH_RTOL of the largest, from the largest down; one
+    # whose batched bound is below the best polished so far cannot raise it
+    polish = [i for i in np.nonzero(done & (mu >= largest * (1.0 - POLISH_RTOL)))[0]]
+    best = -np.inf
+    for i in sorted(polish, key=lambda i: -mu[i]):
+        if mu[i] <= best:
+            break
+        best = max(best, min(mu[i], mu_upper_bound(Ms[i])))
+    rest = done.copy()
+    rest[polish] = False
+    best = max(best, float(np.max(mu[rest])) if rest.any() else -np.inf)
+    # a frequency left out whose start is above the result: its batched bound (outside the polish) counts
+    late = np.nonzero(~done & (start > best))[0]
+    if late.size:
+        best = max(best, float(np.max(mu_upper_bounds(Ms[late]))))
+    return best
+
+
+def _structured_disk_margin(Lsys, omega) -> float:
+    """``_structured_disk_margins(Lsys, omega).min()``, from :func:`_largest_structured_mu`."""
+    import control as ct
+
+    k = Lsys.ninputs
+    eye = ct.ss(np.zeros((0, 0)), np.zeros((0, k)), np.zeros((k, 0)), np.eye(k))
+    Ms = np.moveaxis(response(ct.feedback(eye, Lsys), omega), -1, 0) - 0.5 * np.eye(k)
+    return 1.0 / _largest_structured_mu(Ms)
+
+
 def check_closed_loop_stable(S) -> None:
     """A DesignError when the loop closed with unit negative feedback (its sensitivity ``S``) has a pole with
     Re >= 0: the margins of an unstable loop are not margins (a disk margin there measures nothing)."""
@@ -381,11 +441,11 @@ def multivariable_disk_margin(Lsys, omega=OMEGA) -> float:
     if k <= PRECISE_COARSE_MAX_CHANNELS:
         best = float(dm.min())  # the coarse values are the structured value itself
     else:  # Osborne's coarse values only locate the minima: a looser bound, never the margin reported
-        best = float(_structured_disk_margins(Lsys, coarse[worst]).min())
+        best = _structured_disk_margin(Lsys, coarse[worst])
     for i in worst:
         lo, hi = coarse[max(i - 1, 0)], coarse[min(i + 1, dm.size - 1)]
         fine = np.logspace(np.log10(lo), np.log10(hi), REFINE_POINTS)
-        best = min(best, float(_structured_disk_margins(Lsys, fine).min()))
+        best = min(best, _structured_disk_margin(Lsys, fine))
     return best
 
 
