@@ -361,3 +361,20 @@ def test_the_disk_gain_and_phase_a_margin_guarantees_equal_python_controls():
         assert entry["disk_gain_margin_db"][1] == pytest.approx(dgm, rel=1e-9)
         assert entry["disk_gain_margin_db"][0] == pytest.approx(-dgm, rel=1e-9)
         assert entry["disk_phase_margin_deg"] == pytest.approx(dpm, rel=1e-9)
+
+
+@pytest.mark.parametrize("loop_point", ["input", "output"])
+def test_the_pruned_minimum_is_the_minimum_over_every_frequency(loop_point):
+    # only frequencies whose Osborne start can exceed the best bound so far are computed: the minimum over a
+    # grid must be the full computation's, exactly (three channels at the input, six at the output)
+    from arm_drake.experiments import margins as M
+    from arm_drake.experiments.suite import ExperimentContext
+
+    s = ad.default_scenario()
+    ctx = ExperimentContext(name="margins", scenario=s, plant_kind="nonlinear")
+    Kn, measured, _ = M.running_controller(ctx.model, ctx.sf("decoupling"), plant="nonlinear", arm=s.arm)
+    P = M.plant_for(ctx.model, measured)
+    L = Kn * P if loop_point == "input" else P * Kn
+    for w in (np.logspace(-2, 4, 120), np.logspace(0.0, 1.5, 60)):
+        full = M._structured_disk_margins(L, w)
+        assert M._structured_disk_margin(L, w) == float(full.min())
