@@ -44,7 +44,7 @@ def _fmt(v, digits: int = 3) -> str:
 
 
 def _rates(v) -> str:
-    return "none of the rates tried" if v is None else f"{v:g} Hz"
+    return "no rate tried" if v is None else f"{v:g} Hz"
 
 
 def beyond_pose_evidence(cfg, *, executor=None) -> dict:
@@ -53,16 +53,21 @@ def beyond_pose_evidence(cfg, *, executor=None) -> dict:
     Runs ``BOTTOM_LINE_SAMPLES`` arms of ``robustness.uncertainty``, ``experiment workspace`` and
     ``experiment tracking``, each for :data:`DESIGN` alone.
     """
-    rb = dataclasses.replace(cfg.robustness, samples=BOTTOM_LINE_SAMPLES, designs=[DESIGN])
-    job = make_job(dataclasses.replace(cfg, robustness=rb))
+    # the report's design in each section, whichever designs the scenario's own sections list
+    cfg = dataclasses.replace(cfg, robustness=dataclasses.replace(cfg.robustness, samples=BOTTOM_LINE_SAMPLES,
+                                                                  designs=[DESIGN]),
+                              workspace=dataclasses.replace(cfg.workspace, designs=[DESIGN]),
+                              trajectory=dataclasses.replace(cfg.trajectory, designs=[DESIGN]))
+    rb = cfg.robustness
+    job = make_job(cfg)
     if executor is None:
         with InlineExecutor() as inline:
             sweep = run_sweep(job, rb.samples, block=rb.block, executor=inline)
     else:
         sweep = run_sweep(job, rb.samples, block=rb.block, executor=executor)
     robustness = summarize(sweep)
-    workspace = run_experiment("workspace", cfg, only=(DESIGN,), executor=executor).payload
-    tracking = run_experiment("tracking", cfg, only=(DESIGN,), executor=executor).payload
+    workspace = run_experiment("workspace", cfg, executor=executor).payload
+    tracking = run_experiment("tracking", cfg, executor=executor).payload
     return {"robustness": robustness, "workspace": workspace, "tracking": tracking}
 
 
@@ -81,16 +86,20 @@ def bottom_line_findings(results: dict, beyond: dict, spec) -> list[dict]:
                     "sentence": f"**{verdict}.** {sentence} (section {section})."})
 
     pose = _design(results["compare_designs"])
-    pairs = pose["pairs"]
-    worst_os = max(p["overshoot_pct"] for p in pairs)
-    worst_ts = max(p["settling_time_s"] for p in pairs) if all(p["settled"] for p in pairs) else None
-    n = pose["meets_spec"]
-    add("the spec at the pose", {"pairs_meeting_spec": n, "max_overshoot_pct": worst_os, "max_settling_time_s": worst_ts},
-        "Meets the spec" if n == 9 else f"Misses the spec on {9 - n} of 9 pairs", section=7,
-        sentence=f"On the nonlinear arm at the pose, the report's design meets the spec (overshoot <= "
-        f"{spec.max_overshoot_pct:g} %, settling <= {spec.max_settling_time_s:g} s) on {n}/9 pairs: worst overshoot "
-        f"{_fmt(worst_os)} %, worst settling time "
-        f"{_fmt(worst_ts) + ' s' if worst_ts is not None else 'not settled'}")
+    if pose.get("status") == "failed":  # the run itself is the finding
+        add("the spec at the pose", {"pairs_meeting_spec": 0, "reason": pose["reason"]}, "Fails on the nonlinear arm",
+            section=7, sentence=f"At the pose, on the nonlinear arm, the report's design fails: {pose['reason']}")
+    else:
+        pairs, n = pose["pairs"], pose["meets_spec"]
+        worst_os = max(p["overshoot_pct"] for p in pairs)
+        worst_ts = max(p["settling_time_s"] for p in pairs) if all(p["settled"] for p in pairs) else None
+        add("the spec at the pose", {"pairs_meeting_spec": n, "max_overshoot_pct": worst_os,
+                                     "max_settling_time_s": worst_ts},
+            "Meets the spec" if n == 9 else f"Misses the spec on {9 - n} of 9 pairs", section=7,
+            sentence=f"On the nonlinear arm at the pose, the report's design meets the spec (overshoot <= "
+                     f"{spec.max_overshoot_pct:g} %, settling <= {spec.max_settling_time_s:g} s) on {n}/9 pairs: "
+                     f"worst overshoot {_fmt(worst_os)} %, worst settling time "
+                     f"{_fmt(worst_ts) + ' s' if worst_ts is not None else 'not settled'}")
 
     slow = ev["slowest_rate_meeting_spec_hz"]
     tried = ", ".join(f"{r:g}" for r in ev["digital_rates_hz"])

@@ -98,3 +98,24 @@ def test_the_verdicts_follow_the_numbers(results):
 
 class _Spec:
     max_overshoot_pct, max_settling_time_s = 5.0, 3.0
+
+
+def test_the_evidence_is_the_reports_design_whatever_the_sections_list():
+    from arm_drake.config import load_scenario
+    from arm_drake.report.bottom_line import beyond_pose_evidence
+
+    s = load_scenario(text="workspace: {designs: [computed_torque], cells: [2, 2]}\n"
+                           "trajectory: {designs: [computed_torque]}\nrobustness: {designs: [lqr]}")
+    beyond = beyond_pose_evidence(s)
+    assert [d["name"] for d in beyond["workspace"]["designs"]] == [DESIGN]
+    assert [d["name"] for d in beyond["tracking"]["designs"]] == [DESIGN]
+    assert [d["name"] for d in beyond["robustness"]["designs"]] == [DESIGN] and beyond["robustness"]["samples"] == 16
+
+
+def test_a_failed_run_at_the_pose_is_the_finding(results):
+    changed = copy.deepcopy(results)
+    pose = _design(changed["compare_designs"])
+    pose.clear()
+    pose.update(name=DESIGN, status="failed", reason="pole_placement_nonlinear: the run diverged")
+    f = bottom_line_findings(changed, results["bottom_line"]["evidence"], _Spec())[0]
+    assert f["verdict"] == "Fails on the nonlinear arm" and "the run diverged" in f["sentence"]
