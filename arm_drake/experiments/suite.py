@@ -522,13 +522,13 @@ def run_tracking(ctx: ExperimentContext) -> ExperimentResult:
     """``trajectory.designs`` along the motion, and on perturbed arms with ``samples``."""
     model, scenario = ctx.model, ctx.scenario
     cases = [c for c in (ctx.sf(k) for k in scenario.trajectory.designs) if ctx.only is None or c.name in ctx.only]
-    parts, runs = run_tracking_experiment(scenario, ctx.plant_kind, model, cases=cases)
+    parts, runs = run_tracking_experiment(scenario, ctx.plant_kind, model, cases=cases, progress=ctx.progress)
     tracked = {d["name"]: d["tracking"] for d in parts.pop("tracking_designs")}
     designs = [{**design_entry(c, model), "tracking": tracked[c.name]} for c in cases]
     shown = ["tracking"]
     if ctx.samples is not None:
         parts["samples"] = run_tracking_samples(scenario, model, cases, samples=ctx.samples,
-                                                executor=ctx.executor or InlineExecutor())
+                                                executor=ctx.executor or InlineExecutor(), progress=ctx.progress)
         for d in designs:
             d["tracking_samples"] = parts["samples"]["designs"][d["name"]]
         shown.append("tracking_samples")

@@ -28,6 +28,7 @@ from ..model.ratings import sized_effort_limits
 from ..systems.diagrams import MakeClosedLoopDiagram
 from .closed_loops import loop_sections
 from .parallel import map_units
+from .progress import progress_bar
 from .robustness import sample_arm, simulator_config_of, simulator_fields
 from .simulate import check_control_diagram, check_run_arguments, check_stable_loop
 
@@ -103,8 +104,9 @@ def tracking_metrics(t, x, u, *, trajectory, lengths) -> dict:
             "final_error_rad": np.abs(e[:, -1]), "peak_applied_Nm": np.max(np.abs(u), axis=1)}
 
 
-def run_tracking_experiment(scenario, plant_kind: str, model, *, cases) -> tuple[dict, dict]:
-    """(payload entries, runs for the figures) of the tracking experiment over ``cases``."""
+def run_tracking_experiment(scenario, plant_kind: str, model, *, cases, progress: bool = False) -> tuple[dict, dict]:
+    """(payload entries, runs for the figures) of the tracking experiment over ``cases``; ``progress``: a bar
+    counting the designs."""
     W = waypoints_of(scenario)
     traj, t_final = trajectory_of(scenario, W)
     # the scenario's torque limits act here as on the steps (arm.effort_limits: the motors' own); the sizing
@@ -112,6 +114,7 @@ def run_tracking_experiment(scenario, plant_kind: str, model, *, cases) -> tuple
     torque_limits = loop_sections(scenario, plant_kind)["torque_limits"]
     limits = sized_effort_limits(scenario.arm)
     designs, runs = [], {}
+    bar = progress_bar(len(cases), "tracking", "design", progress)
     for case in cases:
         cd = MakeClosedLoopDiagram(model, case.sf, plant=plant_kind, arm=scenario.arm, trajectory=traj,
                                    loggers=LOG_PERIOD_S, torque_limits=torque_limits)
@@ -123,6 +126,8 @@ def run_tracking_experiment(scenario, plant_kind: str, model, *, cases) -> tuple
         m["peak_applied_over_limit"] = m["peak_applied_Nm"] / np.asarray(limits)
         designs.append({"name": case.name, "kind": case.kind, "tracking": m})
         runs[case.name] = (t, x, u)
+        bar.update()
+    bar.close()
     tr = scenario.trajectory
     payload = {"trajectory": {"waypoints_rad": W, "duration_s": tr.duration_s, "profile": tr.profile,
                               "hold_s": tr.hold_s,
@@ -209,9 +214,11 @@ def summarize_tracking_samples(records: list[dict], names) -> dict:
     return summary
 
 
-def run_tracking_samples(scenario, model, cases, *, samples: int, executor, block: int = 4) -> dict:
+def run_tracking_samples(scenario, model, cases, *, samples: int, executor, block: int = 4,
+                         progress: bool = False) -> dict:
     """The tracking runs of ``cases`` on ``samples`` arms of the robustness sweep's uncertainty, mapped over
-    ``executor``: the payload's ``samples`` part (``count``, ``seed``, per-design summaries, the samples)."""
+    ``executor``: the payload's ``samples`` part (``count``, ``seed``, per-design summaries, the samples);
+    ``progress``: a bar counting the samples."""
     tr = scenario.trajectory
     job = TrackingSamplesJob(arm=scenario.arm,  # its effort limits clamp the perturbed plants too
                              uncertainty=scenario.robustness.uncertainty, seed=scenario.robustness.seed, model=model,
@@ -219,8 +226,13 @@ def run_tracking_samples(scenario, model, cases, *, samples: int, executor, bloc
                              duration_s=tr.duration_s, hold_s=tr.hold_s,
                              simulator=simulator_fields(scenario.simulation.simulator))
     units = [list(range(a, min(a + block, samples))) for a in range(0, samples, block)]
-    records = [r for part in map_units(executor, evaluate_tracking_samples, job, units,
-                                       kept="nothing of the samples is kept; run it again") for r in part]
+    bar = progress_bar(samples, "tracking samples", "sample", progress)
+    records = []
+    for unit, part in zip(units, map_units(executor, evaluate_tracking_samples, job, units,
+                                           kept="nothing of the samples is kept; run it again")):
+        records += part
+        bar.update(len(unit))
+    bar.close()
     return {"count": samples, "seed": scenario.robustness.seed, "uncertainty": dataclasses.asdict(
                 scenario.robustness.uncertainty),
             "designs": summarize_tracking_samples(records, [c.name for c in cases]), "per_sample": records}

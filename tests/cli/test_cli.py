@@ -521,3 +521,11 @@ def test_robustness_records_the_model_its_designs_were_made_on(capsys):
     assert main(["robustness", "--samples", "2", "--workers", "1", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["plant"] == "nonlinear" and out["model"] == {"source": "drake", "at": "equilibrium"}
+
+
+def test_tracking_counts_its_designs_on_a_terminal():
+    import re
+
+    text = _stderr_on_a_terminal(["experiment", "tracking", "--set",
+                                  "trajectory: {designs: [pole_placement, computed_torque]}"])
+    assert re.search(r"tracking: .*\d/2 .*design", text), text
