@@ -67,3 +67,28 @@ def test_every_package_folder_is_installed():
                  ["tool"]["setuptools"]["packages"])
     folders = {".".join(("arm_drake", *p.parent.relative_to(PACKAGE).parts)) for p in PACKAGE.rglob("__init__.py")}
     assert folders <= listed, sorted(folders - listed)
+
+
+def test_without_graphviz_and_chromium_their_tests_skip_with_the_reason_and_ci_makes_them_fail(tmp_path):
+    # a machine without dot or a browser: the README's test command passes, those tests saying why they skip;
+    # under CI's ARM_DRAKE_REQUIRE_* they fail instead (an empty PATH stands for the machine without them)
+    import os
+    import subprocess
+    import sys
+
+    tests = ["tests/systems/test_closed_loop.py::test_graphviz_export_renders_the_svg",
+             "tests/report/test_html.py::test_the_browser_check_would_see_a_broken_figure"]
+    env = {k: v for k, v in os.environ.items() if not k.startswith("ARM_DRAKE_REQUIRE_")}
+    env["PATH"] = str(tmp_path)
+    root = PACKAGE.parent
+    done = subprocess.run([sys.executable, "-m", "pytest", "-q", "-rs", "-p", "no:cacheprovider", *tests], cwd=root,
+                          env=env, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stdout[-2000:]
+    assert "2 skipped" in done.stdout
+    assert "no graphviz 'dot' on the PATH (apt-get install graphviz)" in done.stdout
+    assert "no chromium, chromium-browser or google-chrome on the PATH (apt-get install chromium)" in done.stdout
+    env.update(ARM_DRAKE_REQUIRE_GRAPHVIZ="1", ARM_DRAKE_REQUIRE_BROWSER="1")
+    done = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", *tests], cwd=root,
+                          env=env, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 1 and "2 errors" in done.stdout, done.stdout[-2000:]  # the fixtures fail
+    assert "ARM_DRAKE_REQUIRE_GRAPHVIZ=1 but no graphviz" in done.stdout
