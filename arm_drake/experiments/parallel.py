@@ -12,6 +12,7 @@ import multiprocessing as mp
 import os
 import signal
 import sys
+import time
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
 
 from ..errors import ArmDrakeError, ConfigError, SimulationError, one_line
@@ -128,6 +129,10 @@ def _guarded(fn, *args, **kwargs):
         _WORKER["busy"] = False
 
 
+#: How long [s] a stopping pool's workers have to end after SIGTERM before they are killed.
+STOP_GRACE_S = 0.5
+
+
 class ProcessPool(ProcessPoolExecutor):
     """A process pool whose ``with`` block stops its work at once when it ends in an exception.
 
@@ -162,11 +167,24 @@ class ProcessPool(ProcessPoolExecutor):
                 writer.close()
         if exc_type is not None:
             # stop the running units first (a stopping worker also refuses every unit still queued for it) ...
-            for child in set(mp.active_children()) - self._others:
+            children = set(mp.active_children()) - self._others
+            for child in children:
                 try:
                     os.kill(child.pid, signal.SIGTERM)
                 except (ProcessLookupError, TypeError):
                     pass  # already gone
+            # ... and end outright a worker that is still there after a grace period: one blocked on a queue's
+            # lock that a killed worker held (it died half way through sending) never returns to its loop, and
+            # ignores SIGTERM there (it is not running a unit); the stdlib pool would wait for it for ever
+            deadline = time.monotonic() + STOP_GRACE_S
+            for child in children:
+                while child.is_alive() and time.monotonic() < deadline:
+                    time.sleep(0.01)
+                if child.is_alive():
+                    try:
+                        os.kill(child.pid, signal.SIGKILL)
+                    except (ProcessLookupError, TypeError):
+                        pass
         # ... then one shutdown that cancels the rest and joins the manager thread: a first shutdown(wait=False)
         # would forget that thread, which then races the interpreter's exit ("Bad file descriptor" at exit)
         self.shutdown(wait=True, cancel_futures=exc_type is not None)

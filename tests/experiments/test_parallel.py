@@ -119,3 +119,39 @@ def test_a_silent_scheduler_is_refused_before_distributed_is_imported():
     assert done.stdout.splitlines() == [
         f"--scheduler: cannot reach a Dask scheduler at 'tcp://127.0.0.1:{port}' within 1 s (connected, but nothing "
         "answered); expected a running scheduler's address, e.g. tcp://host:8786", "False"]
+
+
+def test_a_worker_stuck_on_a_killed_workers_lock_does_not_hang_the_pools_end():
+    # a worker killed half way through sending a result leaves the result queue's write lock taken: the other
+    # worker then blocks on it, outside any unit, where it ignores SIGTERM, and the stdlib pool's end waited
+    # for it for ever (seen once in CI). The lock is taken here by the test, as the killed worker would hold it.
+    import os
+    import signal
+    import threading
+    import time
+
+    from arm_drake.experiments.parallel import default_executor
+
+    pool = default_executor(2)
+    ended = threading.Event()
+
+    def run():
+        try:
+            with pool:
+                pool.submit(abs, 1).result()  # the workers are up
+                pool._result_queue._wlock.acquire()  # noqa: SLF001 - the state a killed sender leaves
+                for _ in range(4):
+                    pool.submit(time.sleep, 0.01)
+                time.sleep(0.5)  # both workers finish a unit and block on the lock
+                os.kill(next(iter(pool._processes.values())).pid, signal.SIGKILL)  # noqa: SLF001
+                raise RuntimeError("the run stops")  # as map_units' one line does
+        except RuntimeError:
+            ended.set()
+
+    thread = threading.Thread(target=run, daemon=True)
+    thread.start()
+    thread.join(timeout=20)
+    survivors = [p for p in pool._processes.values() if p.is_alive()] if pool._processes else []  # noqa: SLF001
+    for p in survivors:  # a hung pool would leave them: do not leave them to the rest of the suite
+        os.kill(p.pid, signal.SIGKILL)
+    assert ended.is_set(), "the pool's end hung on a worker blocked on the dead worker's lock"
