@@ -59,7 +59,12 @@ def markdown_to_html(text: str, folder, title: str) -> str:
     """
     import markdown
 
-    body = markdown.markdown(text, extensions=["tables"], output_format="html")
+    md = markdown.Markdown(extensions=["tables"], output_format="html")
+    # raw HTML in the text (a scenario's name, say) is shown as text, never passed through: the page stays
+    # without a script whatever the configuration holds
+    md.preprocessors.deregister("html_block")
+    md.inlinePatterns.deregister("html")
+    body = md.convert(text)
     body = _inline_images(body, Path(folder))
     return ("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
             "<meta name=\"generator\" content=\"arm-drake\">\n"

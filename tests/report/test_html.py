@@ -68,3 +68,13 @@ def test_a_missing_or_foreign_figure_is_refused(tmp_path):
     (tmp_path.parent / "outside.png").write_bytes(b"\x89PNG\r\n\x1a\n")
     with pytest.raises(OutputError, match=r"the figure '../outside.png' is outside the report's folder"):
         markdown_to_html("![o](../outside.png)", tmp_path, "t")
+
+
+def test_raw_html_in_the_report_is_text_not_markup(tmp_path):
+    # a scenario's name or a reason is the user's text: it must not become a script or a tag of the page
+    page = markdown_to_html("# x <script>alert(1)</script>\n\nOvershoot <= 5 % and `a < b`\n\n<div>hi</div>",
+                            tmp_path, "t")
+    body = page.split("<body>", 1)[1]
+    assert "<script" not in body and "<div" not in body
+    assert "&lt;script&gt;alert(1)&lt;/script&gt;" in body and "&lt;div&gt;hi&lt;/div&gt;" in body
+    assert "Overshoot &lt;= 5 %" in body and "<code>a &lt; b</code>" in body
