@@ -13,6 +13,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from ..experiments.metrics import ExactStepResponse
+from ..experiments.parallel import ProcessPool
 from ..experiments.tracking import desired_angles
 from ..model.kinematics import forward_kinematics
 from ..fileio import write_bytes_atomic
@@ -49,11 +50,12 @@ def render(jobs, executor=None) -> list[Path]:
     """Draw figure jobs ``(plotting function, args, kwargs)``, each writing its own files; the paths, in the
     jobs' order.
 
-    On ``executor`` (a process pool) each job is drawn in a worker, side by side: the figures are
-    independent, and drawing them is most of a report's serial time. Inline without one, or for a single
-    job (nothing to overlap).
+    On ``executor`` (a local process pool) each job is drawn in a worker, side by side: the figures are
+    independent, and drawing them is most of a report's serial time. Inline without one, for a single job
+    (nothing to overlap), and for any other executor: a Dask cluster's workers would write the files on their
+    own machines.
     """
-    if executor is None or len(jobs) < 2:
+    if not isinstance(executor, ProcessPool) or len(jobs) < 2:
         return [p for fn, args, kwargs in jobs for p in fn(*args, **kwargs)]
     futures = [executor.submit(fn, *args, **kwargs) for fn, args, kwargs in jobs]
     return [p for f in futures for p in f.result()]

@@ -33,3 +33,21 @@ def test_figures_drawn_on_a_pool_are_the_inline_ones_byte_for_byte(tmp_path):
     assert [p.name for p in inline] == [p.name for p in pooled] and len(inline) == 10
     for a, b in zip(inline, pooled):
         assert a.read_bytes() == b.read_bytes(), a.name
+
+
+def test_figures_are_drawn_here_unless_the_executor_is_a_local_pool(tmp_path):
+    # a Dask cluster's workers would write the files on their own machines: only a local pool draws them
+    from concurrent.futures import ThreadPoolExecutor
+
+    m = eq15_model()
+    c = design_report_controller(m, report_data.EQ19_ALPHA)
+    series = {"SF": plotting.exact_series(*c.sf.closed_loop(m.A, m.B), m.C, 3.0, n=100)}
+    jobs = [(plotting.step_grid, (series, tmp_path / f"g{k}", "t"), {}) for k in range(2)]
+
+    class Remote(ThreadPoolExecutor):
+        def submit(self, *args, **kwargs):
+            raise AssertionError("a figure sent to a non-local executor")
+
+    with Remote(1) as remote:
+        paths = plotting.render(jobs, remote)
+    assert sorted(p.name for p in paths) == ["g0.png", "g0.svg", "g1.png", "g1.svg"]
