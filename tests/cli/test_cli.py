@@ -529,3 +529,10 @@ def test_tracking_counts_its_designs_on_a_terminal():
     text = _stderr_on_a_terminal(["experiment", "tracking", "--set",
                                   "trajectory: {designs: [pole_placement, computed_torque]}"])
     assert re.search(r"tracking: .*\d/2 .*design", text), text
+
+
+def test_reproduce_refuses_a_worker_count_below_one_before_any_work(tmp_path, capsys):
+    assert main(["reproduce", "--workers", "0", "--out", str(tmp_path / "rep")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == "arm-drake: error: --workers: expected a number of worker processes >= 1, got 0"
+    assert not (tmp_path / "rep").exists()
