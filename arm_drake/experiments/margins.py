@@ -218,6 +218,12 @@ def osborne_scalings(Ms: np.ndarray) -> np.ndarray:
     return np.log(d / d[..., :1])
 
 
+def _osborne_start(Ms: np.ndarray) -> np.ndarray:
+    """log d[1:] of Osborne's balancing of each matrix of the stack, within +-MAX_LOG_SCALING: where the
+    D-scaling search starts."""
+    return np.clip(osborne_scalings(Ms)[:, 1:], -MAX_LOG_SCALING, MAX_LOG_SCALING)
+
+
 def _scaled_norms(Ms: np.ndarray, logd: np.ndarray) -> np.ndarray:
     """sigma_max(D M D^-1) for each matrix of the stack, D = diag(exp(logd))."""
     e = np.exp(logd)
@@ -239,7 +245,7 @@ POLISH_RTOL = 1e-3
 BFGS_ITERATIONS, LINE_SEARCH_HALVINGS = 200, 40
 
 
-def mu_upper_bounds(Ms: np.ndarray) -> np.ndarray:
+def mu_upper_bounds(Ms: np.ndarray, x0: np.ndarray | None = None) -> np.ndarray:
     """:func:`mu_upper_bound` of every matrix of the stack ``Ms`` (``(N, k, k)``) at once.
 
     BFGS on log D, the stack's matrices side by side: Osborne's start, the exact gradient, an Armijo
@@ -250,7 +256,7 @@ def mu_upper_bounds(Ms: np.ndarray) -> np.ndarray:
     """
     Ms = np.asarray(Ms, dtype=complex)
     N, k = Ms.shape[0], Ms.shape[1]
-    x = np.clip(osborne_scalings(Ms)[:, 1:], -MAX_LOG_SCALING, MAX_LOG_SCALING)
+    x = _osborne_start(Ms) if x0 is None else x0  # a caller that has them already passes them
     f, g = _norms_and_gradients(Ms, x)
     start = np.minimum(f, np.linalg.svd(Ms, compute_uv=False)[:, 0])
     n = k - 1
@@ -333,13 +339,20 @@ def mu_upper_bound(M: np.ndarray, *, optimize: bool = True) -> float:
     return float(min(res.fun, start))
 
 
-def _structured_disk_margins(Lsys, omega, *, coarse: bool = False) -> np.ndarray:
-    """Balanced multivariable disk margins 1 / mu(S - I/2) at ``omega``."""
+def _balanced_stack(Lsys, omega) -> np.ndarray:
+    """``S(j w) - I/2`` at every ``omega``, ``(N, k, k)``: the matrices whose structured value is the inverse of
+    the balanced disk margin."""
     import control as ct
 
     k = Lsys.ninputs
     eye = ct.ss(np.zeros((0, 0)), np.zeros((0, k)), np.zeros((k, 0)), np.eye(k))
-    Ms = np.moveaxis(response(ct.feedback(eye, Lsys), omega), -1, 0) - 0.5 * np.eye(k)
+    return np.moveaxis(response(ct.feedback(eye, Lsys), omega), -1, 0) - 0.5 * np.eye(k)
+
+
+def _structured_disk_margins(Lsys, omega, *, coarse: bool = False) -> np.ndarray:
+    """Balanced multivariable disk margins 1 / mu(S - I/2) at ``omega``."""
+    k = Lsys.ninputs
+    Ms = _balanced_stack(Lsys, omega)
     if coarse and k > PRECISE_COARSE_MAX_CHANNELS:  # Osborne's scaling alone, every frequency at once
         logd = osborne_scalings(Ms)
         bound = np.minimum(_scaled_norms(Ms, logd), np.linalg.svd(Ms, compute_uv=False)[:, 0])
@@ -369,7 +382,7 @@ def _largest_structured_mu(Ms: np.ndarray) -> float:
     same per-matrix iterations on fewer matrices.
     """
     N, k = Ms.shape[0], Ms.shape[1]
-    x = np.clip(osborne_scalings(Ms)[:, 1:], -MAX_LOG_SCALING, MAX_LOG_SCALING)
+    x = _osborne_start(Ms)
     start = np.minimum(_scaled_norms(Ms, np.concatenate([np.zeros((N, 1)), x], axis=1)),
                        np.linalg.svd(Ms, compute_uv=False)[:, 0])
     keep = 1.0 - POLISH_RTOL if k > PRECISE_COARSE_MAX_CHANNELS else 1.0
@@ -380,7 +393,7 @@ def _largest_structured_mu(Ms: np.ndarray) -> float:
         chunk = [i for i in order[pos:pos + PRUNE_CHUNK] if not start[i] < keep * largest]
         if not chunk:
             break  # sorted: every later start is below too
-        mu[chunk] = mu_upper_bounds(Ms[chunk])
+        mu[chunk] = mu_upper_bounds(Ms[chunk], x[chunk])
         largest = max(largest, float(np.max(mu[chunk])))
     done = ~np.isnan(mu)
     if k <= PRECISE_COARSE_MAX_CHANNELS:
@@ -399,18 +412,13 @@ def _largest_structured_mu(Ms: np.ndarray) -> float:
     # a frequency left out whose start is above the result: its batched bound (outside the polish) counts
     late = np.nonzero(~done & (start > best))[0]
     if late.size:
-        best = max(best, float(np.max(mu_upper_bounds(Ms[late]))))
+        best = max(best, float(np.max(mu_upper_bounds(Ms[late], x[late]))))
     return best
 
 
 def _structured_disk_margin(Lsys, omega) -> float:
     """``_structured_disk_margins(Lsys, omega).min()``, from :func:`_largest_structured_mu`."""
-    import control as ct
-
-    k = Lsys.ninputs
-    eye = ct.ss(np.zeros((0, 0)), np.zeros((0, k)), np.zeros((k, 0)), np.eye(k))
-    Ms = np.moveaxis(response(ct.feedback(eye, Lsys), omega), -1, 0) - 0.5 * np.eye(k)
-    return 1.0 / _largest_structured_mu(Ms)
+    return 1.0 / _largest_structured_mu(_balanced_stack(Lsys, omega))
 
 
 def check_closed_loop_stable(S) -> None:

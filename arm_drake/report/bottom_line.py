@@ -18,6 +18,7 @@ The values go into ``results["bottom_line"]``; a test checks that each equals th
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 
@@ -60,12 +61,8 @@ def beyond_pose_evidence(cfg, *, executor=None) -> dict:
                               trajectory=dataclasses.replace(cfg.trajectory, designs=[DESIGN]))
     rb = cfg.robustness
     job = make_job(cfg)
-    if executor is None:
-        with InlineExecutor() as inline:
-            sweep = run_sweep(job, rb.samples, block=rb.block, executor=inline)
-    else:
-        sweep = run_sweep(job, rb.samples, block=rb.block, executor=executor)
-    robustness = summarize(sweep)
+    with InlineExecutor() if executor is None else contextlib.nullcontext(executor) as ex:
+        robustness = summarize(run_sweep(job, rb.samples, block=rb.block, executor=ex))
     workspace = run_experiment("workspace", cfg, executor=executor).payload
     tracking = run_experiment("tracking", cfg, executor=executor).payload
     return {"robustness": robustness, "workspace": workspace, "tracking": tracking}

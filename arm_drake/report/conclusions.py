@@ -38,9 +38,9 @@ def conclusions_evidence(cfg, results: dict, *, executor=None) -> dict:
     names = ("pole_placement", "pole_placement+luenberger", "pole_placement+kalman")
     margins = run_experiment("margins", cfg, "nonlinear", only=names, executor=executor).payload
     by = {d["name"]: d["margins"] for d in margins["designs"]}
-    disk = {point: {n: by[n][point]["multivariable"]["disk_margin"] for n in names} for point in ("input", "output")}
-    # the margins with the gain range [dB] and phase [deg] each guarantees, for the bottom line
+    # the margins with the gain range [dB] and phase [deg] each guarantees (for the bottom line), and the margins
     disk_full = {point: {n: by[n][point]["multivariable"] for n in names} for point in ("input", "output")}
+    disk = {point: {n: m["disk_margin"] for n, m in by_name.items()} for point, by_name in disk_full.items()}
     digital_cfg = dataclasses.replace(cfg, digital=dataclasses.replace(
         cfg.digital, sample_rates_hz=list(CONCLUSION_RATES_HZ), designs=["pole_placement"]))
     digital = run_experiment("digital", digital_cfg, "nonlinear", executor=executor).payload
