@@ -119,3 +119,14 @@ def test_a_failed_run_at_the_pose_is_the_finding(results):
     pose.update(name=DESIGN, status="failed", reason="pole_placement_nonlinear: the run diverged")
     f = bottom_line_findings(changed, results["bottom_line"]["evidence"], _Spec())[0]
     assert f["verdict"] == "Fails on the nonlinear arm" and "the run diverged" in f["sentence"]
+
+
+def test_the_readme_quotes_the_whole_bottom_line(results):
+    # the README quotes the default scenario's bottom line: a sentence per finding, pointing to the same sections
+    from pathlib import Path
+
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text(encoding="utf-8")
+    quoted = [line for line in readme.splitlines() if line.startswith("* **")]
+    findings = results["bottom_line"]["findings"]
+    assert len(quoted) == len(findings)
+    assert [q.rsplit("(section ", 1)[1] for q in quoted] == [f"{f['section']})." for f in findings]
