@@ -20,7 +20,7 @@ _API = {
     # config: the scenario and its parts, the controller and observer kinds' schemas
     **dict.fromkeys(("Scenario", "Arm", "ArmParameters", "OperatingPoint", "Design", "PolePlacement", "Lqr",
                      "Decoupling", "Integral", "Luenberger", "Kalman", "Noise", "Disturbance", "Simulation",
-                     "Search", "Robustness", "Uncertainty", "Implementation", "Digital", "ComputedTorque",
+                     "Search", "Robustness", "Uncertainty", "Implementation", "Digital", "ComputedTorque", "Drivetrain", "Motor",
                      "GravityCompensated", "GainScheduled", "TimeVaryingLqr", "Trajectory", "Workspace", "load_scenario", "default_scenario",
                      "scenario_from_mapping", "scenario_names", "scenario_descriptions", "validate", "check_alpha", "check_finite",
                      "check_list", "check_lqr_weights", "check_positive"), "config"),

@@ -136,6 +136,7 @@ def cmd_search(args) -> int:
     from .experiments.parallel import check_workers
     from .fileio import check_output_file
     from .model.linearize import linear_model
+    from .experiments.closed_loops import check_sections
     from .search import search
 
     workers, note = check_workers(args.workers)
@@ -144,6 +145,7 @@ def cmd_search(args) -> int:
     if args.csv:
         check_output_file(args.csv, "--csv")
     cfg = _scenario(args)
+    check_sections(cfg, "search")
     if args.placement:
         cfg.search.placement = args.placement
     model = linear_model(cfg, args.source, args.at)

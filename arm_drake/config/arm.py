@@ -10,6 +10,7 @@ from typing import Optional
 from ..errors import ConfigError
 from .checks import MAX_GEAR_RATIO, check_finite, check_list
 from .constants import NUM_JOINTS, ROTOR_MODELS
+from .drivetrain import Drivetrain, validate_drivetrain
 
 
 def three(*values):
@@ -48,6 +49,9 @@ class Arm:
         on its actuation, tested) and applied by a Drake ``Saturation``
         before the plant, whose output is the applied torque. None: no limits
         (the report has none).
+    drivetrain : Drivetrain
+        Gearbox friction, backlash, joint elasticity and motor limits of the nonlinear arm (all off by
+        default; see :mod:`arm_drake.config.drivetrain`).  The design model ignores it.
     """
 
     link_lengths: list[float] = three(0.5, 0.5, 0.5)
@@ -60,6 +64,7 @@ class Arm:
     gravity: float = 9.81
     rotor_model: str = "full"
     effort_limits: Optional[list[float]] = None
+    drivetrain: Drivetrain = field(default_factory=Drivetrain)
 
     def link_izz_full(self) -> tuple[float, float, float]:
         """Izz of each link body about its centre of mass for the ``full`` rotor model.
@@ -114,7 +119,7 @@ class OperatingPoint:
 def validate_arm(arm: Arm, p: str = "arm") -> None:
     """Check ``arm``'s physical values (part of :func:`validate`; the URDF generator calls it too)."""
     for f in dataclasses.fields(Arm):
-        if f.name not in ("gravity", "rotor_model", "effort_limits"):
+        if f.name not in ("gravity", "rotor_model", "effort_limits", "drivetrain"):
             check_list(getattr(arm, f.name), NUM_JOINTS, f"{p}.{f.name}")
     if arm.effort_limits is not None:
         check_list(arm.effort_limits, NUM_JOINTS, f"{p}.effort_limits")
@@ -146,6 +151,7 @@ def validate_arm(arm: Arm, p: str = "arm") -> None:
         raise ConfigError(f"{p}.gravity: expected a magnitude >= 0 m/s^2, got {arm.gravity}")
     if arm.rotor_model not in ROTOR_MODELS:
         raise ConfigError(f"{p}.rotor_model: expected one of {', '.join(ROTOR_MODELS)}, got {arm.rotor_model!r}")
+    validate_drivetrain(arm.drivetrain, arm.rotor_inertias, f"{p}.drivetrain")
     if arm.rotor_model == "full":
         # The exact rotor representation (report erratum E5, docs/report-errata.md) moves (1 - k) I_m of
         # rotor i onto the body that carries motor i.  That body must stay

@@ -12,8 +12,11 @@ from .simulation import Simulation, sweep_simulation, validate_simulation
 #: Distributions of the robustness sweep's relative parameter errors.
 UNCERTAINTY_DISTRIBUTIONS = ("uniform", "normal")
 #: Arm parameter families the robustness sweep perturbs (per joint, independently).
+#: The drivetrain's values a sweep perturbs (of ``arm.drivetrain``): last, so a sweep without them draws
+#: the same arms as before they were added.
+DRIVETRAIN_PARAMETERS = ("viscous_friction_Nm_s_per_rad", "coulomb_friction_Nm", "backlash_rad")
 UNCERTAIN_PARAMETERS = ("link_masses", "motor_masses", "link_lengths", "com_distances", "link_inertias",
-                        "rotor_inertias", "gear_ratios")
+                        "rotor_inertias", "gear_ratios", *DRIVETRAIN_PARAMETERS)
 
 
 @dataclass(kw_only=True)
@@ -29,6 +32,8 @@ class Uncertainty:
     ----------
     link_masses, motor_masses, link_lengths, com_distances, link_inertias, rotor_inertias, gear_ratios : float
         >= 0.
+    viscous_friction_Nm_s_per_rad, coulomb_friction_Nm, backlash_rad : float
+        >= 0: of ``arm.drivetrain`` (a value the arm does not have, 0, stays 0).
     distribution : str
         ``uniform`` or ``normal``.
     """
@@ -40,6 +45,9 @@ class Uncertainty:
     link_inertias: float = 0.1
     rotor_inertias: float = 0.2
     gear_ratios: float = 0.0
+    viscous_friction_Nm_s_per_rad: float = 0.0
+    coulomb_friction_Nm: float = 0.0
+    backlash_rad: float = 0.0
     distribution: str = "uniform"
 
 

@@ -24,6 +24,10 @@ Drake only the ``SimulatorConfig`` struct.
 from dataclasses import dataclass, field
 
 from . import design as _design_section
+from .drivetrain import Drivetrain, Motor, validate_drivetrain
+from ..errors import ConfigError
+from .robustness import DRIVETRAIN_PARAMETERS
+from .drivetrain_experiment import DrivetrainExperiment, validate_drivetrain_experiment
 from .arm import Arm, ArmParameters, OperatingPoint, three, validate_arm, validate_operating_point
 from .checks import (
     MAX_GEAR_RATIO,
@@ -110,6 +114,8 @@ class Scenario:
         The noise of the Kalman experiment (and the Kalman filter's W, V).
     robustness : Robustness
         The Monte Carlo sweep over parameter errors.
+    drivetrain_experiment : DrivetrainExperiment
+        The drivetrain experiment's cases and sweeps (the arm's own drivetrain is ``arm.drivetrain``).
     name : str
         Where it came from (set by the loader: ``default``, a path, ``path:Scenario``).
     """
@@ -126,6 +132,7 @@ class Scenario:
     digital: Digital = field(default_factory=Digital)
     trajectory: Trajectory = field(default_factory=Trajectory)
     workspace: Workspace = field(default_factory=Workspace)
+    drivetrain_experiment: DrivetrainExperiment = field(default_factory=DrivetrainExperiment)
     name: str = "default"
 
 
@@ -182,14 +189,20 @@ def validate(s: Scenario) -> None:
     validate_disturbance(s.disturbance, t_final)
     validate_noise(s.noise, t_final, kalman=isinstance(s.design.observer, Kalman))
     validate_robustness(s.robustness)
+    for name in DRIVETRAIN_PARAMETERS:  # a spread of an effect the arm does not have would perturb nothing
+        if getattr(s.robustness.uncertainty, name) > 0 and not any(getattr(s.arm.drivetrain, name)):
+            raise ConfigError(f"robustness.uncertainty.{name}: spreads arm.drivetrain.{name}, which is 0 on every "
+                              f"joint; expected 0, or arm.drivetrain.{name} set")
     validate_implementation(s.implementation, "implementation", t_final)
     validate_digital(s.digital, t_final)
     validate_trajectory(s.trajectory)
     validate_workspace(s.workspace)
+    validate_drivetrain_experiment(s.drivetrain_experiment)
 
 
 __all__ = [
-    "Arm", "ArmParameters", "CONTROLLER_SCHEMAS", "ComputedTorque", "Decoupling", "Design", "Digital",
+    "Arm", "ArmParameters", "CONTROLLER_SCHEMAS", "ComputedTorque", "Decoupling", "Design", "Digital", "Drivetrain", "DrivetrainExperiment",
+    "Motor", "validate_drivetrain", "validate_drivetrain_experiment",
     "DISTURBANCE_SHAPES", "Disturbance", "GainScheduled", "GravityCompensated", "Implementation",
     "INTEGRAL_METHODS", "INTEGRATION_SCHEMES", "Integral", "Kalman", "Lqr", "Luenberger", "MAX_GEAR_RATIO",
     "MAX_RUN_STEPS", "MAX_SCHEDULING_POSES", "MAX_SWEEP_SAMPLES", "MAX_WEIGHT_SPAN", "MAX_WORKSPACE_CELLS",

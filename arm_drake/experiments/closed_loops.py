@@ -30,6 +30,14 @@ _NOT_HONOURED = {
         "experiment": "runs every design's continuous controller (integral action has no sampled form)",
     },
 }
+#: The commands that run no nonlinear arm, so cannot apply ``arm.drivetrain``: the reason.
+_NO_DRIVETRAIN = {
+    "compare": "draws the report's Fig5 on the linear design model",
+    "search": "searches the pole patterns on the linear design model",
+    "reproduce": "reproduces the report's rigid, ideal arm",
+    "experiment margins": "takes the margins with the rigid design model",
+    "experiment drivetrain": "sets each case's drivetrain itself (section drivetrain_experiment)",
+}
 #: The commands that apply ``implementation``: their loops run the sampled controller.
 SAMPLED_COMMANDS = ("simulate", "animate")
 
@@ -40,14 +48,19 @@ def implementation_of(scenario):
     return im if im.sample_period_s is not None else None
 
 
-def check_sections(scenario, command: str) -> None:
+def check_sections(scenario, command: str, plant: str | None = None) -> None:
     """A one-line ConfigError when a section that bears on the loop is set for a command that does not apply it.
+
+    ``arm.drivetrain`` acts on the nonlinear arm only: it is refused for the linear plant and for the
+    commands that run none.
 
     Parameters
     ----------
     scenario : Scenario
     command : str
-        ``simulate``, ``animate``, ``compare``, ``reproduce``, ``robustness`` or ``experiment NAME``.
+        ``simulate``, ``animate``, ``compare``, ``search``, ``reproduce``, ``robustness`` or ``experiment NAME``.
+    plant : {"linear", "nonlinear"}, optional
+        The plant the command runs, where the user chooses it.
 
     Examples
     --------
@@ -59,6 +72,12 @@ def check_sections(scenario, command: str) -> None:
     ...
     arm_drake.errors.ConfigError: implementation: compare draws the report's continuous Fig5; expected implementation.sample_period_s: null (the sampled controller runs in simulate, animate and experiment digital)
     """
+    if scenario.arm.drivetrain.active():
+        why = _NO_DRIVETRAIN.get(command) or ("runs the linear plant, the rigid design model" if plant == "linear"
+                                              else None)
+        if why is not None:
+            raise ConfigError(f"arm.drivetrain: {command} {why}; expected the drivetrain off (its effects act on the "
+                              "nonlinear arm: simulate --plant nonlinear, the experiments, robustness)")
     if implementation_of(scenario) is None or command in SAMPLED_COMMANDS:
         return
     reasons = _NOT_HONOURED["implementation"]
@@ -105,7 +124,7 @@ def build_for(scenario, diagram: str, plant: str, *, source: str = "drake", alph
     """
     if diagram not in REPORT_DIAGRAMS:  # before any design work
         raise ModelError(f"diagram: expected one of {', '.join(REPORT_DIAGRAMS)}, got {diagram!r}")
-    check_sections(scenario, "simulate")
+    check_sections(scenario, "simulate", plant)
     sections = loop_sections(scenario, plant)
     if diagram == "obc" and sections["implementation"] is not None:
         raise ConfigError("implementation: a sampled controller estimates its velocities itself "

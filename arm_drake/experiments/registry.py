@@ -22,7 +22,7 @@ from ..errors import ConfigError
 
 #: The parts an experiment may declare; the report layer has a table and figures for each.
 PARTS = ("steps", "disturbance", "noise", "limits", "margins", "digital", "tracking", "tracking_samples",
-         "workspace")
+         "workspace", "drivetrain")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -137,6 +137,10 @@ for _experiment in (
                summary="the map of point-to-point moves over the workspace", executor=True,
                nonlinear_only="the workspace map moves the nonlinear arm far from its design pose (on the "
                               "linear model every move is the same one scaled)"),
+    Experiment(name="drivetrain", run="arm_drake.experiments.drivetrain:run_drivetrain_experiment",
+               parts=("drivetrain",), executor=True,
+               summary="every design with gearbox friction, backlash, elastic joints and motor limits",
+               nonlinear_only="the drivetrain acts on the nonlinear arm (the linear plant is the rigid design model)"),
 ):
     register_experiment(_experiment)
 

@@ -31,6 +31,7 @@ from functools import lru_cache
 import numpy as np
 
 from ..config.disturbance import check_disturbance_horizon
+from ..config.robustness import DRIVETRAIN_PARAMETERS
 from ..config.schema import UNCERTAIN_PARAMETERS, validate_arm
 from ..boundary import count, instance
 from ..errors import ArgumentError, ArmDrakeError, ConfigError, SimulationError, one_line
@@ -105,7 +106,7 @@ def sample_arm(nominal, uncertainty, seed: int, k: int):
     Returns
     -------
     arm : Arm
-    factors : ndarray (7, 3)
+    factors : ndarray (10, 3)
         value / nominal per parameter family (``UNCERTAIN_PARAMETERS`` order) and joint, after truncation.
     truncated : ndarray (7, 3) of bool
     """
@@ -119,11 +120,11 @@ def sample_arm(nominal, uncertainty, seed: int, k: int):
     truncated = np.zeros_like(factors, dtype=bool)
     values = {}
     for r, name in enumerate(UNCERTAIN_PARAMETERS):
-        nominal_v = np.asarray(getattr(nominal, name), dtype=float)
+        nominal_v = _nominal(nominal, name)
         v = nominal_v * factors[r]
         if name == "gear_ratios":
             low = np.ones(3)  # the report's rotor model needs k >= 1
-        elif name == "com_distances":
+        elif name in ("com_distances", *DRIVETRAIN_PARAMETERS):
             low = np.zeros(3)
         else:
             low = MIN_FACTOR * nominal_v
@@ -138,10 +139,18 @@ def sample_arm(nominal, uncertainty, seed: int, k: int):
     values["com_distances"] = np.where(over, a, values["com_distances"])
     truncated[r] |= over
     for row, name in enumerate(UNCERTAIN_PARAMETERS):
-        nominal_v = np.asarray(getattr(nominal, name), dtype=float)
+        nominal_v = _nominal(nominal, name)
         factors[row] = np.divide(values[name], nominal_v, out=np.ones(3), where=nominal_v != 0)
-    arm = dataclasses.replace(nominal, **{n: [float(x) for x in values[n]] for n in UNCERTAIN_PARAMETERS})
+    as_list = {n: [float(x) for x in values[n]] for n in UNCERTAIN_PARAMETERS}
+    drivetrain = dataclasses.replace(nominal.drivetrain, **{n: as_list.pop(n) for n in DRIVETRAIN_PARAMETERS})
+    arm = dataclasses.replace(nominal, **as_list, drivetrain=drivetrain)
     return arm, factors, truncated
+
+
+def _nominal(arm, name: str) -> np.ndarray:
+    """The nominal values of the uncertain parameter ``name``: the arm's, or its drivetrain's."""
+    owner = arm.drivetrain if name in DRIVETRAIN_PARAMETERS else arm
+    return np.asarray(getattr(owner, name), dtype=float)
 
 
 class _Runner:
@@ -453,7 +462,7 @@ def _mapped(executor, job, todo, blocks_dir):
 
 # --- summaries ---------------------------------------------------------------------------------------
 def parameter_names() -> list[str]:
-    """``link_masses[1]``, ... : the 21 scalar parameters in the factors' order."""
+    """``link_masses[1]``, ... : the 30 scalar parameters in the factors' order."""
     return [f"{p}[{j + 1}]" for p in UNCERTAIN_PARAMETERS for j in range(3)]
 
 

@@ -41,8 +41,12 @@ class StepRun:
     steps : int
         Integrator steps taken.
     u_applied : ndarray (3, T)
-        The torque the plant received (after the torque limits) [N m]; ``u``
+        The torque the plant received (after the torque limits and the motors' limits) [N m]; ``u``
         itself when the loop has no limits.
+    motor_current, motor_voltage : ndarray (3, T) or None
+        With motors modelled (``arm.drivetrain.motor``): their currents [A] and voltages [V].
+    x_sensed : ndarray (6, T) or None
+        On elastic joints, what the encoders read (the motors' side, absolute) [rad, rad/s].
     """
 
     input: int
@@ -55,6 +59,9 @@ class StepRun:
     x_hat: np.ndarray | None
     steps: int = 0
     u_applied: np.ndarray
+    motor_current: np.ndarray | None = None
+    motor_voltage: np.ndarray | None = None
+    x_sensed: np.ndarray | None = None
 
 
 def _state_maps(cd, context):
@@ -350,11 +357,18 @@ def run_reference(cd, r, t_final: float = 6.0, *, estimation_error=None, x_initi
         else:
             u = sample_output(diagram.GetOutputPort("u"), root, Z, t)
         u_applied = u
-        if loop.torque_limits is not None:
+        if loop.torque_limits is not None or loop.motor_current is not None:
             u_applied = sample_output(diagram.GetOutputPort("u_applied"), root, Z, t)
+    current = voltage = sensed = None
+    if loop.x_sensed is not None:
+        sensed = sample_output(diagram.GetOutputPort("x_sensed"), root, Z, t)
+    if loop.motor_current is not None:
+        current, voltage = (sample_output(diagram.GetOutputPort(name), root, Z, t)
+                            for name in ("motor_current", "motor_voltage"))
     y = cd.model.C @ x - loop.y0[:, None]
     return StepRun(input=0, amplitude=float(np.max(np.abs(r))), t=t, r=np.repeat(r[:, None], t.size, axis=1), y=y, u=u,
-                   x=x, x_hat=x_hat, steps=int(integrator.get_num_steps_taken()), u_applied=u_applied)
+                   x=x, x_hat=x_hat, steps=int(integrator.get_num_steps_taken()), u_applied=u_applied,
+                   motor_current=current, motor_voltage=voltage, x_sensed=sensed)
 
 
 @dataclass(kw_only=True)

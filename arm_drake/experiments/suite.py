@@ -236,7 +236,7 @@ def _model_for(scenario, plant_kind: str):
     return linear_model(scenario, "drake", "equilibrium" if plant_kind == "nonlinear" else "report")
 
 
-def _payload_head(name: str, plant_kind: str, model, scenario=None) -> dict:
+def payload_head(name: str, plant_kind: str, model, scenario=None) -> dict:
     """The keys every experiment's JSON starts with (``spec`` where ``scenario`` is given: step metrics)."""
     head = {"experiment": name, "plant": plant_kind, "model": model_entry(model)}
     if scenario is not None:
@@ -270,7 +270,7 @@ def run_cases(name: str, scenario, plant_kind: str, model, *, cases, steps=False
             runs[cases[i].name] = rec
         bar.update(len(part))
     bar.close()
-    payload = {**_payload_head(name, plant_kind, model, scenario), "designs": designs}
+    payload = {**payload_head(name, plant_kind, model, scenario), "designs": designs}
     if limits:
         payload["limits_source"] = lim_source if lim_values is not None else (
             "none: torque limits act on the absolute torque of the nonlinear arm (--plant nonlinear)")
@@ -349,7 +349,7 @@ def _workspace(scenario, only, executor, progress: bool = False) -> ExperimentRe
                                                       "effort_limits_Nm")}} for n, sf in job.designs]
     d1, d2 = workspace_offsets(scenario)
     ws = scenario.workspace
-    head = _payload_head("workspace", "nonlinear", model, scenario)
+    head = payload_head("workspace", "nonlinear", model, scenario)
     head["spec"]["max_final_error_pct"] = ws.max_final_error_pct
     payload = {**head, "workspace": {"q1_offsets_rad": d1, "q2_offsets_rad": d2,
                                      "q3_rad": float(model.q0[2]), "cells": list(ws.cells),
@@ -397,7 +397,7 @@ def run_experiment(name: str, scenario, plant_kind: str = "nonlinear", only=None
     [('pole_placement', 9), ('decoupling', 9)]
     """
     exp = experiment(name)
-    check_sections(scenario, f"experiment {name}")
+    check_sections(scenario, f"experiment {name}", plant_kind)
     if samples is not None:
         if not exp.samples:
             raise ConfigError(f"samples: the tracking experiment's (its runs on perturbed arms); the {name} "
@@ -513,7 +513,7 @@ def run_digital_experiment(ctx: ExperimentContext) -> ExperimentResult:
     cases = [ctx.sf(k) for k in ctx.scenario.digital.designs]
     parts, runs = run_digital(ctx.scenario, ctx.plant_kind, ctx.model, cases=cases, executor=ctx.executor,
                               progress=ctx.progress)
-    payload = {**_payload_head(ctx.name, ctx.plant_kind, ctx.model, ctx.scenario),
+    payload = {**payload_head(ctx.name, ctx.plant_kind, ctx.model, ctx.scenario),
                "designs": [design_entry(c, ctx.model) for c in cases], **parts}
     return ExperimentResult(payload, runs)
 
@@ -532,7 +532,7 @@ def run_tracking(ctx: ExperimentContext) -> ExperimentResult:
         for d in designs:
             d["tracking_samples"] = parts["samples"]["designs"][d["name"]]
         shown.append("tracking_samples")
-    return ExperimentResult({**_payload_head(ctx.name, ctx.plant_kind, model), **parts, "designs": designs,
+    return ExperimentResult({**payload_head(ctx.name, ctx.plant_kind, model), **parts, "designs": designs,
                              "parts": shown}, runs)
 
 

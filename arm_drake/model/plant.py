@@ -70,10 +70,13 @@ def arm_indexing(plant: MultibodyPlant) -> ArmIndexing:
                        plant.MakeActuatorSelectorMatrix(actuator_indices(plant)))
 
 
-def _load(plant: MultibodyPlant, arm: ArmParameters) -> None:
+def _load(plant: MultibodyPlant, arm: ArmParameters, joint_damping=None) -> None:
     parser = Parser(plant)
     parser.AddModelsFromString(make_urdf(arm), "urdf")
     plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, -arm.gravity])
+    if joint_damping is not None:
+        for name, b in zip(JOINT_NAMES, joint_damping):
+            plant.GetJointByName(name).set_default_damping(float(b))
     plant.Finalize()
 
 
@@ -97,8 +100,12 @@ def MakeArmPlant(arm: ArmParameters, time_step: float = 0.0) -> MultibodyPlant:
     return plant
 
 
-def AddArmPlant(builder: DiagramBuilder, arm: ArmParameters, time_step: float = 0.0, with_scene_graph: bool = False):
+def AddArmPlant(builder: DiagramBuilder, arm: ArmParameters, time_step: float = 0.0, with_scene_graph: bool = False,
+                *, joint_damping=None):
     """Add the arm plant (optionally with a SceneGraph for visualization) to ``builder``.
+
+    ``joint_damping`` [N m s/rad] per joint (report order) sets Drake's joint damping: the drivetrain's
+    viscous friction on rigid joints (:mod:`arm_drake.systems.drivetrain`); None leaves the URDF's (none).
 
     Returns
     -------
@@ -111,7 +118,7 @@ def AddArmPlant(builder: DiagramBuilder, arm: ArmParameters, time_step: float = 
     else:
         plant, scene_graph = builder.AddSystem(MultibodyPlant(time_step=time_step)), None
     plant.set_name("arm_plant")
-    _load(plant, arm)
+    _load(plant, arm, joint_damping)
     return plant, scene_graph
 
 
@@ -126,7 +133,9 @@ def needs_rebuild(arm: ArmParameters, built_for: ArmParameters) -> bool:
     """Whether ``arm`` differs from the arm a plant was built for in a parameter a Context cannot carry."""
     return any(list(getattr(arm, p)) != list(getattr(built_for, p)) for p in REBUILD_PARAMETERS) or (
         arm.gravity != built_for.gravity or arm.rotor_model != built_for.rotor_model
-        or arm.effort_limits != built_for.effort_limits)
+        or arm.effort_limits != built_for.effort_limits or arm.drivetrain != built_for.drivetrain
+        # the elastic model's plant holds the links alone: the rotors' parameters are not in its Context
+        or arm.drivetrain.elastic())
 
 
 def SetArmParameters(plant: MultibodyPlant, context, arm: ArmParameters) -> None:
@@ -136,7 +145,7 @@ def SetArmParameters(plant: MultibodyPlant, context, arm: ArmParameters) -> None
     spatial-inertia and the actuators' rotor-inertia / gear-ratio parameters
     of the plant's own Context (``plant.GetMyMutableContextFromRoot``): one
     diagram serves many arms.  Link lengths, gravity, the rotor model and the
-    effort limits are not Context parameters (:func:`needs_rebuild`).
+    effort limits and the drivetrain are not Context parameters (:func:`needs_rebuild`).
 
     Parameters
     ----------

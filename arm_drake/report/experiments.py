@@ -33,11 +33,45 @@ def digital_table(payload: dict) -> tuple[list, list]:
     return headers, rows
 
 
+def drivetrain_table(payload: dict) -> tuple[list, list]:
+    """(headers, rows): one row per case and design of the drivetrain experiment."""
+    headers = ["case", "design", "meeting spec", "max final error rad", "worst settling s", "worst overshoot %",
+               "limit cycle", "peak current A", "peak voltage V"]
+    rows = []
+    for case in payload["cases"]:
+        for d in case["designs"]:
+            if d["status"] != "ok":
+                rows.append([case["name"], d["design"], f"failed: {d['reason']}", *["-"] * 6])
+                continue
+            cycle = (f"{d['limit_cycle_amplitude_rad']:.3g} rad, {d['limit_cycle_period_s']:.3g} s"
+                     if d["limit_cycle"] else "none")
+            rows.append([case["name"], d["design"], f"{d['pairs_meeting_spec']}/9", d["max_final_error_rad"],
+                         "not settled" if d["max_settling_time_s"] is None else d["max_settling_time_s"],
+                         d["max_overshoot_pct"], cycle,
+                         max(d["peak_current_A"]) if "peak_current_A" in d else "-",
+                         max(d["peak_voltage_V"]) if "peak_voltage_V" in d else "-"])
+    return headers, rows
+
+
+def drivetrain_threshold_table(payload: dict) -> tuple[list, list]:
+    """(headers, rows): per effect swept and design, the first value (in growing severity) at which the design
+    meets the spec on fewer pairs than on the ideal arm, and the first at which it keeps a limit cycle."""
+    rows = [[effect, sw["parameter"], ", ".join(f"{v:g}" for v in sw["values"]), d["name"],
+             f"{d['ideal_pairs_meeting_spec']}/9",
+             "none of the values" if d["fails_from"] is None else d["fails_from"],
+             "none of the values" if d["hunts_from"] is None else d["hunts_from"]]
+            for effect, sw in payload["sweeps"].items() for d in sw["designs"]]
+    return ["effect", "value swept", "values, growing severity", "design", "ideal arm meeting spec",
+            "fewer pairs from", "limit cycle from"], rows
+
+
 def experiment_table(payload: dict) -> tuple[list, list]:
     """(headers, rows): one row per design, the columns of the parts the experiment ran."""
     parts = set(payload["parts"])  # what the experiment declared and ran (experiments/registry.py)
     if "digital" in parts:
         return digital_table(payload)
+    if "drivetrain" in parts:
+        return drivetrain_table(payload)
     designs = payload["designs"]
     headers, rows = ["design"], [[d["name"]] for d in designs]
 
@@ -141,6 +175,19 @@ def experiment_figures(result, scenario, stem_prefix: Path, *, executor=None) ->
                                           f"{name}: the large motion", lengths=scenario.arm.link_lengths,
                                           limits=result.payload["sizing_rule_limits_Nm"])
         return written
+    if "drivetrain" in parts:
+        cases = runs["drivetrain"]
+        ideal = {f"{k} (ideal arm)": plotting.runs_series(v) for k, v in cases.get("ideal", {}).items()}
+        for case, by_design in cases.items():
+            if case == "ideal":
+                continue
+            draw(plotting.step_grid, {**{k: plotting.runs_series(v) for k, v in by_design.items()}, **ideal},
+                 f"{stem_prefix}_{case}", f"{name}: {case.replace('_', ' ')}, steps of "
+                 f"{result.payload['step_rad']:g} rad, unit-normalized", settle_max=spec.max_settling_time_s,
+                 os_max=spec.max_overshoot_pct)
+        draw(plotting.sweep_plot, result.payload["sweeps"], f"{stem_prefix}_sweeps",
+             f"{name}: pairs meeting the spec against each effect's value")
+        return plotting.render(jobs, executor)
     if "digital" in parts:
         written += plotting.rate_plot(runs["digital"], runs["continuous"], f"{stem_prefix}_rates",
                                       f"{name}: the spec against the controller's sample rate",
@@ -244,6 +291,10 @@ def experiment_sections(payload: dict) -> list[tuple[str, list, list]]:
         return [(caption, headers, rows),
                 ("slowest sample rate meeting the spec, every faster rate of the sweep meeting it too",
                  *slowest_rate_table(payload))]
+    if "drivetrain" in set(payload["parts"]):
+        return [(caption + f"; a pair meets the spec when it also ends within "
+                 f"{payload['spec']['max_final_error_pct']:g} % of its step", headers, rows),
+                ("where each design stops meeting the spec, each effect swept alone", *drivetrain_threshold_table(payload))]
     headers, rows, merged = merge_identical_rows(headers, rows)
     if merged:
         caption += (f"; {merged} design{'s' if merged > 1 else ''} equal as printed to another merged into its row "
@@ -279,5 +330,5 @@ def write_experiment(result, scenario, out: Path, *, executor=None) -> Path:
     return target
 
 
-__all__ = ["experiment_figures", "experiment_heading", "experiment_markdown", "experiment_sections", "experiment_table",
+__all__ = ["drivetrain_table", "drivetrain_threshold_table", "experiment_figures", "experiment_heading", "experiment_markdown", "experiment_sections", "experiment_table",
            "slowest_rate_table", "write_experiment"]

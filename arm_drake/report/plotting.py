@@ -421,6 +421,34 @@ def rate_plot(runs: list, continuous: dict, stem, title: str, *, settle_max: flo
     return save_figure(fig, stem)
 
 
+def sweep_plot(sweeps: dict, stem, title: str):
+    """One panel per effect swept: the pairs meeting the spec (of 9) against the value, one line per design;
+    a ring marks a value at which the design keeps a limit cycle, a cross one whose run failed."""
+    fig, axes = new_figure(1, len(sweeps), figsize=(3.2 * len(sweeps), 3.6), layout="constrained", squeeze=False)
+    for ax, (effect, sw) in zip(axes[0], sweeps.items()):
+        for k, d in enumerate(sw["designs"]):
+            pts = d["points"]
+            x = [p["value"] for p in pts]
+            y = [p["pairs_meeting_spec"] if p["status"] == "ok" else 0 for p in pts]
+            style = series_style(k)
+            ax.plot(x, y, marker="o", ms=3, lw=1.2, label=d["name"], **style)
+            cyc = [(p["value"], p["pairs_meeting_spec"]) for p in pts if p["status"] == "ok" and p["limit_cycle"]]
+            if cyc:
+                ax.scatter(*zip(*cyc), s=60, facecolors="none", edgecolors=style.get("color", "k"))
+            bad = [p["value"] for p in pts if p["status"] != "ok"]
+            if bad:
+                ax.scatter(bad, [0] * len(bad), marker="x", color=style.get("color", "k"))
+        ax.set_xscale("log")
+        ax.set_ylim(-0.5, 9.5)
+        ax.set_xlabel(sw["parameter"], fontsize=8)
+        ax.set_title(effect.replace("_", " "), fontsize=9)
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel("pairs meeting the spec (of 9)")
+    legend_outside(fig, list(axes[0]), ncol=4)
+    fig.suptitle(title)
+    return save_figure(fig, stem)
+
+
 def singular_value_plot(sigmas: dict, omega, stem, title: str):
     """Largest singular value of S and of T [dB] against omega [rad/s]: a row per loop (state feedback, with
     the Luenberger observer, with the Kalman filter), S left and T right, a colour per kind in every row.

@@ -297,15 +297,18 @@ def _modal(A, B, C, K):
     sigma = np.min(-lam.real, axis=1)
     ok = (condV < 1e8) & (sigma > 0)
     n = lam.shape[1]
-    if n % 2 == 0 and np.all(np.sum(lam.imag > 0, axis=1) == n // 2):
+    scale = np.maximum(1.0, np.abs(lam))
+    # a real pole repeated by two decoupled joints may come out of LAPACK as a "pair" -12 +- 1e-14j (numpy
+    # 2.4's does): it is two real modes with an arbitrary eigenvector basis, not a conjugate pair
+    complex_pair = lam.imag > 1e-9 * scale
+    if n % 2 == 0 and np.all(np.sum(complex_pair, axis=1) == n // 2):
         # only conjugate pairs: one mode per pair (half the work)
         order = np.argsort(-lam.imag, axis=1)[:, : n // 2]
         return (np.take_along_axis(lam, order, 1), 2.0 * np.take_along_axis(coef, order[:, None, None, :], 3),
                 yf, ok, sigma)
     # real modes too (a real open-loop mode pair in the pattern): keep every mode,
     # weight 2 for the upper member of a pair, 1 for a real one, 0 for a lower member
-    scale = np.maximum(1.0, np.abs(lam))
-    weight = np.where(lam.imag > 1e-9 * scale, 2.0, np.where(np.abs(lam.imag) <= 1e-9 * scale, 1.0, 0.0))
+    weight = np.where(complex_pair, 2.0, np.where(np.abs(lam.imag) <= 1e-9 * scale, 1.0, 0.0))
     return lam, coef * weight[:, None, None, :], yf, ok, sigma
 
 

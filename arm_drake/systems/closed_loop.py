@@ -50,7 +50,7 @@ class ClosedLoop:
     x_hat : OutputPort or None
     u_applied : OutputPort
         The torque the plant receives before the disturbance [N m]: ``u`` after
-        the inserts and the torque limits (``u`` itself when there are none).
+        the inserts, the torque limits and the motors' limits (``u`` itself when there are none).
     estimator : Diagram or None
         A state estimator (:func:`~arm_drake.systems.controllers.MakeStateEstimator`)
         between the measurement and a state-feedback controller.
@@ -68,6 +68,13 @@ class ClosedLoop:
         The operating point the controller acts about (zero on a linear plant).
     state_selector : ndarray or None
         On the nonlinear arm, x_report = S x_plant (Drake's ``MakeStateSelectorMatrix``).
+    plant_init : callable or None
+        ``plant_init(root_context, x_report)``: the nonlinear arm's own initializer (with an elastic
+        drivetrain it also starts the motors where the gears hold the links).
+    x_sensed : OutputPort or None
+        On elastic joints, what the encoders read: the motors' side [rad, rad/s] (``x`` is the links').
+    motor_current, motor_voltage : OutputPort or None
+        With motors modelled (``arm.drivetrain.motor``): their currents [A] and voltages [V].
     """
 
     plant: object
@@ -90,6 +97,10 @@ class ClosedLoop:
     scene_graph: object = None
     controller_init: Callable | None = None
     reference_derivatives: object = None
+    plant_init: Callable | None = None
+    x_sensed: object = None
+    motor_current: object = None
+    motor_voltage: object = None
 
     def observer(self):
         """The ``LuenbergerObserver`` of the state estimator or of the controller, or None."""
@@ -115,6 +126,8 @@ class ClosedLoop:
         ctx = self.plant.GetMyMutableContextFromRoot(root_context)
         if self.plant_kind == "linear":
             ctx.SetContinuousState(dx0)
+        elif self.plant_init is not None:
+            self.plant_init(root_context, self.x0 + dx0)
         else:
             self.plant.SetPositionsAndVelocities(ctx, self.state_selector.T @ (self.x0 + dx0))
         if self.controller_init is not None:
@@ -200,11 +213,15 @@ def AddClosedLoop(builder: DiagramBuilder, controller: Diagram, *, plant: str, m
     if estimator is not None and not controller.HasInputPort("state"):
         raise ModelError("estimator: needs a state-feedback controller (an input 'state')")
     ports = AddPlant(builder, plant, model, arm, with_scene_graph=with_scene_graph)
-    x_port = ports.state
+    x_port, sensed = ports.state, ports.sensed_state
     builder.AddSystem(controller)
     output_C = builder.AddNamedSystem("output_C", MatrixGain(model.C))
     builder.Connect(x_port, output_C.get_input_port())
     measured = output_C.get_output_port()
+    if sensed is not x_port:  # the encoders measure the motor side of an elastic drivetrain; y is the link's
+        sensor_C = builder.AddNamedSystem("sensor_C", MatrixGain(model.C))
+        builder.Connect(sensed, sensor_C.get_input_port())
+        measured = sensor_C.get_output_port()
     for insert in measurement_inserts:
         measured = insert(builder, measured)
     if estimator is not None:
@@ -212,7 +229,7 @@ def AddClosedLoop(builder: DiagramBuilder, controller: Diagram, *, plant: str, m
         builder.Connect(measured, estimator.GetInputPort("y"))
         builder.Connect(estimator.GetOutputPort("state"), controller.GetInputPort("state"))
     elif controller.HasInputPort("state"):
-        builder.Connect(x_port, controller.GetInputPort("state"))
+        builder.Connect(sensed, controller.GetInputPort("state"))
     else:
         builder.Connect(measured, controller.GetInputPort("y"))
     u = controller.GetOutputPort("u")
@@ -221,9 +238,11 @@ def AddClosedLoop(builder: DiagramBuilder, controller: Diagram, *, plant: str, m
         port = insert(builder, port)
     if torque_limits is not None:
         port = AddTorqueSaturation(builder, port, torque_limits)
+    builder.Connect(port, ports.actuation)
+    if ports.applied_torque is not None:  # the motors' torque-speed limits act inside the plant
+        port = ports.applied_torque
     if estimator is not None:
         builder.Connect(port, estimator.GetInputPort("u"))
-    builder.Connect(port, ports.actuation)
     x_hat = next((d.GetOutputPort("x_hat") for d in (estimator, controller)
                   if d is not None and d.HasOutputPort("x_hat")), None)
     return ClosedLoop(plant=ports.plant, plant_kind=plant, controller=controller,
@@ -232,7 +251,9 @@ def AddClosedLoop(builder: DiagramBuilder, controller: Diagram, *, plant: str, m
                       y0=np.asarray(model.C) @ x0, state_selector=ports.selector, u_applied=port,
                       torque_limits=None if torque_limits is None else np.asarray(torque_limits, dtype=float),
                       estimator=estimator, measured_y=measured, scene_graph=ports.scene_graph,
-                      controller_init=controller_init,
+                      controller_init=controller_init, plant_init=ports.init,
+                      x_sensed=None if sensed is x_port else sensed,
+                      motor_current=ports.motor_current, motor_voltage=ports.motor_voltage,
                       reference_derivatives=(controller.GetInputPort("reference_derivatives")
                                              if controller.HasInputPort("reference_derivatives") else None))
 
@@ -263,7 +284,7 @@ def ExportClosedLoopPorts(builder: DiagramBuilder, loop: ClosedLoop, *, referenc
         builder.ExportInput(loop.reference, "reference")
     if torque_disturbance:
         builder.ExportInput(loop.torque_disturbance, "torque_disturbance")
-    for name in ("y", "u", "u_applied", "x", "x_hat"):
+    for name in ("y", "u", "u_applied", "x", "x_hat", "x_sensed", "motor_current", "motor_voltage"):
         port = getattr(loop, name)
         if port is not None:
             builder.ExportOutput(port, name)

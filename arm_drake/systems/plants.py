@@ -16,6 +16,7 @@ from pydrake.systems.primitives import Adder, LinearSystem, MatrixGain
 
 from ..errors import ModelError
 from ..model.plant import AddArmPlant, arm_indexing
+from .drivetrain import AddDrivetrainArm
 
 #: The plants a loop can run on.
 PLANTS = ("linear", "nonlinear")
@@ -78,6 +79,16 @@ class PlantPorts:
         x = [q; qdot], in rad and rad/s.
     selector : ndarray or None
         x_report = selector x_plant (nonlinear arm).
+    sensed_state : OutputPort
+        What the encoders measure, [rad, rad/s]: the motor side of an elastic drivetrain, else ``state``.
+    applied_torque : OutputPort or None
+        With motors modelled (``arm.drivetrain.motor``), the joint torque they give [N m].
+    motor_current, motor_voltage : OutputPort or None
+        With motors modelled, their currents [A] and terminal voltages [V].
+    init : callable or None
+        ``init(root_context, x_report)`` puts the plant at the report-order state ``x_report``; with an
+        elastic drivetrain that is the motors' state (what the encoders read), the links at rest where the
+        gears hold them against gravity.
     """
 
     plant: object
@@ -86,11 +97,24 @@ class PlantPorts:
     state: object
     selector: np.ndarray | None = None
     scene_graph: object = None
+    sensed_state: object = None
+    applied_torque: object = None
+    motor_current: object = None
+    motor_voltage: object = None
+    init: object = None
+
+    def __post_init__(self):
+        if self.sensed_state is None:
+            self.sensed_state = self.state
 
 
 def AddPlant(builder: DiagramBuilder, plant: str, model, arm=None, *, with_scene_graph: bool = False) -> PlantPorts:
     """The plant with report-order ports (see :class:`PlantPorts`); the arm with a ``SceneGraph`` if asked
     (for a visualizer: the URDF's visual geometry).
+
+    This is the one place the nonlinear arm is built, so the arm's ``drivetrain`` section
+    (:mod:`arm_drake.systems.drivetrain`) applies wherever it runs.  The linear plant is the design
+    model: rigid and ideal, whatever the drivetrain.
 
     Raises
     ------
@@ -107,6 +131,17 @@ def AddPlant(builder: DiagramBuilder, plant: str, model, arm=None, *, with_scene
                           state=system.get_output_port())
     if arm is None:
         raise ModelError("arm: the nonlinear plant needs the arm's parameters")
+    if arm.drivetrain.active():
+        parts = AddDrivetrainArm(builder, arm, with_scene_graph=with_scene_graph)
+        motor_sys = parts.pop("motor_inertia")
+        init_parts = parts.pop("init")
+        system = parts["plant"]
+
+        def init(root_context, x_report):
+            init_parts(system.GetMyMutableContextFromRoot(root_context),
+                       None if motor_sys is None else motor_sys.GetMyMutableContextFromRoot(root_context), x_report)
+
+        return PlantPorts(**parts, init=init)
     system, scene_graph = AddArmPlant(builder, arm, with_scene_graph=with_scene_graph)
     index = arm_indexing(system)  # Drake's selector matrices
     Sx, Su = index.state_selector, index.actuator_selector  # x_report = Sx x_plant, u_plant = Su u_report
@@ -117,8 +152,13 @@ def AddPlant(builder: DiagramBuilder, plant: str, model, arm=None, *, with_scene
     builder.Connect(to_plant.get_output_port(), system.get_actuation_input_port())
     builder.Connect(to_forces.get_output_port(), system.get_applied_generalized_force_input_port())
     builder.Connect(system.get_state_output_port(), to_report.get_input_port())
+
+    def init(root_context, x_report):
+        system.SetPositionsAndVelocities(system.GetMyMutableContextFromRoot(root_context),
+                                         Sx.T @ np.asarray(x_report, dtype=float))
+
     return PlantPorts(plant=system, actuation=to_plant.get_input_port(), external_torque=to_forces.get_input_port(),
-                      state=to_report.get_output_port(), selector=Sx, scene_graph=scene_graph)
+                      state=to_report.get_output_port(), selector=Sx, scene_graph=scene_graph, init=init)
 
 
 __all__ = ["PLANTS", "PlantPorts", "AddPlant", "check_plant", "operating_point"]

@@ -66,6 +66,39 @@ def _steps(s, plant="linear"):
     return {"t": run.t, "y": run.y[:, ::50], "steps": run.steps}
 
 
+def _nonlinear_steps(s):
+    return _steps(s, "nonlinear")
+
+
+def _drivetrain_job(s):
+    """What `experiment drivetrain` runs: each case's drivetrain, the units and sweeps, the designs, each run."""
+    from arm_drake.experiments.drivetrain import CASES, case_drivetrain, make_drivetrain_job
+
+    job = make_drivetrain_job(s)
+    return {"cases": {c: dataclasses.asdict(case_drivetrain(s.drivetrain_experiment, c)) for c in CASES},
+            "units": job.units, "K": [sf.K for _, sf in job.designs], "simulation": job.scenario.simulation}
+
+
+def _drivetrain_unit(case, design):
+    """One unit's verdicts: the spec with the final error, the limit cycle."""
+    def witness(s):
+        from arm_drake.experiments.drivetrain import evaluate_unit, make_drivetrain_job
+
+        s = dataclasses.replace(s, drivetrain_experiment=dataclasses.replace(
+            s.drivetrain_experiment, designs=[design], joint_stiffness_Nm_per_rad=1000.0))
+        s.drivetrain_experiment.simulation.t_final = 3.0
+        job = make_drivetrain_job(s)
+        entry, _ = evaluate_unit(job, next(i for i, u in enumerate(job.units) if u[0] == case and u[1] is None))
+        return entry
+
+    witness.__name__ = f"_drivetrain_unit_{case}_{design}"
+    return witness
+
+
+_IDEAL_UNIT = _drivetrain_unit("ideal", "pole_placement")
+_ELASTIC_UNIT = _drivetrain_unit("elasticity", "integral")
+
+
 def _unstable(s):
     """What `simulate` says of a loop that diverges (a 4 Hz sampled controller): it stops at the bound."""
     slow = dataclasses.replace(s, implementation=ad.Implementation(sample_period_s=0.25))
@@ -134,6 +167,18 @@ FIELDS = {
     "arm.gravity": ("arm: {gravity: 1.62}", _model),
     "arm.rotor_model": ("arm: {rotor_model: reflected}", _model),
     "arm.effort_limits": ("arm: {effort_limits: [40, 20, 5]}", _limits),
+    "arm.drivetrain.viscous_friction_Nm_s_per_rad": (
+        "arm: {drivetrain: {viscous_friction_Nm_s_per_rad: [0.5, 0.5, 0.5]}}", _nonlinear_steps),
+    "arm.drivetrain.coulomb_friction_Nm": ("arm: {drivetrain: {coulomb_friction_Nm: [0.5, 0.5, 0.5]}}",
+                                           _nonlinear_steps),
+    "arm.drivetrain.stiction_velocity_rad_per_s": (
+        "arm: {drivetrain: {stiction_velocity_rad_per_s: [0.1, 0.01, 0.01]}}", "refused",
+        "arm.drivetrain.stiction_velocity_rad_per_s"),
+    "arm.drivetrain.backlash_rad": ("arm: {drivetrain: {backlash_rad: [0.01, 0, 0]}}", "refused",
+                                    "arm.drivetrain.backlash_rad"),
+    "arm.drivetrain.joint_stiffness_Nm_per_rad": (
+        "arm: {drivetrain: {joint_stiffness_Nm_per_rad: [2000, 2000, 2000]}}", _nonlinear_steps),
+    "arm.drivetrain.motor": ("arm: {drivetrain: {motor: {current_limit_A: [1, 1, 1]}}}", _nonlinear_steps),
     "operating_point.q": ("operating_point: {q: [-1.5, 1.5, 0.1]}", _model),
     "operating_point.tau": ("operating_point: {tau: [0.5, 0, 0]}", _report_model),
     "design.controller.alpha": ("design: {controller: {alpha: [4, 7, 7]}}", _design),
@@ -187,6 +232,13 @@ FIELDS = {
     "robustness.samples": ("robustness: {samples: 8}", _sweep_size),
     "robustness.seed": ("robustness: {seed: 5}", _job),
     "robustness.uncertainty.link_masses": ("robustness: {uncertainty: {link_masses: 0.3}}", _job),
+    "robustness.uncertainty.viscous_friction_Nm_s_per_rad": (
+        "robustness: {uncertainty: {viscous_friction_Nm_s_per_rad: 0.3}}", "refused",
+        "robustness.uncertainty.viscous_friction_Nm_s_per_rad"),
+    "robustness.uncertainty.coulomb_friction_Nm": ("robustness: {uncertainty: {coulomb_friction_Nm: 0.3}}", "refused",
+                                                   "robustness.uncertainty.coulomb_friction_Nm"),
+    "robustness.uncertainty.backlash_rad": ("robustness: {uncertainty: {backlash_rad: 0.3}}", "refused",
+                                            "robustness.uncertainty.backlash_rad"),
     "robustness.uncertainty.motor_masses": ("robustness: {uncertainty: {motor_masses: 0.3}}", _job),
     "robustness.uncertainty.link_lengths": ("robustness: {uncertainty: {link_lengths: 0.05}}", _job),
     "robustness.uncertainty.com_distances": ("robustness: {uncertainty: {com_distances: 0.3}}", _job),
@@ -265,6 +317,59 @@ FIELDS = {
         "workspace: {simulation: {simulator: {start_time: 1.0}}}", "refused",
         "workspace.simulation.simulator.start_time:"),
     "workspace.simulation.accuracy": ("workspace: {simulation: {accuracy: 1e-5}}", _workspace),
+    "drivetrain_experiment.viscous_friction_Nm_s_per_rad": (
+        "drivetrain_experiment: {viscous_friction_Nm_s_per_rad: 0.4}", _drivetrain_job),
+    "drivetrain_experiment.coulomb_friction_Nm": ("drivetrain_experiment: {coulomb_friction_Nm: 1.0}", _drivetrain_job),
+    "drivetrain_experiment.stiction_velocity_rad_per_s": (
+        "drivetrain_experiment: {stiction_velocity_rad_per_s: 0.01}", _drivetrain_job),
+    "drivetrain_experiment.backlash_rad": ("drivetrain_experiment: {backlash_rad: 0.02}", _drivetrain_job),
+    "drivetrain_experiment.mesh_stiffness_Nm_per_rad": (
+        "drivetrain_experiment: {mesh_stiffness_Nm_per_rad: 10000.0}", _drivetrain_job),
+    "drivetrain_experiment.joint_stiffness_Nm_per_rad": (
+        "drivetrain_experiment: {joint_stiffness_Nm_per_rad: 2000.0}", _drivetrain_job),
+    "drivetrain_experiment.motor.torque_constant_Nm_per_A": (
+        "drivetrain_experiment: {motor: {torque_constant_Nm_per_A: [0.05, 0.05, 0.05]}}", _drivetrain_job),
+    "drivetrain_experiment.motor.resistance_ohm": (
+        "drivetrain_experiment: {motor: {resistance_ohm: [1.0, 1.0, 1.0]}}", _drivetrain_job),
+    "drivetrain_experiment.motor.voltage_limit_V": (
+        "drivetrain_experiment: {motor: {voltage_limit_V: [12.0, 12.0, 12.0]}}", _drivetrain_job),
+    "drivetrain_experiment.motor.current_limit_A": (
+        "drivetrain_experiment: {motor: {current_limit_A: [3.0, 3.0, 3.0]}}", _drivetrain_job),
+    "drivetrain_experiment.designs": ("drivetrain_experiment: {designs: [lqr]}", _drivetrain_job),
+    "drivetrain_experiment.coulomb_sweep_Nm": ("drivetrain_experiment: {coulomb_sweep_Nm: [0.3]}", _drivetrain_job),
+    "drivetrain_experiment.backlash_sweep_rad": ("drivetrain_experiment: {backlash_sweep_rad: [0.003]}",
+                                                 _drivetrain_job),
+    "drivetrain_experiment.stiffness_sweep_Nm_per_rad": (
+        "drivetrain_experiment: {stiffness_sweep_Nm_per_rad: [3000.0]}", _drivetrain_job),
+    "drivetrain_experiment.current_limit_sweep_A": ("drivetrain_experiment: {current_limit_sweep_A: [2.0]}",
+                                                    _drivetrain_job),
+    "drivetrain_experiment.max_final_error_pct": ("drivetrain_experiment: {max_final_error_pct: 0.1}", _IDEAL_UNIT),
+    "drivetrain_experiment.limit_cycle_amplitude_rad": (
+        "drivetrain_experiment: {limit_cycle_amplitude_rad: 0.1}", _ELASTIC_UNIT),
+    "drivetrain_experiment.simulation.t_final": ("drivetrain_experiment: {simulation: {t_final: 5.0}}",
+                                                 _drivetrain_job),
+    "drivetrain_experiment.simulation.log_period": ("drivetrain_experiment: {simulation: {log_period: 0.004}}",
+                                                    _drivetrain_job),
+    "drivetrain_experiment.simulation.nonlinear_step": (
+        "drivetrain_experiment: {simulation: {nonlinear_step: 0.1}}", _drivetrain_job),
+    "drivetrain_experiment.simulation.divergence_bound": (
+        "drivetrain_experiment: {simulation: {divergence_bound: 10.0}}", _drivetrain_job),
+    "drivetrain_experiment.simulation.accuracy": ("drivetrain_experiment: {simulation: {accuracy: 1e-6}}",
+                                                  _drivetrain_job),
+    "drivetrain_experiment.simulation.simulator.integration_scheme": (
+        "drivetrain_experiment: {simulation: {simulator: {integration_scheme: runge_kutta3}}}", _drivetrain_job),
+    "drivetrain_experiment.simulation.simulator.accuracy": (
+        "drivetrain_experiment: {simulation: {simulator: {accuracy: 1e-6}}}", _drivetrain_job),
+    "drivetrain_experiment.simulation.simulator.max_step_size": (
+        "drivetrain_experiment: {simulation: {simulator: {max_step_size: 0.01}}}", _drivetrain_job),
+    "drivetrain_experiment.simulation.simulator.use_error_control": (
+        "drivetrain_experiment: {simulation: {simulator: {use_error_control: false}}}", _drivetrain_job),
+    "drivetrain_experiment.simulation.simulator.publish_every_time_step": (
+        "drivetrain_experiment: {simulation: {simulator: {publish_every_time_step: true}}}", "refused",
+        "drivetrain_experiment.simulation.simulator.publish_every_time_step"),
+    "drivetrain_experiment.simulation.simulator.start_time": (
+        "drivetrain_experiment: {simulation: {simulator: {start_time: 1.0}}}", "refused",
+        "drivetrain_experiment.simulation.simulator.start_time"),
 }
 
 #: Fields that change no output by design, with the reason (each is tested where it is used).
@@ -276,6 +381,7 @@ EXEMPT = {
     "noise.simulator.target_realtime_rate": "paces the wall clock (Drake's Simulator), not the result",
     "robustness.simulation.simulator.target_realtime_rate": "paces the wall clock, not the result",
     "workspace.simulation.simulator.target_realtime_rate": "paces the wall clock, not the result",
+    "drivetrain_experiment.simulation.simulator.target_realtime_rate": "paces the wall clock, not the result",
 }
 
 

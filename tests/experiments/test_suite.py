@@ -46,7 +46,7 @@ def test_compare_designs_json_contract(compare):
 
 def test_every_experiment_name_is_known_and_a_bad_one_is_refused():
     assert experiment_names() == ("disturbance", "integral", "lqr", "kalman", "decoupling", "torque-limits",
-                                  "compare-designs", "margins", "digital", "tracking", "workspace")
+                                  "compare-designs", "margins", "digital", "tracking", "workspace", "drivetrain")
     with pytest.raises(ConfigError, match=r"^experiment\.name: 'lqr' is registered already"):
         register_experiment(Experiment(name="lqr", run="x:y", parts=(), summary=""))
     with pytest.raises(ConfigError, match=r"^experiment\.parts: 'plots' is not a part"):

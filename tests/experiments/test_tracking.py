@@ -116,7 +116,7 @@ def test_samples_from_the_command_line_and_where_they_do_not_apply(capsys):
                            "--samples: expected a number of samples > 0, got 0"),
                           (["experiment", "tracking", "--workers", "2"],
                            "--workers: runs the independent work of torque-limits, compare-designs, margins, "
-                           "digital, workspace and tracking --samples; "
+                           "digital, workspace, drivetrain and tracking --samples; "
                            "expected no --workers with tracking without --samples"),
                           (["experiment", "tracking", "--samples", "2", "--plant", "linear"],
                            "samples: perturbed arms are nonlinear plants; expected --plant nonlinear")):

@@ -13,6 +13,13 @@ arm:
   gravity: 9.81                            # magnitude of g along -y of the arm plane [m/s^2]
   rotor_model: full                        # full (report's J_OM) | reflected (Drake diagonal only)
   effort_limits: null                      # joint torque limits [N m] (URDF <limit effort>, a Saturation); null: none
+  drivetrain:                              # the nonlinear arm's gearbox and motors (all off: the report's ideal arm)
+    viscous_friction_Nm_s_per_rad: [0.0, 0.0, 0.0]  # -b w on the motor side of the gear [N m s/rad]
+    coulomb_friction_Nm: [0.0, 0.0, 0.0]            # -F_c tanh(w / w_s) [N m]
+    stiction_velocity_rad_per_s: [0.001, 0.001, 0.001] # w_s, the regularization's width [rad/s]
+    backlash_rad: [0.0, 0.0, 0.0]                   # total play motor-link [rad]; needs a joint stiffness
+    joint_stiffness_Nm_per_rad: null                # null: rigid; else motor and link coupled by a spring [N m/rad]
+    motor: null                                     # null: ideal torques; else {torque_constant_Nm_per_A, resistance_ohm, voltage_limit_V, current_limit_A}
 operating_point:
   q: [-1.5707963267948966, 1.5707963267948966, 0.0]  # theta_1..3 [rad]; -pi/2, pi/2, 0
   tau: [0.0, 0.0, 0.0]                                 # joint torques [N m]
@@ -74,6 +81,9 @@ robustness:                                # arm-drake robustness: Monte Carlo o
     link_inertias: 0.1
     rotor_inertias: 0.2
     gear_ratios: 0.0
+    viscous_friction_Nm_s_per_rad: 0.0     # of arm.drivetrain: each needs the arm to have that effect
+    coulomb_friction_Nm: 0.0
+    backlash_rad: 0.0
     distribution: uniform                  # uniform: 1 + s U(-1, 1); normal: 1 + s N(0, 1); truncated to physical
   designs: [pole_placement]                # of pole_placement, lqr, decoupling, integral (designed on the nominal arm)
   disturbance: false                       # also run the scenario's disturbance on each sample
@@ -123,6 +133,38 @@ workspace:                                 # arm-drake experiment workspace: mov
   block: 8                                 # cells per unit of parallel work
   simulation:                              # each move's run
     t_final: 4.0
+    log_period: 0.002
+    nonlinear_step: 0.05
+    divergence_bound: 1000.0
+    simulator:
+      integration_scheme: runge_kutta5
+      accuracy: 1.0e-7
+      max_step_size: 0.1
+      use_error_control: true
+      start_time: 0.0
+      target_realtime_rate: 0.0
+      publish_every_time_step: false
+drivetrain_experiment:                     # arm-drake experiment drivetrain: one case per effect, then all
+  viscous_friction_Nm_s_per_rad: 0.2       # friction case, every joint [N m s/rad]
+  coulomb_friction_Nm: 0.5                 # a few % of the 7.4 N m holding joint 1 [N m]
+  stiction_velocity_rad_per_s: 0.001       # the regularization's width [rad/s]
+  backlash_rad: 0.0087                     # 0.5 deg: a low-cost planetary gearhead's play
+  mesh_stiffness_Nm_per_rad: 20000.0       # the backlash case's mesh beyond the play
+  joint_stiffness_Nm_per_rad: 5000.0       # elasticity case: a size-14..17 harmonic drive's order
+  motor:                                   # motor-limits case: a 150 W brushed DC motor at 24 V
+    torque_constant_Nm_per_A: [0.0302, 0.0302, 0.0302]
+    resistance_ohm: [0.299, 0.299, 0.299]
+    voltage_limit_V: [24.0, 24.0, 24.0]
+    current_limit_A: [6.0, 6.0, 6.0]
+  designs: [pole_placement, lqr, integral]
+  coulomb_sweep_Nm: [0.1, 0.25, 0.5, 1.0, 2.0]
+  backlash_sweep_rad: [0.002, 0.005, 0.01, 0.02]
+  stiffness_sweep_Nm_per_rad: [20000.0, 5000.0, 2000.0, 1000.0, 500.0]
+  current_limit_sweep_A: [6.0, 3.0, 1.5]
+  max_final_error_pct: 2.0                 # a pair also ends within this % of its step
+  limit_cycle_amplitude_rad: 1.0e-4        # the smallest persisting oscillation called a limit cycle
+  simulation:                              # each run
+    t_final: 6.0
     log_period: 0.002
     nonlinear_step: 0.05
     divergence_bound: 1000.0

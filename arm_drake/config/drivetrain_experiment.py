@@ -1,0 +1,114 @@
+"""The ``drivetrain_experiment`` section: the cases and sweeps of ``arm-drake experiment drivetrain``, with
+its validation (the arm's own drivetrain is :mod:`.drivetrain`).
+"""
+
+import math
+from dataclasses import dataclass, field
+
+from ..errors import ConfigError
+from .checks import check_finite
+from .constants import NUM_JOINTS
+from .controllers import check_kind_list
+from .drivetrain import DEFAULT_STICTION_VELOCITY, Drivetrain, Motor, validate_drivetrain
+from .simulation import Simulation, sweep_simulation, validate_simulation
+
+
+def _drivetrain_simulation():
+    sim = sweep_simulation()
+    return Simulation(t_final=6.0, log_period=sim.log_period, simulator=sim.simulator)
+
+
+@dataclass(kw_only=True)
+class DrivetrainExperiment:
+    """``arm-drake experiment drivetrain``: the designs on the arm with each drivetrain effect, then all.
+
+    Each case sets one effect on every joint (the same value on each) over the scenario's ideal arm; ``all``
+    sets them together (its spring is ``joint_stiffness_Nm_per_rad``).  Each sweep varies one effect's value
+    to find where each design stops meeting the spec.  The defaults are typical values, each with its reason:
+
+    - friction: 0.5 N m Coulomb and 0.2 N m s/rad viscous at the joint, a few percent of the 7.4 N m that
+      holds joint 1 at the design pose, the order of a small planetary gearhead's no-load running torque
+      seen at its output;
+    - backlash: 0.5 deg = 0.0087 rad, a low-cost planetary gearhead's (precision ones have under 0.1 deg);
+    - elasticity: 5000 N m/rad, the order of a size-14 to size-17 harmonic drive's torsional stiffness;
+    - motor limits: :class:`Motor`'s defaults (a 150 W brushed DC motor at 24 V, 6 A).
+
+    Attributes
+    ----------
+    viscous_friction_Nm_s_per_rad, coulomb_friction_Nm : float
+        The friction case's values (>= 0; the Coulomb level > 0).
+    stiction_velocity_rad_per_s : float
+        The Coulomb friction's regularization width [rad/s] (> 0).
+    backlash_rad : float
+        The backlash case's total play (> 0, < pi).
+    mesh_stiffness_Nm_per_rad : float
+        The backlash case's gear mesh beyond the play [N m/rad] (> 0): stiff, so the case shows the play.
+    joint_stiffness_Nm_per_rad : float
+        The elasticity case's spring [N m/rad] (> 0).
+    motor : Motor
+        The motor-limits case's motors.
+    designs : list of str
+        Registered controller kinds, designed on the nominal arm at the gravity-compensated equilibrium.
+    coulomb_sweep_Nm, backlash_sweep_rad, stiffness_sweep_Nm_per_rad, current_limit_sweep_A : list of float
+        The values each sweep runs (each > 0, at most 16): one effect at a time at each value (the backlash
+        sweep on the mesh stiffness, the current-limit sweep on the case's motor).
+    max_final_error_pct : float
+        A pair meets the spec when it also ends within this % of the step of its target (> 0): friction
+        can stop a joint short of its target and still "settle".
+    limit_cycle_amplitude_rad : float
+        The smallest oscillation over the run's last quarter counted as a limit cycle [rad] (> 0).
+    simulation : Simulation
+        Each run (6 s, RK5 at 1e-7: the elastic joints' resonance makes 1e-9 costly).
+    """
+
+    viscous_friction_Nm_s_per_rad: float = 0.2
+    coulomb_friction_Nm: float = 0.5
+    stiction_velocity_rad_per_s: float = DEFAULT_STICTION_VELOCITY
+    backlash_rad: float = 0.0087
+    mesh_stiffness_Nm_per_rad: float = 20000.0
+    joint_stiffness_Nm_per_rad: float = 5000.0
+    motor: Motor = field(default_factory=Motor)
+    designs: list[str] = field(default_factory=lambda: ["pole_placement", "lqr", "integral"])
+    coulomb_sweep_Nm: list[float] = field(default_factory=lambda: [0.1, 0.25, 0.5, 1.0, 2.0])
+    backlash_sweep_rad: list[float] = field(default_factory=lambda: [0.002, 0.005, 0.01, 0.02])
+    stiffness_sweep_Nm_per_rad: list[float] = field(default_factory=lambda: [20000.0, 5000.0, 2000.0, 1000.0, 500.0])
+    current_limit_sweep_A: list[float] = field(default_factory=lambda: [6.0, 3.0, 1.5])
+    max_final_error_pct: float = 2.0
+    limit_cycle_amplitude_rad: float = 1e-4
+    simulation: Simulation = field(default_factory=_drivetrain_simulation)
+
+
+#: The most values a drivetrain sweep may have (each one run per design and step).
+MAX_SWEEP_VALUES = 16
+
+
+def validate_drivetrain_experiment(e: DrivetrainExperiment, p: str = "drivetrain_experiment") -> None:
+    """Check the ``drivetrain_experiment`` section; ConfigError naming the field."""
+    for name, lo, strict, unit in (("viscous_friction_Nm_s_per_rad", 0.0, False, "N m s/rad"),
+                                   ("coulomb_friction_Nm", 0.0, True, "N m"),
+                                   ("stiction_velocity_rad_per_s", 0.0, True, "rad/s"),
+                                   ("backlash_rad", 0.0, True, "rad"),
+                                   ("mesh_stiffness_Nm_per_rad", 0.0, True, "N m/rad"),
+                                   ("joint_stiffness_Nm_per_rad", 0.0, True, "N m/rad"),
+                                   ("max_final_error_pct", 0.0, True, "%"),
+                                   ("limit_cycle_amplitude_rad", 0.0, True, "rad")):
+        v = check_finite(getattr(e, name), f"{p}.{name}")
+        if v < lo or (strict and v == lo):
+            raise ConfigError(f"{p}.{name}: expected a value {'>' if strict else '>='} {lo:g} {unit}, got {v}")
+    if e.backlash_rad >= math.pi:
+        raise ConfigError(f"{p}.backlash_rad: expected a play < pi rad, got {e.backlash_rad}")
+    validate_drivetrain(Drivetrain(motor=e.motor), [1.0] * NUM_JOINTS, p)
+    check_kind_list(e.designs, f"{p}.designs")
+    for name in ("coulomb_sweep_Nm", "backlash_sweep_rad", "stiffness_sweep_Nm_per_rad", "current_limit_sweep_A"):
+        values = getattr(e, name)
+        if not 1 <= len(values) <= MAX_SWEEP_VALUES:
+            raise ConfigError(f"{p}.{name}: expected 1 to {MAX_SWEEP_VALUES} values, got {len(values)}")
+        for i, v in enumerate(values):
+            check_finite(v, f"{p}.{name}[{i}]")
+            if v <= 0 or (name == "backlash_sweep_rad" and v >= math.pi):
+                raise ConfigError(f"{p}.{name}[{i}]: expected a value > 0{' and < pi' if 'backlash' in name else ''}, "
+                                  f"got {v}")
+    validate_simulation(e.simulation, f"{p}.simulation")
+
+
+__all__ = ["DrivetrainExperiment", "MAX_SWEEP_VALUES", "validate_drivetrain_experiment"]

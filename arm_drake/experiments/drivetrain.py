@@ -1,0 +1,289 @@
+"""The drivetrain experiment: every design on the arm with gearbox friction, backlash, elastic joints and
+motor limits, one effect at a time, then all together, and a sweep of each effect's value.
+
+The designs are made on the nominal rigid model at the gravity-compensated equilibrium (what a user who
+takes the report's design to hardware has); each runs the three reference steps on the nonlinear arm with
+the case's ``arm.drivetrain`` (:mod:`arm_drake.systems.drivetrain`).  Per design and case:
+
+- ``pairs_meeting_spec``: the 9 pairs within the spec's overshoot and settling time that also end within
+  ``drivetrain_experiment.max_final_error_pct`` of their target (friction can stop a joint short and still
+  "settle" in the 2 % band about where it stopped);
+- ``max_final_error_rad`` (at the end of the horizon), ``max_settling_time_s`` (null: a pair did not settle);
+- ``limit_cycle``: an oscillation of at least ``limit_cycle_amplitude_rad`` that persists over the run's
+  last quarter (:func:`limit_cycle`), with its amplitude [rad], period [s] and growth (its swing over the
+  quarter's second half against the first: near 1 a limit cycle, well above 1 a loop going unstable);
+- with motors modelled, the peak current [A] and voltage [V] per joint.
+
+Each sweep varies one effect's value, in the order of growing severity (Coulomb level and play up,
+stiffness and current limit down): ``fails_from`` is the first value at which the design meets the spec on
+fewer pairs than on the ideal arm (``ideal_pairs_meeting_spec``), ``hunts_from`` the first at which it keeps
+a limit cycle.
+
+On elastic joints a run starts with the motors where the controller holds them and the links at rest
+below, where the gears hold them against gravity: the encoders cannot see the deflection, nor the play.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..config.drivetrain import Drivetrain
+from ..errors import SimulationError, one_line
+from ..model.linearize import linear_model
+from ..systems.diagrams import MakeClosedLoopDiagram
+from .closed_loops import loop_sections
+from .parallel import InlineExecutor, map_units
+from .progress import progress_bar
+from .simulate import simulate_steps
+from .suite import Case, ExperimentResult, design_entry, payload_head, state_feedback_case
+
+#: The effects, each a case and a sweep.
+EFFECTS = ("friction", "backlash", "elasticity", "motor_limits")
+#: The cases: the ideal arm (the reference every case is read against), each effect, all of them.
+CASES = ("ideal", *EFFECTS, "all")
+#: Per effect: the sweep's field of ``drivetrain_experiment``, the drivetrain value it sets, and whether a
+#: larger value is more severe.
+SWEEPS = {
+    "friction": ("coulomb_sweep_Nm", "coulomb_friction_Nm", True),
+    "backlash": ("backlash_sweep_rad", "backlash_rad", True),
+    "elasticity": ("stiffness_sweep_Nm_per_rad", "joint_stiffness_Nm_per_rad", False),
+    "motor_limits": ("current_limit_sweep_A", "current_limit_A", False),
+}
+
+
+def case_drivetrain(settings, case: str, value: float | None = None) -> Drivetrain:
+    """The drivetrain of ``case`` (one of :data:`CASES`) with the experiment's ``settings``; ``value``
+    replaces the effect's swept value (:data:`SWEEPS`)."""
+    three = lambda v: [float(v)] * 3  # noqa: E731 - the same value on every joint
+    e = settings
+    friction = dict(viscous_friction_Nm_s_per_rad=three(e.viscous_friction_Nm_s_per_rad),
+                    coulomb_friction_Nm=three(e.coulomb_friction_Nm if value is None else value),
+                    stiction_velocity_rad_per_s=three(e.stiction_velocity_rad_per_s))
+    if case == "ideal":
+        return Drivetrain()
+    if case == "friction":
+        return Drivetrain(**friction)
+    if case == "backlash":
+        return Drivetrain(joint_stiffness_Nm_per_rad=three(e.mesh_stiffness_Nm_per_rad),
+                          backlash_rad=three(e.backlash_rad if value is None else value))
+    if case == "elasticity":
+        return Drivetrain(joint_stiffness_Nm_per_rad=three(e.joint_stiffness_Nm_per_rad if value is None else value))
+    if case == "motor_limits":
+        motor = e.motor if value is None else dataclasses.replace(e.motor, current_limit_A=three(value))
+        return Drivetrain(motor=motor)
+    if case == "all":
+        friction["coulomb_friction_Nm"] = three(e.coulomb_friction_Nm)
+        return Drivetrain(**friction, joint_stiffness_Nm_per_rad=three(e.joint_stiffness_Nm_per_rad),
+                          backlash_rad=three(e.backlash_rad), motor=e.motor)
+    raise ValueError(f"case: expected one of {', '.join(CASES)}, got {case!r}")  # a caller's bug
+
+
+def limit_cycle(t, y, *, threshold: float) -> dict:
+    """Whether the signals ``y`` (n, T) keep oscillating over the last quarter of ``t``, and how.
+
+    Over that window each signal less its mean must swing by at least ``threshold`` (half its peak to
+    peak), cross its mean at least four times (two periods), and swing as much in the window's second half
+    as at least half what it does in the first (a decaying transient does not). The amplitude is the
+    largest half peak-to-peak of such a signal; its period twice the mean time between its mean crossings.
+
+    Returns
+    -------
+    dict
+        ``limit_cycle`` (bool), ``amplitude_rad``, ``period_s`` and ``growth`` (the second half's swing over
+        the first's: about 1 for a limit cycle, above 1 for a loop that is going unstable) (None without
+        one), ``channel`` (0-based, or None).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.linspace(0.0, 8.0, 8001)
+    >>> out = limit_cycle(t, np.array([0.002 * np.sin(2 * np.pi * t / 0.5), np.exp(-t)]), threshold=1e-4)
+    >>> out["limit_cycle"], round(out["amplitude_rad"], 6), round(out["period_s"], 3), out["channel"]
+    (True, 0.002, 0.5, 0)
+    """
+    t = np.asarray(t, dtype=float)
+    y = np.atleast_2d(np.asarray(y, dtype=float))
+    window = t >= t[0] + 0.75 * (t[-1] - t[0])
+    tw = t[window]
+    best = {"limit_cycle": False, "amplitude_rad": None, "period_s": None, "growth": None, "channel": None}
+    half = tw.size // 2
+    for j, signal in enumerate(y[:, window]):
+        e = signal - signal.mean()
+        amplitude = 0.5 * (e.max() - e.min())
+        if amplitude < threshold or half < 2:
+            continue
+        first, second = e[:half], e[half:]
+        growth = float((second.max() - second.min()) / (first.max() - first.min()))
+        if growth < 0.5:
+            continue
+        s = np.signbit(e)
+        k = np.nonzero(s[1:] != s[:-1])[0]
+        if k.size < 4:
+            continue
+        # the crossing times, interpolated between the samples either side
+        tc = tw[k] - e[k] * (tw[k + 1] - tw[k]) / (e[k + 1] - e[k])
+        period = 2.0 * float(np.mean(np.diff(tc)))
+        if best["amplitude_rad"] is None or amplitude > best["amplitude_rad"]:
+            best = {"limit_cycle": True, "amplitude_rad": float(amplitude), "period_s": period, "growth": growth,
+                    "channel": j}
+    return best
+
+
+@dataclass(frozen=True, kw_only=True)
+class DrivetrainJob:
+    """What every unit needs, picklable: the scenario (its simulation the experiment's), the design model,
+    the designs (name, state feedback) and the units (case or sweep, value, design index)."""
+
+    scenario: object
+    model: object
+    designs: tuple
+    units: tuple
+
+
+def make_drivetrain_job(scenario) -> DrivetrainJob:
+    """The experiment's designs and units: every case per design, then every sweep value per design.
+
+    Raises
+    ------
+    DesignError
+        When a design cannot be done.
+    """
+    e = scenario.drivetrain_experiment
+    model = linear_model(scenario, "drake", "equilibrium")
+    designs = tuple((kind, state_feedback_case(model, scenario, kind).sf) for kind in e.designs)
+    units = [(case, None, i) for case in CASES for i in range(len(designs))]
+    for effect, (field_name, _, larger_worse) in SWEEPS.items():
+        values = sorted(getattr(e, field_name), reverse=not larger_worse)
+        units += [(effect, float(v), i) for v in values for i in range(len(designs))]
+    run_scenario = dataclasses.replace(scenario, simulation=e.simulation)
+    return DrivetrainJob(scenario=run_scenario, model=model, designs=designs, units=tuple(units))
+
+
+def _pair_meets(p, spec, max_final_error_pct: float) -> bool:
+    target = 1.0 if p["input"] == p["output"] else 0.0
+    return (p["settled"] and p["settling_time_s"] <= spec.max_settling_time_s
+            and p["overshoot_pct"] <= spec.max_overshoot_pct
+            and abs(p["final_value"] - target) <= max_final_error_pct / 100.0)
+
+
+def evaluate_unit(job: DrivetrainJob, index: int) -> tuple[dict, list | None]:
+    """(JSON entry, the step runs or None) of unit ``index``: a run that fails or diverges is that unit's
+    result (``status: failed`` and the reason). A pure function of its arguments."""
+    case, value, i = job.units[index]
+    name, sf = job.designs[i]
+    s = job.scenario
+    e = s.drivetrain_experiment
+    arm = dataclasses.replace(s.arm, drivetrain=case_drivetrain(e, case, value))
+    entry = {"case" if value is None else "effect": case, "design": name}
+    if value is not None:
+        entry["value"] = value
+    try:
+        cd = MakeClosedLoopDiagram(job.model, sf, plant="nonlinear", arm=arm,
+                                   torque_limits=loop_sections(s, "nonlinear")["torque_limits"])
+        steps = simulate_steps(cd, s)
+    except SimulationError as exc:  # one unit's failure is its result; the others still run
+        return {**entry, "status": "failed", "reason": one_line(exc)}, None
+    pairs = steps.payload()["pairs"]
+    runs = steps.runs
+    final_error = max(abs(run.y[j, -1] - (run.amplitude if j == run.input - 1 else 0.0))
+                      for run in runs for j in range(3))
+    settling = [p["settling_time_s"] for p in pairs]
+    cycles = [limit_cycle(run.t, run.y, threshold=e.limit_cycle_amplitude_rad) for run in runs]
+    worst = max((c for c in cycles if c["limit_cycle"]), key=lambda c: c["amplitude_rad"], default=cycles[0])
+    entry.update({
+        "status": "ok",
+        "pairs_meeting_spec": sum(_pair_meets(p, s.search, e.max_final_error_pct) for p in pairs),
+        "max_final_error_rad": float(final_error),
+        "max_settling_time_s": None if any(v is None for v in settling) else float(max(settling)),
+        "max_overshoot_pct": float(max(p["overshoot_pct"] for p in pairs)),
+        "limit_cycle": bool(worst["limit_cycle"]),
+        "limit_cycle_amplitude_rad": worst["amplitude_rad"],
+        "limit_cycle_period_s": worst["period_s"],
+        "limit_cycle_growth": worst["growth"],
+    })
+    if runs[0].motor_current is not None:
+        entry["peak_current_A"] = np.max([np.max(np.abs(r.motor_current), axis=1) for r in runs], axis=0).tolist()
+        entry["peak_voltage_V"] = np.max([np.max(np.abs(r.motor_voltage), axis=1) for r in runs], axis=0).tolist()
+    return entry, runs
+
+
+def evaluate_units(job: DrivetrainJob, indices) -> list:
+    """:func:`evaluate_unit` of each of ``indices`` (a unit of parallel work); the runs kept for the cases
+    only (the figures draw them), not for the sweeps' points."""
+    out = []
+    for k in indices:
+        entry, runs = evaluate_unit(job, k)
+        out.append((entry, runs if "case" in entry else None))
+    return out
+
+
+def run_drivetrain(job: DrivetrainJob, *, executor=None, progress: bool = False) -> tuple[dict, dict]:
+    """Run every unit of ``job`` over ``executor`` (inline by default); (JSON parts, runs by case and design).
+
+    The JSON parts: ``cases`` (per case, its drivetrain and one entry per design) and ``sweeps`` (per effect,
+    the drivetrain field swept, its values in the order run, and per design its points with ``fails_from``
+    and ``hunts_from``).
+    """
+    e = job.scenario.drivetrain_experiment
+    bar = progress_bar(len(job.units), "drivetrain", "run", progress)
+    units = [[k] for k in range(len(job.units))]
+    results = []
+    for part in map_units(executor or InlineExecutor(), evaluate_units, job, units,
+                          kept="nothing of the experiment is kept; run it again"):
+        results += part
+        bar.update(len(part))
+    bar.close()
+    names = [n for n, _ in job.designs]
+    cases, runs = {}, {}
+    sweeps = {effect: {"parameter": SWEEPS[effect][1], "values": [], "designs": {n: [] for n in names}}
+              for effect in SWEEPS}
+    for (case, value, i), (entry, rec) in zip(job.units, results):
+        if value is None:
+            cases.setdefault(case, {"drivetrain": dataclasses.asdict(case_drivetrain(e, case)), "designs": []})
+            cases[case]["designs"].append(entry)
+            if rec is not None:
+                runs.setdefault(case, {})[names[i]] = rec
+        else:
+            sw = sweeps[case]
+            if value not in sw["values"]:
+                sw["values"].append(value)
+            sw["designs"][names[i]].append(entry)
+    ideal = {d["design"]: d for d in cases["ideal"]["designs"]}
+    for sw in sweeps.values():
+        sw["designs"] = [{"name": n, "points": pts, **_thresholds(pts, ideal[n])} for n, pts in sw["designs"].items()]
+    return {"cases": [{"name": c, **cases[c]} for c in CASES], "sweeps": sweeps}, runs
+
+
+def _thresholds(points, ideal: dict) -> dict:
+    """The first point (in the sweep's order of severity) at which the design meets the spec on fewer pairs
+    than on the ideal arm, and the first at which it keeps a limit cycle."""
+    met = ideal.get("pairs_meeting_spec", 0) if ideal["status"] == "ok" else 0
+    fails = next((p["value"] for p in points if p["status"] != "ok" or p["pairs_meeting_spec"] < met), None)
+    hunts = next((p["value"] for p in points if p["status"] == "ok" and p["limit_cycle"]), None)
+    return {"ideal_pairs_meeting_spec": met, "fails_from": fails, "hunts_from": hunts}
+
+
+def run_drivetrain_experiment(ctx):
+    """``arm-drake experiment drivetrain``: the cases and sweeps of ``drivetrain_experiment`` for its designs
+    (those of ``only`` among them), over the context's executor."""
+    scenario = ctx.scenario
+    if ctx.only is not None:
+        e = dataclasses.replace(scenario.drivetrain_experiment,
+                                designs=[k for k in scenario.drivetrain_experiment.designs if k in ctx.only])
+        scenario = dataclasses.replace(scenario, drivetrain_experiment=e)
+    job = make_drivetrain_job(scenario)
+    parts, runs = run_drivetrain(job, executor=ctx.executor, progress=ctx.progress)
+    e = scenario.drivetrain_experiment
+    head = payload_head("drivetrain", "nonlinear", job.model, scenario)
+    head["spec"]["max_final_error_pct"] = e.max_final_error_pct
+    designs = [design_entry(Case(name=n, kind=n, spec=None, sf=sf), job.model) for n, sf in job.designs]
+    payload = {**head, "step_rad": job.scenario.simulation.nonlinear_step, "t_final_s": e.simulation.t_final,
+               "designs": designs, **parts}
+    return ExperimentResult(payload, {"drivetrain": runs})
+
+
+__all__ = ["CASES", "EFFECTS", "SWEEPS", "DrivetrainJob", "case_drivetrain", "evaluate_unit", "evaluate_units",
+           "limit_cycle", "make_drivetrain_job", "run_drivetrain", "run_drivetrain_experiment"]

@@ -1,0 +1,170 @@
+"""The drivetrain experiment: its limit-cycle test against synthetic signals, its cases against the physics
+(backlash's static offset, the motor's current limit), its sweeps, executors, and the sweep's drivetrain."""
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+import arm_drake as ad
+from arm_drake.experiments.drivetrain import (
+    CASES,
+    case_drivetrain,
+    evaluate_unit,
+    limit_cycle,
+    make_drivetrain_job,
+    run_drivetrain,
+)
+from arm_drake.model.symbolic import derive, param_vector
+
+T = np.linspace(0.0, 8.0, 8001)
+
+
+def test_a_persisting_oscillation_is_a_limit_cycle_with_its_amplitude_and_period():
+    y = np.array([1e-3 * np.sin(2 * np.pi * T / 0.4) + 0.05, 3e-3 * np.sin(2 * np.pi * T / 0.25)])
+    out = limit_cycle(T, y, threshold=1e-4)
+    assert out["limit_cycle"] and out["channel"] == 1
+    assert out["amplitude_rad"] == pytest.approx(3e-3, rel=1e-3)
+    assert out["period_s"] == pytest.approx(0.25, rel=1e-3)
+    assert out["growth"] == pytest.approx(1.0, abs=0.01)
+
+
+def test_a_decaying_or_small_or_slow_signal_is_no_limit_cycle():
+    decaying = 0.01 * np.exp(-T) * np.sin(2 * np.pi * T)  # a transient that dies out
+    small = 1e-5 * np.sin(2 * np.pi * T / 0.2)  # below the threshold
+    creep = 1e-3 * T  # a drift crosses its mean once
+    assert not limit_cycle(T, np.array([decaying, small, creep]), threshold=1e-4)["limit_cycle"]
+
+
+def test_a_growing_oscillation_is_flagged_by_its_growth():
+    y = 1e-3 * np.exp(0.6 * T) * np.sin(2 * np.pi * T / 0.1)
+    out = limit_cycle(T, y[None], threshold=1e-4)
+    assert out["limit_cycle"] and out["growth"] > 1.5
+
+
+def test_each_case_sets_its_effect_alone_and_all_sets_every_one():
+    e = ad.default_scenario().drivetrain_experiment
+    cases = {c: case_drivetrain(e, c) for c in CASES}
+    assert not cases["ideal"].active()
+    assert cases["friction"].coulomb_friction_Nm == [e.coulomb_friction_Nm] * 3 and not cases["friction"].elastic()
+    assert cases["backlash"].backlash_rad == [e.backlash_rad] * 3
+    assert cases["backlash"].joint_stiffness_Nm_per_rad == [e.mesh_stiffness_Nm_per_rad] * 3
+    assert cases["elasticity"].joint_stiffness_Nm_per_rad == [e.joint_stiffness_Nm_per_rad] * 3
+    assert not any(cases["elasticity"].backlash_rad) and cases["elasticity"].motor is None
+    assert cases["motor_limits"].motor == e.motor and not cases["motor_limits"].elastic()
+    a = cases["all"]
+    assert a.elastic() and a.motor == e.motor and any(a.backlash_rad) and any(a.coulomb_friction_Nm)
+    assert case_drivetrain(e, "motor_limits", 2.0).motor.current_limit_A == [2.0] * 3
+
+
+@pytest.fixture(scope="module")
+def short():
+    """Pole placement, a 3 s horizon."""
+    return ad.load_scenario(text="drivetrain_experiment: {designs: [pole_placement], simulation: {t_final: 3.0}}")
+
+
+def _unit(job, case, value=None):
+    return next(i for i, u in enumerate(job.units) if u[0] == case and u[1] == value)
+
+
+def test_backlash_leaves_the_link_where_the_gear_holds_it_beyond_the_motor(short):
+    """The encoder reads the motor: at rest the link hangs past it by half the play plus g(q)/k (g from the
+    symbolic model), which no pair's final error can hide."""
+    job = make_drivetrain_job(short)
+    ideal, _ = evaluate_unit(job, _unit(job, "ideal"))
+    entry, runs = evaluate_unit(job, _unit(job, "backlash"))
+    e = short.drivetrain_experiment
+    for run in runs:
+        q_end, motor_end = run.x[:3, -1], run.x_sensed[:3, -1]
+        g = derive("corrected", "full").g(q_end, param_vector(short.arm))
+        expected = np.sign(g) * 0.5 * e.backlash_rad + g / e.mesh_stiffness_Nm_per_rad
+        np.testing.assert_allclose(motor_end - q_end, expected, rtol=1e-4)
+    # the play is 17 % of the 0.05 rad step: no pair ends within 2 % of its target
+    assert entry["pairs_meeting_spec"] == 0 and ideal["pairs_meeting_spec"] == 9
+    assert entry["max_final_error_rad"] == pytest.approx(
+        max(abs(r.y[j, -1] - (r.amplitude if j == r.input - 1 else 0)) for r in runs for j in range(3)))
+
+
+def test_the_motors_current_limit_caps_the_applied_torque_and_the_current(short):
+    s = dataclasses.replace(short, drivetrain_experiment=dataclasses.replace(
+        short.drivetrain_experiment, current_limit_sweep_A=[2.0]))
+    job = make_drivetrain_job(s)
+    entry, runs = evaluate_unit(job, _unit(job, "motor_limits", 2.0))
+    m, k = s.drivetrain_experiment.motor, np.asarray(s.arm.gear_ratios)
+    cap = k * np.asarray(m.torque_constant_Nm_per_A) * 2.0  # k_r Kt I_max [N m]
+    for run in runs:
+        assert np.all(np.abs(run.u_applied) <= cap[:, None] * (1 + 1e-9))
+        np.testing.assert_allclose(run.motor_current, run.u_applied / cap[:, None] * 2.0, rtol=1e-9)
+    assert max(entry["peak_current_A"]) == pytest.approx(2.0)  # the 7.4 N m hold needs more than 6 N m
+    assert max(np.max(np.abs(run.u)) for run in runs) > cap[0]  # the command asks for more than it gets
+
+
+@pytest.fixture(scope="module")
+def small():
+    return ad.load_scenario(text="""
+drivetrain_experiment:
+  designs: [pole_placement]
+  coulomb_sweep_Nm: [0.05, 2.0]
+  backlash_sweep_rad: [0.001]
+  stiffness_sweep_Nm_per_rad: [2000.0]
+  current_limit_sweep_A: [6.0, 1.0]
+  simulation: {t_final: 2.0}
+""")
+
+
+@pytest.mark.slow
+def test_the_sweeps_find_where_a_design_stops_meeting_the_spec_and_the_pool_changes_nothing(small):
+    job = make_drivetrain_job(small)
+    parts, runs = run_drivetrain(job)
+    friction = parts["sweeps"]["friction"]
+    assert friction["values"] == [0.05, 2.0]
+    (pp,) = friction["designs"]
+    counts = [p["pairs_meeting_spec"] for p in pp["points"]]
+    assert counts[0] > counts[1]  # 2 N m of Coulomb friction stops joints short
+    assert pp["fails_from"] == next(p["value"] for p in pp["points"] if p["pairs_meeting_spec"] < pp[
+        "ideal_pairs_meeting_spec"])
+    assert parts["sweeps"]["elasticity"]["values"] == [2000.0]
+    assert parts["sweeps"]["motor_limits"]["values"] == [6.0, 1.0]  # severity: the current limit going down
+    assert [c["name"] for c in parts["cases"]] == list(CASES)
+    assert set(runs) == set(CASES)
+    from arm_drake.experiments.parallel import ProcessPool
+
+    with ProcessPool(2) as pool:
+        pooled, _ = run_drivetrain(job, executor=pool)
+    assert json.dumps(pooled, default=str, sort_keys=True) == json.dumps(parts, default=str, sort_keys=True)
+
+
+def test_the_experiment_refuses_the_linear_plant_and_an_arm_with_its_own_drivetrain():
+    with pytest.raises(ad.ConfigError, match=r"^--plant: the drivetrain acts on the nonlinear arm"):
+        ad.run_experiment("drivetrain", ad.default_scenario(), "linear")
+    s = ad.load_scenario(text="arm: {drivetrain: {coulomb_friction_Nm: [0.1, 0.1, 0.1]}}")
+    with pytest.raises(ad.ConfigError, match=r"^arm\.drivetrain: experiment drivetrain sets each case's drivetrain"):
+        ad.run_experiment("drivetrain", s)
+
+
+@pytest.mark.slow
+def test_the_sweep_perturbs_the_drivetrain_and_gives_the_same_result_on_a_pool():
+    s = ad.load_scenario(text="""
+arm: {drivetrain: {coulomb_friction_Nm: [0.3, 0.3, 0.3], viscous_friction_Nm_s_per_rad: [0.1, 0.1, 0.1],
+                   joint_stiffness_Nm_per_rad: [20000, 20000, 20000], backlash_rad: [0.004, 0.004, 0.004]}}
+robustness:
+  samples: 2
+  block: 1
+  uncertainty: {coulomb_friction_Nm: 0.5, viscous_friction_Nm_s_per_rad: 0.5, backlash_rad: 0.5}
+  simulation: {t_final: 1.0}
+""")
+    from arm_drake.experiments.robustness import sample_arm
+
+    arm, factors, _ = sample_arm(s.arm, s.robustness.uncertainty, s.robustness.seed, 0)
+    assert arm.drivetrain.coulomb_friction_Nm != s.arm.drivetrain.coulomb_friction_Nm
+    assert arm.drivetrain.backlash_rad != s.arm.drivetrain.backlash_rad
+    np.testing.assert_allclose(np.asarray(arm.drivetrain.backlash_rad) / 0.004, factors[-1])
+    from arm_drake.experiments.parallel import ProcessPool
+
+    job = ad.make_job(s)
+    inline = ad.summarize(ad.run_sweep(job, 2, block=1, executor=ad.InlineExecutor()))
+    with ProcessPool(2) as pool:
+        pooled = ad.summarize(ad.run_sweep(job, 2, block=1, executor=pool))
+    assert inline["n_valid"] == 2
+    assert json.dumps(pooled, default=str, sort_keys=True) == json.dumps(inline, default=str, sort_keys=True)
