@@ -491,6 +491,57 @@ def cmd_animate(args) -> int:
     return 0
 
 
+def cmd_excite(args) -> int:
+    import numpy as np
+
+    from .experiments.identification import check_identifiable_arm, log_text, run_excitation
+    from .fileio import check_output_dir, write_text_atomic
+
+    check_output_dir(args.out, "--out")
+    cfg = _scenario(args)
+    check_identifiable_arm(cfg.arm, "identify")  # before the run: its log could not be fitted
+    log = run_excitation(cfg)
+    path = write_text_atomic(Path(args.out) / "excitation.csv", log_text(log))
+    ident = cfg.identification
+    print(f"wrote {path}: {log.t.size} samples over {log.t[-1]:g} s, every {ident.sample_period_s:g} s")
+    print(f"motion: {ident.harmonics} harmonics of {ident.base_frequency_hz:g} Hz about operating_point.q, the best "
+          f"of {ident.candidates} candidates (seed {ident.seed}); regressor condition number {log.condition_number:.4g}")
+    print(f"tracked by {ident.design}; noise {ident.measurement_noise_std_rad:g} rad on the angles, "
+          f"{ident.torque_noise_std_Nm:g} N m on the torques")
+    print(f"peak |u| per joint [N m]: {', '.join(f'{v:.4g}' for v in np.max(np.abs(log.u), axis=1))}")
+    return 0
+
+
+def cmd_identify(args) -> int:
+    import numpy as np
+
+    from .experiments.identification import identify, read_log
+    from .report.tables import format_table
+
+    cfg = _scenario(args)
+    log = read_log(args.data, "--data")
+    res = identify(log, cfg)
+    res = {"data": str(args.data), **res}
+    if args.json:
+        _json(res)
+        return 0
+    print(f"identified from {args.data}: {res['fit']['rows']} rows (filter {res['fit']['filter_window_samples']} "
+          f"samples, condition number {res['fit']['condition_number']:.4g})")
+    print(format_table(["base parameter", "estimate", "std error"],
+                       [[b["name"], b["estimate"], b["std_error"]] for b in res["base_parameters"]]))
+    print()
+    print(format_table(["joint", "viscous N m s/rad", "std error", "Coulomb N m", "std error"],
+                       [[f["joint"], f["viscous_Nm_s_per_rad"], f["viscous_std_error"], f["coulomb_Nm"],
+                         f["coulomb_std_error"]] for f in res["friction"]]))
+    print()
+    print(f"M(q0) [kg m^2]: {np.round(res['mass_matrix_at_q0'], 6).tolist()}")
+    print(f"g(q0) [N m]: {np.round(res['gravity_at_q0_Nm'], 6).tolist()}")
+    rms = res["validation"]["torque_rms_error_Nm"]
+    print(f"held-out torque rms error [N m]: {', '.join(f'{v:.3g}' for v in rms)} "
+          f"({res['validation']['samples']} samples)")
+    return 0
+
+
 def cmd_reproduce(args) -> int:
     from .fileio import check_replaceable_dir
     from .report.reproduce import reproduce
@@ -704,6 +755,18 @@ def build_parser() -> argparse.ArgumentParser:
                         "scenario's 1 N m moves the stiff arm by 0.6 degrees, too little to see)")
     p.add_argument("--out", metavar="DIR", required=True, help="writes DIR/animation_<experiment>.html")
     p.set_defaults(func=cmd_animate)
+
+    p = sub.add_parser("excite", help="run the arm along an exciting motion and log it for identify")
+    _common(p)
+    p.add_argument("--out", metavar="DIR", required=True,
+                   help="writes DIR/excitation.csv: t, q1..q3 [rad], qdot1..qdot3 [rad/s], u1..u3 [N m]")
+    p.set_defaults(func=cmd_excite)
+
+    p = sub.add_parser("identify", help="fit the arm's base inertial parameters and friction to a log")
+    _common(p)
+    p.add_argument("--data", metavar="CSV", required=True, help="a log with the columns excite writes")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_identify)
 
     p = sub.add_parser("scenarios", help="list the named scenarios (packaged, or of --config), one line each")
     p.add_argument("--config", metavar="FILE", help="a file of named scenarios")

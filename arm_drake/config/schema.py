@@ -28,6 +28,7 @@ from .drivetrain import Drivetrain, Motor, validate_drivetrain
 from ..errors import ConfigError
 from .robustness import DRIVETRAIN_PARAMETERS
 from .drivetrain_experiment import DrivetrainExperiment, validate_drivetrain_experiment
+from .identification import Identification, validate_identification
 from .arm import Arm, ArmParameters, OperatingPoint, three, validate_arm, validate_operating_point
 from .checks import (
     MAX_GEAR_RATIO,
@@ -116,6 +117,8 @@ class Scenario:
         The Monte Carlo sweep over parameter errors.
     drivetrain_experiment : DrivetrainExperiment
         The drivetrain experiment's cases and sweeps (the arm's own drivetrain is ``arm.drivetrain``).
+    identification : Identification
+        ``excite`` and ``identify``: the exciting motion, the log's noise, the fit.
     name : str
         Where it came from (set by the loader: ``default``, a path, ``path:Scenario``).
     """
@@ -133,6 +136,7 @@ class Scenario:
     trajectory: Trajectory = field(default_factory=Trajectory)
     workspace: Workspace = field(default_factory=Workspace)
     drivetrain_experiment: DrivetrainExperiment = field(default_factory=DrivetrainExperiment)
+    identification: Identification = field(default_factory=Identification)
     name: str = "default"
 
 
@@ -198,11 +202,12 @@ def validate(s: Scenario) -> None:
     validate_trajectory(s.trajectory)
     validate_workspace(s.workspace)
     validate_drivetrain_experiment(s.drivetrain_experiment)
+    validate_identification(s.identification)
 
 
 __all__ = [
     "Arm", "ArmParameters", "CONTROLLER_SCHEMAS", "ComputedTorque", "Decoupling", "Design", "Digital", "Drivetrain", "DrivetrainExperiment",
-    "Motor", "validate_drivetrain", "validate_drivetrain_experiment",
+    "Motor", "validate_drivetrain", "validate_drivetrain_experiment", "Identification", "validate_identification",
     "DISTURBANCE_SHAPES", "Disturbance", "GainScheduled", "GravityCompensated", "Implementation",
     "INTEGRAL_METHODS", "INTEGRATION_SCHEMES", "Integral", "Kalman", "Lqr", "Luenberger", "MAX_GEAR_RATIO",
     "MAX_RUN_STEPS", "MAX_SCHEDULING_POSES", "MAX_SWEEP_SAMPLES", "MAX_WEIGHT_SPAN", "MAX_WORKSPACE_CELLS",

@@ -99,6 +99,44 @@ _IDEAL_UNIT = _drivetrain_unit("ideal", "pole_placement")
 _ELASTIC_UNIT = _drivetrain_unit("elasticity", "integral")
 
 
+def _identification_motion(s):
+    """What `excite` runs: the motion (its coefficients, scaled), the controller's gains, the log's noise."""
+    from arm_drake.experiments.identification import excitation_motion
+
+    c, cond = excitation_motion(s)
+    return {"c": c, "cond": cond, "design": s.identification.design}
+
+
+_IDENT_RUN = {}
+
+
+def _identification_fit(s):
+    """What `identify` computes from one short noise-free log of the default arm with friction, the section's
+    fit settings applied."""
+    import dataclasses as dc
+
+    from arm_drake.experiments.identification import identify, run_excitation, with_noise
+
+    base = ad.load_scenario(text="arm: {drivetrain: {coulomb_friction_Nm: [0.5, 0.3, 0.2]}}\n"
+                                 "identification: {duration_s: 4.0}")
+    if "log" not in _IDENT_RUN:
+        _IDENT_RUN["log"] = run_excitation(base, noise=False)
+    ident = dc.replace(s.identification, duration_s=4.0)
+    log = with_noise(_IDENT_RUN["log"], ident, ident.seed)
+    out = identify(log, dc.replace(base, identification=ident))
+    return {"fit": out["fit"], "validation": out["validation"], "q": log.q[:, ::100]}
+
+
+def _identification_log(s):
+    """The log `excite` writes: its length and sampling (short runs)."""
+    from arm_drake.experiments.identification import run_excitation
+
+    s = dataclasses.replace(s, identification=dataclasses.replace(
+        s.identification, duration_s=min(s.identification.duration_s, 2.0), candidates=2))
+    log = run_excitation(s)
+    return {"t": log.t, "q": log.q[:, ::50]}
+
+
 def _unstable(s):
     """What `simulate` says of a loop that diverges (a 4 Hz sampled controller): it stops at the bound."""
     slow = dataclasses.replace(s, implementation=ad.Implementation(sample_period_s=0.25))
@@ -370,6 +408,19 @@ FIELDS = {
     "drivetrain_experiment.simulation.simulator.start_time": (
         "drivetrain_experiment: {simulation: {simulator: {start_time: 1.0}}}", "refused",
         "drivetrain_experiment.simulation.simulator.start_time"),
+    "identification.duration_s": ("identification: {duration_s: 1.0}", _identification_log),
+    "identification.sample_period_s": ("identification: {sample_period_s: 0.005}", _identification_log),
+    "identification.base_frequency_hz": ("identification: {base_frequency_hz: 0.2}", _identification_motion),
+    "identification.harmonics": ("identification: {harmonics: 3}", _identification_motion),
+    "identification.amplitude_rad": ("identification: {amplitude_rad: [0.5, 0.8, 0.8]}", _identification_motion),
+    "identification.candidates": ("identification: {candidates: 5}", _identification_motion),
+    "identification.design": ("identification: {design: pole_placement}", _identification_log),
+    "identification.measurement_noise_std_rad": ("identification: {measurement_noise_std_rad: 1e-3}",
+                                                  _identification_fit),
+    "identification.torque_noise_std_Nm": ("identification: {torque_noise_std_Nm: 0.1}", _identification_fit),
+    "identification.seed": ("identification: {seed: 3}", _identification_motion),
+    "identification.filter_window_s": ("identification: {filter_window_s: 0.05}", _identification_fit),
+    "identification.validation_fraction": ("identification: {validation_fraction: 0.4}", _identification_fit),
 }
 
 #: Fields that change no output by design, with the reason (each is tested where it is used).

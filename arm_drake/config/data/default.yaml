@@ -157,9 +157,9 @@ drivetrain_experiment:                     # arm-drake experiment drivetrain: on
     voltage_limit_V: [24.0, 24.0, 24.0]
     current_limit_A: [6.0, 6.0, 6.0]
   designs: [pole_placement, lqr, integral]
-  coulomb_sweep_Nm: [0.1, 0.25, 0.5, 1.0, 2.0]
-  backlash_sweep_rad: [0.002, 0.005, 0.01, 0.02]
-  stiffness_sweep_Nm_per_rad: [20000.0, 5000.0, 2000.0, 1000.0, 500.0]
+  coulomb_sweep_Nm: [0.01, 0.03, 0.1, 0.3, 1.0]
+  backlash_sweep_rad: [0.0002, 0.0005, 0.001, 0.002, 0.005]
+  stiffness_sweep_Nm_per_rad: [50000.0, 20000.0, 10000.0, 5000.0, 2000.0]
   current_limit_sweep_A: [6.0, 3.0, 1.5]
   max_final_error_pct: 2.0                 # a pair also ends within this % of its step
   limit_cycle_amplitude_rad: 1.0e-4        # the smallest persisting oscillation called a limit cycle
@@ -176,3 +176,16 @@ drivetrain_experiment:                     # arm-drake experiment drivetrain: on
       start_time: 0.0
       target_realtime_rate: 0.0
       publish_every_time_step: false
+identification:                            # arm-drake excite (the log) and identify (the fit)
+  duration_s: 20.0                         # the log's length [s]
+  sample_period_s: 0.002                   # [s]
+  base_frequency_hz: 0.1                   # f0 of the Fourier series about operating_point.q [Hz]
+  harmonics: 5                             # terms per joint
+  amplitude_rad: [0.8, 0.8, 0.8]           # each joint's largest excursion [rad]
+  candidates: 50                           # random coefficient sets; the best-conditioned regressor runs
+  design: computed_torque                  # the controller that tracks the motion
+  measurement_noise_std_rad: 1.0e-5        # on each logged angle (0: none); velocities get its difference
+  torque_noise_std_Nm: 0.01                # on each logged torque (0: none)
+  seed: 0
+  filter_window_s: 0.1                     # identify's Savitzky-Golay window (cubic, zero phase) [s]
+  validation_fraction: 0.25                # the log's last part, held out

@@ -1,0 +1,371 @@
+"""Identification: excite the arm along a Fourier-series motion, log it, and fit its parameters to the log.
+
+``excite`` (:func:`run_excitation`) runs the scenario's nonlinear arm, its drivetrain's friction and motors
+included, along the motion of :class:`~arm_drake.config.identification.Identification` tracked by the
+section's controller, and returns the log with its noise.  ``identify`` (:func:`identify`) fits the rigid
+arm's base inertial parameters (:mod:`arm_drake.model.regressor`, Drake's ``DecomposeLumpedParameters``)
+and each joint's viscous and Coulomb friction by least squares:
+
+    tau = W_b(q, qdot, qddot) beta + b qdot + F_c tanh(qdot / w_s)
+
+with the drivetrain's own regularization width w_s.  The log's velocities are smoothed, and differentiated
+into accelerations, by one Savitzky-Golay filter (a cubic fit over ``filter_window_s``, zero phase); the
+torques and angles go through the same smoothing, so every signal of a row is seen through the same
+filter.  Samples within a filter window of a joint's velocity reversal are left out (the friction flips
+there faster than any filter follows).  The rows are thinned to two per window (nearly independent noise), the last
+``validation_fraction`` of the log is held out, and the standard errors are the least-squares ones,
+sigma^2 (Phi^T Phi)^-1.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ConfigError, SimulationError, one_line
+from ..model.linearize import linear_model
+from ..model.regressor import arm_regressor, base_columns
+from ..systems.diagrams import MakeClosedLoopDiagram
+from .closed_loops import loop_sections
+from .suite import state_feedback_case
+
+N = 3
+#: The CSV's columns, in order.
+COLUMNS = ("t", "q1", "q2", "q3", "qdot1", "qdot2", "qdot3", "u1", "u2", "u3")
+#: Its first line: the units.
+UNITS_LINE = "# t [s]; q1..q3 joint angles [rad]; qdot1..qdot3 joint velocities [rad/s]; u1..u3 absolute joint torques [N m]"
+#: The fewest rows a log must have to be fitted.
+MIN_ROWS = 100
+#: Random states the base columns are chosen at (the regressor's rank over them is its rank everywhere).
+RANK_STATES = 64
+
+
+@dataclass(kw_only=True)
+class ExcitationLog:
+    """A log of the arm: time [s] (T,), joint angles q [rad], velocities qdot [rad/s], absolute torques u [N m]
+    (3, T) each; the motion's Fourier coefficients (3, harmonics) [rad] and its regressor's condition number."""
+
+    t: np.ndarray
+    q: np.ndarray
+    qdot: np.ndarray
+    u: np.ndarray
+    coefficients: np.ndarray | None = None
+    condition_number: float | None = None
+
+
+def check_identifiable_arm(arm, where: str) -> None:
+    """A ConfigError for an arm whose log the rigid model cannot fit: elastic joints or backlash."""
+    d = arm.drivetrain
+    if d.elastic() or any(d.backlash_rad):
+        raise ConfigError(f"arm.drivetrain: {where} fits the rigid arm (its joint angles are the links'); "
+                          "expected arm.drivetrain.joint_stiffness_Nm_per_rad: null and no backlash")
+
+
+def _fourier(coefficients, f0, t):
+    """(q - q0, qdot, qddot) (3, T) each of ``sum_k c_k (1 - cos(2 pi k f0 t))``."""
+    k = np.arange(1, coefficients.shape[1] + 1)
+    w = 2 * np.pi * f0 * k  # (H,)
+    ph = np.outer(w, t)  # (H, T)
+    q = coefficients @ (1 - np.cos(ph))
+    qd = coefficients @ (w[:, None] * np.sin(ph))
+    qdd = coefficients @ (w[:, None] ** 2 * np.cos(ph))
+    return q, qd, qdd
+
+
+def friction_columns(qdot, stiction_velocity) -> np.ndarray:
+    """The friction part of the regressor, rows like :meth:`Regressor.stacked`: (3 T, 6), columns viscous 1..3
+    then Coulomb 1..3, for velocities ``qdot`` (T, 3)."""
+    qdot = np.asarray(qdot, dtype=float)
+    T = qdot.shape[0]
+    out = np.zeros((T, N, 2 * N))
+    for j in range(N):
+        out[:, j, j] = qdot[:, j]
+        out[:, j, N + j] = np.tanh(qdot[:, j] / float(stiction_velocity[j]))
+    return out.reshape(T * N, 2 * N)
+
+
+def base_of(arm) -> tuple[np.ndarray, np.ndarray]:
+    """(base column indices, K) of ``arm``'s regressor: W_dependent = W_base K at every state, so the base
+    parameters are beta = alpha_base + K alpha_dependent."""
+    reg = arm_regressor(arm)
+    rng = np.random.default_rng(0)
+    X = rng.uniform(-np.pi, np.pi, (3, RANK_STATES, N)) * np.array([1.0, 2.0, 4.0])[:, None, None]
+    W = reg.stacked(*X)
+    base = base_columns(W)
+    dep = np.setdiff1d(np.arange(W.shape[1]), base)
+    K = np.linalg.lstsq(W[:, base], W[:, dep], rcond=None)[0] if dep.size else np.zeros((base.size, 0))
+    return base, K
+
+
+def base_parameter_names(arm) -> list[str]:
+    """Each base parameter as the lumped parameters it stands for (``(m1 * cx1) + 0.5 (m2 + mm2 + m3 + mm3)``)."""
+    reg = arm_regressor(arm)
+    base, K = base_of(arm)
+    dep = np.setdiff1d(np.arange(len(reg.names)), base)
+    out = []
+    for r, b in enumerate(base):
+        terms = [reg.names[b]] + [f"{K[r, c]:+.6g} {reg.names[d]}" for c, d in enumerate(dep) if abs(K[r, c]) > 1e-9]
+        out.append(" ".join(terms))
+    return out
+
+
+def true_base_parameters(arm) -> np.ndarray:
+    """beta of ``arm`` (what a perfect fit returns): its lumped parameters folded into the base ones."""
+    reg = arm_regressor(arm)
+    alpha = reg.parameters(arm)
+    base, K = base_of(arm)
+    dep = np.setdiff1d(np.arange(alpha.size), base)
+    return alpha[base] + K @ alpha[dep]
+
+
+def excitation_motion(scenario) -> tuple[np.ndarray, float]:
+    """(coefficients (3, harmonics) [rad], condition number) of the best-conditioned of the section's
+    candidate motions: the regressor (base columns and friction) on one period, 400 points."""
+    ident = scenario.identification
+    arm = scenario.arm
+    reg = arm_regressor(arm)
+    base, _ = base_of(arm)
+    q0 = np.asarray(scenario.operating_point.q, dtype=float)
+    rng = np.random.default_rng([int(ident.seed), 1])
+    t = np.linspace(0.0, 1.0 / ident.base_frequency_hz, 400, endpoint=False)
+    ws = _stiction(arm)
+    best, best_cond = None, math.inf
+    for _ in range(ident.candidates):
+        c = rng.uniform(-1.0, 1.0, (N, ident.harmonics)) / np.arange(1, ident.harmonics + 1)
+        dq, _, _ = _fourier(c, ident.base_frequency_hz, t)
+        c *= (np.asarray(ident.amplitude_rad) / np.max(np.abs(dq), axis=1))[:, None]
+        dq, dqd, dqdd = _fourier(c, ident.base_frequency_hz, t)
+        Phi = np.hstack([reg.stacked((q0[:, None] + dq).T, dqd.T, dqdd.T)[:, base], friction_columns(dqd.T, ws)])
+        cond = float(np.linalg.cond(Phi))
+        if cond < best_cond:
+            best, best_cond = c, cond
+    return best, best_cond
+
+
+def _stiction(arm) -> np.ndarray:
+    return np.asarray(arm.drivetrain.stiction_velocity_rad_per_s, dtype=float)
+
+
+def excitation_trajectory(scenario, coefficients):
+    """The motion as a Drake ``PiecewisePolynomial`` (cubic, continuous second derivatives, knots every 5 ms)."""
+    from pydrake.trajectories import PiecewisePolynomial
+
+    ident = scenario.identification
+    t = np.arange(0.0, ident.duration_s + 0.005, 0.005)
+    q0 = np.asarray(scenario.operating_point.q, dtype=float)
+    dq, dqd, _ = _fourier(coefficients, ident.base_frequency_hz, t)
+    return PiecewisePolynomial.CubicWithContinuousSecondDerivatives(t, q0[:, None] + dq, dqd[:, :1], dqd[:, -1:])
+
+
+def run_excitation(scenario, *, noise: bool = True) -> ExcitationLog:
+    """Run the scenario's arm along its exciting motion and log it (with the section's noise unless ``noise``
+    is False).
+
+    Raises
+    ------
+    ConfigError
+        For an arm with elastic joints or backlash (the fit is the rigid arm's).
+    SimulationError
+        When the run fails.
+    """
+    from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+
+    check_identifiable_arm(scenario.arm, "identify")
+    ident = scenario.identification
+    coefficients, cond = excitation_motion(scenario)
+    traj = excitation_trajectory(scenario, coefficients)
+    model = linear_model(scenario, "drake", "equilibrium")
+    case = state_feedback_case(model, scenario, ident.design)
+    cd = MakeClosedLoopDiagram(model, case.sf, plant="nonlinear", arm=scenario.arm, trajectory=traj,
+                               loggers=ident.sample_period_s,
+                               torque_limits=loop_sections(scenario, "nonlinear")["torque_limits"])
+    sim = Simulator(cd.diagram)
+    ApplySimulatorConfig(scenario.simulation.simulator, sim)
+    root = sim.get_mutable_context()
+    if cd.diagram.HasInputPort("torque_disturbance"):
+        cd.diagram.GetInputPort("torque_disturbance").FixValue(root, np.zeros(3))
+    start = np.concatenate([np.asarray(traj.value(0.0)).ravel(), np.zeros(3)])
+    cd.loop.set_initial_state(root, start - cd.loop.x0)
+    try:
+        sim.AdvanceTo(ident.duration_s)
+    except RuntimeError as exc:
+        raise SimulationError(f"excite: the run failed ({one_line(exc)})") from None
+    x_log, u_log = cd.loggers["x"].FindLog(root), cd.loggers["u_applied"].FindLog(root)
+    t, x, u = x_log.sample_times(), x_log.data(), u_log.data()
+    # a logger publishes at its period from t = 0; keep the samples on the period's grid only
+    keep = np.isclose(np.round(t / ident.sample_period_s) * ident.sample_period_s, t, rtol=0, atol=1e-9)
+    t, x, u = t[keep], x[:, keep], u[:, keep]
+    _, first = np.unique(np.round(t / ident.sample_period_s), return_index=True)
+    t, x, u = t[first], x[:, first], u[:, first]
+    log = ExcitationLog(t=t, q=x[:N].copy(), qdot=x[N:].copy(), u=u.copy(), coefficients=coefficients,
+                        condition_number=cond)
+    return with_noise(log, ident, ident.seed) if noise else log
+
+
+def with_noise(log: ExcitationLog, identification, seed: int) -> ExcitationLog:
+    """``log`` with the section's measurement noise drawn from ``seed``: the sensors' noise, which the run
+    itself never sees (the controller tracks the true state), so one run serves every seed."""
+    rng = np.random.default_rng([int(seed), 2])
+    sq, su = identification.measurement_noise_std_rad, identification.torque_noise_std_Nm
+    dt = identification.sample_period_s
+    return dataclasses.replace(log, q=log.q + sq * rng.standard_normal(log.q.shape),
+                               qdot=log.qdot + sq * math.sqrt(2.0) / dt * rng.standard_normal(log.qdot.shape),
+                               u=log.u + su * rng.standard_normal(log.u.shape))
+
+
+def log_text(log: ExcitationLog) -> str:
+    """The log as CSV text: the units line, the header, one row per sample (17 significant digits)."""
+    rows = np.vstack([log.t[None], log.q, log.qdot, log.u]).T
+    lines = [UNITS_LINE, ",".join(COLUMNS)] + [",".join(f"{v:.17g}" for v in row) for row in rows]
+    return "\n".join(lines) + "\n"
+
+
+def read_log(path, name: str = "--data") -> ExcitationLog:
+    """Read a log written by ``excite`` (or any CSV with its columns); a bad log is one ConfigError line.
+
+    Raises
+    ------
+    ConfigError
+        A missing or unreadable file, wrong columns, a non-numeric or NaN row, too few rows, time not
+        increasing, or a joint that does not move (nothing to identify from).
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{name}: cannot read {path} ({one_line(exc)}); expected a CSV log from arm-drake "
+                          "excite") from None
+    lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
+    if not lines:
+        raise ConfigError(f"{name}: {path} holds no header; expected the columns {', '.join(COLUMNS)}")
+    header = [c.strip() for c in lines[0].split(",")]
+    if header != list(COLUMNS):
+        raise ConfigError(f"{name}: {path} has the columns {', '.join(header)}; expected {', '.join(COLUMNS)}")
+    rows = []
+    for i, ln in enumerate(lines[1:], start=2):
+        cells = ln.split(",")
+        try:
+            values = [float(c) for c in cells]
+        except ValueError:
+            raise ConfigError(f"{name}: {path} row {i}: expected {len(COLUMNS)} numbers, got {ln[:60]!r}") from None
+        if len(values) != len(COLUMNS):
+            raise ConfigError(f"{name}: {path} row {i}: expected {len(COLUMNS)} numbers, got {len(values)}")
+        if not all(math.isfinite(v) for v in values):
+            raise ConfigError(f"{name}: {path} row {i}: expected finite numbers, got {ln[:60]!r} (NaN or inf)")
+        rows.append(values)
+    if len(rows) < MIN_ROWS:
+        raise ConfigError(f"{name}: {path} has {len(rows)} rows; expected at least {MIN_ROWS} (a log too short "
+                          "to fit)")
+    data = np.array(rows)
+    t = data[:, 0]
+    dt = np.diff(t)
+    if np.any(dt <= 0):
+        k = int(np.argmax(dt <= 0)) + 3  # the row (1-based, after the header) where time stops increasing
+        raise ConfigError(f"{name}: {path} row {k}: time {t[k - 2]:g} s after {t[k - 3]:g} s; expected time "
+                          "increasing")
+    if np.ptp(dt) > 1e-6 * np.mean(dt) + 1e-12:
+        raise ConfigError(f"{name}: {path}: samples {np.min(dt):g} to {np.max(dt):g} s apart; expected evenly "
+                          "sampled time (the filter differentiates over a fixed step)")
+    q, qdot, u = data[:, 1:4].T, data[:, 4:7].T, data[:, 7:10].T
+    for j in range(N):
+        if np.ptp(q[j]) < 1e-6:
+            raise ConfigError(f"{name}: {path}: joint {j + 1} does not move (q{j + 1} spans {np.ptp(q[j]):.2g} "
+                              "rad); expected an excited joint (its parameters cannot be identified)")
+    return ExcitationLog(t=t, q=q, qdot=qdot, u=u)
+
+
+def _smoothed(log: ExcitationLog, window_s: float):
+    """(q, qdot, qddot, u) (T, 3) each through the Savitzky-Golay filter (cubic over ``window_s``)."""
+    from scipy.signal import savgol_filter
+
+    dt = float(np.mean(np.diff(log.t)))
+    n = max(5, int(round(window_s / dt)) | 1)  # odd, at least 5 samples
+    n = min(n, (log.t.size - 1) | 1 if log.t.size % 2 == 0 else log.t.size)
+    smooth = lambda x, d=0: savgol_filter(x, n, 3, deriv=d, delta=dt, axis=1, mode="interp").T  # noqa: E731
+    return smooth(log.q), smooth(log.qdot), smooth(log.qdot, 1), smooth(log.u), n
+
+
+def identify(log: ExcitationLog, scenario) -> dict:
+    """Fit the base parameters and the friction of the scenario's arm geometry to ``log`` (see the module).
+
+    Returns
+    -------
+    dict
+        ``base_parameters`` [{name, estimate, std_error}], ``friction`` [{joint, viscous_Nm_s_per_rad,
+        coulomb_Nm, viscous_std_error, coulomb_std_error}], ``mass_matrix_at_q0`` (3x3) [kg m^2],
+        ``gravity_at_q0_Nm`` (3), ``validation`` {torque_rms_error_Nm (3), samples}, ``fit`` {rows,
+        filter_window_samples, condition_number, residual_std_Nm}.
+
+    Raises
+    ------
+    ConfigError
+        For an arm the rigid model cannot fit, or a log too short for the filter and the held-out part.
+    """
+    check_identifiable_arm(scenario.arm, "identify")
+    ident = scenario.identification
+    arm = scenario.arm
+    reg = arm_regressor(arm)
+    base, _ = base_of(arm)
+    q, qd, qdd, u, window = _smoothed(log, ident.filter_window_s)
+    T = log.t.size
+    edge = window  # the filter's ends are its least accurate part: drop a window at each end
+    split = int(round(T * (1.0 - ident.validation_fraction)))
+    if split - edge < 10 * window or T - edge - split < window:
+        raise ConfigError(f"--data: a log of {T} samples is too short for a {window}-sample filter and a "
+                          f"{ident.validation_fraction:g} held-out part; expected a longer log")
+    ws = _stiction(arm)
+
+    # within a window of a joint's velocity reversal its friction flips from -F_c to F_c in about
+    # w_s / |qddot| (a millisecond): a jump of the acceleration no smoothing filter can follow, so those
+    # samples are left out of the fit and the validation
+    reversal = np.zeros(T, dtype=bool)
+    for j in range(N):
+        flips = np.nonzero(np.signbit(qd[1:, j]) != np.signbit(qd[:-1, j]))[0]
+        for k in flips:
+            reversal[max(0, k - window):k + window + 2] = True
+    keep = ~reversal
+
+    def rows(lo, hi, step=1):
+        idx = np.arange(lo, hi)[keep[lo:hi]][::step]
+        Phi = np.hstack([reg.stacked(q[idx], qd[idx], qdd[idx])[:, base], friction_columns(qd[idx], ws)])
+        return Phi, u[idx].reshape(-1)
+
+    Phi, y = rows(edge, split, max(1, window // 2))  # about two rows a window: nearly independent noise
+    theta, *_ = np.linalg.lstsq(Phi, y, rcond=None)
+    r = y - Phi @ theta
+    dof = max(1, y.size - theta.size)
+    sigma2 = float(r @ r) / dof
+    cov = sigma2 * np.linalg.pinv(Phi.T @ Phi)
+    se = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    nb = base.size
+    beta, fr, se_b, se_f = theta[:nb], theta[nb:], se[:nb], se[nb:]
+    # M(q0) and g(q0) of the estimate: inverse dynamics is linear in qddot
+    q0 = np.asarray(scenario.operating_point.q, dtype=float)
+    zero = np.zeros(N)
+    g0 = reg.matrix(q0, zero, zero)[:, base] @ beta
+    M0 = np.column_stack([reg.matrix(q0, zero, e)[:, base] @ beta - g0 for e in np.eye(N)])
+    Pv, yv = rows(split, T - edge)
+    rv = (yv - Pv @ theta).reshape(-1, N)
+    names = base_parameter_names(arm)
+    return {
+        "base_parameters": [{"name": n, "estimate": float(b), "std_error": float(s)}
+                            for n, b, s in zip(names, beta, se_b)],
+        "friction": [{"joint": j + 1, "viscous_Nm_s_per_rad": float(fr[j]), "coulomb_Nm": float(fr[N + j]),
+                      "viscous_std_error": float(se_f[j]), "coulomb_std_error": float(se_f[N + j])}
+                     for j in range(N)],
+        "mass_matrix_at_q0": M0.tolist(),
+        "gravity_at_q0_Nm": g0.tolist(),
+        "q0_rad": q0.tolist(),
+        "validation": {"torque_rms_error_Nm": np.sqrt(np.mean(rv ** 2, axis=0)).tolist(), "samples": int(rv.shape[0])},
+        "fit": {"rows": int(y.size), "filter_window_samples": int(window), "condition_number": float(np.linalg.cond(Phi)),
+                "residual_std_Nm": math.sqrt(sigma2)},
+    }
+
+
+__all__ = ["COLUMNS", "ExcitationLog", "UNITS_LINE", "base_of", "base_parameter_names", "check_identifiable_arm",
+           "excitation_motion", "excitation_trajectory", "friction_columns", "identify", "log_text", "read_log",
+           "run_excitation", "true_base_parameters", "with_noise"]
