@@ -515,13 +515,22 @@ def cmd_excite(args) -> int:
 def cmd_identify(args) -> int:
     import numpy as np
 
-    from .experiments.identification import identify, read_log
+    from .experiments.identification import arm_yaml, identified_arm, identify, read_log
+    from .fileio import check_output_file, write_text_atomic
     from .report.tables import format_table
 
+    if args.write_scenario:
+        check_output_file(args.write_scenario, "--write-scenario")
     cfg = _scenario(args)
     log = read_log(args.data, "--data")
     res = identify(log, cfg)
     res = {"data": str(args.data), **res}
+    if args.write_scenario:
+        arm, residual = identified_arm(res, cfg)
+        write_text_atomic(args.write_scenario, "# the arm identified by arm-drake identify from "
+                          f"{args.data}: use it with --config\n" + arm_yaml(arm))
+        res["written_scenario"] = {"path": str(args.write_scenario),
+                                   "base_parameter_residual": residual.tolist()}
     if args.json:
         _json(res)
         return 0
@@ -539,6 +548,10 @@ def cmd_identify(args) -> int:
     rms = res["validation"]["torque_rms_error_Nm"]
     print(f"held-out torque rms error [N m]: {', '.join(f'{v:.3g}' for v in rms)} "
           f"({res['validation']['samples']} samples)")
+    if args.write_scenario:
+        worst = max(abs(v) for v in res["written_scenario"]["base_parameter_residual"])
+        print(f"wrote {args.write_scenario}: a physical arm with these base parameters (largest miss {worst:.3g}: "
+              "the link axes hold the centres of mass)")
     return 0
 
 
@@ -766,6 +779,8 @@ def build_parser() -> argparse.ArgumentParser:
     _common(p)
     p.add_argument("--data", metavar="CSV", required=True, help="a log with the columns excite writes")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--write-scenario", metavar="FILE",
+                   help="write a scenario file whose arm has the identified parameters (use it with --config)")
     p.set_defaults(func=cmd_identify)
 
     p = sub.add_parser("scenarios", help="list the named scenarios (packaged, or of --config), one line each")

@@ -366,6 +366,86 @@ def identify(log: ExcitationLog, scenario) -> dict:
     }
 
 
+def identified_arm(result: dict, scenario):
+    """A physically consistent arm whose base parameters equal ``result``'s estimate, and its friction.
+
+    The scenario's geometry (link lengths, gear ratios, gravity, rotor model) is kept; the masses, centres
+    of mass, inertias and rotor inertias are fitted by bounded least squares (scipy's ``least_squares``)
+    from the scenario's arm: masses > 0, centres of mass on their links, inertias >= 0.  The arm's centres
+    of mass lie on the link axes, so the ``(m * cy)`` parameters are 0 in it: what of the estimate they
+    hold is the residual.  The drivetrain gets the estimated friction (negative estimates, noise about 0,
+    as 0) with the scenario's regularization.
+
+    Returns
+    -------
+    arm : Arm
+    residual : ndarray
+        Its base parameters less the estimate, per base parameter.
+
+    Raises
+    ------
+    DesignError
+        When no physical arm comes within the estimate's own uncertainty of it.
+    """
+    from scipy.optimize import least_squares
+
+    from ..config.schema import validate_arm
+    from ..errors import ConfigError, DesignError
+
+    arm0 = scenario.arm
+    est = np.array([b["estimate"] for b in result["base_parameters"]])
+    se = np.array([b["std_error"] for b in result["base_parameters"]])
+    fields = ("link_masses", "com_distances", "link_inertias", "motor_masses", "rotor_inertias")
+    full = np.concatenate([np.asarray(getattr(arm0, f), dtype=float) for f in fields])
+    # motor 1 sits on the base's axis: its mass moves nothing and stays the scenario's
+    free = np.ones(full.size, dtype=bool)
+    free[fields.index("motor_masses") * 3] = False
+    lo = np.concatenate([np.full(3, 1e-6), np.zeros(3), np.zeros(3), np.full(3, 1e-6), np.zeros(3)])[free]
+    hi = np.concatenate([np.full(3, np.inf), np.asarray(arm0.link_lengths, float), np.full(9, np.inf)])[free]
+    x0 = full[free]
+    scale = np.maximum(np.abs(est), np.maximum(se, 1e-6))
+
+    def arm_of(x):
+        values = full.copy()
+        values[free] = x
+        parts = {f: [float(v) for v in values[3 * i:3 * i + 3]] for i, f in enumerate(fields)}
+        return dataclasses.replace(arm0, **parts)
+
+    def residual(x):
+        try:
+            return (true_base_parameters(arm_of(x)) - est) / scale
+        except (ConfigError, ValueError, RuntimeError):
+            return np.full(est.size, 1e6)  # a non-physical corner of the bounds (Drake refuses the body)
+
+    fit = least_squares(residual, np.clip(x0, lo, hi), bounds=(lo, hi),
+                        x_scale="jac", xtol=1e-14, ftol=1e-14, gtol=1e-14, max_nfev=2000)
+    arm = arm_of(fit.x)
+    fr = result["friction"]
+    drivetrain = dataclasses.replace(
+        arm0.drivetrain,
+        viscous_friction_Nm_s_per_rad=[max(0.0, f["viscous_Nm_s_per_rad"]) for f in fr],
+        coulomb_friction_Nm=[max(0.0, f["coulomb_Nm"]) for f in fr])
+    arm = dataclasses.replace(arm, drivetrain=drivetrain)
+    try:
+        validate_arm(arm)
+    except ConfigError as exc:
+        raise DesignError(f"--write-scenario: the fitted arm is not physical ({exc})") from None
+    r = true_base_parameters(arm) - est
+    worst = int(np.argmax(np.abs(r) / np.maximum(se, 1e-12)))
+    if abs(r[worst]) > 3 * se[worst] + 1e-9 * abs(est[worst]):
+        raise DesignError(f"--write-scenario: no physical arm of this geometry has the estimated base parameters: "
+                          f"{result['base_parameters'][worst]['name']} misses by {r[worst]:.3g} "
+                          f"({abs(r[worst]) / se[worst]:.3g} standard errors); expected a log of this arm")
+    return arm, r
+
+
+def arm_yaml(arm) -> str:
+    """``arm`` as a scenario file's ``arm`` section (YAML every command reads with ``--config``)."""
+    import yaml
+
+    return yaml.safe_dump({"arm": dataclasses.asdict(arm)}, sort_keys=False)
+
+
 __all__ = ["COLUMNS", "ExcitationLog", "UNITS_LINE", "base_of", "base_parameter_names", "check_identifiable_arm",
            "excitation_motion", "excitation_trajectory", "friction_columns", "identify", "log_text", "read_log",
-           "run_excitation", "true_base_parameters", "with_noise"]
+           "run_excitation", "true_base_parameters", "with_noise", "identified_arm", "arm_yaml"]

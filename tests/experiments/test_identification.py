@@ -141,3 +141,43 @@ def test_the_commands_write_the_log_and_fit_it_and_refuse_bad_input(tmp_path):
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "--data: cannot read" in bad.stderr
     elastic = run("excite", "--out", str(tmp_path), "--set", "arm: {drivetrain: {joint_stiffness_Nm_per_rad: [1e4, 1e4, 1e4]}}")
     assert elastic.returncode == 2 and "arm.drivetrain: identify fits the rigid arm" in elastic.stderr
+
+
+HEAVY = ("arm: {link_masses: [0.9, 0.8, 0.7], motor_masses: [0.5, 0.9, 0.8], rotor_inertias: [2.0e-4, 1.5e-4, 1.0e-4], "
+         "drivetrain: {viscous_friction_Nm_s_per_rad: [0.5, 0.4, 0.3]}}")
+
+
+@pytest.mark.slow
+def test_a_design_on_the_identified_arm_meets_the_spec_where_the_nominal_design_does_not(tmp_path):
+    """The true arm is heavier than the nominal one (masses up to 1.8x, rotors up to 4x) with viscous
+    friction. The report's design made on the nominal arm misses the spec on it; the same design made on the
+    arm identified from a noisy log of it, written by --write-scenario and read back, meets it on all 9 pairs."""
+    import dataclasses
+    import json
+
+    from arm_drake.experiments.metrics import count_meeting_spec
+
+    true = ad.load_scenario(text=HEAVY + "\nidentification: {duration_s: 12.0}")
+    log = tmp_path / "excitation.csv"
+    log.write_text(log_text(run_excitation(true)))
+    written = tmp_path / "identified.yaml"
+    done = subprocess.run([sys.executable, "-m", "arm_drake.cli", "identify", "--data", str(log), "--json",
+                           "--write-scenario", str(written)], capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    res = json.loads(done.stdout)
+    identified = ad.load_scenario(str(written))
+    # the written arm has the estimate's base parameters (the (m * cy) ones: 0 on the link axes)
+    est = np.array([b["estimate"] for b in res["base_parameters"]])
+    se = np.array([b["std_error"] for b in res["base_parameters"]])
+    assert np.all(np.abs(true_base_parameters(identified.arm) - est) <= 3 * se)
+    assert all(m > 0 for m in identified.arm.link_masses)
+
+    def meets_on_true_arm(design_arm):
+        s = dataclasses.replace(ad.default_scenario(), arm=design_arm)
+        model = ad.linear_model(s, "drake", "equilibrium")
+        cd = ad.MakeClosedLoopDiagram(model, ad.design_controller(model, s.design).sf, plant="nonlinear",
+                                      arm=true.arm)
+        return count_meeting_spec(ad.simulate_steps(cd, true).payload()["pairs"], true.search)
+
+    assert meets_on_true_arm(ad.default_scenario().arm) < 9
+    assert meets_on_true_arm(identified.arm) == 9
