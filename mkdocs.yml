@@ -17,6 +17,8 @@ nav:
       - The controller on a processor: digital.md
       - Large motions: large-motions.md
       - Robustness: robustness.md
+      - The drivetrain: drivetrain.md
+      - Identification: identification.md
       - Animation: animation.md
       - The search: search.md
       - Figures: figures.md

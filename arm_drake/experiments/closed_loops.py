@@ -78,6 +78,11 @@ def check_sections(scenario, command: str, plant: str | None = None) -> None:
         if why is not None:
             raise ConfigError(f"arm.drivetrain: {command} {why}; expected the drivetrain off (its effects act on the "
                               "nonlinear arm: simulate --plant nonlinear, the experiments, robustness)")
+    sampled = implementation_of(scenario) is not None and command in SAMPLED_COMMANDS
+    if scenario.arm.drivetrain.motor is not None and (sampled or command == "experiment digital"):
+        # the sampled loop's log holds its hold's torque, which the motors' limits act on after it
+        raise ConfigError(f"arm.drivetrain.motor: {command} runs a sampled controller, whose log records the torque "
+                          "it commands, not what the motors give; expected arm.drivetrain.motor: null")
     if implementation_of(scenario) is None or command in SAMPLED_COMMANDS:
         return
     reasons = _NOT_HONOURED["implementation"]

@@ -259,3 +259,45 @@ def test_the_linear_plant_refuses_a_drivetrain():
         ad.build_for(s, "sf", "linear")
     with pytest.raises(ad.ConfigError, match=r"^arm\.drivetrain: experiment margins takes the margins"):
         ad.run_experiment("margins", s)
+
+
+FRICTION_ONLY = "arm: {drivetrain: {coulomb_friction_Nm: [0.2, 0.2, 0.2]}}"
+
+
+def _names(diagram):
+    out = set()
+    for sys_ in diagram.GetSystems():
+        out.add(sys_.get_name())
+        if hasattr(sys_, "GetSystems"):
+            out |= _names(sys_)
+    return out
+
+
+def test_every_builder_of_the_nonlinear_arm_puts_the_drivetrain_in_it():
+    """The section is applied where the arm is built (AddPlant): the sweep's, the map's and the tracking
+    samples' jobs carry it on their arm, and the loops they build hold the friction."""
+    import pickle
+
+    from arm_drake.experiments.robustness import _Runner
+    from arm_drake.experiments.workspace import _loops
+
+    s = ad.load_scenario(text=FRICTION_ONLY + "\nworkspace: {designs: [pole_placement], cells: [2, 2]}")
+    job = ad.make_job(s)
+    assert job.arm.drivetrain == s.arm.drivetrain
+    assert all("coulomb_friction" in _names(cd.diagram) for _, cd in _Runner(job, job.arm).loops)
+    ws = ad.make_workspace_job(s)
+    assert all("coulomb_friction" in _names(cd.diagram) for _, cd in _loops(pickle.dumps(ws)))
+    assert "coulomb_friction" in _names(ad.build_for(s, "obc", "nonlinear").diagram)
+    noisy = ad.MakeNoisyLoop(ad.linear_model(s, "drake", "equilibrium"),
+                             ad.design_controller(ad.linear_model(s, "drake", "equilibrium"), s.design).sf,
+                             ad.design_controller(ad.linear_model(s, "drake", "equilibrium"), s.design).L,
+                             plant="nonlinear", arm=s.arm, noise=s.noise)
+    assert "coulomb_friction" in _names(noisy.diagram)
+
+
+def test_a_sampled_controller_on_modelled_motors_is_refused():
+    s = ad.load_scenario(text="arm: {drivetrain: {motor: {}}}\nimplementation: {sample_period_s: 0.001}")
+    with pytest.raises(ad.ConfigError, match=r"^arm\.drivetrain\.motor: simulate runs a sampled controller"):
+        ad.build_for(s, "sf", "nonlinear")
+    with pytest.raises(ad.ConfigError, match=r"^arm\.drivetrain\.motor: experiment digital runs a sampled"):
+        ad.run_experiment("digital", ad.load_scenario(text="arm: {drivetrain: {motor: {}}}"))
