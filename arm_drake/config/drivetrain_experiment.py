@@ -70,9 +70,9 @@ class DrivetrainExperiment:
     motor: Motor = field(default_factory=Motor)
     designs: list[str] = field(default_factory=lambda: ["pole_placement", "lqr", "integral"])
     coulomb_sweep_Nm: list[float] = field(default_factory=lambda: [0.01, 0.03, 0.1, 0.3, 1.0])
-    backlash_sweep_rad: list[float] = field(default_factory=lambda: [0.0002, 0.0005, 0.001, 0.002, 0.005])
+    backlash_sweep_rad: list[float] = field(default_factory=lambda: [0.0002, 0.0005, 0.001, 0.002, 0.005, 0.01])
     stiffness_sweep_Nm_per_rad: list[float] = field(default_factory=lambda: [50000.0, 20000.0, 10000.0, 5000.0,
-                                                                             2000.0])
+                                                                             2000.0, 1000.0])
     current_limit_sweep_A: list[float] = field(default_factory=lambda: [6.0, 3.0, 1.5])
     max_final_error_pct: float = 2.0
     limit_cycle_amplitude_rad: float = 1e-4

@@ -1,7 +1,8 @@
 """The arm's drivetrain as Drake systems: gearbox friction, backlash, joint elasticity and motor limits.
 
 :func:`AddDrivetrainArm` builds the nonlinear arm with the ``arm.drivetrain`` section applied
-(:func:`~arm_drake.systems.plants.AddPlant` calls it whenever one effect is on).  All signals are in the
+(:func:`~arm_drake.systems.plants.AddPlant` builds every nonlinear arm with it: with every effect off it is
+the ``MultibodyPlant`` behind report-order ports alone).  All signals are in the
 report's joint order and in joint-side units (after the gear).
 
 Rigid joints::
@@ -183,11 +184,12 @@ def AddDrivetrainArm(builder: DiagramBuilder, arm, *, with_scene_graph: bool = F
     d = arm.drivetrain
     elastic = d.elastic()
     plant_arm = link_side_arm(arm) if elastic else arm
-    damping = None if elastic else d.viscous_friction_Nm_s_per_rad
+    damping = None if elastic or not any(d.viscous_friction_Nm_s_per_rad) else d.viscous_friction_Nm_s_per_rad
     plant, scene_graph = AddArmPlant(builder, plant_arm, with_scene_graph=with_scene_graph, joint_damping=damping)
     index = arm_indexing(plant)
     Sx, Su = index.state_selector, index.actuator_selector
-    to_plant = builder.AddNamedSystem("to_plant_actuation", MatrixGain(Su))
+    to_plant = builder.AddNamedSystem("to_plant_actuation", MatrixGain(Su))  # u_plant = Su u_report
+    # generalized forces map like velocities: tau_plant = V^T tau_report
     to_forces = builder.AddNamedSystem("to_plant_generalized_force", MatrixGain(index.velocity_matrix().T))
     to_report = builder.AddNamedSystem("plant_state_to_report", MatrixGain(Sx))
     builder.Connect(to_plant.get_output_port(), plant.get_actuation_input_port())

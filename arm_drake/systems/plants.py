@@ -12,10 +12,9 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import Adder, LinearSystem, MatrixGain
+from pydrake.systems.primitives import Adder, LinearSystem
 
 from ..errors import ModelError
-from ..model.plant import AddArmPlant, arm_indexing
 from .drivetrain import AddDrivetrainArm
 
 #: The plants a loop can run on.
@@ -131,34 +130,16 @@ def AddPlant(builder: DiagramBuilder, plant: str, model, arm=None, *, with_scene
                           state=system.get_output_port())
     if arm is None:
         raise ModelError("arm: the nonlinear plant needs the arm's parameters")
-    if arm.drivetrain.active():
-        parts = AddDrivetrainArm(builder, arm, with_scene_graph=with_scene_graph)
-        motor_sys = parts.pop("motor_inertia")
-        init_parts = parts.pop("init")
-        system = parts["plant"]
-
-        def init(root_context, x_report):
-            init_parts(system.GetMyMutableContextFromRoot(root_context),
-                       None if motor_sys is None else motor_sys.GetMyMutableContextFromRoot(root_context), x_report)
-
-        return PlantPorts(**parts, init=init)
-    system, scene_graph = AddArmPlant(builder, arm, with_scene_graph=with_scene_graph)
-    index = arm_indexing(system)  # Drake's selector matrices
-    Sx, Su = index.state_selector, index.actuator_selector  # x_report = Sx x_plant, u_plant = Su u_report
-    to_plant = builder.AddNamedSystem("to_plant_actuation", MatrixGain(Su))
-    # generalized forces map like velocities: tau_plant = V^T tau_report
-    to_forces = builder.AddNamedSystem("to_plant_generalized_force", MatrixGain(index.velocity_matrix().T))
-    to_report = builder.AddNamedSystem("plant_state_to_report", MatrixGain(Sx))
-    builder.Connect(to_plant.get_output_port(), system.get_actuation_input_port())
-    builder.Connect(to_forces.get_output_port(), system.get_applied_generalized_force_input_port())
-    builder.Connect(system.get_state_output_port(), to_report.get_input_port())
+    parts = AddDrivetrainArm(builder, arm, with_scene_graph=with_scene_graph)
+    motor_sys = parts.pop("motor_inertia")
+    init_parts = parts.pop("init")
+    system = parts["plant"]
 
     def init(root_context, x_report):
-        system.SetPositionsAndVelocities(system.GetMyMutableContextFromRoot(root_context),
-                                         Sx.T @ np.asarray(x_report, dtype=float))
+        init_parts(system.GetMyMutableContextFromRoot(root_context),
+                   None if motor_sys is None else motor_sys.GetMyMutableContextFromRoot(root_context), x_report)
 
-    return PlantPorts(plant=system, actuation=to_plant.get_input_port(), external_torque=to_forces.get_input_port(),
-                      state=to_report.get_output_port(), selector=Sx, scene_graph=scene_graph, init=init)
+    return PlantPorts(**parts, init=init)
 
 
 __all__ = ["PLANTS", "PlantPorts", "AddPlant", "check_plant", "operating_point"]
