@@ -4,6 +4,7 @@ its validation (the arm's own drivetrain is :mod:`.drivetrain`).
 
 import math
 from dataclasses import dataclass, field
+from typing import Optional
 
 from ..errors import ConfigError
 from .checks import check_finite
@@ -47,8 +48,12 @@ class DrivetrainExperiment:
         The elasticity case's spring [N m/rad] (> 0).
     motor : Motor
         The motor-limits case's motors.
-    designs : list of str
-        Registered controller kinds, designed on the nominal arm at the gravity-compensated equilibrium.
+    designs : list of str, optional
+        The registered controller kinds each case runs, designed on the nominal arm at the gravity-compensated
+        equilibrium; None (the default): every registered kind.
+    sweep_designs : list of str
+        The kinds each sweep runs (they run the cases too): the report's pole placement and integral action,
+        whose stiction and hunting the sweeps are for.
     coulomb_sweep_Nm, backlash_sweep_rad, stiffness_sweep_Nm_per_rad, current_limit_sweep_A : list of float
         The values each sweep runs (each > 0, at most 16): one effect at a time at each value (the backlash
         sweep on the mesh stiffness, the current-limit sweep on the case's motor).
@@ -68,7 +73,8 @@ class DrivetrainExperiment:
     mesh_stiffness_Nm_per_rad: float = 20000.0
     joint_stiffness_Nm_per_rad: float = 5000.0
     motor: Motor = field(default_factory=Motor)
-    designs: list[str] = field(default_factory=lambda: ["pole_placement", "lqr", "integral"])
+    designs: Optional[list[str]] = None
+    sweep_designs: list[str] = field(default_factory=lambda: ["pole_placement", "integral"])
     coulomb_sweep_Nm: list[float] = field(default_factory=lambda: [0.01, 0.03, 0.1, 0.3, 1.0])
     backlash_sweep_rad: list[float] = field(default_factory=lambda: [0.0002, 0.0005, 0.001, 0.002, 0.005, 0.01])
     stiffness_sweep_Nm_per_rad: list[float] = field(default_factory=lambda: [50000.0, 20000.0, 10000.0, 5000.0,
@@ -99,7 +105,9 @@ def validate_drivetrain_experiment(e: DrivetrainExperiment, p: str = "drivetrain
     if e.backlash_rad >= math.pi:
         raise ConfigError(f"{p}.backlash_rad: expected a play < pi rad, got {e.backlash_rad}")
     validate_drivetrain(Drivetrain(motor=e.motor), [1.0] * NUM_JOINTS, p)
-    check_kind_list(e.designs, f"{p}.designs")
+    if e.designs is not None:
+        check_kind_list(e.designs, f"{p}.designs")
+    check_kind_list(e.sweep_designs, f"{p}.sweep_designs")
     for name in ("coulomb_sweep_Nm", "backlash_sweep_rad", "stiffness_sweep_Nm_per_rad", "current_limit_sweep_A"):
         values = getattr(e, name)
         if not 1 <= len(values) <= MAX_SWEEP_VALUES:

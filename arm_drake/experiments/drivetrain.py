@@ -1,5 +1,6 @@
 """The drivetrain experiment: every design on the arm with gearbox friction, backlash, elastic joints and
-motor limits, one effect at a time, then all together, and a sweep of each effect's value.
+motor limits, one effect at a time, then all together, and a sweep of each effect's value (for the
+``sweep_designs``: the report's pole placement and integral action by default).
 
 The designs are made on the nominal rigid model at the gravity-compensated equilibrium (what a user who
 takes the report's design to hardware has); each runs the three reference steps on the nonlinear arm with
@@ -34,6 +35,7 @@ from ..config.drivetrain import Drivetrain
 from ..errors import SimulationError, one_line
 from ..model.linearize import linear_model
 from ..systems.diagrams import MakeClosedLoopDiagram
+from ..systems.kinds import controller_kinds
 from .closed_loops import loop_sections
 from .parallel import InlineExecutor, map_units
 from .progress import progress_bar
@@ -153,11 +155,14 @@ def make_drivetrain_job(scenario) -> DrivetrainJob:
     """
     e = scenario.drivetrain_experiment
     model = linear_model(scenario, "drake", "equilibrium")
-    designs = tuple((kind, state_feedback_case(model, scenario, kind).sf) for kind in e.designs)
+    kinds = list(e.designs if e.designs is not None else controller_kinds())
+    kinds += [k for k in e.sweep_designs if k not in kinds]  # a swept design runs the cases too (the ideal one)
+    designs = tuple((kind, state_feedback_case(model, scenario, kind).sf) for kind in kinds)
     units = [(case, None, i) for case in CASES for i in range(len(designs))]
+    swept = [kinds.index(k) for k in e.sweep_designs]
     for effect, (field_name, _, larger_worse) in SWEEPS.items():
         values = sorted(getattr(e, field_name), reverse=not larger_worse)
-        units += [(effect, float(v), i) for v in values for i in range(len(designs))]
+        units += [(effect, float(v), i) for v in values for i in swept]
     run_scenario = dataclasses.replace(scenario, simulation=e.simulation)
     return DrivetrainJob(scenario=run_scenario, model=model, designs=designs, units=tuple(units))
 
@@ -238,7 +243,8 @@ def run_drivetrain(job: DrivetrainJob, *, executor=None, progress: bool = False)
     bar.close()
     names = [n for n, _ in job.designs]
     cases, runs = {}, {}
-    sweeps = {effect: {"parameter": SWEEPS[effect][1], "values": [], "designs": {n: [] for n in names}}
+    swept = [names[i] for i in dict.fromkeys(i for (_, value, i) in job.units if value is not None)]
+    sweeps = {effect: {"parameter": SWEEPS[effect][1], "values": [], "designs": {n: [] for n in swept}}
               for effect in SWEEPS}
     for (case, value, i), (entry, rec) in zip(job.units, results):
         if value is None:
@@ -271,8 +277,10 @@ def run_drivetrain_experiment(ctx):
     (those of ``only`` among them), over the context's executor."""
     scenario = ctx.scenario
     if ctx.only is not None:
-        e = dataclasses.replace(scenario.drivetrain_experiment,
-                                designs=[k for k in scenario.drivetrain_experiment.designs if k in ctx.only])
+        e = scenario.drivetrain_experiment
+        kinds = e.designs if e.designs is not None else controller_kinds()
+        e = dataclasses.replace(e, designs=[k for k in kinds if k in ctx.only],
+                                sweep_designs=[k for k in e.sweep_designs if k in ctx.only])
         scenario = dataclasses.replace(scenario, drivetrain_experiment=e)
     job = make_drivetrain_job(scenario)
     parts, runs = run_drivetrain(job, executor=ctx.executor, progress=ctx.progress)

@@ -85,7 +85,7 @@ def _drivetrain_unit(case, design):
         from arm_drake.experiments.drivetrain import evaluate_unit, make_drivetrain_job
 
         s = dataclasses.replace(s, drivetrain_experiment=dataclasses.replace(
-            s.drivetrain_experiment, designs=[design], joint_stiffness_Nm_per_rad=1000.0))
+            s.drivetrain_experiment, designs=[design], sweep_designs=[design], joint_stiffness_Nm_per_rad=1000.0))
         s.drivetrain_experiment.simulation.t_final = 3.0
         job = make_drivetrain_job(s)
         entry, _ = evaluate_unit(job, next(i for i, u in enumerate(job.units) if u[0] == case and u[1] is None))
@@ -374,6 +374,7 @@ FIELDS = {
     "drivetrain_experiment.motor.current_limit_A": (
         "drivetrain_experiment: {motor: {current_limit_A: [3.0, 3.0, 3.0]}}", _drivetrain_job),
     "drivetrain_experiment.designs": ("drivetrain_experiment: {designs: [lqr]}", _drivetrain_job),
+    "drivetrain_experiment.sweep_designs": ("drivetrain_experiment: {sweep_designs: [lqr]}", _drivetrain_job),
     "drivetrain_experiment.coulomb_sweep_Nm": ("drivetrain_experiment: {coulomb_sweep_Nm: [0.3]}", _drivetrain_job),
     "drivetrain_experiment.backlash_sweep_rad": ("drivetrain_experiment: {backlash_sweep_rad: [0.003]}",
                                                  _drivetrain_job),

@@ -61,7 +61,8 @@ def test_each_case_sets_its_effect_alone_and_all_sets_every_one():
 @pytest.fixture(scope="module")
 def short():
     """Pole placement, a 3 s horizon."""
-    return ad.load_scenario(text="drivetrain_experiment: {designs: [pole_placement], simulation: {t_final: 3.0}}")
+    return ad.load_scenario(text="drivetrain_experiment: {designs: [pole_placement], sweep_designs: [pole_placement], "
+                                 "simulation: {t_final: 3.0}}")
 
 
 def _unit(job, case, value=None):
@@ -104,7 +105,8 @@ def test_the_motors_current_limit_caps_the_applied_torque_and_the_current(short)
 def small():
     return ad.load_scenario(text="""
 drivetrain_experiment:
-  designs: [pole_placement]
+  designs: [pole_placement, lqr]
+  sweep_designs: [pole_placement]
   coulomb_sweep_Nm: [0.05, 2.0]
   backlash_sweep_rad: [0.001]
   stiffness_sweep_Nm_per_rad: [2000.0]
@@ -128,11 +130,23 @@ def test_the_sweeps_find_where_a_design_stops_meeting_the_spec_and_the_pool_chan
     assert parts["sweeps"]["motor_limits"]["values"] == [6.0, 1.0]  # severity: the current limit going down
     assert [c["name"] for c in parts["cases"]] == list(CASES)
     assert set(runs) == set(CASES)
+    # every case runs both designs; the sweeps only the swept one
+    assert all([d["design"] for d in c["designs"]] == ["pole_placement", "lqr"] for c in parts["cases"])
+    assert all([d["name"] for d in sw["designs"]] == ["pole_placement"] for sw in parts["sweeps"].values())
     from arm_drake.experiments.parallel import ProcessPool
 
     with ProcessPool(2) as pool:
         pooled, _ = run_drivetrain(job, executor=pool)
     assert json.dumps(pooled, default=str, sort_keys=True) == json.dumps(parts, default=str, sort_keys=True)
+
+
+def test_by_default_every_registered_kind_runs_the_cases_and_the_swept_ones_the_sweeps():
+    job = make_drivetrain_job(ad.default_scenario())
+    names = [n for n, _ in job.designs]
+    assert names == list(ad.controller_kinds())
+    swept = {names[i] for (_, value, i) in job.units if value is not None}
+    assert swept == {"pole_placement", "integral"}
+    assert {(c, names[i]) for (c, v, i) in job.units if v is None} == {(c, n) for c in CASES for n in names}
 
 
 def test_the_experiment_refuses_the_linear_plant_and_an_arm_with_its_own_drivetrain():

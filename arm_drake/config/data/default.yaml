@@ -156,7 +156,8 @@ drivetrain_experiment:                     # arm-drake experiment drivetrain: on
     resistance_ohm: [0.299, 0.299, 0.299]
     voltage_limit_V: [24.0, 24.0, 24.0]
     current_limit_A: [6.0, 6.0, 6.0]
-  designs: [pole_placement, lqr, integral]
+  designs: null                            # each case's designs; null: every registered kind
+  sweep_designs: [pole_placement, integral]  # each sweep's (they run the cases too)
   coulomb_sweep_Nm: [0.01, 0.03, 0.1, 0.3, 1.0]
   backlash_sweep_rad: [0.0002, 0.0005, 0.001, 0.002, 0.005, 0.01]
   stiffness_sweep_Nm_per_rad: [50000.0, 20000.0, 10000.0, 5000.0, 2000.0, 1000.0]
