@@ -145,6 +145,20 @@ class DrivetrainJob:
     units: tuple
 
 
+def drivetrain_units(settings) -> tuple[list, list]:
+    """(the kinds designed, the units (case or effect, value or None, kind index)) of the experiment's
+    ``settings``: every case per kind, then every sweep value per swept kind, in growing severity."""
+    e = settings
+    kinds = list(e.designs if e.designs is not None else controller_kinds())
+    kinds += [k for k in e.sweep_designs if k not in kinds]  # a swept design runs the cases too (the ideal one)
+    units = [(case, None, i) for case in CASES for i in range(len(kinds))]
+    swept = [kinds.index(k) for k in e.sweep_designs]
+    for effect, (field_name, _, larger_worse) in SWEEPS.items():
+        values = sorted(getattr(e, field_name), reverse=not larger_worse)
+        units += [(effect, float(v), i) for v in values for i in swept]
+    return kinds, units
+
+
 def make_drivetrain_job(scenario) -> DrivetrainJob:
     """The experiment's designs and units: every case per design, then every sweep value per design.
 
@@ -155,14 +169,8 @@ def make_drivetrain_job(scenario) -> DrivetrainJob:
     """
     e = scenario.drivetrain_experiment
     model = linear_model(scenario, "drake", "equilibrium")
-    kinds = list(e.designs if e.designs is not None else controller_kinds())
-    kinds += [k for k in e.sweep_designs if k not in kinds]  # a swept design runs the cases too (the ideal one)
+    kinds, units = drivetrain_units(e)
     designs = tuple((kind, state_feedback_case(model, scenario, kind).sf) for kind in kinds)
-    units = [(case, None, i) for case in CASES for i in range(len(designs))]
-    swept = [kinds.index(k) for k in e.sweep_designs]
-    for effect, (field_name, _, larger_worse) in SWEEPS.items():
-        values = sorted(getattr(e, field_name), reverse=not larger_worse)
-        units += [(effect, float(v), i) for v in values for i in swept]
     run_scenario = dataclasses.replace(scenario, simulation=e.simulation)
     return DrivetrainJob(scenario=run_scenario, model=model, designs=designs, units=tuple(units))
 
@@ -293,5 +301,5 @@ def run_drivetrain_experiment(ctx):
     return ExperimentResult(payload, {"drivetrain": runs})
 
 
-__all__ = ["CASES", "EFFECTS", "SWEEPS", "DrivetrainJob", "case_drivetrain", "evaluate_unit", "evaluate_units",
+__all__ = ["CASES", "EFFECTS", "SWEEPS", "DrivetrainJob", "case_drivetrain", "drivetrain_units", "evaluate_unit", "evaluate_units",
            "limit_cycle", "make_drivetrain_job", "run_drivetrain", "run_drivetrain_experiment"]

@@ -72,11 +72,12 @@ def _nonlinear_steps(s):
 
 def _drivetrain_job(s):
     """What `experiment drivetrain` runs: each case's drivetrain, the units and sweeps, the designs, each run."""
-    from arm_drake.experiments.drivetrain import CASES, case_drivetrain, make_drivetrain_job
+    from arm_drake.experiments.drivetrain import CASES, case_drivetrain, drivetrain_units
 
-    job = make_drivetrain_job(s)
-    return {"cases": {c: dataclasses.asdict(case_drivetrain(s.drivetrain_experiment, c)) for c in CASES},
-            "units": job.units, "K": [sf.K for _, sf in job.designs], "simulation": job.scenario.simulation}
+    e = s.drivetrain_experiment
+    kinds, units = drivetrain_units(e)  # what make_drivetrain_job designs and runs (designing all is slow)
+    return {"cases": {c: dataclasses.asdict(case_drivetrain(e, c)) for c in CASES}, "kinds": kinds,
+            "units": units, "simulation": e.simulation}
 
 
 def _drivetrain_unit(case, design):
