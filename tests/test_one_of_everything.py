@@ -41,9 +41,10 @@ def test_simulate_runs_the_sampled_model_based_law_with_limits(capsys):
 
 @pytest.mark.parametrize("command", [["compare"], ["robustness"], ["experiment", "disturbance"],
                                      ["experiment", "margins"], ["experiment", "digital"],
-                                     ["experiment", "tracking"], ["experiment", "workspace"]])
+                                     ["experiment", "tracking"], ["experiment", "workspace"],
+                                     ["experiment", "drivetrain"], ["excite"]])
 def test_the_commands_that_run_continuous_loops_refuse_the_sampled_section(capsys, tmp_path, command):
-    extra = ["--out", str(tmp_path / "sweep")] if command == ["robustness"] else []
+    extra = ["--out", str(tmp_path / "sweep")] if command in (["robustness"], ["excite"]) else []
     assert main([*command, *SCENARIO, *extra]) == 2
     _one_line_error(capsys, "implementation: ")
 
@@ -55,7 +56,7 @@ def test_reproduce_refuses_it_too(capsys, tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["disturbance", "kalman", "digital", "tracking", "workspace"])
+@pytest.mark.parametrize("name", ["disturbance", "kalman", "digital", "tracking", "workspace", "drivetrain"])
 def test_without_sampling_the_experiments_run_on_every_other_section(capsys, name):
     assert main(["experiment", name, "--json", *SCENARIO, *CONTINUOUS]) == 0
     out = json.loads(capsys.readouterr().out)
@@ -68,3 +69,16 @@ def test_without_sampling_the_experiments_run_on_every_other_section(capsys, nam
         assert [d["name"] for d in out["designs"]] == ["pole_placement", "gravity_compensated"]
     if name == "workspace":
         assert len(out["cells"]) == 4
+    if name == "drivetrain":
+        assert [c["name"] for c in out["cases"]] == ["ideal", "friction", "backlash", "elasticity", "motor_limits",
+                                                      "all"]
+        assert out["sweeps"]["friction"]["values"] == [0.1] and out["t_final_s"] == 2.0
+
+
+@pytest.mark.slow
+def test_without_sampling_excite_and_identify_run_on_it(capsys, tmp_path):
+    assert main(["excite", "--out", str(tmp_path), *SCENARIO, *CONTINUOUS]) == 0
+    assert "condition number" in capsys.readouterr().out
+    assert main(["identify", "--data", str(tmp_path / "excitation.csv"), "--json", *SCENARIO, *CONTINUOUS]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["q0_rad"] == [-1.5, 1.5, 0.1]  # its operating point

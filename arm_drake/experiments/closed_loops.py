@@ -28,6 +28,7 @@ _NOT_HONOURED = {
         "experiment digital": "sweeps its own sample rates and velocity sources (section digital)",
         "experiment margins": "takes the margins of the continuous loop",
         "experiment": "runs every design's continuous controller (integral action has no sampled form)",
+        "excite": "tracks its motion with a continuous controller",
     },
 }
 #: The commands that run no nonlinear arm, so cannot apply ``arm.drivetrain``: the reason.

@@ -26,11 +26,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ConfigError, SimulationError, one_line
+from ..config.schema import validate_arm
+from ..errors import ConfigError, DesignError, SimulationError, one_line
 from ..model.linearize import linear_model
 from ..model.regressor import arm_regressor, base_columns
 from ..systems.diagrams import MakeClosedLoopDiagram
-from .closed_loops import loop_sections
+from .closed_loops import check_sections, loop_sections
 from .suite import state_feedback_case
 
 N = 3
@@ -174,6 +175,7 @@ def run_excitation(scenario, *, noise: bool = True) -> ExcitationLog:
     """
     from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
+    check_sections(scenario, "excite")
     check_identifiable_arm(scenario.arm, "identify")
     ident = scenario.identification
     coefficients, cond = excitation_motion(scenario)
@@ -388,9 +390,6 @@ def identified_arm(result: dict, scenario):
         When no physical arm comes within the estimate's own uncertainty of it.
     """
     from scipy.optimize import least_squares
-
-    from ..config.schema import validate_arm
-    from ..errors import ConfigError, DesignError
 
     arm0 = scenario.arm
     est = np.array([b["estimate"] for b in result["base_parameters"]])

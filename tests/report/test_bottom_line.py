@@ -126,7 +126,8 @@ def test_the_readme_quotes_the_whole_bottom_line(results):
     from pathlib import Path
 
     readme = (Path(__file__).resolve().parents[2] / "README.md").read_text(encoding="utf-8")
-    quoted = [line for line in readme.splitlines() if line.startswith("* **")]
+    section = readme.split("## The bottom line", 1)[1].split("\n## ", 1)[0]  # that section alone
+    quoted = [line for line in section.splitlines() if line.startswith("* **")]
     findings = results["bottom_line"]["findings"]
     assert len(quoted) == len(findings)
     assert [q.rsplit("(section ", 1)[1] for q in quoted] == [f"{f['section']})." for f in findings]
