@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 from ..errors import ConfigError
 from .checks import check_finite, check_list
 from .constants import NUM_JOINTS
-from .controllers import check_kind_list
+from .controllers import CONTROLLER_SCHEMAS
 
 
 @dataclass(kw_only=True)
@@ -88,7 +88,8 @@ def validate_identification(ident: Identification, p: str = "identification") ->
             raise ConfigError(f"{p}.amplitude_rad[{i}]: expected an excursion > 0 and at most pi rad, got {a}")
     if not 1 <= ident.candidates <= 1000:
         raise ConfigError(f"{p}.candidates: expected 1 to 1000 coefficient sets, got {ident.candidates}")
-    check_kind_list([ident.design], f"{p}.design")
+    if ident.design not in CONTROLLER_SCHEMAS:
+        raise ConfigError(f"{p}.design: expected one of {', '.join(CONTROLLER_SCHEMAS)}, got {ident.design!r}")
     for name in ("measurement_noise_std_rad", "torque_noise_std_Nm"):
         if getattr(ident, name) < 0:
             raise ConfigError(f"{p}.{name}: expected a standard deviation >= 0 (0: no noise), got "

@@ -107,9 +107,11 @@ def small():
 drivetrain_experiment:
   designs: [pole_placement, lqr]
   sweep_designs: [pole_placement]
+  mesh_stiffness_Nm_per_rad: 5000.0  # soft springs: the fewest integrator steps
+  joint_stiffness_Nm_per_rad: 2000.0
   coulomb_sweep_Nm: [0.05, 2.0]
   backlash_sweep_rad: [0.001]
-  stiffness_sweep_Nm_per_rad: [2000.0]
+  stiffness_sweep_Nm_per_rad: [1000.0]
   current_limit_sweep_A: [6.0, 1.0]
   simulation: {t_final: 2.0}
 """)
@@ -126,7 +128,7 @@ def test_the_sweeps_find_where_a_design_stops_meeting_the_spec_and_the_pool_chan
     assert counts[0] > counts[1]  # 2 N m of Coulomb friction stops joints short
     assert pp["fails_from"] == next(p["value"] for p in pp["points"] if p["pairs_meeting_spec"] < pp[
         "ideal_pairs_meeting_spec"])
-    assert parts["sweeps"]["elasticity"]["values"] == [2000.0]
+    assert parts["sweeps"]["elasticity"]["values"] == [1000.0]
     assert parts["sweeps"]["motor_limits"]["values"] == [6.0, 1.0]  # severity: the current limit going down
     assert [c["name"] for c in parts["cases"]] == list(CASES)
     assert set(runs) == set(CASES)
