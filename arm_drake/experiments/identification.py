@@ -39,6 +39,8 @@ N = 3
 COLUMNS = ("t", "q1", "q2", "q3", "qdot1", "qdot2", "qdot3", "u1", "u2", "u3")
 #: Its first line: the units.
 UNITS_LINE = "# t [s]; q1..q3 joint angles [rad]; qdot1..qdot3 joint velocities [rad/s]; u1..u3 absolute joint torques [N m]"
+#: The largest log read [bytes].
+MAX_LOG_BYTES = 1 << 30
 #: The fewest rows a log must have to be fitted.
 MIN_ROWS = 100
 #: Random states the base columns are chosen at (the regressor's rank over them is its rank everywhere).
@@ -237,6 +239,9 @@ def read_log(path, name: str = "--data") -> ExcitationLog:
     """
     path = Path(path)
     try:
+        size = path.stat().st_size
+        if size > MAX_LOG_BYTES:  # read bounded: a log of hours at 1 kHz is under a gigabyte
+            raise ConfigError(f"{name}: {path} is {size} bytes; expected a log of at most {MAX_LOG_BYTES} bytes")
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise ConfigError(f"{name}: cannot read {path} ({one_line(exc)}); expected a CSV log from arm-drake "

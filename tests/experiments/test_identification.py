@@ -122,6 +122,15 @@ def test_a_bad_log_is_one_line_naming_what_is_wrong(tmp_path, mutate, message):
         read_log(path)
 
 
+def test_a_log_larger_than_the_bound_is_refused_before_it_is_read(tmp_path, monkeypatch):
+    import arm_drake.experiments.identification as ident
+
+    path = _write(tmp_path, _rows())
+    monkeypatch.setattr(ident, "MAX_LOG_BYTES", 100)
+    with pytest.raises(ad.ConfigError, match=r"^--data: .* bytes; expected a log of at most 100 bytes"):
+        read_log(path)
+
+
 def test_the_commands_write_the_log_and_fit_it_and_refuse_bad_input(tmp_path):
     cfg = tmp_path / "s.yaml"
     cfg.write_text(f"arm: {{{FRICTION}}}\nidentification: {{duration_s: 6.0}}\n")
