@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..config.drivetrain import DEFAULT_STICTION_VELOCITY
 from ..config.schema import validate_arm
 from ..errors import ConfigError, DesignError, SimulationError, one_line
 from ..model.linearize import linear_model
@@ -425,10 +426,14 @@ def identified_arm(result: dict, scenario):
                         x_scale="jac", xtol=1e-14, ftol=1e-14, gtol=1e-14, max_nfev=2000)
     arm = arm_of(fit.x)
     fr = result["friction"]
+    coulomb = [max(0.0, f["coulomb_Nm"]) for f in fr]
     drivetrain = dataclasses.replace(
         arm0.drivetrain,
         viscous_friction_Nm_s_per_rad=[max(0.0, f["viscous_Nm_s_per_rad"]) for f in fr],
-        coulomb_friction_Nm=[max(0.0, f["coulomb_Nm"]) for f in fr])
+        coulomb_friction_Nm=coulomb,
+        # a joint without Coulomb friction has no regularization width to keep (the section refuses one)
+        stiction_velocity_rad_per_s=[w if c > 0 else DEFAULT_STICTION_VELOCITY
+                                     for w, c in zip(arm0.drivetrain.stiction_velocity_rad_per_s, coulomb)])
     arm = dataclasses.replace(arm, drivetrain=drivetrain)
     try:
         validate_arm(arm)

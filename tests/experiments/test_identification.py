@@ -190,3 +190,25 @@ def test_a_design_on_the_identified_arm_meets_the_spec_where_the_nominal_design_
 
     assert meets_on_true_arm(ad.default_scenario().arm) < 9
     assert meets_on_true_arm(identified.arm) == 9
+
+
+@pytest.mark.slow
+def test_the_written_arm_has_the_estimate_and_loads_back(tmp_path):
+    """An estimate that is an arm's own base parameters comes back as an arm with them; a Coulomb estimate
+    below 0 (noise about 0) is written as 0 with the default width, so the file loads."""
+    from arm_drake.experiments.identification import arm_yaml, identified_arm
+
+    s = ad.load_scenario(text="arm: {link_masses: [0.7, 0.6, 0.4], drivetrain: {coulomb_friction_Nm: [0.5, 0.5, 0.5], "
+                              "stiction_velocity_rad_per_s: [0.002, 0.002, 0.002]}}")
+    beta = true_base_parameters(s.arm)
+    res = {"base_parameters": [{"name": f"b{i}", "estimate": float(b), "std_error": 1e-3} for i, b in enumerate(beta)],
+           "friction": [{"viscous_Nm_s_per_rad": 0.1, "coulomb_Nm": c} for c in (0.5, -0.01, 0.3)]}
+    arm, residual = identified_arm(res, ad.load_scenario(text="arm: {drivetrain: {stiction_velocity_rad_per_s: "
+                                                               "[0.002, 0.002, 0.002], coulomb_friction_Nm: [1, 1, 1]}}"))
+    assert np.max(np.abs(residual)) < 1e-8
+    assert arm.drivetrain.coulomb_friction_Nm == [0.5, 0.0, 0.3]
+    path = tmp_path / "arm.yaml"
+    path.write_text(arm_yaml(arm))
+    back = ad.load_scenario(str(path)).arm
+    assert back.drivetrain.stiction_velocity_rad_per_s == [0.002, 0.001, 0.002]
+    np.testing.assert_allclose(true_base_parameters(back), beta, atol=1e-8)
