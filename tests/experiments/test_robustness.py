@@ -402,6 +402,14 @@ def test_a_scheduler_lost_mid_run_is_one_line_keeping_the_finished_blocks(tmp_pa
     worker = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", address, "--nworkers", "1",
                                "--nthreads", "1", "--no-dashboard", "--host", "127.0.0.1"], **quiet)
     out = tmp_path / "run"
+    # on a slow machine the scheduler takes longer to listen than the client's 5 s to connect: wait for it
+    # (the lost-scheduler path is what is tested here, not the start-up race)
+    ready = time.monotonic() + 120
+    while time.monotonic() < ready:
+        with socket.socket() as probe:
+            if probe.connect_ex(("127.0.0.1", port)) == 0:
+                break
+        time.sleep(0.2)
     try:
         proc = subprocess.Popen(_cli("--scheduler", address, "--samples", "400", "--set", "robustness: {block: 2}",
                                      "--out", str(out), "--no-progress", "--json"),
