@@ -287,12 +287,13 @@ def read_log(path, name: str = "--data") -> ExcitationLog:
 
 
 def _smoothed(log: ExcitationLog, window_s: float):
-    """(q, qdot, qddot, u) (T, 3) each through the Savitzky-Golay filter (cubic over ``window_s``)."""
+    """(q, qdot, qddot, u) (T, 3) each through the Savitzky-Golay filter (cubic over ``window_s``), and the
+    window's length in samples."""
     from scipy.signal import savgol_filter
 
     dt = float(np.mean(np.diff(log.t)))
     n = max(5, int(round(window_s / dt)) | 1)  # odd, at least 5 samples
-    n = min(n, (log.t.size - 1) | 1 if log.t.size % 2 == 0 else log.t.size)
+    n = min(n, log.t.size if log.t.size % 2 else log.t.size - 1)  # no longer than the log, still odd
     smooth = lambda x, d=0: savgol_filter(x, n, 3, deriv=d, delta=dt, axis=1, mode="interp").T  # noqa: E731
     return smooth(log.q), smooth(log.qdot), smooth(log.qdot, 1), smooth(log.u), n
 
