@@ -43,17 +43,44 @@ simulation:
 """
 
 
+def once_per_run(tmp_path_factory, name, make):
+    """``make(folder)`` run once per test run into ``folder``, which is returned; the folder is read-only
+    to the tests.
+
+    Under pytest-xdist (the README's ``-n``) every worker has its own session, so a session fixture would run
+    once per worker: the first worker to take the lock makes the folder in the run's shared temporary root,
+    the others wait for it and read it. Without xdist this is a plain session fixture.
+    """
+    if os.environ.get("PYTEST_XDIST_WORKER") is None:
+        folder = tmp_path_factory.mktemp(name)
+        make(folder)
+        return folder
+    import fcntl
+
+    shared = tmp_path_factory.getbasetemp().parent  # the run's root, common to its workers
+    folder, done = shared / name, shared / f"{name}.done"
+    with open(shared / f"{name}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)  # released when the file closes, also if make() raises
+        if not done.exists():
+            if folder.exists():  # a worker that failed before: start clean
+                shutil.rmtree(folder)
+            folder.mkdir()
+            make(folder)
+            done.touch()
+    return folder
+
+
 @pytest.fixture(scope="session")
 def reproduced(tmp_path_factory):
     """``arm-drake reproduce`` of the small configuration, run once per test run: its output folder."""
     from arm_drake.cli import main
 
-    root = tmp_path_factory.mktemp("reproduce")
-    cfg_file = root / "small.yaml"
-    cfg_file.write_text(SMALL_SEARCH)
-    out = root / "rep"
-    assert main(["reproduce", "--config", str(cfg_file), "--out", str(out), "--quiet"]) == 0
-    return out
+    def make(root):
+        cfg_file = root / "small.yaml"
+        cfg_file.write_text(SMALL_SEARCH)
+        assert main(["reproduce", "--config", str(cfg_file), "--out", str(root / "rep"), "--quiet"]) == 0
+
+    return once_per_run(tmp_path_factory, "reproduce", make) / "rep"
 
 
 @pytest.fixture(scope="session")
@@ -99,16 +126,20 @@ class Chromium:
     def __init__(self, path: str):
         self.path = path
 
-    def run(self, profile, *args, window: str = "800,600"):
+    def run(self, profile, *args, window: str = "800,600", webgl: bool = False):
         """One headless Chromium run with its own profile folder (two runs never wait on one profile's lock).
 
-        Headless Chromium on this software renderer now and then never exits after its screenshot (seen once
-        in a few dozen runs, on a page that renders in 3 s): such a run is killed after 60 s and tried once
-        more, in a fresh profile, so the browser's own hang is not read as the page's failure.
+        A page that draws with WebGL (``webgl``, the Meshcat animation) runs on ANGLE's SwiftShader, a software
+        GPU: with ``--disable-gpu --use-gl=swiftshader`` instead, Chromium 156 hung before the screenshot of
+        the Meshcat page in 5 of 12 runs (it had rendered; its virtual time never ran out), and with these
+        flags it finished 10 of 10 in 4 s each. A page without WebGL (the report) runs without a GPU process:
+        its 1200 x 9000 screenshot took 3 s that way and 22 s through SwiftShader. Should a run hang all the same,
+        it is killed after 30 s and tried once more, in a fresh profile, so the browser's own hang is not read
+        as the page's failure.
         """
-        argv = [self.path, "--headless=new", "--no-sandbox", "--disable-gpu", "--use-gl=swiftshader",
-                "--enable-unsafe-swiftshader", f"--window-size={window}", "--virtual-time-budget=4000",
-                "--no-first-run", *args]
+        gpu = ["--use-angle=swiftshader", "--enable-unsafe-swiftshader"] if webgl else ["--disable-gpu"]
+        argv = [self.path, "--headless=new", "--no-sandbox", *gpu, f"--window-size={window}",
+                "--virtual-time-budget=4000", "--no-first-run", *args]
         for attempt in range(2):
             # its own process group: on a timeout the whole browser goes (a child left holding the pipes open
             # would keep the wait for its output going for ever)
@@ -116,7 +147,7 @@ class Chromium:
                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                     start_new_session=True)
             try:
-                out, err = proc.communicate(timeout=60)
+                out, err = proc.communicate(timeout=30)
                 return subprocess.CompletedProcess(proc.args, proc.returncode, out, err)
             except subprocess.TimeoutExpired:
                 os.killpg(proc.pid, signal.SIGKILL)
@@ -124,10 +155,10 @@ class Chromium:
                 if attempt == 1:
                     raise
 
-    def render(self, html_path, png_path, *, window: str = "800,600"):
-        """Render the page to ``png_path``; returns its console lines."""
+    def render(self, html_path, png_path, *, window: str = "800,600", webgl: bool = False):
+        """Render the page to ``png_path`` (``webgl``: see :meth:`run`); returns its console lines."""
         done = self.run(png_path.with_suffix(".profile"), "--enable-logging=stderr", "--v=0",
-                        f"--screenshot={png_path}", f"file://{html_path}", window=window)
+                        f"--screenshot={png_path}", f"file://{html_path}", window=window, webgl=webgl)
         assert png_path.is_file(), done.stderr[-2000:]
         return [ln for ln in done.stderr.splitlines() if ":CONSOLE" in ln]
 

@@ -55,7 +55,7 @@ def test_meshcat_listened_on_localhost_only_and_is_closed(animation):
 def test_headless_chromium_renders_the_arm_without_javascript_errors(animation, tmp_path, chromium):
     page = tmp_path / "anim.html"
     page.write_text(animation.html, encoding="utf-8")
-    console = chromium.render(page, tmp_path / "shot.png")
+    console = chromium.render(page, tmp_path / "shot.png", webgl=True)
     assert _js_errors(console) == [], console
     import matplotlib.image
 
@@ -67,7 +67,7 @@ def test_headless_chromium_renders_the_arm_without_javascript_errors(animation, 
     # the target marker (red) is on screen, and the controls opened themselves
     red = (img[..., 0] > 0.5) & (img[..., 0] > img[..., 2] + 0.3) & (img[..., 1] < 0.3)
     assert red.sum() > 20, red.sum()
-    dom = chromium.run(tmp_path / "dom.profile", "--dump-dom", f"file://{page}").stdout
+    dom = chromium.run(tmp_path / "dom.profile", "--dump-dom", f"file://{page}", webgl=True).stdout
     # dat.GUI's button (the page's script holds both words, its button only the current one)
     assert ">Close Controls<" in dom and ">Open Controls<" not in dom
 
@@ -76,7 +76,7 @@ def test_the_check_would_see_a_javascript_error(tmp_path, chromium):
     # the same check on a page that throws: it must fail there, or the test above proves nothing
     page = tmp_path / "bad.html"
     page.write_text("<html><body><script>undefinedFunction();</script></body></html>", encoding="utf-8")
-    assert _js_errors(chromium.render(page, tmp_path / "bad.png"))
+    assert _js_errors(chromium.render(page, tmp_path / "bad.png", webgl=True))
 
 
 def test_cli_writes_the_page_and_rejects_bad_input(tmp_path, capsys):
@@ -112,7 +112,7 @@ def test_headless_chromium_shows_the_desired_path_the_framed_arm_and_the_open_co
                                                                                        chromium):
     page = tmp_path / "tracking.html"
     page.write_text(tracking_animation.html, encoding="utf-8")
-    console = chromium.render(page, tmp_path / "tracking.png")
+    console = chromium.render(page, tmp_path / "tracking.png", webgl=True)
     assert _js_errors(console) == [], console
     import matplotlib.image
 
@@ -127,7 +127,8 @@ def test_headless_chromium_shows_the_desired_path_the_framed_arm_and_the_open_co
     # framed: the arm and its path span most of the free view, and none of it runs off its edges
     assert np.ptp(cols) > 0.6 * view.shape[1] and np.ptp(rows) > 0.3 * view.shape[0], (np.ptp(cols), np.ptp(rows))
     assert cols.min() > 5 and cols.max() < view.shape[1] - 5 and rows.min() > 5 and rows.max() < view.shape[0] - 5
-    dom = chromium.run(tmp_path / "tracking_dom.profile", "--dump-dom", f"file://{page}").stdout
+    dom = chromium.run(tmp_path / "tracking_dom.profile", "--dump-dom", f"file://{page}",
+                     webgl=True).stdout
     assert ">Close Controls<" in dom and ">desired_path<" in dom
 
 
