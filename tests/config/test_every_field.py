@@ -18,6 +18,9 @@ import arm_drake as ad
 
 #: A short horizon for every run a witness makes.
 BASE = "simulation: {t_final: 1.0}\nnoise: {sample_period_s: 0.01}\n"
+#: The digital sweep's witness runs a small sweep (4 runs and the coarse one, not 42 and 5 kHz): each digital
+#: field's new value below still differs from this base's.
+DIGITAL_BASE = "digital: {sample_rates_hz: [50.0, 200.0], velocity_sources: [ideal, difference], designs: [pole_placement]}\n"
 
 
 def _fingerprint(value) -> str:
@@ -459,9 +462,14 @@ def test_the_table_covers_every_leaf_field_of_the_scenario():
 _BASELINES = {}
 
 
+def _base(witness) -> list:
+    """The scenario text a witness's runs start from (both the baseline and the changed field)."""
+    return [BASE, DIGITAL_BASE] if witness is _digital else [BASE]
+
+
 def _baseline(witness):
     if witness not in _BASELINES:
-        _BASELINES[witness] = _fingerprint(witness(ad.load_scenario(text=BASE)))
+        _BASELINES[witness] = _fingerprint(witness(ad.load_scenario(text=_base(witness))))
     return _BASELINES[witness]
 
 
@@ -474,7 +482,7 @@ def test_a_field_changes_what_its_command_computes_or_is_refused(path):
         with pytest.raises(ad.ConfigError, match="^" + message[0].replace(".", r"\.")):
             ad.load_scenario(text=text)
         return
-    s = ad.load_scenario(text=text)
+    s = ad.load_scenario(text=[*_base(witness), yaml])
     assert _fingerprint(witness(s)) != _baseline(witness), f"{path}: {yaml} changed nothing the command computes"
 
 
