@@ -81,14 +81,14 @@ def test_without_graphviz_and_chromium_their_tests_skip_with_the_reason_and_ci_m
     env = {k: v for k, v in os.environ.items() if not k.startswith("ARM_DRAKE_REQUIRE_")}
     env["PATH"] = str(tmp_path)
     root = PACKAGE.parent
-    done = subprocess.run([sys.executable, "-m", "pytest", "-q", "-rs", "-p", "no:cacheprovider", *tests], cwd=root,
+    done = subprocess.run([sys.executable, "-m", "pytest", "-q", "-n", "0", "-rs", "-p", "no:cacheprovider", *tests], cwd=root,
                           env=env, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stdout[-2000:]
     assert "2 skipped" in done.stdout
     assert "no graphviz 'dot' on the PATH (apt-get install graphviz)" in done.stdout
     assert "no chromium, chromium-browser or google-chrome on the PATH (apt-get install chromium)" in done.stdout
     env.update(ARM_DRAKE_REQUIRE_GRAPHVIZ="1", ARM_DRAKE_REQUIRE_BROWSER="1")
-    done = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", *tests], cwd=root,
+    done = subprocess.run([sys.executable, "-m", "pytest", "-q", "-n", "0", "-p", "no:cacheprovider", *tests], cwd=root,
                           env=env, capture_output=True, text=True, timeout=300)
     assert done.returncode == 1 and "2 errors" in done.stdout, done.stdout[-2000:]  # the fixtures fail
     assert "ARM_DRAKE_REQUIRE_GRAPHVIZ=1 but no graphviz" in done.stdout
