@@ -13,10 +13,16 @@ The unit of parallel work is :func:`evaluate_cells`, a pure function of a pickla
 every cell (the reference is an input, the initial state a context value), so the map costs one
 simulation per cell and design. Mapped inline, over a process pool or a Dask client's executor, it
 gives identical results.
+
+Gain scheduling designs a node of its table when a run first needs it. Inline, the one process's table
+serves every cell. Over workers, each would design the same nodes again (all moves start at the design
+pose and cross the same cells): there, the nodes of the cells the moves span are designed first, spread
+over the workers (:func:`design_nodes`), and every worker starts from the whole table.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import pickle
 from dataclasses import dataclass
 from functools import lru_cache
@@ -24,14 +30,14 @@ from functools import lru_cache
 import numpy as np
 
 from ..boundary import count, instance
-from ..errors import SimulationError
+from ..errors import DesignError, SimulationError
 from ..model.linearize import linear_model
 from ..systems.diagrams import MakeClosedLoopDiagram
 from ..systems.kinds import design_state_feedback_of, spec_for
-from ..systems.kinds.gain_scheduled import clear_tables
+from ..systems.kinds.gain_scheduled import GainScheduledDesign, clear_tables, table_for
 from .metrics import step_metrics
 from .closed_loops import loop_sections
-from .parallel import map_units
+from .parallel import InlineExecutor, map_units
 from .progress import progress_bar
 from .robustness import simulation_fields, simulator_config_of
 from .simulate import check_stable_loop, run_reference
@@ -55,6 +61,9 @@ class WorkspaceJob:
         (max overshoot %, max settling s, max final error % of the largest move).
     torque_limits : tuple of 3 float or None
         ``arm.effort_limits`` [N m]: a Drake ``Saturation`` before the arm, as in the step experiments.
+    scheduled_nodes : tuple of (str, dict)
+        Per gain-scheduled design, table nodes already designed (``SchedulingTable.nodes()``), which each
+        worker's table starts from; empty: every node is designed where a run needs it.
     """
 
     arm: object
@@ -64,6 +73,7 @@ class WorkspaceJob:
     simulation: dict
     spec: tuple
     torque_limits: tuple | None = None
+    scheduled_nodes: tuple = ()
 
 
 def workspace_offsets(scenario) -> tuple[np.ndarray, np.ndarray]:
@@ -104,8 +114,58 @@ def make_workspace_job(scenario) -> WorkspaceJob:
 def _loops(job_bytes: bytes):
     # one set of diagrams per worker process and job, reused for every cell
     job = pickle.loads(job_bytes)
+    designs = dict(job.designs)
+    for name, nodes in job.scheduled_nodes:
+        table_for(job.arm, designs[name].spec()).add_nodes(nodes)
     return [(name, MakeClosedLoopDiagram(job.model, sf, plant="nonlinear", arm=job.arm, torque_limits=job.torque_limits))
             for name, sf in job.designs]
+
+
+#: How far beyond the box of the design pose and the targets [rad] the moves' table nodes are designed ahead:
+#: the arm overshoots a little, and q3, held at the design pose, moves a little. A node outside is designed
+#: when a run needs it, as inline.
+NODE_MARGIN_RAD = 0.05
+#: Table nodes per unit of parallel work (about 1.5 s of placements).
+NODES_PER_UNIT = 16
+
+
+def scheduled_node_plan(job: WorkspaceJob) -> list[tuple[str, list]]:
+    """Per gain-scheduled design of ``job``, the table nodes its moves need: the corners of every cell of the
+    box of the design pose and the targets, :data:`NODE_MARGIN_RAD` wider on each side."""
+    poses = np.vstack([np.asarray(job.model.q0, dtype=float)[None, :], job.targets])
+    lower, upper = poses.min(axis=0) - NODE_MARGIN_RAD, poses.max(axis=0) + NODE_MARGIN_RAD
+    return [(name, table_for(job.arm, sf.spec()).nodes_between(lower, upper))
+            for name, sf in job.designs if isinstance(sf, GainScheduledDesign)]
+
+
+def design_nodes(job: WorkspaceJob, unit) -> tuple[str, dict]:
+    """``unit = (design name, nodes)``: those nodes of the design's table, ``(name, {node: (u0, K, G)})``. A node
+    whose placement fails is left out: a run that needs it reports the failure, as it would inline."""
+    name, nodes = unit
+    table = table_for(job.arm, dict(job.designs)[name].spec())
+    designed = {}
+    for node in nodes:
+        try:
+            designed[tuple(node)] = table.node(node)
+        except DesignError:
+            continue
+    return name, designed
+
+
+def with_scheduled_nodes(job: WorkspaceJob, *, executor, progress: bool = False) -> WorkspaceJob:
+    """``job`` with the nodes of :func:`scheduled_node_plan` designed over ``executor`` (a bar counting them)."""
+    plan = scheduled_node_plan(job)
+    units = [(name, nodes[a:a + NODES_PER_UNIT]) for name, nodes in plan for a in range(0, len(nodes), NODES_PER_UNIT)]
+    if not units:
+        return job
+    tables = {name: {} for name, _ in plan}
+    bar = progress_bar(sum(len(nodes) for _, nodes in plan), "workspace: gain tables", "node", progress)
+    for (name, designed), (_, asked) in zip(map_units(executor, design_nodes, job, units,
+                                                      kept="nothing of the map is kept; run it again"), units):
+        tables[name].update(designed)
+        bar.update(len(asked))
+    bar.close()
+    return dataclasses.replace(job, scheduled_nodes=tuple(tables.items()))
 
 
 def clear_caches() -> None:
@@ -179,6 +239,8 @@ def run_workspace(job: WorkspaceJob, *, executor, block: int, progress: bool = F
     """
     instance(job, WorkspaceJob, "run_workspace(job)", "a WorkspaceJob (arm_drake.make_workspace_job)")
     block = count(block, "run_workspace(block)", "cells per block")
+    if not isinstance(executor, InlineExecutor):  # inline, the process's one table serves every cell already
+        job = with_scheduled_nodes(job, executor=executor, progress=progress)
     n = len(job.targets)
     units = [list(range(a, min(a + block, n))) for a in range(0, n, block)]
     bar = progress_bar(n, "workspace", "cell", progress)
@@ -200,5 +262,5 @@ def run_workspace(job: WorkspaceJob, *, executor, block: int, progress: bool = F
     return {"cells": cells, "workspace_designs": designs}
 
 
-__all__ = ["WorkspaceJob", "clear_caches", "evaluate_cells", "make_workspace_job", "move_metrics", "run_workspace",
-           "workspace_offsets"]
+__all__ = ["WorkspaceJob", "clear_caches", "design_nodes", "evaluate_cells", "make_workspace_job", "move_metrics",
+           "run_workspace", "scheduled_node_plan", "with_scheduled_nodes", "workspace_offsets"]

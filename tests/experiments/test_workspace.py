@@ -7,7 +7,9 @@ import pytest
 
 import arm_drake as ad
 from arm_drake.experiments.parallel import default_executor
-from arm_drake.experiments.workspace import make_workspace_job, move_metrics, run_workspace, workspace_offsets
+from arm_drake.experiments.workspace import (clear_caches, make_workspace_job, move_metrics, run_workspace,
+                                             scheduled_node_plan, with_scheduled_nodes, workspace_offsets)
+from arm_drake.systems.kinds.gain_scheduled import table_for
 
 #: Six cells: q1 offsets -1.5, 1.5 and q2 offsets -1.2, 0.15, 1.5 (no null move).
 SMALL = "workspace: {cells: [2, 3], q2_offsets_rad: [-1.2, 1.5], designs: [pole_placement, computed_torque]}"
@@ -91,6 +93,32 @@ def test_inline_two_processes_and_dask_give_the_same_map():
             Client(cluster) as client:
         dask = run_workspace(job, executor=client.get_executor(), block=2)
     assert json.dumps(inline, sort_keys=True) == json.dumps(two, sort_keys=True) == json.dumps(dask, sort_keys=True)
+
+
+#: Four moves of gain scheduling on a coarse table (9 poses a joint: a few dozen nodes).
+SCHEDULED = ("design: {controller: !GainScheduled {poses_per_joint: [9, 9, 9]}}\n"
+             "workspace: {cells: [2, 2], q1_offsets_rad: [-0.6, 0.6], q2_offsets_rad: [-0.6, 0.6], "
+             "designs: [gain_scheduled]}")
+
+
+def test_workers_start_from_the_gain_table_the_moves_need_and_map_what_inline_maps():
+    job = make_workspace_job(ad.load_scenario(text=SCHEDULED))
+    name, sf = job.designs[0]
+    clear_caches()
+    inline = run_workspace(job, executor=ad.InlineExecutor(), block=2)
+    used = set(table_for(job.arm, sf.spec()).nodes())  # what the inline runs designed, each when first needed
+    [(planned_for, planned)] = scheduled_node_plan(job)
+    assert planned_for == name and used and used <= set(planned), sorted(used - set(planned))
+    seeded = with_scheduled_nodes(job, executor=ad.InlineExecutor())
+    assert dict(seeded.scheduled_nodes)[name].keys() == set(planned)
+    clear_caches()
+    again = run_workspace(seeded, executor=ad.InlineExecutor(), block=2)
+    # the runs read the seeded table and designed no node of their own
+    assert table_for(job.arm, sf.spec()).nodes().keys() == set(planned)
+    clear_caches()  # forked workers start with no table of their parent's
+    with default_executor(2) as ex:
+        two = run_workspace(job, executor=ex, block=2)
+    assert json.dumps(inline, sort_keys=True) == json.dumps(again, sort_keys=True) == json.dumps(two, sort_keys=True)
 
 
 @pytest.mark.parametrize(("text", "message"), [

@@ -93,6 +93,29 @@ class SchedulingTable:
             self._nodes[node] = (u0, sf.K, sf.G)
         return self._nodes[node]
 
+    def nodes(self) -> dict:
+        """The nodes designed so far, ``{(i, j, k): (u0, K, G)}`` (a copy: another process's
+        :meth:`add_nodes` takes it)."""
+        return dict(self._nodes)
+
+    def add_nodes(self, nodes: dict) -> None:
+        """Take nodes designed by :meth:`node` elsewhere (another worker's :meth:`nodes`). A node's design is a
+        function of its pose alone, so a run that reads them computes what it would have designed itself."""
+        for key, value in nodes.items():
+            self._nodes.setdefault(tuple(int(i) for i in key), value)
+
+    def nodes_between(self, lower, upper) -> list[tuple[int, int, int]]:
+        """The corners of every cell a pose in the box ``lower <= q <= upper`` [rad] (per joint, unwrapped, of
+        any length) can be in: the nodes a run confined to the box asks :meth:`node` for."""
+        axes = []
+        for k, (lo, hi) in enumerate(zip(np.asarray(lower, dtype=float), np.asarray(upper, dtype=float))):
+            # a sample every half cell along the range finds every cell it crosses, wrapping as _cell does
+            samples = np.linspace(lo, hi, max(2, int(np.ceil((hi - lo) / (self._spacing[k] / 2))) + 1))
+            cells = {min(math.floor(((v + math.pi) % (2 * math.pi)) / self._spacing[k]), self._top[k])
+                     for v in samples.tolist()}
+            axes.append(sorted(cells | {c + 1 for c in cells}))
+        return [(a, b, c) for a in axes[0] for b in axes[1] for c in axes[2]]
+
     def at(self, q) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(u0, K, G) interpolated multilinearly at the pose ``q`` [rad] (each angle wrapped into [-pi, pi)).
 
