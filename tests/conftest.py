@@ -47,15 +47,19 @@ def once_per_run(tmp_path_factory, name, make):
     """``make(folder)`` run once per test run into ``folder``, which is returned; the folder is read-only
     to the tests.
 
-    Under pytest-xdist (the README's ``-n``) every worker has its own session, so a session fixture would run
-    once per worker: the first worker to take the lock makes the folder in the run's shared temporary root,
-    the others wait for it and read it. Without xdist this is a plain session fixture.
+    Under pytest-xdist (``-n auto`` in pyproject.toml's addopts) every worker has its own session, so a
+    session fixture would run once per worker: the first worker to take the lock makes the folder in the
+    run's shared temporary root, the others wait for it and read it. Without xdist, or without POSIX file
+    locks, each process makes its own, as a plain session fixture.
     """
-    if os.environ.get("PYTEST_XDIST_WORKER") is None:
+    try:
+        import fcntl
+    except ImportError:  # not POSIX: no lock to share the folder by
+        fcntl = None
+    if os.environ.get("PYTEST_XDIST_WORKER") is None or fcntl is None:
         folder = tmp_path_factory.mktemp(name)
         make(folder)
         return folder
-    import fcntl
 
     shared = tmp_path_factory.getbasetemp().parent  # the run's root, common to its workers
     folder, done = shared / name, shared / f"{name}.done"
