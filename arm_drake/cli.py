@@ -494,15 +494,12 @@ def cmd_animate(args) -> int:
 def cmd_excite(args) -> int:
     import numpy as np
 
-    from .experiments.closed_loops import check_sections
-    from .experiments.identification import check_identifiable_arm, log_text, run_excitation
+    from .experiments.identification import log_text, run_excitation
     from .fileio import check_output_dir, write_text_atomic
 
     check_output_dir(args.out, "--out")
     cfg = _scenario(args)
-    check_sections(cfg, "excite")
-    check_identifiable_arm(cfg.arm, "identify")  # before the run: its log could not be fitted
-    log = run_excitation(cfg)
+    log = run_excitation(cfg)  # it refuses a section it does not apply, and an arm it cannot fit, before the run
     path = write_text_atomic(Path(args.out) / "excitation.csv", log_text(log))
     ident = cfg.identification
     print(f"wrote {path}: {log.t.size} samples over {log.t[-1]:g} s, every {ident.sample_period_s:g} s")

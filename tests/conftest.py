@@ -74,6 +74,14 @@ def once_per_run(tmp_path_factory, name, make):
     return folder
 
 
+@pytest.hookimpl(tryfirst=True)  # before -m "not slow" deselects by the markers
+def pytest_collection_modifyitems(items):
+    """A test that reads :func:`reproduced` (the whole reproduce) is ``slow``, whether or not it says so."""
+    for item in items:
+        if "reproduced" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.slow)
+
+
 @pytest.fixture(scope="session")
 def reproduced(tmp_path_factory):
     """``arm-drake reproduce`` of the small configuration, run once per test run: its output folder."""

@@ -21,7 +21,6 @@ def _design(payload):
     return next(d for d in payload["designs"] if d["name"] == DESIGN)
 
 
-@pytest.mark.slow  # the reproduce fixture: the whole reproduce, once per run
 def test_the_bottom_line_opens_the_report_with_one_sentence_per_finding(reproduced, results):
     report = (reproduced / "report.md").read_text()
     sections = [line for line in report.splitlines() if line.startswith("## ")]
@@ -38,7 +37,6 @@ def test_the_bottom_line_opens_the_report_with_one_sentence_per_finding(reproduc
         assert f"## {f['section']}. " in report  # the section it points to exists
 
 
-@pytest.mark.slow  # the reproduce fixture: the whole reproduce, once per run
 def test_each_number_equals_the_json_value_it_summarizes(results):
     by, ev = _by(results), results["conclusions"]["evidence"]
     pose = _design(results["compare_designs"])
@@ -76,7 +74,6 @@ def test_each_number_equals_the_json_value_it_summarizes(results):
         assert f"balanced disk margin is {ev['disk_margin'][point][DESIGN]:.3g}" in f["sentence"]
 
 
-@pytest.mark.slow  # the reproduce fixture: the whole reproduce, once per run
 def test_the_verdicts_follow_the_numbers(results):
     beyond, spec = results["bottom_line"]["evidence"], _Spec()
     base = {f["finding"]: f["verdict"] for f in bottom_line_findings(results, beyond, spec)}
@@ -115,7 +112,6 @@ def test_the_evidence_is_the_reports_design_whatever_the_sections_list():
     assert [d["name"] for d in beyond["robustness"]["designs"]] == [DESIGN] and beyond["robustness"]["samples"] == 16
 
 
-@pytest.mark.slow  # the reproduce fixture: the whole reproduce, once per run
 def test_a_failed_run_at_the_pose_is_the_finding(results):
     changed = copy.deepcopy(results)
     pose = _design(changed["compare_designs"])
@@ -125,7 +121,6 @@ def test_a_failed_run_at_the_pose_is_the_finding(results):
     assert f["verdict"] == "Fails on the nonlinear arm" and "the run diverged" in f["sentence"]
 
 
-@pytest.mark.slow  # the reproduce fixture: the whole reproduce, once per run
 def test_the_readme_quotes_the_whole_bottom_line(results):
     # the README quotes the default scenario's bottom line: a sentence per finding, pointing to the same sections
     from pathlib import Path

@@ -3,14 +3,11 @@
 import copy
 import json
 
-import pytest
-
 from arm_drake.report.conclusions import conclusion_rows
 
 VERDICTS = ("supported", "not supported", "depends", "done here")
 
 
-@pytest.mark.slow  # the reproduce fixture: the whole reproduce, once per run
 def test_section_nine_has_a_row_per_claim_with_its_evidence(reproduced):
     report = (reproduced / "report.md").read_text()
     assert "## 9. The report's conclusions, tested" in report
@@ -25,7 +22,6 @@ def test_section_nine_has_a_row_per_claim_with_its_evidence(reproduced):
         assert f"| {r['claim']} |" in report
 
 
-@pytest.mark.slow  # the reproduce fixture: the whole reproduce, once per run
 def test_the_verdicts_follow_the_numbers(reproduced):
     ev = json.loads((reproduced / "results.json").read_text())["conclusions"]["evidence"]
     base = {r[0]: r[2] for r in conclusion_rows(ev)}

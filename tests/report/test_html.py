@@ -24,7 +24,6 @@ def _image_widths(chromium, page, tmp_path):
     return json.loads(title.group(1))
 
 
-@pytest.mark.slow  # the reproduce fixture: the whole reproduce, once per run
 def test_report_html_is_self_contained_with_every_figure_inline(reproduced):
     page = (reproduced / "report.html").read_text(encoding="utf-8")
     md = (reproduced / "report.md").read_text(encoding="utf-8")
@@ -39,7 +38,6 @@ def test_report_html_is_self_contained_with_every_figure_inline(reproduced):
     assert "<h2>Bottom line: the report's design on a real arm</h2>" in page and "<table>" in page
 
 
-@pytest.mark.slow  # the reproduce fixture: the whole reproduce, once per run
 def test_report_html_renders_in_chromium_with_its_figures_visible(reproduced, tmp_path, chromium):
     page = reproduced / "report.html"
     widths = _image_widths(chromium, page, tmp_path)

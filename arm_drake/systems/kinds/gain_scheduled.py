@@ -42,6 +42,14 @@ def wrap(q) -> np.ndarray:
 _CORNERS = np.array(list(np.ndindex(2, 2, 2)))
 
 
+def _axis_cell(qk: float, spacing: float, top: int) -> tuple[int, float]:
+    """On one joint's axis: the lower corner's index of the cell holding the angle ``qk`` [rad] (wrapped into
+    [-pi, pi)) and how far across the cell it is, in [0, 1]. Python floats: it runs at every integrator step."""
+    sk = ((qk + math.pi) % (2 * math.pi)) / spacing  # wrap() into [0, 2 pi), in grid steps
+    lk = min(math.floor(sk), top)
+    return lk, sk - lk
+
+
 class SchedulingTable:
     """The report's design at the poses of a grid over one turn of each joint, designed when first needed.
 
@@ -109,10 +117,9 @@ class SchedulingTable:
         any length) can be in: the nodes a run confined to the box asks :meth:`node` for."""
         axes = []
         for k, (lo, hi) in enumerate(zip(np.asarray(lower, dtype=float), np.asarray(upper, dtype=float))):
-            # a sample every half cell along the range finds every cell it crosses, wrapping as _cell does
+            # a sample every half cell along the range finds every cell it crosses
             samples = np.linspace(lo, hi, max(2, int(np.ceil((hi - lo) / (self._spacing[k] / 2))) + 1))
-            cells = {min(math.floor(((v + math.pi) % (2 * math.pi)) / self._spacing[k]), self._top[k])
-                     for v in samples.tolist()}
+            cells = {_axis_cell(v, self._spacing_list[k], self._top[k])[0] for v in samples.tolist()}
             axes.append(sorted(cells | {c + 1 for c in cells}))
         return [(a, b, c) for a in axes[0] for b in axes[1] for c in axes[2]]
 
@@ -142,10 +149,9 @@ class SchedulingTable:
         # three angles: Python floats cost less per call than numpy's small-array operations
         lower, pairs = [], []
         for qk, spacing, top in zip(np.asarray(q, dtype=float).tolist(), self._spacing_list, self._top):
-            sk = ((qk + math.pi) % (2 * math.pi)) / spacing  # wrap() into [0, 2 pi), in grid steps
-            lk = min(math.floor(sk), top)
+            lk, frac = _axis_cell(qk, spacing, top)
             lower.append(lk)
-            pairs.append((1.0 - (sk - lk), sk - lk))
+            pairs.append((1.0 - frac, frac))
         (a0, a1), (b0, b1), (c0, c1) = pairs  # the corners in np.ndindex(2, 2, 2) order
         weights = np.array([a0 * b0 * c0, a0 * b0 * c1, a0 * b1 * c0, a0 * b1 * c1,
                             a1 * b0 * c0, a1 * b0 * c1, a1 * b1 * c0, a1 * b1 * c1])
