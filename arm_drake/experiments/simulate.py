@@ -357,7 +357,12 @@ def run_reference(cd, r, t_final: float = 6.0, *, estimation_error=None, x_initi
         else:
             u = sample_output(diagram.GetOutputPort("u"), root, Z, t)
         u_applied = u
-        if loop.torque_limits is not None or loop.motor_current is not None:
+        if loop.applied_is_limited_u:
+            # Drake's Saturation is min(max(u, -limit), limit): the same doubles as evaluating its port at every
+            # sample again (which costs a diagram evaluation per sample)
+            limits = loop.torque_limits[:, None]
+            u_applied = np.minimum(np.maximum(u, -limits), limits)
+        elif loop.torque_limits is not None or loop.motor_current is not None:
             u_applied = sample_output(diagram.GetOutputPort("u_applied"), root, Z, t)
     current = voltage = sensed = None
     if loop.x_sensed is not None:

@@ -75,6 +75,9 @@ class ClosedLoop:
         On elastic joints, what the encoders read: the motors' side [rad, rad/s] (``x`` is the links').
     motor_current, motor_voltage : OutputPort or None
         With motors modelled (``arm.drivetrain.motor``): their currents [A] and voltages [V].
+    applied_is_limited_u : bool
+        Whether ``u_applied`` is ``u`` clipped to +-``torque_limits`` and nothing else (no inserts, no
+        motors): a log of ``u`` then gives it without evaluating the diagram again.
     """
 
     plant: object
@@ -101,6 +104,7 @@ class ClosedLoop:
     x_sensed: object = None
     motor_current: object = None
     motor_voltage: object = None
+    applied_is_limited_u: bool = False
 
     def observer(self):
         """The ``LuenbergerObserver`` of the state estimator or of the controller, or None."""
@@ -255,7 +259,9 @@ def AddClosedLoop(builder: DiagramBuilder, controller: Diagram, *, plant: str, m
                       x_sensed=None if sensed is x_port else sensed,
                       motor_current=ports.motor_current, motor_voltage=ports.motor_voltage,
                       reference_derivatives=(controller.GetInputPort("reference_derivatives")
-                                             if controller.HasInputPort("reference_derivatives") else None))
+                                             if controller.HasInputPort("reference_derivatives") else None),
+                      applied_is_limited_u=(torque_limits is not None and not inserts
+                                            and ports.applied_torque is None))
 
 
 def ExportClosedLoopPorts(builder: DiagramBuilder, loop: ClosedLoop, *, reference: bool = True,

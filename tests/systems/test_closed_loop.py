@@ -205,6 +205,49 @@ def test_torque_limits_saturate_the_applied_torque(cfg):
     assert [plant.GetJointActuatorByName(f"motor{i}_actuator").effort_limit() for i in (1, 2, 3)] == [9.0, 9.0, 3.0]
 
 
+@pytest.mark.parametrize("controller, exact", [("!PolePlacement {}", False), ("!ComputedTorque {}", True)])
+def test_the_applied_torque_of_a_limited_loop_is_the_saturation_port_at_every_sample(controller, exact):
+    # u_applied is taken as u clipped to the limits; the same run with the diagram's Saturation port evaluated
+    # at every sample (the general path) must give it: bit for bit where u itself came from the diagram
+    # (computed torque), to rounding where u came from the affine law's product on the samples
+    import dataclasses
+
+    from arm_drake.config import load_scenario
+    from arm_drake.experiments.closed_loops import build_for
+
+    s = load_scenario(text=f"arm: {{effort_limits: [9.0, 9.0, 3.0]}}\ndesign: {{controller: {controller}}}")
+    cd = build_for(s, "sf", "nonlinear")
+    assert cd.loop.applied_is_limited_u
+    fast = run_step(cd, 1, amplitude=0.3, t_final=1.0)
+    cd.loop = dataclasses.replace(cd.loop, applied_is_limited_u=False)
+    general = run_step(cd, 1, amplitude=0.3, t_final=1.0)
+    assert np.array_equal(fast.x, general.x) and np.array_equal(fast.u, general.u)
+    assert np.any(np.abs(general.u_applied) >= np.array([9.0, 9.0, 3.0])[:, None])  # the limits are reached
+    if exact:
+        assert np.array_equal(fast.u_applied, general.u_applied)
+    else:
+        assert np.allclose(fast.u_applied, general.u_applied, rtol=1e-12, atol=1e-12)
+
+
+def test_a_loop_with_a_torque_insert_evaluates_its_applied_torque(equilibrium, cfg):
+    # an insert between the command and the limits: the applied torque is not the clipped command
+    from pydrake.systems.primitives import MatrixGain
+
+    m, c = equilibrium
+
+    def halve(builder, port):
+        gain = builder.AddNamedSystem("halve", MatrixGain(0.5 * np.eye(3)))
+        builder.Connect(port, gain.get_input_port())
+        return gain.get_output_port()
+
+    limits = np.array([4.0, 4.0, 1.0])
+    cd = MakeClosedLoopDiagram(m, c.sf, plant="nonlinear", arm=cfg.arm, torque_limits=limits, inserts=[halve])
+    assert not cd.loop.applied_is_limited_u
+    run = run_step(cd, 1, amplitude=0.05, t_final=0.5)
+    assert np.allclose(run.u_applied, np.clip(0.5 * run.u, -limits[:, None], limits[:, None]), rtol=1e-9, atol=1e-9)
+    assert not np.allclose(run.u_applied, np.clip(run.u, -limits[:, None], limits[:, None]))
+
+
 def test_a_loop_on_an_estimate_is_named_as_such(eq15):
     # with L the law runs on the observer's estimate: its name says so, not "state_feedback_linear" alone
     m, c = eq15
