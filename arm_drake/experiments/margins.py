@@ -181,15 +181,24 @@ def channel_crossings(S, j: int, omega) -> tuple[np.ndarray, np.ndarray]:
     def l_of(w):
         return 1.0 / response(S, w)[j, j] - 1.0
 
+    A, B, C, D = (np.asarray(m, dtype=float) for m in (S.A, S.B, S.C, S.D))
+    eye = np.eye(A.shape[0])
+
+    def l_at(w: float) -> complex:
+        # one frequency, for brentq: S's j-th column alone, from arrays taken once (the root search evaluates
+        # it about fifteen times per crossing)
+        s_jj = C[j] @ np.linalg.solve(1j * w * eye - A, B[:, j]) + D[j, j] if A.shape[0] else D[j, j]
+        return 1.0 / s_jj - 1.0
+
     lw = l_of(omega)
     # phase crossovers: angle(-l) through 0, where Re l <= 0 (its jump by 2 pi, where l crosses the positive
     # real axis, is no crossover)
     idx = np.nonzero(np.diff(np.sign(np.angle(-lw))))[0]
     idx = idx[np.real(lw[idx]) <= 0]
-    w180 = np.array([brentq(lambda w: float(np.angle(-l_of(w))[0]), omega[i], omega[i + 1]) for i in idx])
+    w180 = np.array([brentq(lambda w: float(np.angle(-l_at(w))), omega[i], omega[i + 1]) for i in idx])
     # gain crossovers: |l| through 1
     idc = np.nonzero(np.diff(np.sign(np.abs(lw) - 1.0)))[0]
-    wc = np.array([brentq(lambda w: float(np.abs(l_of(w))[0] - 1.0), omega[i], omega[i + 1]) for i in idc])
+    wc = np.array([brentq(lambda w: float(abs(l_at(w)) - 1.0), omega[i], omega[i + 1]) for i in idc])
     with np.errstate(divide="ignore"):
         gm = 1.0 / np.abs(l_of(w180)) if w180.size else np.zeros(0)
     pm = np.remainder(np.angle(l_of(wc), deg=True), 360.0) - 180.0 if wc.size else np.zeros(0)
