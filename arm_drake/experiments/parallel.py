@@ -199,6 +199,81 @@ def default_executor(workers: int) -> Executor:
     return ProcessPool(max_workers=workers, mp_context=ctx, initializer=_quiet_worker, initargs=(os.getpid(),))
 
 
+def start_workers(executor, modules=()) -> bool:
+    """Import ``modules`` here, then start a local process pool's workers at once (forked from this thread, with
+    those modules loaded, before any other thread of this process runs work: a fork while another thread holds
+    a module's import lock would leave the worker waiting on that lock for ever).
+
+    Returns whether ``executor`` is such a pool, so that :func:`ahead` may hand it work from other threads.
+    """
+    import importlib
+
+    if not isinstance(executor, ProcessPool):
+        return False
+    for name in modules:
+        importlib.import_module(name)
+    executor.submit(int).result()  # the stdlib pool forks every worker at its first submit
+    return True
+
+
+class Ahead:
+    """``fn(*args, **kwargs)`` started now, in a thread of this process, its result (or its exception) taken
+    later with :meth:`result`: for work that hands its units to a process pool and waits for them, so that the
+    pool's workers run it while this process goes on with work of its own.
+
+    The thread is a daemon: a run that stops (Ctrl-C, SIGTERM and errors are raised in the main thread) does
+    not wait for it; the pool's own stop ends its units, and the thread's waits end with them.
+    """
+
+    def __init__(self, fn, *args, **kwargs):
+        import threading
+
+        self._done = threading.Event()
+        self._outcome: tuple = (None, None)
+
+        def run():
+            try:
+                self._outcome = (fn(*args, **kwargs), None)
+            except BaseException as exc:  # noqa: BLE001 - handed to the caller of result(), as a future does
+                self._outcome = (None, exc)
+            finally:
+                self._done.set()
+
+        threading.Thread(target=run, name=f"arm_drake-ahead-{getattr(fn, '__name__', 'work')}", daemon=True).start()
+
+    def result(self):
+        """The return value of the call, once it has ended; its exception is raised here."""
+        self._done.wait()
+        value, exc = self._outcome
+        if exc is not None:
+            raise exc
+        return value
+
+
+class Deferred:
+    """``fn(*args, **kwargs)``, run when :meth:`result` is first asked for (:func:`ahead` without a pool)."""
+
+    def __init__(self, fn, *args, **kwargs):
+        self._call = (fn, args, kwargs)
+        self._value = None
+        self._ran = False
+
+    def result(self):
+        """The return value of the call (run now, the first time)."""
+        if not self._ran:
+            fn, args, kwargs = self._call
+            self._value, self._ran = fn(*args, **kwargs), True
+        return self._value
+
+
+def ahead(started: bool, fn, *args, **kwargs):
+    """``fn(*args, **kwargs)`` as an :class:`Ahead` when ``started`` (:func:`start_workers` said the executor
+    is a local pool), else :class:`Deferred`: run inline when its result is asked for, in the caller's order,
+    as before (an inline run has no idle worker to give it to, and a Dask client's is not shared with threads
+    here)."""
+    return Ahead(fn, *args, **kwargs) if started else Deferred(fn, *args, **kwargs)
+
+
 #: The fields of Drake's ``SimulatorConfig`` (it does not pickle: a job carries them as a dict).
 SIMULATOR_FIELDS = ("integration_scheme", "max_step_size", "accuracy", "use_error_control", "target_realtime_rate",
                     "publish_every_time_step", "start_time")

@@ -28,22 +28,34 @@ def _fmt(v, digits=3):
     return "-" if v is None else f"{v:.{digits}g}"
 
 
-def conclusions_evidence(cfg, results: dict, *, executor=None) -> dict:
-    """The numbers the verdicts rest on (into ``results["conclusions"]``); ``executor`` runs the margins' designs
-    and the sampled runs."""
+#: The designs whose margins the conclusions compare: the report's state feedback and its two observers.
+MARGIN_DESIGNS = ("pole_placement", "pole_placement+luenberger", "pole_placement+kalman")
+
+
+def conclusions_runs(cfg, *, executor=None) -> dict:
+    """The experiments the verdicts rest on, which need nothing of the other sections: the margins of
+    :data:`MARGIN_DESIGNS` and the report's design sampled at :data:`CONCLUSION_RATES_HZ` (``{"margins",
+    "digital"}``, their payloads); ``executor`` runs their designs and runs."""
+    margins = run_experiment("margins", cfg, "nonlinear", only=MARGIN_DESIGNS, executor=executor).payload
+    digital_cfg = dataclasses.replace(cfg, digital=dataclasses.replace(
+        cfg.digital, sample_rates_hz=list(CONCLUSION_RATES_HZ), designs=["pole_placement"]))
+    digital = run_experiment("digital", digital_cfg, "nonlinear", executor=executor).payload
+    return {"margins": margins, "digital": digital}
+
+
+def conclusions_evidence(cfg, results: dict, *, executor=None, runs: dict | None = None) -> dict:
+    """The numbers the verdicts rest on (into ``results["conclusions"]``): ``runs`` (:func:`conclusions_runs`,
+    run here on ``executor`` when not given) with sections 4 and 7 of ``results``."""
     pairs = results["compare"]["pairs"]
     diag = [p for p in pairs if p["input"] == p["output"]]
     worst = {k: max(p[k] for p in diag) for k in ("sf_settling_time_s", "obc_settling_time_s",
                                                    "obc_estimation_error_settling_time_s")}
-    names = ("pole_placement", "pole_placement+luenberger", "pole_placement+kalman")
-    margins = run_experiment("margins", cfg, "nonlinear", only=names, executor=executor).payload
+    runs = conclusions_runs(cfg, executor=executor) if runs is None else runs
+    names, margins, digital = MARGIN_DESIGNS, runs["margins"], runs["digital"]
     by = {d["name"]: d["margins"] for d in margins["designs"]}
     # the margins with the gain range [dB] and phase [deg] each guarantees (for the bottom line), and the margins
     disk_full = {point: {n: by[n][point]["multivariable"] for n in names} for point in ("input", "output")}
     disk = {point: {n: m["disk_margin"] for n, m in by_name.items()} for point, by_name in disk_full.items()}
-    digital_cfg = dataclasses.replace(cfg, digital=dataclasses.replace(
-        cfg.digital, sample_rates_hz=list(CONCLUSION_RATES_HZ), designs=["pole_placement"]))
-    digital = run_experiment("digital", digital_cfg, "nonlinear", executor=executor).payload
     coarse = next(r for r in digital["runs"] if r["delay_samples"] or r["encoder_counts_per_rev"] is not None)
     disturbance = {d["kind"]: d["disturbance"] for d in results["compare_designs"]["designs"]}
     offset = {k: max(v["steady_state_error_rad"]) if v.get("steady_state_error_rad") else None
@@ -106,10 +118,11 @@ def conclusion_rows(ev: dict) -> list[list[str]]:
     return rows
 
 
-def conclusions_section(cfg, results: dict, progress, *, executor=None) -> list[str]:
-    """Section 9's Markdown; the evidence goes into ``results["conclusions"]``."""
+def conclusions_section(cfg, results: dict, progress, *, executor=None, run=None) -> list[str]:
+    """Section 9's Markdown; the evidence goes into ``results["conclusions"]``. ``run``, when given, is
+    :func:`conclusions_runs` started earlier: its ``result()`` is taken here."""
     progress("the report's conclusions, tested: margins and sampled runs of its design")
-    ev = conclusions_evidence(cfg, results, executor=executor)
+    ev = conclusions_evidence(cfg, results, executor=executor, runs=None if run is None else run.result())
     rows = conclusion_rows(ev)
     results["conclusions"] = {"evidence": ev, "rows": [dict(zip(("claim", "evidence", "verdict"), r)) for r in rows]}
     return [
@@ -123,4 +136,5 @@ def conclusions_section(cfg, results: dict, progress, *, executor=None) -> list[
     ]
 
 
-__all__ = ["CONCLUSION_RATES_HZ", "conclusion_rows", "conclusions_evidence", "conclusions_section"]
+__all__ = ["CONCLUSION_RATES_HZ", "MARGIN_DESIGNS", "conclusion_rows", "conclusions_evidence", "conclusions_runs",
+           "conclusions_section"]

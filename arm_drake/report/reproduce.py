@@ -22,6 +22,7 @@ from ..design.placement import PLACEMENT, pole_imaginary_parts, report_poles
 from ..experiments.closed_loops import check_sections
 from ..experiments.compare import compare, report_code_matrices
 from ..experiments.metrics import PAIRS, exact_step_metrics
+from ..experiments.parallel import ahead, start_workers
 from ..experiments.simulate import simulate_steps
 from ..experiments.suite import run_experiment
 from ..fileio import atomic_folder, write_text_atomic
@@ -32,10 +33,16 @@ from ..systems.graphviz import export_graphviz
 from ..systems.kinds import design_controller
 from .bottom_line import BOTTOM_LINE_SAMPLES, beyond_pose_evidence, beyond_pose_section, bottom_line_findings, \
     bottom_line_section
-from .conclusions import conclusions_section
+from .conclusions import conclusions_runs, conclusions_section
 from .experiments import experiment_figures, experiment_table
 from .html import markdown_to_html
 from .tables import format_table, model_payload, to_json, versus_rows
+
+
+#: What the workers' units import (placement: scipy.signal; the margins: python-control and scipy.optimize;
+#: figures: matplotlib), imported before the workers are forked, which then inherit them: each would otherwise
+#: import them itself, about a second each.
+WORKER_MODULES = ("scipy.signal", "scipy.optimize", "control", "matplotlib.figure")
 
 
 class _Progress:
@@ -147,11 +154,12 @@ def decoupling_section(cfg, eq15, comp, results: dict, *, progress, allow_large:
     ]
 
 
-def designs_section(cfg, out: Path, results: dict, progress, *, executor=None) -> list[str]:
-    """Section 7: every design through the steps, a disturbance, noise and torque limits (``compare-designs``)."""
+def designs_section(cfg, out: Path, results: dict, progress, *, executor=None, run=None) -> list[str]:
+    """Section 7: every design through the steps, a disturbance, noise and torque limits (``compare-designs``;
+    ``run``, when given, is that experiment started earlier: its ``result()`` is taken here)."""
 
     progress("designs compared on the nonlinear arm: steps, disturbance, noise, torque limits")
-    result = run_experiment("compare-designs", cfg, "nonlinear", executor=executor)
+    result = run_experiment("compare-designs", cfg, "nonlinear", executor=executor) if run is None else run.result()
     results["compare_designs"] = result.payload
     figures = experiment_figures(result, cfg, out / "designs", executor=executor)
     d, nz = cfg.disturbance, cfg.noise
@@ -185,6 +193,16 @@ def control_section(cfg, progress, out: Path, allow_large: bool = False, *, exec
     dcfg, scfg, simcfg = cfg.design, cfg.search, cfg.simulation
     results: dict = {}
     lines: list[str] = []
+    # Sections 7, 9 and 10 run experiments that need nothing of the sections before them: on a local pool they
+    # start now, on its workers, while this process runs the searches, Fig2 and Fig5 (one core would otherwise
+    # idle through them); inline they run at their sections, as they are written.
+    started = start_workers(executor, WORKER_MODULES)
+    if started:
+        progress("started on the workers ahead of their sections: the designs compared (7), the conclusions' "
+                 "margins and sampled runs (9), the perturbed arms, the workspace map and the large motion (10)")
+    designs_run = ahead(started, run_experiment, "compare-designs", cfg, "nonlinear", executor=executor)
+    conclusions_run = ahead(started, conclusions_runs, cfg, executor=executor)
+    beyond_run = ahead(started, beyond_pose_evidence, cfg, executor=executor)
     eq15 = linear_model(cfg, "eq15", "report")
     drake_rep = linear_model(cfg, "drake", "report")
     drake_eq = linear_model(cfg, "drake", "equilibrium")
@@ -317,7 +335,7 @@ def control_section(cfg, progress, out: Path, allow_large: bool = False, *, exec
 
     # --- beyond the report: decoupling and the designs compared -------------------------
     lines += decoupling_section(cfg, eq15, comp, results, progress=progress, allow_large=allow_large)
-    lines += designs_section(cfg, out, results, progress, executor=executor)
+    lines += designs_section(cfg, out, results, progress, executor=executor, run=designs_run)
 
     # --- figures and graphviz ------------------------------------------------------------
     progress("figures and graphviz")
@@ -355,9 +373,9 @@ def control_section(cfg, progress, out: Path, allow_large: bool = False, *, exec
         "![landscape](search_landscape.png) ![poles](pole_map.png)",
         "",
     ]
-    lines += conclusions_section(cfg, results, progress, executor=executor)
+    lines += conclusions_section(cfg, results, progress, executor=executor, run=conclusions_run)
     progress(f"beyond the pose: {BOTTOM_LINE_SAMPLES} perturbed arms, the workspace map and the large motion")
-    beyond = beyond_pose_evidence(cfg, executor=executor)
+    beyond = beyond_run.result()
     lines += beyond_pose_section(beyond)
     findings = bottom_line_findings(results, beyond, scfg)
     results["bottom_line"] = {"evidence": beyond, "findings": findings}

@@ -155,3 +155,48 @@ def test_a_worker_stuck_on_a_killed_workers_lock_does_not_hang_the_pools_end():
     for p in survivors:  # a hung pool would leave them: do not leave them to the rest of the suite
         os.kill(p.pid, signal.SIGKILL)
     assert ended.is_set(), "the pool's end hung on a worker blocked on the dead worker's lock"
+
+
+def _square_on(executor, x):
+    return list(executor.map(pow, [x, x + 1], [2, 2]))
+
+
+def _this_thread():
+    import threading
+
+    t = threading.current_thread()
+    return t.name, t.daemon, t is threading.main_thread()
+
+
+def _fail(message):
+    raise ConfigError(message)
+
+
+def test_work_started_ahead_runs_on_the_pool_beside_this_thread_and_hands_back_its_result_or_error():
+    import sys
+
+    from arm_drake.experiments.parallel import Ahead, Deferred, ahead, default_executor, start_workers
+
+    assert start_workers(InlineExecutor(), ["json"]) is False  # inline: nothing to start, nothing ahead
+    assert isinstance(ahead(False, _square_on, InlineExecutor(), 3), Deferred)
+    with default_executor(2) as pool:
+        sys.modules.pop("colorsys", None)
+        assert start_workers(pool, ["colorsys"]) is True
+        assert "colorsys" in sys.modules  # imported here first, so the forked workers have it
+        assert len(pool._processes) == 2 and all(p.is_alive() for p in pool._processes.values())
+        work = ahead(True, _square_on, pool, 3)
+        assert isinstance(work, Ahead) and work.result() == [9, 16] and work.result() == [9, 16]
+        # in a daemon thread of its own, not this one: a stop (raised in the main thread) does not wait for it
+        assert ahead(True, _this_thread).result() == ("arm_drake-ahead-_this_thread", True, False)
+        failing = ahead(True, _fail, "alpha: expected 3 numbers")
+        with pytest.raises(ConfigError, match=r"^alpha: expected 3 numbers$"):
+            failing.result()
+
+
+def test_deferred_work_runs_once_when_its_result_is_first_asked_for():
+    from arm_drake.experiments.parallel import Deferred
+
+    calls = []
+    work = Deferred(lambda x: calls.append(x) or x * 2, 21)
+    assert calls == []
+    assert work.result() == 42 and work.result() == 42 and calls == [21]
