@@ -167,11 +167,11 @@ def response(sys, omega) -> np.ndarray:
     return np.moveaxis(G, 0, -1)
 
 
-def channel_crossings(S, j: int, omega) -> tuple[np.ndarray, np.ndarray]:
+def channel_crossings(S, j: int, omega, sjj=None) -> tuple[np.ndarray, np.ndarray]:
     """(gain margins [-], phase margins [deg]) of channel ``j``'s loop ``l_j = 1 / S_jj - 1``: every crossing on
     ``omega``'s range, as python-control's ``stability_margins(..., returnall=True)`` finds them in a frequency
     response (a sign change between grid points, then brentq), but brentq runs on the exact response here,
-    not on a spline of the grid.
+    not on a spline of the grid. ``sjj``: S_jj on ``omega`` when the caller has it (:func:`response`'s).
 
     Written by hand: the spline's evaluations (half a million ``splev`` calls for the margins experiment) were
     a third of its time.
@@ -190,7 +190,7 @@ def channel_crossings(S, j: int, omega) -> tuple[np.ndarray, np.ndarray]:
         s_jj = C[j] @ np.linalg.solve(1j * w * eye - A, B[:, j]) + D[j, j] if A.shape[0] else D[j, j]
         return 1.0 / s_jj - 1.0
 
-    lw = l_of(omega)
+    lw = l_of(omega) if sjj is None else 1.0 / np.asarray(sjj) - 1.0
     # phase crossovers: angle(-l) through 0, where Re l <= 0 (its jump by 2 pi, where l crosses the positive
     # real axis, is no crossover)
     idx = np.nonzero(np.diff(np.sign(np.angle(-lw))))[0]
@@ -488,7 +488,7 @@ def loop_margins(Lsys, names, omega=OMEGA) -> dict:
     per = []
     for j, name in enumerate(names):
         sjj = Sw[j, j]
-        gms, pms = channel_crossings(S, j, omega)
+        gms, pms = channel_crossings(S, j, omega, sjj)
         gains = [20 * math.log10(g) for g in np.atleast_1d(gms) if np.isfinite(g) and g > 0]
         l0 = 1.0 / S0[j, j] - 1.0 if abs(S0[j, j]) > 1e-12 else np.inf
         if np.isfinite(l0) and abs(l0.imag) <= 1e-9 * max(1.0, abs(l0)) and l0.real < 0:

@@ -279,6 +279,8 @@ def test_each_loop_crossing_agrees_with_python_controls_on_its_spline(model):
     found = 0
     for j in range(k):
         gm, pm = channel_crossings(S, j, OMEGA)
+        given = channel_crossings(S, j, OMEGA, Sw[j, j])  # the response the caller has: the same crossings
+        assert np.array_equal(given[0], gm) and np.array_equal(given[1], pm)
         want_gm, want_pm, *_ = ct.stability_margins(ct.frd(1.0 / Sw[j, j] - 1.0, OMEGA), returnall=True)
         np.testing.assert_allclose(np.sort(gm), np.sort(np.atleast_1d(want_gm)), rtol=1e-3)
         np.testing.assert_allclose(np.sort(pm), np.sort(np.atleast_1d(want_pm)), atol=1e-3)
