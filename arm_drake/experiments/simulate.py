@@ -99,9 +99,9 @@ def sample_output(port, root_context, Z, t) -> np.ndarray:
     """
     ctx = root_context.Clone()
     out = np.empty((port.size(), t.size))
-    for k in range(t.size):
-        ctx.SetTime(float(t[k]))
-        ctx.SetContinuousState(Z[:, k])  # through the context, so cached outputs are invalidated
+    for k, (tk, zk) in enumerate(zip(t.tolist(), Z.T)):
+        # through the context, so cached outputs are invalidated (one call for the time and the state)
+        ctx.SetTimeAndContinuousState(tk, zk)
         out[:, k] = port.Eval(ctx)
     return out
 

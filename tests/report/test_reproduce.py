@@ -103,3 +103,56 @@ def test_a_report_made_on_a_pool_with_work_started_ahead_is_the_inline_one(repro
     assert here == pooled
     text = (inline / "report.md").read_text().replace(str(cfg), "CONFIG")
     assert text == (reproduced / "report.md").read_text().replace(str(reproduced.parent / "small.yaml"), "CONFIG")
+
+
+@pytest.mark.slow
+def test_a_report_stopped_while_its_sections_run_ahead_ends_at_once_with_nothing_left_running(tmp_path):
+    # SIGTERM to the command while the workers run sections 7, 9 and 10 ahead and this process the searches:
+    # one line, status 143, the previous report whole, and no worker or thread left behind
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from conftest import SMALL_SEARCH
+
+    if (os.cpu_count() or 1) < 2:
+        pytest.skip("one core: nothing runs ahead")
+    cfg = tmp_path / "small.yaml"
+    cfg.write_text(SMALL_SEARCH)
+    out = tmp_path / "rep"
+    out.mkdir()
+    (out / "report.md").write_text("previous report\n")
+    (out / MARKER).write_text("written by an earlier run\n")
+    proc = subprocess.Popen([sys.executable, "-m", "arm_drake.cli", "reproduce", "--config", str(cfg), "--out",
+                             str(out)], cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    try:
+        seen = []
+        while not any("ahead of their sections" in line for line in seen):
+            line = proc.stderr.readline()
+            assert line, "".join(seen)  # the command ended before its work started ahead
+            seen.append(line)
+        time.sleep(1.0)
+        assert proc.poll() is None
+        start = time.monotonic()
+        os.kill(proc.pid, signal.SIGTERM)
+        _, err = proc.communicate(timeout=60)
+        took = time.monotonic() - start
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 143, err
+    assert err.strip().splitlines()[-1] == "arm-drake: terminated (SIGTERM); earlier outputs are unchanged"
+    assert "Traceback" not in err and took < 10, (took, err)
+    assert (out / "report.md").read_text() == "previous report\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["rep", "small.yaml"]  # no half-built folder beside it
+    deadline = time.monotonic() + 5.0  # the pool's workers end with it (a dying one may take a moment)
+    while True:
+        try:
+            os.killpg(proc.pid, 0)
+        except ProcessLookupError:
+            break
+        assert time.monotonic() < deadline, "a process of the command's group outlived it"
+        time.sleep(0.1)
