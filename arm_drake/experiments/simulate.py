@@ -354,6 +354,10 @@ def run_reference(cd, r, t_final: float = 6.0, *, estimation_error=None, x_initi
             # the report's controllers: u = u0 + G r - K (x - x0 or x_hat), on all samples at once
             dev = x_hat if x_hat is not None else x - loop.x0[:, None]
             u = loop.u0[:, None] + (cd.law.G @ r)[:, None] - cd.law.K @ dev
+        elif cd.state_torque is not None and loop.x_sensed is None:
+            # a kind that gives its torque at many states at once, its controller on the plant's state (an
+            # elastic arm's encoders read the motors instead: evaluated below) and the fixed reference
+            u = cd.state_torque(x, r)
         else:
             u = sample_output(diagram.GetOutputPort("u"), root, Z, t)
         u_applied = u

@@ -9,6 +9,7 @@ scripts all build their loops here: the design's kind gives the controller
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -78,6 +79,10 @@ class ControlDiagram:
     law : StateFeedbackDesign or None
         With ``affine_u``: the K and G the affine law runs (the design's, the default, or a model-based
         kind's linear equivalent on the linear model).
+    state_torque : callable or None
+        ``state_torque(x, r)``: the controller's ``u`` at many states at once, for a kind that gives it
+        (:attr:`~arm_drake.systems.kinds.registry.ControllerKind.state_torque`) running on the plant's state
+        (no observer, not sampled).
     delay_s : float
         A sampled controller's computation delay [s] (``delay_samples`` x the period): a run must be longer.
     """
@@ -93,6 +98,7 @@ class ControlDiagram:
     sample_period_s: float | None = None
     held_torque_logs: dict = field(default_factory=dict)
     law: object = None
+    state_torque: Callable | None = None
     delay_s: float = 0.0
 
     def __post_init__(self):
@@ -142,12 +148,15 @@ class LoopController:
         The law is ``u0 + G r - K (x - x0 or x_hat)`` with ``law``'s K and G.
     law : StateFeedbackDesign or None
         The K and G of an affine law: the design's, or a model-based kind's linear equivalent.
+    state_torque : callable or None
+        The kind's torque at many states at once, for its own controller on the measured state (no observer).
     """
 
     controller: Diagram
     estimator: Diagram | None = None
     affine: bool = True
     law: object = None
+    state_torque: Callable | None = None
 
 
 def MakeLoopController(model, design, *, plant: str, arm=None, L=None, observer_form: str = "estimator",
@@ -199,7 +208,8 @@ def MakeLoopController(model, design, *, plant: str, arm=None, L=None, observer_
                                         trajectory=trajectory)
     gains = design if affine else None
     if L is None:
-        return LoopController(controller=law, affine=affine, law=gains)
+        own = kind.state_torque(law) if kind is not None and kind.state_torque is not None and not affine else None
+        return LoopController(controller=law, affine=affine, law=gains, state_torque=own)
     if observer_form == "compensator":
         if affine:  # the report's Eq20: one linear system
             return LoopController(controller=MakeObserverBasedController(design, L, model, x0=x0, u0=u0,
@@ -411,7 +421,7 @@ def MakeClosedLoopDiagram(model, design, *, plant: str, arm=None, L=None, observ
     return ControlDiagram(diagram=diagram, loop=loop, model=model, design=design,
                           L=None if L is None else np.asarray(L, dtype=float), affine_u=affine and not sampled, loggers=sinks, visualizer=visualizer,
                           sample_period_s=float(implementation.sample_period_s) if sampled else None,
-                          law=made.law,
+                          law=made.law, state_torque=None if sampled else made.state_torque,
                           delay_s=implementation.delay_samples * float(implementation.sample_period_s) if sampled
                           else 0.0,
                           held_torque_logs=held)

@@ -50,6 +50,14 @@ def _axis_cell(qk: float, spacing: float, top: int) -> tuple[int, float]:
     return lk, sk - lk
 
 
+def _axis_cells(q: np.ndarray, spacing: np.ndarray, top: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_axis_cell` of every angle of ``q`` (T, 3) at once, the same doubles (the same IEEE operations,
+    elementwise; tested): lower corners (T, 3) int and fractions (T, 3)."""
+    sk = np.remainder(q + math.pi, 2 * math.pi) / spacing
+    lk = np.minimum(np.floor(sk), top)
+    return lk.astype(int), sk - lk
+
+
 class SchedulingTable:
     """The report's design at the poses of a grid over one turn of each joint, designed when first needed.
 
@@ -138,6 +146,29 @@ class SchedulingTable:
         weights, (u0s, _, _, M) = self._cell(q)
         return weights @ (u0s + (M @ np.concatenate((error, qdot))).reshape(8, 3))
 
+    def torques(self, q, error, qdot) -> np.ndarray:
+        """:meth:`torque` at many poses at once: ``q``, ``error``, ``qdot`` (T, 3) each -> (T, 3) [N m].
+
+        The same corners and weights as :meth:`torque` sample by sample (the weights are the same doubles); the
+        blend is one batched product per cell, so it equals :meth:`torque` to rounding. A run's logged torques
+        come from here instead of one evaluation of the diagram per sample.
+        """
+        q, error, qdot = (np.atleast_2d(np.asarray(v, dtype=float)) for v in (q, error, qdot))
+        lower, frac = _axis_cells(q, self._spacing, self.counts - 2)
+        a, b, c = ((1.0 - frac[:, k], frac[:, k]) for k in range(3))
+        weights = np.stack([a[i] * b[j] * c[k] for i, j, k in _CORNERS], axis=1)  # np.ndindex(2, 2, 2) order
+        keys, where = np.unique(np.hstack([lower, weights != 0.0]), axis=0, return_inverse=True)
+        z = np.hstack([error, qdot])
+        out = np.empty((q.shape[0], 3))
+        for g, key in enumerate(keys):
+            rows = np.flatnonzero(where.ravel() == g)
+            u0s, M = np.zeros((8, 3)), np.zeros((24, 6))
+            for k in np.flatnonzero(key[3:]):
+                u0, K, G = self.node(key[:3] + _CORNERS[k])
+                u0s[k], M[3 * k:3 * k + 3] = u0, np.hstack([G, -K[:, 3:]])
+            out[rows] = np.einsum("nk,nkj->nj", weights[rows], u0s + (z[rows] @ M.T).reshape(-1, 8, 3))
+        return out
+
     def _cell(self, q):
         """The 8 corner weights at ``q`` and the corners' (u0, K, G) stacked, (8, 3), (8, 3, 6), (8, 3, 3), with
         ``[G, -K[:, 3:]]`` of every corner stacked as a (24, 6) matrix.
@@ -224,6 +255,14 @@ class GainScheduledLaw(LeafSystem):
         self._state = self.DeclareVectorInputPort("state", 6)
         self._u = self.DeclareVectorOutputPort("u", BasicVector(3), self._calc_u)
 
+    def torques_at(self, x, reference) -> np.ndarray:
+        """The output ``u`` [N m] at many states at once: ``x`` (6, T) [rad, rad/s] on the ``state`` input,
+        ``reference`` (3,) [rad] on the ``reference`` input; (3, T), equal to the port's value at each to
+        rounding (:meth:`SchedulingTable.torques`)."""
+        x = np.asarray(x, dtype=float)
+        q, qdot = x[:3].T, x[3:].T
+        return self._table.torques(q, self._q0 + np.asarray(reference, dtype=float) - q, qdot).T
+
     def _calc_u(self, context, output):
         x = self._state.Eval(context)
         q, qdot = x[:3], x[3:]
@@ -269,5 +308,10 @@ def entries(model, spec, sf) -> dict:
     return {"poses_per_joint": list(spec.poses_per_joint)}
 
 
+def state_torque(controller):
+    """The scheduled law's torque at many states at once (:meth:`GainScheduledLaw.torques_at`)."""
+    return controller.GetSubsystemByName("scheduled_law").torques_at
+
+
 KIND = ControllerKind(name="gain_scheduled", schema=GainScheduled, design=design, make_controller=make_controller,
-                      affine=False, entries=entries, needs_arm=True)
+                      affine=False, entries=entries, needs_arm=True, state_torque=state_torque)

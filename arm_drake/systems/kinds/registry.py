@@ -104,6 +104,14 @@ class ControllerKind:
         the zero-order-hold model (``implementation.gain: discrete``; the
         prescaler of the sampled loop follows);
         None: the kind has no discrete design (refused in one line).
+    state_torque : callable or None
+        ``state_torque(controller) -> f`` for a controller without state of
+        its own (not ``affine``): ``f(x, r)`` is its ``u`` [N m] at many states
+        at once, ``x`` (6, T) on its ``state`` input and ``r`` (3,) on its
+        ``reference`` input, (3, T), equal to the port to rounding. A run on
+        the controller's own state then takes its logged torque from it
+        instead of evaluating the diagram at each sample. None: the diagram
+        is evaluated.
     """
 
     name: str
@@ -118,6 +126,7 @@ class ControllerKind:
     continuous_state: bool = False
     accepts_estimate: bool = True
     discrete_gain: Callable | None = None
+    state_torque: Callable | None = None
 
 
 _KINDS: dict[str, ControllerKind] = {}
