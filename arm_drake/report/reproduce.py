@@ -22,7 +22,7 @@ from ..design.placement import PLACEMENT, pole_imaginary_parts, report_poles
 from ..experiments.closed_loops import check_sections
 from ..experiments.compare import compare, report_code_matrices
 from ..experiments.metrics import PAIRS, exact_step_metrics
-from ..experiments.parallel import ahead, start_workers
+from ..experiments.parallel import InlineExecutor, ahead, start_workers
 from ..experiments.simulate import simulate_steps
 from ..experiments.suite import run_experiment
 from ..fileio import atomic_folder, write_text_atomic
@@ -114,8 +114,10 @@ def model_section(cfg, progress) -> tuple[list[str], dict]:
     return lines, {"models": results}
 
 
-def decoupling_section(cfg, eq15, comp, results: dict, *, progress, allow_large: bool = False) -> list[str]:
-    """Section 6: the decoupling design at the printed alpha beside the report's, and the decoupled search."""
+def decoupling_section(cfg, eq15, comp, results: dict, *, progress, allow_large: bool = False,
+                       search_executor=None) -> list[str]:
+    """Section 6: the decoupling design at the printed alpha beside the report's, and the decoupled search
+    (its blocks on ``search_executor``; by default a pool of its own)."""
     import dataclasses
 
     # lazy: scipy's and python-control's placement, only for a search
@@ -129,7 +131,7 @@ def decoupling_section(cfg, eq15, comp, results: dict, *, progress, allow_large:
     rows = [[f"{i}-{j}", robust[(i, j)].overshoot_pct, robust[(i, j)].settling_time_s,
              decoupled[(i, j)].overshoot_pct, decoupled[(i, j)].settling_time_s] for (i, j) in PAIRS]
     spec = dataclasses.replace(cfg.search, placement="decoupling")
-    res = search(eq15, spec, allow_large=allow_large)
+    res = search(eq15, spec, allow_large=allow_large, executor=search_executor)
     results["search_eq15_decoupling"] = res.payload()
     results["decoupling_eq15"] = {f"{i}-{j}": {"robust": robust[(i, j)].as_dict(), "decoupling": decoupled[(i, j)].as_dict()}
                                   for (i, j) in PAIRS}
@@ -203,6 +205,10 @@ def control_section(cfg, progress, out: Path, allow_large: bool = False, *, exec
     designs_run = ahead(started, run_experiment, "compare-designs", cfg, "nonlinear", executor=executor)
     conclusions_run = ahead(started, conclusions_runs, cfg, executor=executor)
     beyond_run = ahead(started, beyond_pose_evidence, cfg, executor=executor)
+    # the searches' blocks: here, while the pool's workers run the work ahead (a pool of their own would fork
+    # this process while those threads run, and a fork copies whatever lock another thread holds at that
+    # moment); with no work ahead, on the executor given (inline for --workers 1), or a pool of their own
+    search_executor = InlineExecutor() if started else executor
     eq15 = linear_model(cfg, "eq15", "report")
     drake_rep = linear_model(cfg, "drake", "report")
     drake_eq = linear_model(cfg, "drake", "equilibrium")
@@ -212,7 +218,7 @@ def control_section(cfg, progress, out: Path, allow_large: bool = False, *, exec
     for label, model in (("eq15", eq15), ("drake", drake_rep)):
         progress(f"alpha search on {label} ({scfg.alpha1}, {scfg.alpha2}, {scfg.alpha3})")
         searches[label] = search(model, scfg, out / f"search_{label}.csv", progress=progress.enabled,
-                                 allow_large=allow_large)
+                                 allow_large=allow_large, executor=search_executor)
         results[f"search_{label}"] = searches[label].payload()
     s15 = searches["eq15"]
     lines += [
@@ -334,7 +340,8 @@ def control_section(cfg, progress, out: Path, allow_large: bool = False, *, exec
     ]
 
     # --- beyond the report: decoupling and the designs compared -------------------------
-    lines += decoupling_section(cfg, eq15, comp, results, progress=progress, allow_large=allow_large)
+    lines += decoupling_section(cfg, eq15, comp, results, progress=progress, allow_large=allow_large,
+                               search_executor=search_executor)
     lines += designs_section(cfg, out, results, progress, executor=executor, run=designs_run)
 
     # --- figures and graphviz ------------------------------------------------------------
