@@ -2,6 +2,7 @@ import pytest
 
 from arm_drake.errors import ConfigError
 from arm_drake.fileio import MARKER
+from arm_drake.experiments.parallel import InlineExecutor
 from arm_drake.report.reproduce import reproduce
 
 
@@ -82,7 +83,8 @@ def test_large_grid_refused_before_any_work(tmp_path):
     assert not out.exists()
 
 
-def test_a_report_made_on_a_pool_with_work_started_ahead_is_the_inline_one(reproduced, tmp_path):
+@pytest.mark.slow
+def test_a_report_made_on_a_pool_with_work_started_ahead_is_the_inline_one(request, tmp_path):
     # the fixture ran the CLI on every core: sections 7, 9 and 10's experiments started ahead on the pool's
     # workers while the searches, Fig2 and Fig5 ran here; inline, each runs at its own section
     import json
@@ -95,7 +97,9 @@ def test_a_report_made_on_a_pool_with_work_started_ahead_is_the_inline_one(repro
     cfg = tmp_path / "small.yaml"
     cfg.write_text(SMALL_SEARCH)
     inline = tmp_path / "inline"
-    reproduce(str(cfg), inline, progress=False)
+    reproduce(str(cfg), inline, progress=False, executor=InlineExecutor())
+    # asked for after the inline run: under xdist another worker may be making it meanwhile
+    reproduced = request.getfixturevalue("reproduced")
     pooled = json.loads((reproduced / "results.json").read_text())
     here = json.loads((inline / "results.json").read_text())
     # the configuration is named by its file, which is another one here
