@@ -362,8 +362,8 @@ def run_reference(cd, r, t_final: float = 6.0, *, estimation_error=None, x_initi
             u = sample_output(diagram.GetOutputPort("u"), root, Z, t)
         u_applied = u
         if loop.applied_is_limited_u:
-            # Drake's Saturation is min(max(u, -limit), limit): the same doubles as evaluating its port at every
-            # sample again (which costs a diagram evaluation per sample)
+            # Drake's Saturation is min(max(u, -limit), limit): its port's value at every sample, taken on the
+            # logged command instead of one more evaluation of the diagram per sample
             limits = loop.torque_limits[:, None]
             u_applied = np.minimum(np.maximum(u, -limits), limits)
         elif loop.torque_limits is not None or loop.motor_current is not None:

@@ -80,6 +80,23 @@ def test_the_torque_at_many_states_at_once_is_the_law_sample_by_sample(arm, tabl
     assert np.abs(each).max() > 1.0  # torques of the size a run has, not zeros
 
 
+def test_the_batched_cell_lookup_is_the_per_step_one_to_the_bit(table):
+    # the batch and the integrator's per-step lookup take the same cells and fractions: the same doubles at
+    # grid lines, at +-pi, a turn or many turns away, and at random angles
+    from arm_drake.systems.kinds.gain_scheduled import _axis_cell, _axis_cells
+
+    spacing, top = 2 * np.pi / (table.counts - 1), table.counts - 2
+    grid = np.array([-np.pi + k * spacing[0] for k in range(9)])
+    angles = np.concatenate([grid, grid + 2 * np.pi, grid - 6 * np.pi, [np.pi, -np.pi, 0.0, -0.0, 1e-300, 1e3],
+                             np.random.default_rng(3).uniform(-20, 20, 300), np.nextafter(grid, np.inf)])
+    q = np.repeat(angles[:, None], 3, axis=1)
+    lower, frac = _axis_cells(q, spacing, top)
+    for row, angle in enumerate(angles):
+        for k in range(3):
+            lk, fk = _axis_cell(float(angle), float(spacing[k]), int(top[k]))
+            assert (int(lower[row, k]), float(frac[row, k])) == (lk, fk), (angle, k)
+
+
 def test_a_scheduled_run_logs_the_torque_the_diagram_gives_at_every_sample():
     # the run's logged torque comes from the law at all logged states at once; the same run with the diagram
     # evaluated at each sample gives it to rounding, and the run itself is the same
