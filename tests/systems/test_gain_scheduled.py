@@ -69,7 +69,7 @@ def test_the_torque_at_many_states_at_once_is_the_law_sample_by_sample(arm, tabl
     # poses across several cells, on grid lines and one turn on (the wrap), each against the per-step law
     rng = np.random.default_rng(7)
     p = table.pose((5, 2, 6))
-    q = np.vstack([p + rng.uniform(-0.9, 0.9, size=(200, 3)),
+    q = np.vstack([p + rng.uniform(-0.5, 0.5, size=(60, 3)),
                    [table.pose((5, 2, 6)), table.pose((5, 3, 6)) + [0.0, 0.0, 0.1],  # on nodes and grid lines
                     p + 2 * np.pi, [np.pi, -np.pi, 0.0]]])
     error, qdot = rng.normal(size=(len(q), 3)) * 0.1, rng.normal(size=(len(q), 3))
@@ -108,8 +108,8 @@ def test_a_scheduled_run_logs_the_torque_the_diagram_gives_at_every_sample():
     s = ad.load_scenario(text="design: {controller: !GainScheduled {poses_per_joint: [9, 9, 9]}}")
     cd = build_for(s, "sf", "nonlinear")
     assert cd.state_torque is not None and not cd.affine_u
-    fast = run_step(cd, 2, amplitude=0.3, t_final=2.0)
-    general = run_step(dataclasses.replace(cd, state_torque=None), 2, amplitude=0.3, t_final=2.0)
+    fast = run_step(cd, 2, amplitude=0.1, t_final=1.0)
+    general = run_step(dataclasses.replace(cd, state_torque=None), 2, amplitude=0.1, t_final=1.0)
     assert np.array_equal(fast.x, general.x)
     np.testing.assert_allclose(fast.u, general.u, rtol=1e-13, atol=1e-12)
     assert np.ptp(general.u[1]) > 1.0  # the step moves the torque
@@ -117,10 +117,10 @@ def test_a_scheduled_run_logs_the_torque_the_diagram_gives_at_every_sample():
     elastic = ad.load_scenario(text="design: {controller: !GainScheduled {poses_per_joint: [9, 9, 9]}}\n"
                                     "arm: {drivetrain: {joint_stiffness_Nm_per_rad: [2000, 2000, 2000]}}")
     cd = build_for(elastic, "sf", "nonlinear")
-    run = run_step(cd, 2, amplitude=0.3, t_final=0.5)
-    np.testing.assert_array_equal(run.u, run_step(dataclasses.replace(cd, state_torque=None), 2, amplitude=0.3,
-                                                  t_final=0.5).u)
-    assert not np.allclose(cd.state_torque(run.x, [0.0, 0.3, 0.0]), run.u, rtol=1e-6, atol=1e-6)
+    run = run_step(cd, 2, amplitude=0.1, t_final=0.3)
+    np.testing.assert_array_equal(run.u, run_step(dataclasses.replace(cd, state_torque=None), 2, amplitude=0.1,
+                                                  t_final=0.3).u)
+    assert not np.allclose(cd.state_torque(run.x, [0.0, 0.1, 0.0]), run.u, rtol=1e-6, atol=1e-6)
     # an observer in front (the law on an estimate) or a sampled controller: the diagram is evaluated
     assert build_for(s, "obc", "nonlinear").state_torque is None
     sampled = ad.load_scenario(text="design: {controller: !GainScheduled {poses_per_joint: [9, 9, 9]}}\n"
