@@ -200,3 +200,30 @@ def test_deferred_work_runs_once_when_its_result_is_first_asked_for():
     work = Deferred(lambda x: calls.append(x) or x * 2, 21)
     assert calls == []
     assert work.result() == 42 and work.result() == 42 and calls == [21]
+
+
+def test_experiments_started_ahead_side_by_side_on_one_pool_give_their_inline_results(eq15_model):
+    # three experiments in threads of their own handing units to one pool, while this thread runs a search:
+    # each gives its inline result, bit for bit (reproduce runs its sections 7, 9 and 10 this way)
+    import json
+
+    import arm_drake as ad
+    from arm_drake.experiments.parallel import ahead, default_executor, start_workers
+    from arm_drake.experiments.suite import run_experiment
+
+    s = ad.load_scenario(text="digital: {sample_rates_hz: [50], velocity_sources: [difference], "
+                              "designs: [pole_placement], coarse_rate_hz: 50.0}\n"
+                              "workspace: {cells: [2, 2], designs: [pole_placement, computed_torque]}")
+    calls = [("margins", {"only": ("pole_placement", "pole_placement+kalman")}), ("digital", {}), ("workspace", {})]
+
+    def payload(name, executor, **kwargs):
+        return json.loads(ad.to_json(run_experiment(name, s, executor=executor, **kwargs).payload))
+
+    inline = [payload(name, InlineExecutor(), **kw) for name, kw in calls]
+    with default_executor(2) as pool:
+        assert start_workers(pool)
+        started = [ahead(True, payload, name, pool, **kw) for name, kw in calls]
+        searched = run_fast_search(eq15_model, SPEC, block=64, executor=InlineExecutor())  # meanwhile, here
+        pooled = [work.result() for work in started]
+    assert pooled == inline
+    assert searched.best.alpha == run_fast_search(eq15_model, SPEC, block=64, executor=InlineExecutor()).best.alpha

@@ -2,7 +2,6 @@ import pytest
 
 from arm_drake.errors import ConfigError
 from arm_drake.fileio import MARKER
-from arm_drake.experiments.parallel import InlineExecutor
 from arm_drake.report.reproduce import reproduce
 
 
@@ -81,32 +80,6 @@ def test_large_grid_refused_before_any_work(tmp_path):
         reproduce(None, out, progress=False,
                   overrides="search: {alpha1: [3, 5, 0.01], alpha2: [6, 8, 0.005], alpha3: [6, 8, 0.005]}")
     assert not out.exists()
-
-
-@pytest.mark.slow
-def test_a_report_made_on_a_pool_with_work_started_ahead_is_the_inline_one(request, tmp_path):
-    # the fixture ran the CLI on every core: sections 7, 9 and 10's experiments started ahead on the pool's
-    # workers while the searches, Fig2 and Fig5 ran here; inline, each runs at its own section
-    import json
-    import os
-
-    from conftest import SMALL_SEARCH
-
-    if (os.cpu_count() or 1) < 2:
-        pytest.skip("one core: the fixture ran inline too, there is no pool to compare")
-    cfg = tmp_path / "small.yaml"
-    cfg.write_text(SMALL_SEARCH)
-    inline = tmp_path / "inline"
-    reproduce(str(cfg), inline, progress=False, executor=InlineExecutor())
-    # asked for after the inline run: under xdist another worker may be making it meanwhile
-    reproduced = request.getfixturevalue("reproduced")
-    pooled = json.loads((reproduced / "results.json").read_text())
-    here = json.loads((inline / "results.json").read_text())
-    # the configuration is named by its file, which is another one here
-    assert here.pop("config") == str(cfg) and pooled.pop("config").endswith("small.yaml")
-    assert here == pooled
-    text = (inline / "report.md").read_text().replace(str(cfg), "CONFIG")
-    assert text == (reproduced / "report.md").read_text().replace(str(reproduced.parent / "small.yaml"), "CONFIG")
 
 
 @pytest.mark.slow
