@@ -202,6 +202,7 @@ def test_deferred_work_runs_once_when_its_result_is_first_asked_for():
     assert work.result() == 42 and work.result() == 42 and calls == [21]
 
 
+@pytest.mark.slow
 def test_experiments_started_ahead_side_by_side_on_one_pool_give_their_inline_results(eq15_model):
     # three experiments in threads of their own handing units to one pool, while this thread runs a search:
     # each gives its inline result, bit for bit (reproduce runs its sections 7, 9 and 10 this way)
