@@ -192,6 +192,7 @@ def no_simulation(monkeypatch):
     monkeypatch.setattr(A, "record_animation", boom)
 
 
+@pytest.mark.slow  # about 10 s: the commands end to end
 def test_simulate_writes_one_folder_whole_and_replaces_only_its_own(tmp_path, capsys):
     out = tmp_path / "out"
     assert main(["simulate", "--out", str(out)]) == 0

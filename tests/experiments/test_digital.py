@@ -133,6 +133,7 @@ def test_bad_input_is_one_line_and_status_2(text, message):
     assert re.search(message.replace("[s]", r"\[s\]") if "[s]" in message else message, done.stderr), done.stderr
 
 
+@pytest.mark.slow  # about 10 s: the commands end to end
 def test_the_cli_writes_the_rate_figure(tmp_path):
     done = subprocess.run([sys.executable, "-m", "arm_drake.cli", "experiment", "digital", "--set",
                            "digital: {sample_rates_hz: [50, 200], velocity_sources: [difference], "

@@ -131,6 +131,7 @@ def test_a_log_larger_than_the_bound_is_refused_before_it_is_read(tmp_path, monk
         read_log(path)
 
 
+@pytest.mark.slow  # about 10 s: the commands end to end
 def test_the_commands_write_the_log_and_fit_it_and_refuse_bad_input(tmp_path):
     cfg = tmp_path / "s.yaml"
     cfg.write_text(f"arm: {{{FRICTION}}}\nidentification: {{duration_s: 6.0}}\n")
