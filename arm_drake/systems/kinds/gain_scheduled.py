@@ -162,10 +162,7 @@ class SchedulingTable:
         out = np.empty((q.shape[0], 3))
         for g, key in enumerate(keys):
             rows = np.flatnonzero(where.ravel() == g)
-            u0s, M = np.zeros((8, 3)), np.zeros((24, 6))
-            for k in np.flatnonzero(key[3:]):
-                u0, K, G = self.node(key[:3] + _CORNERS[k])
-                u0s[k], M[3 * k:3 * k + 3] = u0, np.hstack([G, -K[:, 3:]])
+            u0s, _, _, M = self._corners(key[:3], key[3:])
             out[rows] = np.einsum("nk,nkj->nj", weights[rows], u0s + (z[rows] @ M.T).reshape(-1, 8, 3))
         return out
 
@@ -190,12 +187,16 @@ class SchedulingTable:
         key = (tuple(lower), tuple(used.tolist()))
         lower = np.array(lower)
         if self._last is None or self._last[0] != key:
-            u0s, Ks, Gs = np.zeros((8, 3)), np.zeros((8, 3, 6)), np.zeros((8, 3, 3))
-            for k in np.flatnonzero(used):
-                u0s[k], Ks[k], Gs[k] = self.node(lower + _CORNERS[k])
-            M = np.concatenate((Gs, -Ks[:, :, 3:]), axis=2).reshape(24, 6)
-            self._last = (key, (u0s, Ks, Gs, M))
+            self._last = (key, self._corners(lower, used))
         return weights, self._last[1]
+
+    def _corners(self, lower, used):
+        """(u0s (8, 3), Ks (8, 3, 6), Gs (8, 3, 3), M (24, 6)) of the cell with lower corner ``lower``: the used
+        corners' designs stacked (zeros elsewhere), ``M`` their ``[G, -K[:, 3:]]`` one under the other."""
+        u0s, Ks, Gs = np.zeros((8, 3)), np.zeros((8, 3, 6)), np.zeros((8, 3, 3))
+        for k in np.flatnonzero(used):
+            u0s[k], Ks[k], Gs[k] = self.node(lower + _CORNERS[k])
+        return u0s, Ks, Gs, np.concatenate((Gs, -Ks[:, :, 3:]), axis=2).reshape(24, 6)
 
 
 _TABLES: dict = {}
