@@ -107,11 +107,14 @@ def test_a_report_stopped_while_its_sections_run_ahead_ends_at_once_with_nothing
                             start_new_session=True)
     try:
         seen = []
-        while not any("ahead of their sections" in line for line in seen):
+        # past the searches (their progress bars end without a newline when cut short), with the work ahead
+        # still running on the workers
+        while not any("Fig5:" in line for line in seen):
             line = proc.stderr.readline()
-            assert line, "".join(seen)  # the command ended before its work started ahead
+            assert line, "".join(seen)  # the command ended before it got there
             seen.append(line)
-        time.sleep(1.0)
+        assert any("ahead of their sections" in line for line in seen), "".join(seen)
+        time.sleep(0.5)
         assert proc.poll() is None
         start = time.monotonic()
         os.kill(proc.pid, signal.SIGTERM)
