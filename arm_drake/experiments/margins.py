@@ -20,14 +20,15 @@ coordinates and reference 0:
 The plant ``P`` maps u to m. The loop broken at the plant input is
 ``L_i = Kn P`` (3 x 3), at the plant output ``L_o = P Kn`` (the measured
 channels: 6 states for state feedback, 3 angles for observer-based). For each
-loop point (python-control throughout; slycot computes the structured value):
+loop point (from the state-space matrices, each response one batched solve over the grid):
 
 * loop at a time, per channel j with the other loops closed
   (``l_j = feedback(L, E_j)[j, j]``, E_j the identity without its j-th 1):
   classical gain and phase margins and the balanced (skew 0) disk margin
   ``alpha_j = 1 / max |S_jj - 1/2|`` with its gain and phase margins;
-* the multivariable disk margin (python-control's ``disk_margins`` of the
-  MIMO loop: simultaneous independent disk perturbations of every channel);
+* the multivariable disk margin (simultaneous independent disk perturbations
+  of every channel: python-control's ``disk_margins`` of the MIMO loop, with
+  the structured value from a D-scaling bound, :func:`mu_upper_bounds`);
 * the peak singular values of S = (I + L)^-1 and T = L (I + L)^-1.
 
 All are evaluated on :data:`OMEGA` (``1e-2`` to ``1e4`` rad/s) and, for the
@@ -49,6 +50,7 @@ does not).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -59,6 +61,71 @@ from ..systems.plants import operating_point
 
 #: The frequency grid of every margin and singular-value response [rad/s].
 OMEGA = np.logspace(-2, 4, 1000)
+
+
+@dataclass(frozen=True, eq=False)
+class _System:
+    """A continuous state-space system ``(A, B, C, D)``: what the margins take of python-control's
+    ``StateSpace``, which every function here also accepts (they read only ``A``, ``B``, ``C``, ``D``).
+
+    Written here rather than with python-control's interconnections: importing python-control takes about a
+    second (it imports ``matplotlib.pyplot`` at import time), paid by each worker of the margins command, a
+    fifth of the command's time. The public functions still return python-control systems;
+    ``tests/experiments/test_margins.py`` checks these series and feedback connections against python-control's.
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+
+    @property
+    def ninputs(self) -> int:
+        return self.B.shape[1]
+
+    def poles(self) -> np.ndarray:
+        return np.linalg.eigvals(self.A) if self.A.shape[0] else np.zeros(0, dtype=complex)
+
+    def __mul__(self, other: "_System") -> "_System":
+        """The series connection ``self * other``: ``other`` first, then ``self`` (python-control's order)."""
+        A1, B1, C1, D1 = _matrices(other)
+        A2, B2, C2, D2 = self.A, self.B, self.C, self.D
+        n1, n2 = A1.shape[0], A2.shape[0]
+        A = np.block([[A1, np.zeros((n1, n2))], [B2 @ C1, A2]])
+        return _System(A, np.vstack([B1, B2 @ D1]), np.hstack([D2 @ C1, C2]), D2 @ D1)
+
+
+def _matrices(sys) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``(A, B, C, D)`` as float arrays, of a :class:`_System` or a python-control ``StateSpace``."""
+    return tuple(np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D))
+
+
+def _system(A, B, C, D) -> _System:
+    A, B, C, D = (np.asarray(m, dtype=float) for m in (A, B, C, D))
+    n = A.shape[0]
+    return _System(A.reshape(n, n), B.reshape(n, -1) if n else np.zeros((0, D.shape[1])),
+                   C.reshape(-1, n) if n else np.zeros((D.shape[0], 0)), D)
+
+
+def _closed(L) -> tuple[_System, _System]:
+    """(S, T): the sensitivity ``(I + L)^-1`` and the complementary sensitivity ``L (I + L)^-1`` of the loop
+    ``L`` closed with unit negative feedback, both on L's states.
+
+    With E = (I + D)^-1: S = (A - B E C, B E, -E C, E) and T = (A - B E C, B E, E C, I - E).
+
+    Raises
+    ------
+    DesignError
+        When I + D is singular (the loop closed has no state-space form).
+    """
+    A, B, C, D = _matrices(L)
+    k = D.shape[0]
+    try:
+        E = np.linalg.inv(np.eye(k) + D)
+    except np.linalg.LinAlgError:
+        raise DesignError("margins: I + D of the loop is singular; the closed loop has no state-space form") from None
+    A_cl, BE = A - B @ E @ C, B @ E
+    return _System(A_cl, BE, -E @ C, E), _System(A_cl, BE, E @ C, np.eye(k) - E)
 
 
 def loop_controller(model, design, L=None):
@@ -79,33 +146,43 @@ def loop_controller(model, design, L=None):
     measured : str
         ``"state"`` (m = x) or ``"output"`` (m = y).
     """
-    import control as ct  # lazy: python-control, only for the frequency domain
+    import control as ct  # lazy: python-control, for the caller's own frequency-domain work
 
+    Kn, measured = _loop_controller(model, design, L)
+    return ct.ss(Kn.A, Kn.B, Kn.C, Kn.D), measured
+
+
+def _loop_controller(model, design, L=None) -> tuple[_System, str]:
     A, B, C = (np.asarray(v, dtype=float) for v in (model.A, model.B, model.C))
     K, Ki = np.asarray(design.K, dtype=float), design.Ki
     n, m, p = A.shape[0], B.shape[1], C.shape[0]
     if L is None:
         if Ki is None:
-            return ct.ss(np.zeros((0, 0)), np.zeros((0, n)), np.zeros((m, 0)), K), "state"
+            return _system(np.zeros((0, 0)), np.zeros((0, n)), np.zeros((m, 0)), K), "state"
         Ki = np.asarray(Ki, dtype=float)
-        return ct.ss(np.zeros((p, p)), -C, -Ki, K), "state"
+        return _system(np.zeros((p, p)), -C, -Ki, K), "state"
     L = np.asarray(L, dtype=float)
     Ao = A - B @ K - L @ C
     if Ki is None:
-        return ct.ss(Ao, L, K, np.zeros((m, p))), "output"
+        return _system(Ao, L, K, np.zeros((m, p))), "output"
     Ki = np.asarray(Ki, dtype=float)
     Ac = np.block([[Ao, B @ Ki], [np.zeros((p, n)), np.zeros((p, p))]])
     Bc = np.vstack([L, -np.eye(p)])
-    return ct.ss(Ac, Bc, np.hstack([K, -Ki]), np.zeros((m, p))), "output"
+    return _system(Ac, Bc, np.hstack([K, -Ki]), np.zeros((m, p))), "output"
 
 
 def plant_for(model, measured: str):
-    """The plant from u to what the controller measures (x or y)."""
+    """The plant from u to what the controller measures (x or y), a python-control StateSpace."""
     import control as ct
 
+    P = _plant_for(model, measured)
+    return ct.ss(P.A, P.B, P.C, P.D)
+
+
+def _plant_for(model, measured: str) -> _System:
     A, B, C = (np.asarray(v, dtype=float) for v in (model.A, model.B, model.C))
     out = np.eye(A.shape[0]) if measured == "state" else C
-    return ct.ss(A, B, out, np.zeros((out.shape[0], B.shape[1])))
+    return _system(A, B, out, np.zeros((out.shape[0], B.shape[1])))
 
 
 #: The largest gain margin reported as a number [dB]: beyond it a "crossing" is rounding noise (a factor of
@@ -351,11 +428,8 @@ def mu_upper_bound(M: np.ndarray, *, optimize: bool = True) -> float:
 def _balanced_stack(Lsys, omega) -> np.ndarray:
     """``S(j w) - I/2`` at every ``omega``, ``(N, k, k)``: the matrices whose structured value is the inverse of
     the balanced disk margin."""
-    import control as ct
-
-    k = Lsys.ninputs
-    eye = ct.ss(np.zeros((0, 0)), np.zeros((0, k)), np.zeros((k, 0)), np.eye(k))
-    return np.moveaxis(response(ct.feedback(eye, Lsys), omega), -1, 0) - 0.5 * np.eye(k)
+    S, _ = _closed(Lsys)
+    return np.moveaxis(response(S, omega), -1, 0) - 0.5 * np.eye(S.ninputs)
 
 
 def _structured_disk_margins(Lsys, omega, *, coarse: bool = False) -> np.ndarray:
@@ -446,11 +520,8 @@ def multivariable_disk_margin(Lsys, omega=OMEGA) -> float:
     local minima; the structured value from :func:`mu_upper_bounds` (python-control's ``disk_margins`` with
     slycot's AB13MD gives the same to 1e-6 where it finishes), Osborne's bound alone on the coarse grid of a loop
     of more than three channels."""
-    import control as ct
-
     k = Lsys.ninputs
-    check_closed_loop_stable(ct.feedback(ct.ss(np.zeros((0, 0)), np.zeros((0, k)), np.zeros((k, 0)), np.eye(k)),
-                                         Lsys))
+    check_closed_loop_stable(_closed(Lsys)[0])
     coarse = np.logspace(np.log10(omega[0]), np.log10(omega[-1]), COARSE_POINTS)
     dm = _structured_disk_margins(Lsys, coarse, coarse=True)
     minima = [i for i in range(dm.size) if (i == 0 or dm[i] <= dm[i - 1]) and (i == dm.size - 1 or dm[i] <= dm[i + 1])]
@@ -476,13 +547,9 @@ def loop_margins(Lsys, names, omega=OMEGA) -> dict:
     margin ``1 / max |S_jj - 1/2|`` (python-control's formula for a SISO loop,
     evaluated here on the response already computed).
     """
-    import control as ct
-
     k = Lsys.ninputs
-    eye = ct.ss(np.zeros((0, 0)), np.zeros((0, k)), np.zeros((k, 0)), np.eye(k))
-    S = ct.feedback(eye, Lsys)
+    S, T = _closed(Lsys)
     check_closed_loop_stable(S)
-    T = ct.feedback(Lsys, eye)
     Sw = response(S, omega)
     S0 = response(S, [0.0])[:, :, 0]  # the closed loop is stable: S(0) is finite
     per = []
@@ -515,18 +582,24 @@ def loop_margins(Lsys, names, omega=OMEGA) -> dict:
 def running_controller(model, case, *, plant: str = "nonlinear", arm=None):
     """``(Kn, measured, lin)``: the controller that runs for ``case`` (its kind's, with its observer fed its
     own command), linearized at the operating point, as ``u = -Kn(s) m``; ``lin`` the
-    :class:`~arm_drake.systems.linearized.LinearizedController` (``lin.loop_K``) of the state feedback."""
-    import control as ct
+    :class:`~arm_drake.systems.linearized.LinearizedController` (``lin.loop_K``) of the state feedback;
+    ``Kn`` a python-control StateSpace."""
+    import control as ct  # lazy: python-control, for the caller's own frequency-domain work
 
+    Kn, measured, lin = _running_controller(model, case, plant=plant, arm=arm)
+    return ct.ss(Kn.A, Kn.B, Kn.C, Kn.D), measured, lin
+
+
+def _running_controller(model, case, *, plant: str, arm) -> tuple[_System, str, object]:
     x0, _ = operating_point(model, plant)
     made = MakeLoopController(model, case.sf, plant=plant, arm=arm, L=case.L, observer_form="compensator")
     measured = "state" if case.L is None else "output"
     m0 = x0 if case.L is None else np.asarray(model.C, dtype=float) @ x0
     lin = LinearizeController(made.controller, measurement=m0)
     if lin.has_inert_state():  # no state, or one the torque never sees (computed torque's unused integrator)
-        Kn = ct.ss(np.zeros((0, 0)), np.zeros((0, lin.D.shape[1])), np.zeros((3, 0)), -lin.D)
+        Kn = _system(np.zeros((0, 0)), np.zeros((0, lin.D.shape[1])), np.zeros((3, 0)), -lin.D)
     else:
-        Kn = ct.ss(lin.A, lin.B, -lin.C, -lin.D)
+        Kn = _system(lin.A, lin.B, -lin.C, -lin.D)
     if case.L is not None:  # loop_K: the law's own gain on the state, without its observer
         law = MakeLoopController(model, case.sf, plant=plant, arm=arm).controller
         lin = LinearizeController(law, measurement=x0)
@@ -536,8 +609,8 @@ def running_controller(model, case, *, plant: str = "nonlinear", arm=None):
 def margins_entry(model, case, *, plant: str = "nonlinear", arm=None) -> tuple[dict, dict]:
     """(the JSON of one design's margins, its singular-value responses for the figures): the loop of the
     controller that runs (:func:`running_controller`); ``loop_K`` is its gain on the deviation state."""
-    Kn, measured, lin = running_controller(model, case, plant=plant, arm=arm)
-    P = plant_for(model, measured)
+    Kn, measured, lin = _running_controller(model, case, plant=plant, arm=arm)
+    P = _plant_for(model, measured)
     out, sigma = {"loop_K": lin.loop_K, "linearization": lin.method}, {}
     for point, Lsys in (("input", Kn * P), ("output", P * Kn)):
         res = loop_margins(Lsys, channel_names(measured, point))

@@ -380,3 +380,56 @@ def test_the_pruned_minimum_is_the_minimum_over_every_frequency(loop_point):
     for w in (np.logspace(-2, 4, 120), np.logspace(0.0, 1.5, 60)):
         full = M._structured_disk_margins(L, w)
         assert M._structured_disk_margin(L, w) == float(full.min())
+
+
+def _random_system(rng, n, outputs, inputs):
+    return (rng.standard_normal((n, n)) - 3.0 * np.eye(n), rng.standard_normal((n, inputs)),
+            rng.standard_normal((outputs, n)), 0.3 * rng.standard_normal((outputs, inputs)))
+
+
+@pytest.mark.parametrize("n1, n2", [(4, 3), (0, 5), (3, 0)])
+def test_the_series_and_the_closed_loops_equal_python_controls(n1, n2):
+    # the margins connect their loops without python-control (its import is a second per worker): the series
+    # Kn * P and S = feedback(I, L), T = feedback(L, I) must be python-control's systems, compared by their
+    # frequency responses and poles (a state-space form is only unique up to a change of coordinates)
+    import control as ct
+
+    from arm_drake.experiments import margins as M
+
+    rng = np.random.default_rng(7 + n1 + n2)
+    P, K = _random_system(rng, n1, 3, 2), _random_system(rng, n2, 2, 3)
+    L = M._system(*K) * M._system(*P)
+    want = ct.ss(*K) * ct.ss(*P)
+    w = np.logspace(-2, 3, 40)
+    np.testing.assert_allclose(M.response(L, w), M.response(want, w), rtol=1e-12, atol=1e-12)
+    S, T = M._closed(L)
+    eye = ct.ss(np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((2, 0)), np.eye(2))
+    for got, ref in ((S, ct.feedback(eye, want)), (T, ct.feedback(want, eye))):
+        np.testing.assert_allclose(M.response(got, w), np.asarray(ref.frequency_response(w).complex).reshape(2, 2, -1),
+                                   rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(np.sort_complex(got.poles()), np.sort_complex(ref.poles()), rtol=1e-9, atol=1e-9)
+
+
+def test_a_loop_whose_feedthrough_makes_i_plus_d_singular_is_refused():
+    from arm_drake.experiments import margins as M
+
+    L = M._system(np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((2, 0)), -np.eye(2))
+    with pytest.raises(ad.DesignError, match=r"margins: I \+ D of the loop is singular"):
+        M._closed(L)
+
+
+@pytest.mark.slow
+def test_the_margins_command_imports_neither_python_control_nor_matplotlib(tmp_path):
+    # python-control imports matplotlib.pyplot at import time: a second of every worker's start, which the
+    # margins no longer pay (the public functions still return python-control systems when called)
+    import subprocess
+    import sys
+
+    code = ("import sys, arm_drake as ad\n"
+            "from arm_drake.experiments.suite import run_experiment\n"
+            "s = ad.default_scenario()\n"
+            "run_experiment('margins', s, only=('pole_placement', 'pole_placement+kalman'))\n"
+            "print(sorted(m for m in ('control', 'matplotlib') if m in sys.modules))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip().splitlines()[-1] == "[]"
