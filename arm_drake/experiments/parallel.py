@@ -117,6 +117,19 @@ def _quiet_worker(parent: int) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _on_worker_sigterm)
     _die_with_parent(parent)
+    _one_blas_thread()
+
+
+def _one_blas_thread() -> None:
+    """One BLAS thread in this worker (threadpoolctl), whatever its parent had: the pool already runs a worker
+    on every core, and OpenBLAS's own threads (one per core in each worker, spinning while they wait for work)
+    would compete with the other workers for the same cores. The matrices here are small (at most 18 x 18): one
+    thread computes them in the same order, so a pool still gives the inline results exactly (tested). The CLI
+    sets ``OPENBLAS_NUM_THREADS=1`` for its own process as well; ``benchmarks/experiments.py --processes``
+    times the margins command with two threads beside it."""
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(limits=1, user_api="blas")
 
 
 def _guarded(fn, *args, **kwargs):

@@ -228,3 +228,23 @@ def test_experiments_started_ahead_side_by_side_on_one_pool_give_their_inline_re
         pooled = [work.result() for work in started]
     assert pooled == inline
     assert searched.best.alpha == run_fast_search(eq15_model, SPEC, block=64, executor=InlineExecutor()).best.alpha
+
+
+def _blas_threads(_=None):
+    import numpy  # noqa: F401 - OpenBLAS is loaded with numpy
+    from threadpoolctl import threadpool_info
+
+    return sorted({p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"})
+
+
+def test_a_pools_workers_run_one_blas_thread_whatever_the_parent_has():
+    # the pool runs a worker on every core: OpenBLAS's own threads in each would compete with the other workers
+    from threadpoolctl import threadpool_limits
+
+    from arm_drake.experiments.parallel import default_executor
+
+    with threadpool_limits(limits=2, user_api="blas"):  # a parent with two threads, as an API user's may have
+        assert _blas_threads() == [2]
+        with default_executor(2) as pool:
+            assert list(pool.map(_blas_threads, range(4))) == [[1]] * 4
+        assert _blas_threads() == [2]  # the parent keeps its own
