@@ -816,13 +816,7 @@ def main(argv: list[str] | None = None) -> int:
     (SIGTERM). Interrupted runs leave earlier output files as they were.
     """
     import logging
-    import os
 
-    # one OpenBLAS thread unless the user chose otherwise, set before numpy loads it: the commands' matrices
-    # are small (at most 18 x 18) and their pools already run a process on every core, where OpenBLAS's
-    # threads (one per core in each process) only compete for the same cores (benchmarks/experiments.py
-    # --processes times the margins command with two threads beside it)
-    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     parser = build_parser()
     args = parser.parse_args(argv)
     # the library's notes (a long search's estimate) go to stderr, one line each

@@ -11,8 +11,8 @@ the ratios are the result.  The per-part lines time one design's part alone.
 
 With ``--processes`` it times whole commands instead, as a user runs them, each a fresh process, against
 the process ``arm-drake simulate --plant nonlinear --json`` measured in the same run (interleaved, the
-median of ``--repeat``): ``experiment margins`` (and again with two OpenBLAS threads a process, where the CLI sets
-one), ``experiment digital``, ``experiment workspace --workers 2`` and ``reproduce`` (into a temporary folder).
+median of ``--repeat``): ``experiment margins``, ``experiment digital``, ``experiment workspace --workers
+2`` and ``reproduce`` (into a temporary folder).
 
     python benchmarks/experiments.py [--repeat N] [--processes]
 """
@@ -76,19 +76,15 @@ def processes(repeat: int) -> int:
     import sys
     import tempfile
 
-    import os
-
-    def command(*argv, env=None):
+    def command(*argv):
         def run():
             subprocess.run([sys.executable, "-m", "arm_drake.cli", *argv], check=True, stdout=subprocess.DEVNULL,
-                           stderr=subprocess.DEVNULL, env=None if env is None else {**os.environ, **env})
+                           stderr=subprocess.DEVNULL)
         return run
 
     with tempfile.TemporaryDirectory() as tmp:
         jobs = [("simulate --plant nonlinear --json (baseline)", command("simulate", "--plant", "nonlinear", "--json")),
                 ("experiment margins --json", command("experiment", "margins", "--json")),
-                ("  the same, OPENBLAS_NUM_THREADS=2", command("experiment", "margins", "--json",
-                                                               env={"OPENBLAS_NUM_THREADS": "2"})),
                 ("experiment digital --json", command("experiment", "digital", "--json")),
                 ("experiment workspace --json --workers 2", command("experiment", "workspace", "--json", "--workers",
                                                                     "2")),

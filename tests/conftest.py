@@ -4,8 +4,9 @@ import signal
 import subprocess
 
 os.environ.setdefault("MPLBACKEND", "Agg")
-# one OpenBLAS thread per test process, as the CLI runs (arm_drake/cli.py): pytest-xdist already runs a process
-# on every core, and OpenBLAS's own threads would compete with them (the experiments' tests took 20 % longer)
+# one OpenBLAS thread per test process, as in a pool's workers (arm_drake/experiments/parallel.py): pytest-xdist
+# already runs a process on every core, and OpenBLAS's own threads would compete with them (the experiments'
+# fast tests took 80 s against 63-67 s, measured side by side)
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np

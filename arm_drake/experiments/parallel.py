@@ -124,9 +124,7 @@ def _one_blas_thread() -> None:
     """One BLAS thread in this worker (threadpoolctl), whatever its parent had: the pool already runs a worker
     on every core, and OpenBLAS's own threads (one per core in each worker, spinning while they wait for work)
     would compete with the other workers for the same cores. The matrices here are small (at most 18 x 18): one
-    thread computes them in the same order, so a pool still gives the inline results exactly (tested). The CLI
-    sets ``OPENBLAS_NUM_THREADS=1`` for its own process as well; ``benchmarks/experiments.py --processes``
-    times the margins command with two threads beside it."""
+    thread computes them in the same order, so a pool still gives the inline results exactly (tested)."""
     from threadpoolctl import threadpool_limits
 
     threadpool_limits(limits=1, user_api="blas")

@@ -536,25 +536,3 @@ def test_reproduce_refuses_a_worker_count_below_one_before_any_work(tmp_path, ca
     err = capsys.readouterr().err.strip()
     assert err == "arm-drake: error: --workers: expected a number of worker processes >= 1, got 0"
     assert not (tmp_path / "rep").exists()
-
-
-@pytest.mark.parametrize("given, kept", [(None, "1"), ("3", "3")])
-def test_the_cli_runs_one_openblas_thread_unless_the_user_chose(monkeypatch, capsys, given, kept):
-    # set before numpy loads OpenBLAS in a fresh process (the commands' pools already use every core); a user's
-    # own OPENBLAS_NUM_THREADS stands
-    if given is None:
-        monkeypatch.delenv("OPENBLAS_NUM_THREADS", raising=False)
-    else:
-        monkeypatch.setenv("OPENBLAS_NUM_THREADS", given)
-    assert main(["scenarios"]) == 0
-    import os
-
-    assert os.environ["OPENBLAS_NUM_THREADS"] == kept
-
-
-def test_the_cli_module_loads_no_numpy_before_main_sets_the_blas_threads():
-    # OPENBLAS_NUM_THREADS only counts if it is set before numpy loads OpenBLAS: importing the CLI must not
-    code = "import sys, arm_drake.cli; print('numpy' in sys.modules)"
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
-    assert out.returncode == 0, out.stderr
-    assert out.stdout.strip() == "False"
