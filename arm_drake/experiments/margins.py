@@ -27,8 +27,9 @@ loop point (from the state-space matrices, each response one batched solve over 
   classical gain and phase margins and the balanced (skew 0) disk margin
   ``alpha_j = 1 / max |S_jj - 1/2|`` with its gain and phase margins;
 * the multivariable disk margin (simultaneous independent disk perturbations
-  of every channel: python-control's ``disk_margins`` of the MIMO loop, with
-  the structured value from a D-scaling bound, :func:`mu_upper_bounds`);
+  of every channel: the value python-control's ``disk_margins`` gives for the
+  MIMO loop, its structured singular value bounded here by D-scaling,
+  :func:`mu_upper_bounds`);
 * the peak singular values of S = (I + L)^-1 and T = L (I + L)^-1.
 
 All are evaluated on :data:`OMEGA` (``1e-2`` to ``1e4`` rad/s) and, for the
@@ -69,8 +70,8 @@ class _System:
     ``StateSpace``, which every function here also accepts (they read only ``A``, ``B``, ``C``, ``D``).
 
     Written here rather than with python-control's interconnections: importing python-control takes about a
-    second (it imports ``matplotlib.pyplot`` at import time), paid by each worker of the margins command, a
-    fifth of the command's time. The public functions still return python-control systems;
+    second (it imports ``matplotlib.pyplot`` at import time), which each worker of the margins command paid
+    before its first loop. The public functions still return python-control systems;
     ``tests/experiments/test_margins.py`` checks these series and feedback connections against python-control's.
     """
 
