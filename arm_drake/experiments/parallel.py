@@ -110,10 +110,10 @@ def _die_with_parent(parent: int) -> None:
 
 
 def _quiet_worker(parent: int) -> None:
-    # Signals only, no state that results depend on: Ctrl-C (and a container stop) reaches the whole process
-    # group, and the parent is the one that handles it: it cancels the queued work, stops the running units
-    # (SIGTERM, see _on_worker_sigterm), cleans up and prints one line. A parent killed outright takes its
-    # workers with it.
+    # Signals and the BLAS thread count only, no state that results depend on: Ctrl-C (and a container stop)
+    # reaches the whole process group, and the parent is the one that handles it: it cancels the queued work,
+    # stops the running units (SIGTERM, see _on_worker_sigterm), cleans up and prints one line. A parent killed
+    # outright takes its workers with it.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _on_worker_sigterm)
     _die_with_parent(parent)
