@@ -53,7 +53,7 @@ def main(argv=None) -> int:
     def plain_drake(rate):
         # the floor of any sampled loop in Drake: the arm's MultibodyPlant, the report's affine law as Drake's
         # MatrixGain and Adder behind a ZeroOrderHold, the same fixed-step RK3 landing on every sample; no
-        # arm_drake system, no log, no dense output, no divergence check
+        # arm_drake system, no log, no dense output, no divergence check, and the diagrams built beforehand
         from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
         from pydrake.systems.framework import DiagramBuilder
         from pydrake.systems.primitives import Adder, ConstantVectorSource, MatrixGain, ZeroOrderHold
@@ -61,31 +61,33 @@ def main(argv=None) -> int:
         from arm_drake.experiments.simulate import sampled_simulator_config
 
         T = 1.0 / rate
+        loops = []  # built once, outside the timing: the floor is the simulation alone
+        for i in range(3):
+            builder = DiagramBuilder()
+            plant = builder.AddSystem(ad.MakeArmPlant(arm))
+            idx = ad.arm_indexing(plant)
+            Sx, Su = idx.state_selector, idx.actuator_selector
+            r = np.zeros(3)
+            r[i] = scenario.simulation.nonlinear_step
+            x0, u0 = np.asarray(model.x0, dtype=float), np.asarray(model.u0, dtype=float)
+            feedback = builder.AddSystem(MatrixGain(-Su @ sf.K @ Sx))
+            offset = builder.AddSystem(ConstantVectorSource(Su @ (u0 + sf.G @ r + sf.K @ x0)))
+            total = builder.AddSystem(Adder(2, 3))
+            hold = builder.AddSystem(ZeroOrderHold(T, 3))
+            builder.Connect(plant.get_state_output_port(), feedback.get_input_port())
+            builder.Connect(feedback.get_output_port(), total.get_input_port(0))
+            builder.Connect(offset.get_output_port(), total.get_input_port(1))
+            builder.Connect(total.get_output_port(), hold.get_input_port())
+            builder.Connect(hold.get_output_port(), plant.get_actuation_input_port())
+            loops.append((builder.Build(), plant, hold, Sx.T @ x0, Su @ u0))
 
         def run():
-            for i in range(3):
-                builder = DiagramBuilder()
-                plant = builder.AddSystem(ad.MakeArmPlant(arm))
-                idx = ad.arm_indexing(plant)
-                Sx, Su = idx.state_selector, idx.actuator_selector
-                r = np.zeros(3)
-                r[i] = scenario.simulation.nonlinear_step
-                x0, u0 = np.asarray(model.x0, dtype=float), np.asarray(model.u0, dtype=float)
-                feedback = builder.AddSystem(MatrixGain(-Su @ sf.K @ Sx))
-                offset = builder.AddSystem(ConstantVectorSource(Su @ (u0 + sf.G @ r + sf.K @ x0)))
-                total = builder.AddSystem(Adder(2, 3))
-                hold = builder.AddSystem(ZeroOrderHold(T, 3))
-                builder.Connect(plant.get_state_output_port(), feedback.get_input_port())
-                builder.Connect(feedback.get_output_port(), total.get_input_port(0))
-                builder.Connect(offset.get_output_port(), total.get_input_port(1))
-                builder.Connect(total.get_output_port(), hold.get_input_port())
-                builder.Connect(hold.get_output_port(), plant.get_actuation_input_port())
-                diagram = builder.Build()
+            for diagram, plant, hold, x_plant, u_plant in loops:
                 simulator = Simulator(diagram)
                 ApplySimulatorConfig(sampled_simulator_config(T), simulator)
                 context = simulator.get_mutable_context()
-                plant.SetPositionsAndVelocities(plant.GetMyMutableContextFromRoot(context), Sx.T @ x0)
-                hold.GetMyMutableContextFromRoot(context).SetDiscreteState(Su @ u0)
+                plant.SetPositionsAndVelocities(plant.GetMyMutableContextFromRoot(context), x_plant)
+                hold.GetMyMutableContextFromRoot(context).SetDiscreteState(u_plant)
                 simulator.AdvanceTo(scenario.simulation.t_final)
         return run
 

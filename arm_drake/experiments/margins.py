@@ -102,10 +102,7 @@ def _matrices(sys) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
 
 
 def _system(A, B, C, D) -> _System:
-    A, B, C, D = (np.asarray(m, dtype=float) for m in (A, B, C, D))
-    n = A.shape[0]
-    return _System(A.reshape(n, n), B.reshape(n, -1) if n else np.zeros((0, D.shape[1])),
-                   C.reshape(-1, n) if n else np.zeros((D.shape[0], 0)), D)
+    return _System(*(np.asarray(m, dtype=float) for m in (A, B, C, D)))
 
 
 def _closed(L) -> tuple[_System, _System]:
@@ -147,29 +144,24 @@ def loop_controller(model, design, L=None):
     measured : str
         ``"state"`` (m = x) or ``"output"`` (m = y).
     """
-    import control as ct  # lazy: python-control, for the caller's own frequency-domain work
+    import control as ct  # lazy: python-control, only for the frequency domain
 
-    Kn, measured = _loop_controller(model, design, L)
-    return ct.ss(Kn.A, Kn.B, Kn.C, Kn.D), measured
-
-
-def _loop_controller(model, design, L=None) -> tuple[_System, str]:
     A, B, C = (np.asarray(v, dtype=float) for v in (model.A, model.B, model.C))
     K, Ki = np.asarray(design.K, dtype=float), design.Ki
     n, m, p = A.shape[0], B.shape[1], C.shape[0]
     if L is None:
         if Ki is None:
-            return _system(np.zeros((0, 0)), np.zeros((0, n)), np.zeros((m, 0)), K), "state"
+            return ct.ss(np.zeros((0, 0)), np.zeros((0, n)), np.zeros((m, 0)), K), "state"
         Ki = np.asarray(Ki, dtype=float)
-        return _system(np.zeros((p, p)), -C, -Ki, K), "state"
+        return ct.ss(np.zeros((p, p)), -C, -Ki, K), "state"
     L = np.asarray(L, dtype=float)
     Ao = A - B @ K - L @ C
     if Ki is None:
-        return _system(Ao, L, K, np.zeros((m, p))), "output"
+        return ct.ss(Ao, L, K, np.zeros((m, p))), "output"
     Ki = np.asarray(Ki, dtype=float)
     Ac = np.block([[Ao, B @ Ki], [np.zeros((p, n)), np.zeros((p, p))]])
     Bc = np.vstack([L, -np.eye(p)])
-    return _system(Ac, Bc, np.hstack([K, -Ki]), np.zeros((m, p))), "output"
+    return ct.ss(Ac, Bc, np.hstack([K, -Ki]), np.zeros((m, p))), "output"
 
 
 def plant_for(model, measured: str):
