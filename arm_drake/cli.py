@@ -51,9 +51,13 @@ class OneLineParser(argparse.ArgumentParser):
 
 
 def _scenario(args):
-    from .config.load import load_scenario
+    """The scenario of ``--config``, ``--scenario`` and ``--set``, loaded once (:func:`main` loads it before the
+    command, so a bad configuration is refused before anything heavy is imported)."""
+    if getattr(args, "loaded_scenario", None) is None:
+        from .config.load import load_scenario
 
-    return load_scenario(args.config, args.scenario, args.set)
+        args.loaded_scenario = load_scenario(args.config, args.scenario, args.set)
+    return args.loaded_scenario
 
 
 def _used(source: str, at: str, plant: str) -> dict:
@@ -241,10 +245,7 @@ def cmd_compare(args) -> int:
 def cmd_experiment(args) -> int:
     from .experiments.suite import run_experiment
     from .fileio import check_output_dir, check_replaceable_dir
-    from .report.experiments import experiment_sections
-    from .report.tables import format_table, to_json
-
-    from .experiments.registry import experiment
+    from .report.tables import to_json
 
     exp = experiment(args.name)  # a registered one (a plugin's too): one line otherwise, before any work
     if args.out:
@@ -279,47 +280,13 @@ def cmd_experiment(args) -> int:
             from .report.experiments import write_experiment
 
             write_experiment(result, cfg, Path(args.out), executor=executor)
-    payload = result.payload
     if args.json:
-        print(to_json(payload))
+        print(to_json(result.payload))
         return 0
-    import textwrap
-
+    from .report.experiments import experiment_text
     from .report.tables import terminal_width
 
-    def say(text):
-        print(textwrap.fill(text, terminal_width(), subsequent_indent="  "))
-
-    parts = set(payload["parts"])  # what the experiment declared and ran
-    if "disturbance" in parts:
-        d = cfg.disturbance
-        say(f"disturbance: {d.shape} of {d.torque_Nm} N m on joint {d.joint} from t = {d.start_s} s")
-    if "noise" in parts:
-        nz = cfg.noise
-        say(f"noise: measurement {nz.measurement_intensity} rad^2 s, torque {nz.process_intensity} N^2 m^2 s, "
-            f"held {nz.sample_period_s} s, seed {nz.seed}")
-    if "limits_source" in payload:
-        effort = next((d["limits"]["effort_Nm"] for d in payload["designs"] if "limits" in d), None)
-        say(f"torque limits: {effort} N m ({payload['limits_source']})" if effort is not None
-            else f"torque limits: {payload['limits_source']}")
-    for k, (caption, headers, rows) in enumerate(experiment_sections(payload)):
-        if k:
-            print()
-        say(f"{caption}:")
-        print(format_table(headers, rows))
-    if parts == {"disturbance"}:  # the disturbance alone: its per-joint table too
-        rows = []
-        for des in (d for d in payload["designs"] if "disturbance" in d):
-            e = des["disturbance"]
-            for j in range(3):
-                rec = e["recovery_time_s"][j]
-                offset = e["steady_state_offset_rad"]
-                predicted = e.get("predicted_steady_state_rad")
-                rows.append([des["name"], j + 1, e["peak_deviation_rad"][j], "-" if rec is None else rec,
-                             "-" if offset is None else offset[j], "-" if predicted is None else predicted[j],
-                             e["final_deviation_rad"][j]])
-        print(format_table(["design", "joint", "peak deviation rad", "recovery s", "steady offset rad",
-                            "linear prediction rad", "|y| at the end rad"], rows))
+    print(experiment_text(result.payload, terminal_width()))
     return 0
 
 
@@ -832,6 +799,8 @@ def main(argv: list[str] | None = None) -> int:
     STOP["asked"] = None
     try:
         _load_plugins(args.plugin)
+        if hasattr(args, "set"):  # a command of a scenario: refused here if bad, before the command's imports
+            _scenario(args)
         status = int(args.func(args) or 0)
         sys.stdout.flush()  # a refused write of the output surfaces here, inside the one-line handling
         return status

@@ -32,7 +32,7 @@ def main(argv=None) -> int:
 
     import arm_drake as ad
     from arm_drake.config.schema import Implementation
-    from arm_drake.experiments.robustness import simulator_config_of, simulator_fields
+    from arm_drake.experiments.integrator import simulator_config_of, simulator_fields
 
     scenario = ad.default_scenario()
     model = ad.linear_model(scenario, "drake", "equilibrium")

@@ -50,7 +50,7 @@ def workspace_jobs(ad, workers: int):
     import numpy as np
 
     from arm_drake.experiments.parallel import InlineExecutor, default_executor
-    from arm_drake.experiments.robustness import simulator_config_of
+    from arm_drake.experiments.integrator import simulator_config_of
     from arm_drake.experiments.simulate import run_reference
     from arm_drake.experiments.workspace import clear_caches, make_workspace_job, move_metrics, run_workspace
 

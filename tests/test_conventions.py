@@ -10,7 +10,10 @@ MAPPED = {("search/batched.py", "evaluate_block")}
 #: Function-local imports of the package's own modules that keep a heavy library lazy.
 LAZY = {("model/linearize.py", ".plant"), ("model/linearize.py", ".symbolic"), ("report/experiments.py", "."),
         ("report/reproduce.py", "..search"), ("report/reproduce.py", "."), ("report/robustness.py", ".plotting"),
-        ("search/__init__.py", ".reference"), ("search/__init__.py", ".batched")}
+        ("search/__init__.py", ".reference"), ("search/__init__.py", ".batched"),
+        # each part's figures import Matplotlib (through plotting) when drawn
+        *((f"report/parts/{m}.py", "..") for m in ("digital", "disturbance", "drivetrain", "limits", "margins", "noise",
+                                                    "steps", "tracking", "workspace"))}
 
 
 def _trees():

@@ -2,8 +2,9 @@
 
 See :mod:`arm_drake.config.schema` for every field and
 :func:`arm_drake.config.load.load_scenario` for how files, named scenarios and
-``--set`` overrides combine.  Names are loaded on first use (the schema embeds
-Drake's ``SimulatorConfig``, so importing it imports part of Drake).
+``--set`` overrides combine.  Names are loaded on first use. Nothing here imports Drake: the schema holds
+its own copy of Drake's ``SimulatorConfig`` (:class:`~arm_drake.config.simulation.SimulatorConfig`) and the
+loader merges YAML into the dataclasses by ``yaml_load_typed``'s rules (:func:`~arm_drake.config.load.merge_typed`).
 """
 
 from importlib import import_module

@@ -215,12 +215,17 @@ class GainScheduled:
 INTEGRAL_METHODS = ("place", "lqr")
 
 
-#: The controller kinds' schemas by name (``pole_placement``: the name in JSON and
-#: ``robustness.designs``; the YAML tag is the class name, ``!PolePlacement``).  The
-#: first is what an untagged mapping means.  :func:`register_controller_schema` adds
-#: one; ``arm_drake.systems.kinds.register_controller_kind`` does that and adds its design
-#: and its controller. The built-in kinds register through the package's entry point
-#: (:func:`arm_drake.config.design.load_registered_kinds`), so no layer imports upward.
+#: The built-in kinds' schemas by name, in the order the experiments run them (``pole_placement``: the name in
+#: JSON and ``robustness.designs``; the YAML tag is the class name, ``!PolePlacement``). The configuration
+#: knows them statically, so a scenario loads without importing the layers above it (or Drake); the kinds
+#: themselves (``arm_drake.systems.kinds``) register the same schemas with their designs and controllers.
+BUILTIN_SCHEMAS = {"pole_placement": PolePlacement, "lqr": Lqr, "decoupling": Decoupling, "integral": Integral,
+                   "computed_torque": ComputedTorque, "gravity_compensated": GravityCompensated,
+                   "gain_scheduled": GainScheduled, "time_varying_lqr": TimeVaryingLqr}
+
+#: The registered kinds' schemas by name: the built-in ones, then the users' (a plugin's
+#: ``arm_drake.systems.kinds.register_controller_kind``, through
+#: :func:`arm_drake.config.design.register_controller_schema`). The first is what an untagged mapping means.
 CONTROLLER_SCHEMAS: dict = {}
 
 

@@ -9,13 +9,13 @@ from typing import Optional, Union
 from ..errors import ConfigError
 from .checks import check_list, check_positive
 from .constants import NUM_JOINTS
-from .controllers import CONTROLLER_SCHEMAS, PolePlacement, controller_kind_name
+from .controllers import BUILTIN_SCHEMAS, CONTROLLER_SCHEMAS, PolePlacement, controller_kind_name
 
 
-#: Controller kinds, a tagged union in YAML (``controller: !Lqr {}``) of the registered schemas. The
-#: configuration knows only its default, the report's pole placement; every kind registers its schema with
-#: itself (``arm_drake.systems.kinds.register_controller_kind``), and :func:`load_registered_kinds` brings
-#: the installed ones in (the package's own through its ``arm_drake.plugins`` entry point).
+#: Controller kinds, a tagged union in YAML (``controller: !Lqr {}``) of the registered schemas: the built-in
+#: ones (:data:`~arm_drake.config.controllers.BUILTIN_SCHEMAS`, known here statically) and the users' kinds,
+#: which register their schemas with themselves (``arm_drake.systems.kinds.register_controller_kind``);
+#: :func:`load_registered_kinds` brings the installed plugins in when a scenario names a tag of none of them.
 Controller = PolePlacement
 
 
@@ -131,8 +131,8 @@ def _controller_union_changed() -> None:
     Design.__annotations__["controller"] = Controller
 
 
-#: The entry-point group of plugins: each entry is a module that registers kinds when imported, or a
-#: ``ControllerKind`` (the package's own built-in kinds are one).
+#: The entry-point group of users' plugins: each entry is a module that registers kinds when imported, or a
+#: ``ControllerKind``.
 PLUGIN_GROUP = "arm_drake.plugins"
 _loaded_plugins = False
 
@@ -141,11 +141,12 @@ def load_registered_kinds() -> None:
     """Import the installed plugins of :data:`PLUGIN_GROUP` once per process, so their kinds' schemas are
     registered before a scenario's tags are read.
 
-    The package declares its built-in kinds there (``arm_drake.systems.kinds``), so the configuration layer
-    learns them without importing the layers above it; a user's installed package does the same. A plugin
-    that is a ``ControllerKind`` object (not a module) has its schema registered here and the rest when the
-    systems layer loads it. A plugin that fails to load is left to the command line, which says so in one
-    line (``arm-drake``), so reading a scenario never fails on someone else's package.
+    The loader calls this only for a tag that no registered kind has: the built-in kinds are known
+    statically, so a scenario of theirs loads without scanning the installed packages or importing a
+    plugin (which may import Drake). A plugin that is a ``ControllerKind`` object (not a module) has its
+    schema registered here and the rest when the systems layer loads it. A plugin that fails to load is left
+    to the command line, which says so in one line (``arm-drake``), so reading a scenario never fails on
+    someone else's package.
     """
     global _loaded_plugins
     if _loaded_plugins:
@@ -164,7 +165,13 @@ def load_registered_kinds() -> None:
                 register_controller_schema(obj.name, obj.schema)
 
 
-register_controller_schema("pole_placement", PolePlacement)  # the default every scenario starts from
+def known_tags() -> set:
+    """The YAML tags a scenario may use today: the registered controller kinds' and the observers'."""
+    return {cls.__name__ for cls in CONTROLLER_SCHEMAS.values()} | {Luenberger.__name__, Kalman.__name__}
+
+
+for _name, _schema in BUILTIN_SCHEMAS.items():  # every scenario's kinds, before any plugin's
+    register_controller_schema(_name, _schema)
 
 
 def validate_design(d: Design) -> None:

@@ -3,13 +3,11 @@
 
 from dataclasses import dataclass, field
 
-from pydrake.systems.analysis import SimulatorConfig
-
 from ..errors import ConfigError
 from .arm import three
 from .checks import check_finite, check_list, check_positive, check_run_count
 from .constants import NUM_JOINTS
-from .simulation import validate_simulator
+from .simulation import SimulatorConfig, validate_simulator
 
 
 #: Disturbance shapes.

@@ -1,17 +1,19 @@
-"""Loading scenarios: Drake's ``yaml_load_typed``, with dotted paths in every message.
+"""Loading scenarios by the rules of Drake's ``yaml_load_typed``, with dotted paths in every message.
 
 As in Drake's ``examples/hardware_sim``: the schema's defaults, then a file
 (optionally one named scenario of it, ``child_name``), then a YAML text
 override (``--set``), each merged over the previous; unknown keys are rejected.
 
-``yaml_load_typed``'s own messages do not say where a bad value sits
-(``could not convert string to float: 'abc'``), so the raw YAML is first checked
-against the schema by :func:`check_against_schema`, which walks the dataclass
-fields (no field list is repeated here) and names the dotted path.
+The raw YAML is first checked against the schema by :func:`check_against_schema`,
+which walks the dataclass fields (no field list is repeated here) and names the
+dotted path of a bad value (``yaml_load_typed``'s own messages do not say where it
+sits), then merged by :func:`merge_typed`, which follows ``yaml_load_typed``'s
+rules without importing Drake (a test loads every packaged scenario both ways).
 """
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import re
 import types
@@ -23,7 +25,7 @@ from typing import Any, Mapping, Sequence
 import yaml
 
 from ..errors import ConfigError
-from .design import load_registered_kinds
+from .design import known_tags, load_registered_kinds
 from .schema import Scenario, normalize
 
 #: The packaged file of named scenarios.
@@ -281,16 +283,76 @@ def _check_exclusive_keys(data: dict) -> None:
                               f"{key} would replace the {other})")
 
 
-def _yaml_load_typed(data: dict, defaults: Scenario, origin: str) -> Scenario:
-    from pydrake.common.yaml import yaml_load_typed
-
+def _load_typed(data: dict, defaults: Scenario) -> Scenario:
+    """``data`` (checked) merged over ``defaults``: a new scenario, ``defaults`` untouched."""
+    if _tags(data) - known_tags():  # a tag of no registered kind: an installed plugin's, perhaps
+        load_registered_kinds()
     check_against_schema(data, Scenario, "")
     _check_legacy_keys(data)
     _check_exclusive_keys(data)
-    try:
-        return yaml_load_typed(schema=Scenario, data=yaml.dump(data, Dumper=_Dumper), defaults=defaults)
-    except Exception as exc:  # the pre-check makes this rare; never let it escape as a traceback
-        raise ConfigError(f"{origin}: {exc}") from None
+    return merge_typed(data, Scenario, defaults)
+
+
+def merge_typed(value: Any, schema: Any, current: Any) -> Any:
+    """Raw YAML ``value`` (checked by :func:`check_against_schema`) merged over ``current`` of type ``schema``.
+
+    Written here, not Drake's ``yaml_load_typed``, because importing Drake costs more than the rest of the
+    loading together and the configuration is the leaf every command starts from; it follows
+    ``yaml_load_typed``'s rules (with its defaults: ``retain_map_defaults``, keys absent keep their values),
+    which a test checks on every packaged scenario and on overrides of every kind of field:
+
+    * a mapping merges into the dataclass it sets, key by key;
+    * a list replaces the list (its items from their defaults);
+    * ``Optional[X]``: null sets None; a value merges into the current X, or a new one;
+    * a tagged union: the tag (untagged: the first kind) chooses the type; a value of another type is
+      replaced by that type's defaults before the merge;
+    * an int into a float field becomes a float.
+    """
+    origin, args = typing.get_origin(schema), typing.get_args(schema)
+    if origin is typing.Union or origin is types.UnionType:
+        if value is None:
+            return None
+        options = [a for a in args if a is not type(None)]
+        if len(options) == 1:
+            base = current if current is not None else options[0]()
+            return merge_typed(value, options[0], base)
+        tag = getattr(value, "tag", None) or options[0].__name__
+        chosen = next(o for o in options if o.__name__ == tag)
+        return merge_typed(value, chosen, current if isinstance(current, chosen) else chosen())
+    if origin is list:
+        item = args[0]
+        return [merge_typed(v, item, _fresh(item)) for v in value]
+    if dataclasses.is_dataclass(schema):
+        new = copy.deepcopy(current)
+        hints = typing.get_type_hints(schema)
+        for key, v in value.items():
+            setattr(new, key, merge_typed(v, hints[key], getattr(new, key)))
+        return new
+    if schema is float and type(value) is int:
+        return float(value)
+    return value
+
+
+def _tags(value: Any) -> set:
+    """The ``!Tags`` anywhere in raw YAML ``value``."""
+    found, stack = set(), [value]
+    while stack:
+        v = stack.pop()
+        if isinstance(v, _Tagged):
+            found.add(v.tag)
+        if isinstance(v, dict):
+            stack.extend(v.values())
+        elif isinstance(v, list):
+            stack.extend(v)
+    return found
+
+
+def _fresh(schema: Any) -> Any:
+    """A list item's starting value, as ``yaml_load_typed`` makes it: None for a union, else the default."""
+    origin = typing.get_origin(schema)
+    if origin is typing.Union or origin is types.UnionType:
+        return None
+    return (origin or schema)()
 
 
 def _read(path: Path) -> str:
@@ -377,7 +439,6 @@ def load_scenario(filename: str | Path | None = None, scenario_name: str | None 
     >>> ad.load_scenario(text="arm: {gravity: 1.62}").arm.gravity
     1.62
     """
-    load_registered_kinds()  # the installed kinds' tags, the built-in ones among them
     scenario = Scenario()
     name = "default"
     if filename is not None or scenario_name is not None:
@@ -396,11 +457,11 @@ def load_scenario(filename: str | Path | None = None, scenario_name: str | None 
             name = f"{origin}:{scenario_name}" if filename is not None else scenario_name
         else:
             name = origin
-        scenario = _yaml_load_typed(data, scenario, origin)
+        scenario = _load_typed(data, scenario)
     # one --set after another: a later one overrides an earlier one key by key
     for override in ([text] if isinstance(text, str) else list(text or [])):
         if override:
-            scenario = _yaml_load_typed(parse_yaml(override, "--set"), scenario, "--set")
+            scenario = _load_typed(parse_yaml(override, "--set"), scenario)
             if not name.endswith(" + --set"):
                 name += " + --set"
     scenario.name = name

@@ -1,6 +1,6 @@
 """The scenario schema: the sections of arm_drake's configuration, assembled into one :class:`Scenario`.
 
-Dataclasses loaded with Drake's ``yaml_load_typed`` (see :mod:`.load`); their
+Dataclasses loaded by the rules of Drake's ``yaml_load_typed`` (see :mod:`.load`); their
 Python defaults are the report's Eq14 and its experiments, and
 ``arm_drake/config/data/default.yaml`` spells them out with units (a test keeps
 the two equal). Each section's schema lives beside its validation, one module
@@ -17,8 +17,8 @@ through ``arm_drake.systems.kinds``.
 dotted path (``arm.com_distances[0]: ...``) and says what was expected. The
 names of the section modules are re-exported here.
 
-The configuration layer imports nothing of arm_drake but its errors, and of
-Drake only the ``SimulatorConfig`` struct.
+The configuration layer imports nothing of arm_drake but its errors, and nothing of Drake: its
+``SimulatorConfig`` is a copy of Drake's struct, field for field (a test compares them).
 """
 
 from dataclasses import dataclass, field

@@ -5,8 +5,6 @@ their validation.
 from dataclasses import dataclass, field
 from typing import Optional
 
-from pydrake.systems.analysis import SimulatorConfig
-
 from ..errors import ConfigError
 from .checks import MIN_REALTIME_RATE, check_finite, check_positive, check_run_count
 
@@ -17,6 +15,35 @@ INTEGRATION_SCHEMES = (
     "bogacki_shampine3", "explicit_euler", "implicit_euler", "radau1", "radau3",
     "runge_kutta2", "runge_kutta3", "runge_kutta5", "semi_explicit_euler", "velocity_implicit_euler",
 )
+
+
+@dataclass(kw_only=True)
+class SimulatorConfig:
+    """Drake's ``pydrake.systems.analysis.SimulatorConfig``, field for field, as a plain dataclass.
+
+    The configuration is the package's leaf: a scenario loads (and a bad one is refused) without importing
+    Drake, whose import costs more than the rest of the loading together. The fields, their types and
+    their defaults are Drake's (a test compares them with Drake's struct); the runs convert it to Drake's
+    struct where they apply it (``ApplySimulatorConfig``).
+
+    Attributes
+    ----------
+    integration_scheme : str
+    max_step_size : float
+    accuracy : float
+    use_error_control : bool
+    start_time : float
+    target_realtime_rate : float
+    publish_every_time_step : bool
+    """
+
+    integration_scheme: str = "runge_kutta3"
+    max_step_size: float = 0.1
+    accuracy: float = 1e-4
+    use_error_control: bool = True
+    start_time: float = 0.0
+    target_realtime_rate: float = 0.0
+    publish_every_time_step: bool = False
 
 
 def _default_simulator() -> SimulatorConfig:

@@ -20,6 +20,7 @@ from ..model.plant import MakeArmPlant, joint_and_tip_positions
 from ..systems.diagrams import MakeClosedLoopDiagram
 from ..systems.kinds import controller_kinds, design_controller, design_state_feedback_of, sampled_design, spec_for
 from .closed_loops import check_sections, loop_sections
+from .integrator import apply_simulator_config
 from .simulate import check_stable_loop, integrator_for
 from .tracking import desired_angles, trajectory_of
 
@@ -186,7 +187,7 @@ def _record(scenario, experiment: str, input_index: int, amplitude: float, durat
     import logging
 
     from pydrake.geometry import Meshcat, MeshcatParams
-    from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+    from pydrake.systems.analysis import Simulator
 
     if experiment not in ANIMATIONS:
         raise ConfigError(f"--experiment: expected one of {', '.join(ANIMATIONS)}, got {experiment!r}")
@@ -239,7 +240,7 @@ def _record(scenario, experiment: str, input_index: int, amplitude: float, durat
             # the target: the step's pose (y = y0 + r: C picks the joint angles), or the operating point to hold
             _frame_the_arm(meshcat, scenario.arm, [q0, q0 + r])
         simulator = Simulator(cd.diagram)
-        ApplySimulatorConfig(integrator_for(cd, scenario.simulation), simulator)
+        apply_simulator_config(integrator_for(cd, scenario.simulation), simulator)
         context = simulator.get_mutable_context()
         if cd.diagram.HasInputPort("torque_disturbance"):  # a step: no disturbance
             cd.diagram.GetInputPort("torque_disturbance").FixValue(context, np.zeros(3))

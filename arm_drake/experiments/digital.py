@@ -116,8 +116,7 @@ def update_cost(velocity_source: str) -> dict:
 
 @dataclass(frozen=True, kw_only=True)
 class DigitalJob:
-    """What every run of the digital sweep needs, picklable (no Drake objects but the scenario's simulator
-    settings, which :func:`~arm_drake.experiments.parallel.register_pickling` lets pickle).
+    """What every run of the digital sweep needs, picklable (no Drake objects).
 
     ``plan``: (index into ``cases``, velocity source, rate [Hz], delay [samples], encoder counts or None).
     """

@@ -33,6 +33,7 @@ from ..model.linearize import linear_model
 from ..model.regressor import arm_regressor, base_columns
 from ..systems.diagrams import MakeClosedLoopDiagram
 from .closed_loops import check_sections, loop_sections
+from .integrator import apply_simulator_config
 from .suite import state_feedback_case
 
 N = 3
@@ -176,7 +177,7 @@ def run_excitation(scenario, *, noise: bool = True) -> ExcitationLog:
     SimulationError
         When the run fails.
     """
-    from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+    from pydrake.systems.analysis import Simulator
 
     check_sections(scenario, "excite")
     check_identifiable_arm(scenario.arm, "identify")
@@ -189,7 +190,7 @@ def run_excitation(scenario, *, noise: bool = True) -> ExcitationLog:
                                loggers=ident.sample_period_s,
                                torque_limits=loop_sections(scenario, "nonlinear")["torque_limits"])
     sim = Simulator(cd.diagram)
-    ApplySimulatorConfig(scenario.simulation.simulator, sim)
+    apply_simulator_config(scenario.simulation.simulator, sim)
     root = sim.get_mutable_context()
     if cd.diagram.HasInputPort("torque_disturbance"):
         cd.diagram.GetInputPort("torque_disturbance").FixValue(root, np.zeros(3))

@@ -23,6 +23,7 @@ import numpy as np
 from ..config.disturbance import check_noise_horizon
 from ..errors import SimulationError, one_line
 from ..systems.diagrams import MakeClosedLoopDiagram
+from .integrator import apply_simulator_config
 from .simulate import check_control_diagram, check_run_arguments
 
 
@@ -103,7 +104,7 @@ def run_noise(cd, noise, t_final: float, simulator_config=None) -> NoiseRun:
     (True, 1)
     """
     from pydrake.common import RandomGenerator
-    from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+    from pydrake.systems.analysis import Simulator
 
     check_control_diagram(cd)
     check_noise_horizon(noise, t_final)  # before any work, naming the scenario's field
@@ -111,7 +112,7 @@ def run_noise(cd, noise, t_final: float, simulator_config=None) -> NoiseRun:
 
     diagram, loop, sinks = cd.diagram, cd.loop, cd.loggers
     simulator = Simulator(diagram)
-    ApplySimulatorConfig(simulator_config or noise.simulator, simulator)
+    apply_simulator_config(simulator_config or noise.simulator, simulator)
     context = simulator.get_mutable_context()
     # every RandomSource draws its own seed from this generator, in a fixed order
     diagram.SetRandomContext(context, RandomGenerator(int(noise.seed)))

@@ -285,38 +285,6 @@ def ahead(started: bool, fn, *args, **kwargs):
     return Ahead(fn, *args, **kwargs) if started else Deferred(fn, *args, **kwargs)
 
 
-#: The fields of Drake's ``SimulatorConfig`` (it does not pickle: a job carries them as a dict).
-SIMULATOR_FIELDS = ("integration_scheme", "max_step_size", "accuracy", "use_error_control", "target_realtime_rate",
-                    "publish_every_time_step", "start_time")
-
-
-def simulator_config_of(fields: dict):
-    """Drake's ``SimulatorConfig`` from :func:`simulator_fields`' dict (in a worker)."""
-    from pydrake.systems.analysis import SimulatorConfig
-
-    return SimulatorConfig(**fields)
-
-
-def simulator_fields(config) -> dict:
-    """Drake's ``SimulatorConfig`` as a plain dict (it does not pickle)."""
-    return {n: getattr(config, n) for n in SIMULATOR_FIELDS}
-
-
-def _reduce_simulator_config(config):
-    return simulator_config_of, (simulator_fields(config),)
-
-
-def register_pickling() -> None:
-    """Let Drake's ``SimulatorConfig`` pickle, by its fields, so that a job may carry a whole scenario
-    (its ``simulation.simulator``): registered with ``copyreg`` in the process that sends the work; a worker
-    rebuilds the config with :func:`simulator_config_of`."""
-    import copyreg
-
-    from pydrake.systems.analysis import SimulatorConfig
-
-    copyreg.pickle(SimulatorConfig, _reduce_simulator_config)
-
-
 def map_units(executor, fn, job, units, *, kept: str):
     """``fn(job, unit)`` for every unit, in order, on ``executor``; a worker or scheduler lost on the way is
     one line.
@@ -339,8 +307,6 @@ def map_units(executor, fn, job, units, *, kept: str):
     from concurrent.futures import BrokenExecutor, CancelledError
 
     died = "a worker process died (killed, e.g. by the out-of-memory killer)"
-    if not isinstance(executor, InlineExecutor):
-        register_pickling()
     results = (_polled(executor, fn, job, units) if isinstance(executor, ProcessPool)
                else executor.map(fn, [job] * len(units), units))
     while True:

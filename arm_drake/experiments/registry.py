@@ -20,9 +20,61 @@ from typing import Callable
 
 from ..errors import ConfigError
 
-#: The parts an experiment may declare; the report layer has a table and figures for each.
-PARTS = ("steps", "disturbance", "noise", "limits", "margins", "digital", "tracking", "tracking_samples",
-         "workspace", "drivetrain")
+@dataclass(frozen=True, kw_only=True)
+class Part:
+    """A part an experiment may declare: what each design's JSON (or the experiment's) carries.
+
+    How a part shows (its columns, tables, figures and settings lines) is its view in the report layer
+    (:mod:`arm_drake.report.parts`), whose ``register_part`` adds the part here and its view there: one
+    registration.
+
+    Attributes
+    ----------
+    name : str
+        The JSON key and ``payload["parts"]`` entry.
+    summary : str
+        One line of what the part is.
+    """
+
+    name: str
+    summary: str = ""
+
+
+_PARTS: dict[str, Part] = {}
+
+
+def add_part(p: Part) -> Part:
+    """Make ``p`` a part experiments may declare (``arm_drake.register_part`` adds its view too).
+
+    Raises
+    ------
+    ConfigError
+        For a name already taken or not an identifier.
+    """
+    if not (isinstance(p.name, str) and p.name.isidentifier()):
+        raise ConfigError(f"part.name: expected a Python identifier (letters, digits, _), got {p.name!r}")
+    if p.name in _PARTS:
+        raise ConfigError(f"part.name: {p.name!r} is registered already; expected a new name")
+    _PARTS[p.name] = p
+    return p
+
+
+def part(name: str) -> Part:
+    """The registered part ``name``.
+
+    Raises
+    ------
+    ConfigError
+        For a name of no registered part.
+    """
+    if name not in _PARTS:
+        raise ConfigError(f"part: expected one of {', '.join(_PARTS)}, got {name!r}")
+    return _PARTS[name]
+
+
+def part_names() -> tuple[str, ...]:
+    """The registered parts, in registration order."""
+    return tuple(_PARTS)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -37,7 +89,8 @@ class Experiment:
         ``run(context) -> ExperimentResult`` (an :class:`~arm_drake.experiments.suite.ExperimentContext`), or
         ``"module:function"`` imported on first use.
     parts : tuple of str
-        Of :data:`PARTS`: what each design's JSON carries, the table's columns and the figures.
+        Registered parts (:func:`part_names`): what each design's JSON carries, the table's columns and the
+        figures.
     summary : str
         One line for ``--help``.
     nonlinear_only : str or None
@@ -73,13 +126,13 @@ def register_experiment(experiment: Experiment) -> Experiment:
     Raises
     ------
     ConfigError
-        For a name already taken or a part not in :data:`PARTS`.
+        For a name already taken or a part not registered.
     """
     if experiment.name in _EXPERIMENTS:
         raise ConfigError(f"experiment.name: {experiment.name!r} is registered already; expected a new name")
-    unknown = [p for p in experiment.parts if p not in PARTS]
+    unknown = [p for p in experiment.parts if p not in _PARTS]
     if unknown:
-        raise ConfigError(f"experiment.parts: {unknown[0]!r} is not a part; expected one of {', '.join(PARTS)}")
+        raise ConfigError(f"experiment.parts: {unknown[0]!r} is not a part; expected one of {', '.join(_PARTS)}")
     _EXPERIMENTS[experiment.name] = experiment
     return experiment
 
@@ -108,6 +161,20 @@ def experiment(name: str) -> Experiment:
         raise ConfigError(f"experiment: expected one of {', '.join(_EXPERIMENTS)}, got {name!r}")
     return _EXPERIMENTS[name]
 
+
+for _part in (
+    Part(name="steps", summary="the three reference steps (9 input-output pairs)"),
+    Part(name="disturbance", summary="the scenario's joint-torque disturbance"),
+    Part(name="noise", summary="seeded measurement and torque noise, K on an observer's estimate"),
+    Part(name="limits", summary="the steps again with the joint torques limited"),
+    Part(name="margins", summary="the stability margins of the controller that runs"),
+    Part(name="digital", summary="sampled controllers over rates, velocity sources, delays and encoders"),
+    Part(name="tracking", summary="the large motion"),
+    Part(name="tracking_samples", summary="the large motion on perturbed arms"),
+    Part(name="workspace", summary="point-to-point moves over the workspace"),
+    Part(name="drivetrain", summary="friction, backlash, elastic joints and motor limits"),
+):
+    add_part(_part)
 
 _SUITE = "arm_drake.experiments.suite"
 _LIMITS = "the torque-limits experiment limits the absolute torque of the nonlinear arm"
@@ -145,4 +212,5 @@ for _experiment in (
     register_experiment(_experiment)
 
 
-__all__ = ["Experiment", "PARTS", "experiment", "experiment_names", "register_experiment"]
+__all__ = ["Experiment", "Part", "add_part", "experiment", "experiment_names", "part", "part_names",
+           "register_experiment"]

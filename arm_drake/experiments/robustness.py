@@ -50,7 +50,8 @@ from ..systems.kinds import design_state_feedback_of, spec_for
 from .closed_loops import check_sections
 from .disturbance import disturbance_metrics
 from .metrics import PAIRS
-from .parallel import map_units, simulator_config_of, simulator_fields
+from .integrator import simulator_config_of, simulator_fields
+from .parallel import map_units
 from .simulate import run_step, simulate_all
 
 _log = logging.getLogger("arm_drake.robustness")

@@ -15,10 +15,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..config.schema import Simulation
+from ..config.simulation import SimulatorConfig
 from ..boundary import array, positive
 from ..config.checks import check_run_count
 from ..errors import ArgumentError, SimulationError, one_line, raise_if_stopped
 from ..systems.diagrams import ControlDiagram
+from .integrator import apply_simulator_config
 from .metrics import PAIRS, step_metrics
 
 
@@ -273,13 +275,8 @@ def run_reference(cd, r, t_final: float = 6.0, *, estimation_error=None, x_initi
     SimulationError
         When the loop diverges (a state leaves the bound, or the response is not finite).
     """
-    from pydrake.systems.analysis import (
-        ApplySimulatorConfig,
-        Simulator,
-        SimulatorStatus,
-    )
+    from pydrake.systems.analysis import Simulator, SimulatorStatus
     from pydrake.systems.framework import EventStatus
-
 
     check_control_diagram(cd)
     check_run_arguments(cd, t_final, log_period, divergence_bound, where="run_reference")
@@ -290,7 +287,7 @@ def run_reference(cd, r, t_final: float = 6.0, *, estimation_error=None, x_initi
             array(value, (n,), f"run_reference({argument})", f"{n} finite numbers")
     diagram, loop = cd.diagram, cd.loop
     simulator = Simulator(diagram)
-    ApplySimulatorConfig(simulator_config or Simulation().simulator, simulator)
+    apply_simulator_config(simulator_config or Simulation().simulator, simulator)
     root = simulator.get_mutable_context()
     if setup is not None:
         setup(root)
@@ -513,11 +510,9 @@ SAMPLED_MAX_STEP_S = 1e-3
 
 
 def sampled_simulator_config(T: float):
-    """Drake's ``SimulatorConfig`` of a sampled run: fixed-step RK3, steps of at most :data:`SAMPLED_MAX_STEP_S`
+    """The ``SimulatorConfig`` of a sampled run: fixed-step RK3, steps of at most :data:`SAMPLED_MAX_STEP_S`
     that land on every sample of period ``T`` [s]."""
     import math
-
-    from pydrake.systems.analysis import SimulatorConfig
 
     substeps = max(1, math.ceil(T / SAMPLED_MAX_STEP_S - 1e-9))
     return SimulatorConfig(integration_scheme="runge_kutta3", use_error_control=False, max_step_size=T / substeps)

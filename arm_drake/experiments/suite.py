@@ -284,9 +284,8 @@ def run_cases(name: str, scenario, plant_kind: str, model, *, cases, steps=False
 
 @dataclass(frozen=True, kw_only=True)
 class CasesJob:
-    """What every design of :func:`run_cases` needs, picklable (the scenario through
-    :func:`~arm_drake.experiments.parallel.register_pickling`): the parts to run are ``parts``' keywords of
-    :func:`_run_parts`."""
+    """What every design of :func:`run_cases` needs, picklable (the scenario is plain dataclasses): the parts
+    to run are ``parts``' keywords of :func:`_run_parts`."""
 
     scenario: object
     plant_kind: str

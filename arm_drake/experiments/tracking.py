@@ -29,7 +29,8 @@ from ..systems.diagrams import MakeClosedLoopDiagram
 from .closed_loops import loop_sections
 from .parallel import map_units
 from .progress import progress_bar
-from .robustness import sample_arm, simulator_config_of, simulator_fields
+from .integrator import apply_simulator_config, simulator_config_of, simulator_fields
+from .robustness import sample_arm
 from .simulate import check_control_diagram, check_run_arguments, check_stable_loop
 
 #: The period of the recorded signals [s] (the configuration bounds a motion's length with it).
@@ -64,7 +65,7 @@ def run_tracking(cd, trajectory, t_final: float, *, simulator_config=None, x_ini
     SimulationError
         When the loop is unstable on its design model (before any run), or Drake's integrator fails.
     """
-    from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+    from pydrake.systems.analysis import Simulator
 
     check_control_diagram(cd)
     check_run_arguments(cd, t_final, TRACKING_LOG_PERIOD_S, where="run_tracking")
@@ -72,7 +73,7 @@ def run_tracking(cd, trajectory, t_final: float, *, simulator_config=None, x_ini
                       "would not be results")
     sim = Simulator(cd.diagram)
     if simulator_config is not None:
-        ApplySimulatorConfig(simulator_config, sim)
+        apply_simulator_config(simulator_config, sim)
     root = sim.get_mutable_context()
     if cd.diagram.HasInputPort("torque_disturbance"):
         cd.diagram.GetInputPort("torque_disturbance").FixValue(root, np.zeros(3))

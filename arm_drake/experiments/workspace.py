@@ -39,7 +39,8 @@ from .metrics import step_metrics
 from .closed_loops import loop_sections
 from .parallel import InlineExecutor, map_units
 from .progress import progress_bar
-from .robustness import simulation_fields, simulator_config_of
+from .integrator import simulator_config_of
+from .robustness import simulation_fields
 from .simulate import check_stable_loop, run_reference
 
 

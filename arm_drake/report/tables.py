@@ -61,8 +61,11 @@ def format_table(headers: Sequence[str], rows: Iterable[Sequence[Any]], markdown
     rows = [[_cell(c) for c in r] for r in rows]
     headers = list(headers)
     if markdown:
-        out = ["| " + " | ".join(headers) + " |", "|" + "|".join("---" for _ in headers) + "|"]
-        out += ["| " + " | ".join(r) + " |" for r in rows]
+        # a "|" inside a cell (|u - u0|, |f0|) would end the cell: escaped, as GitHub and Python-Markdown read it
+        def line(cells):
+            return "| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |"
+
+        out = [line(headers), "|" + "|".join("---" for _ in headers) + "|"] + [line(r) for r in rows]
         return "\n".join(out)
     max_width = max_width or terminal_width()
     cells = [max((len(r[i]) for r in rows), default=0) for i in range(len(headers))]

@@ -316,23 +316,6 @@ def test_work_and_memory_are_bounded_before_the_work(text, match):
         load_config(text=text)
 
 
-def test_the_kinds_schemas_come_from_their_kinds_through_the_plugin_entry_point():
-    """No static union or name list: the configuration knows its default alone, and learns the built-in
-    kinds from the package's own arm_drake.plugins entry point when it reads a scenario."""
-    import subprocess
-    import sys
-
-    code = ("import sys, arm_drake.config.design as d; before = list(d.CONTROLLER_SCHEMAS); "
-            "from arm_drake.config import load_scenario; s = load_scenario(scenario_name='Lqr'); "
-            "print(before, type(s.design.controller).__name__, list(d.CONTROLLER_SCHEMAS)[-1])")
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert r.stdout.split() == ["['pole_placement']", "Lqr", "time_varying_lqr"], r.stdout
-    from importlib.metadata import entry_points
-
-    ours = [ep for ep in entry_points(group="arm_drake.plugins") if ep.name == "builtin_kinds"]
-    assert [ep.value for ep in ours] == ["arm_drake.systems.kinds"]
-
-
 @pytest.mark.parametrize(("text", "message"), [
     ('implementation: {sample_period_s: "0x10"}', r"^implementation\.sample_period_s: expected a number, got str '0x10'"),
     ('implementation: {sample_period_s: "  1_0 "}', r"^implementation\.sample_period_s: expected a number, got str"),

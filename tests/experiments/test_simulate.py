@@ -42,8 +42,7 @@ def test_dense_output_metrics_match_a_tight_reference(cfg):
     # settling times agree to 1e-5 s on the nonlinear arm
     import copy
 
-    from pydrake.systems.analysis import SimulatorConfig
-
+    from arm_drake.config.simulation import SimulatorConfig
     from arm_drake.experiments.simulate import simulate_steps
 
     cd = build_for(cfg, "sf", "nonlinear")

@@ -1,0 +1,97 @@
+"""The parts' views: what each part of an experiment shows, one module a part, each one registration.
+
+A part (``steps``, ``disturbance``, ``workspace``, ...) is what an experiment's JSON carries per design
+or as a whole. Its view (:class:`PartView`) says how the report layer shows it: the columns it adds to the
+designs' table, or whole tables of its own; its figures; its settings lines. ``report.md``,
+``report.html``, the terminal text of ``arm-drake experiment`` and ``reproduce`` iterate the views of
+the parts a payload names (``payload["parts"]``), in registration order; nothing names a part.
+
+A new part is its own module defining a :class:`PartView` plus one :func:`register_part` (which also makes the
+name a part experiments may declare). A plugin module does the same from outside the package; the experiment
+made of it makes the part's JSON in its run function.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+from ...errors import ConfigError
+from ...experiments.registry import Part, add_part
+
+
+@dataclass(frozen=True, kw_only=True)
+class PartView:
+    """How one part shows.
+
+    Attributes
+    ----------
+    name : str
+        The part's name (``payload["parts"]``).
+    columns : callable, optional
+        ``columns(payload) -> [(header, value(design) -> cell), ...]``: the columns this part adds to the
+        table of designs (a failed design's cells are ``-``).
+    tables : callable, optional
+        ``tables(payload) -> [(caption, headers, rows), ...]``: tables of the part's own, which replace the
+        table of designs (an experiment whose rows are runs or cases, not designs). The first one's caption
+        is given the experiment's heading.
+    figures : callable, optional
+        ``figures(result, scenario, stem, draw)``: asks for the part's figures with
+        ``draw(plotting_function, *args, **kwargs)``, each writing ``<stem>_<figure>.png/.svg`` and returning
+        its paths (drawn side by side on an executor).
+    settings : callable, optional
+        ``settings(payload) -> [str, ...]``: what the part ran with, one sentence a line (``report.md`` lists
+        them, the terminal prints them).
+    notes : callable, optional
+        ``notes(payload) -> [(caption, headers, rows), ...]``: tables the terminal text adds below the others.
+    """
+
+    name: str
+    columns: Callable | None = None
+    tables: Callable | None = None
+    figures: Callable | None = None
+    settings: Callable | None = None
+    notes: Callable | None = None
+
+
+_VIEWS: dict[str, PartView] = {}
+
+
+def register_part(view: PartView, *, summary: str = "") -> PartView:
+    """Register ``view`` and make its name a part experiments may declare.
+
+    Parameters
+    ----------
+    view : PartView
+    summary : str
+        One line of what the part is.
+
+    Raises
+    ------
+    ConfigError
+        For a name already taken (a built-in part's among them).
+    """
+    if not isinstance(view, PartView):
+        raise ConfigError(f"part: expected a PartView, got {type(view).__name__}")
+    if view.name in _VIEWS:
+        raise ConfigError(f"part.name: {view.name!r} is registered already; expected a new name")
+    add_part(Part(name=view.name, summary=summary))
+    _VIEWS[view.name] = view
+    return view
+
+
+def part_views(payload: dict) -> list[PartView]:
+    """The views of the parts ``payload`` ran, in registration order (a part with no view shows nothing)."""
+    ran = set(payload["parts"])
+    return [v for name, v in _VIEWS.items() if name in ran]
+
+
+# the built-in parts, registered in the order of the designs' table's columns and of the figures (each module
+# imports PartView from here, so they come after it)
+from . import digital, disturbance, drivetrain, limits, margins, noise, steps, tracking, workspace  # noqa: E402
+
+for _module in (steps, disturbance, noise, workspace, tracking, margins, limits, digital, drivetrain):
+    for _view in _module.VIEWS:
+        _VIEWS[_view.name] = _view
+
+__all__ = ["PartView", "part_views", "register_part"]
