@@ -5,42 +5,33 @@ The sections of a scenario that bear on a loop are applied here, in one place:
 keywords they set (``arm.effort_limits`` as torque limits on the nonlinear
 arm, ``implementation`` as a sampled controller), and :func:`check_sections`
 refuses, in one line naming the section, a section set for a command that
-does not honour it. Every command and the API's convenience functions call
-both before any work.
+does not declare it (an experiment declares the sections it applies where it
+is registered, the other commands in :data:`COMMAND_SECTIONS`). Every command
+and the API's convenience functions call both before any work.
 """
 
 from __future__ import annotations
 
 import dataclasses
+from dataclasses import dataclass, field
 
 from ..errors import ConfigError, ModelError
 from ..model.linearize import linear_model
 from ..systems.diagrams import REPORT_DIAGRAMS, ControlDiagram, MakeReportDiagram
 from ..systems.kinds import design_controller, sampled_design
+from .registry import experiment
 
 
-#: What each command does with a loop section it does not apply, when the section is set: the reason.
-_NOT_HONOURED = {
-    "implementation": {
-        "compare": "draws the report's continuous Fig5",
-        "reproduce": "reproduces the report's continuous design",
-        "robustness": "sweeps the continuous loop over perturbed arms",
-        "experiment digital": "sweeps its own sample rates and velocity sources (section digital)",
-        "experiment margins": "takes the margins of the continuous loop",
-        "experiment": "runs every design's continuous controller (integral action has no sampled form)",
-        "excite": "tracks its motion with a continuous controller",
-    },
-}
-#: The commands that run no nonlinear arm, so cannot apply ``arm.drivetrain``: the reason.
-_NO_DRIVETRAIN = {
-    "compare": "draws the report's Fig5 on the linear design model",
-    "search": "searches the pole patterns on the linear design model",
-    "reproduce": "reproduces the report's rigid, ideal arm",
-    "experiment margins": "takes the margins with the rigid design model",
-    "experiment drivetrain": "sets each case's drivetrain itself (section drivetrain_experiment)",
-}
-#: The commands that apply ``implementation``: their loops run the sampled controller.
-SAMPLED_COMMANDS = ("simulate", "animate")
+@dataclass(frozen=True)
+class Sections:
+    """What a command applies of the loop sections (:data:`LOOP_SECTIONS`), and why it does not apply the others.
+
+    An experiment declares the same on its :class:`~arm_drake.experiments.registry.Experiment` (``sections``,
+    ``refuses``); a section that a command or experiment does not declare is refused when it is set.
+    """
+
+    applies: tuple = ()
+    refuses: dict = field(default_factory=dict)
 
 
 def implementation_of(scenario):
@@ -49,17 +40,61 @@ def implementation_of(scenario):
     return im if im.sample_period_s is not None else None
 
 
-def check_sections(scenario, command: str, plant: str | None = None) -> None:
-    """A one-line ConfigError when a section that bears on the loop is set for a command that does not apply it.
+#: What the commands that are not experiments apply (the experiments declare theirs where they are registered).
+COMMAND_SECTIONS = {
+    "simulate": Sections(("arm.drivetrain", "implementation")),
+    "animate": Sections(("arm.drivetrain", "implementation")),
+    "robustness": Sections(("arm.drivetrain",), {"implementation": "sweeps the continuous loop over perturbed arms"}),
+    "excite": Sections(("arm.drivetrain",), {"implementation": "tracks its motion with a continuous controller"}),
+    "compare": Sections((), {"implementation": "draws the report's continuous Fig5",
+                             "arm.drivetrain": "draws the report's Fig5 on the linear design model"}),
+    "search": Sections((), {"arm.drivetrain": "searches the pole patterns on the linear design model"}),
+    "reproduce": Sections((), {"implementation": "reproduces the report's continuous design",
+                               "arm.drivetrain": "reproduces the report's rigid, ideal arm"}),
+}
 
-    ``arm.drivetrain`` acts on the nonlinear arm only: it is refused for the linear plant and for the
-    commands that run none.
+
+def _sampled_where() -> str:
+    runs = [c for c, d in COMMAND_SECTIONS.items() if "implementation" in d.applies]
+    return f"{', '.join(runs)} and experiment digital"
+
+
+#: The loop sections: whether the scenario sets it, what a refusal expects instead, and why a command that
+#: declares nothing of it refuses it.
+LOOP_SECTIONS = {
+    "arm.drivetrain": (lambda s: s.arm.drivetrain.active(),
+                       lambda: "expected the drivetrain off (its effects act on the nonlinear arm: simulate --plant "
+                               "nonlinear, the experiments, robustness)", "does not apply it"),
+    "implementation": (lambda s: implementation_of(s) is not None,
+                       lambda: "expected implementation.sample_period_s: null (the sampled controller runs in "
+                               f"{_sampled_where()})", "does not run a sampled controller"),
+}
+
+
+def declared_sections(command: str) -> Sections:
+    """What ``command`` (``simulate``, ..., or ``experiment NAME``) declares of the loop sections: a registered
+    experiment's declaration, a command's of :data:`COMMAND_SECTIONS`, or nothing (every section refused)."""
+    name = command.partition("experiment ")[2] if command.startswith("experiment ") else None
+    if name is not None:
+        exp = experiment(name)
+        return Sections(tuple(exp.sections), dict(exp.refuses))
+    return COMMAND_SECTIONS.get(command, Sections())
+
+
+def check_sections(scenario, command: str, plant: str | None = None) -> None:
+    """A one-line ConfigError when a loop section is set for a command that does not apply it.
+
+    What a command applies is its declaration (:func:`declared_sections`): an experiment's on its
+    registration, a command's in :data:`COMMAND_SECTIONS`; a section it does not declare is refused, with
+    the reason it declares or a general one. ``arm.drivetrain`` acts on the nonlinear arm only: it is refused
+    for the linear plant too.
 
     Parameters
     ----------
     scenario : Scenario
     command : str
-        ``simulate``, ``animate``, ``compare``, ``search``, ``reproduce``, ``robustness`` or ``experiment NAME``.
+        ``simulate``, ``animate``, ``compare``, ``search``, ``reproduce``, ``robustness``, ``excite`` or
+        ``experiment NAME``.
     plant : {"linear", "nonlinear"}, optional
         The plant the command runs, where the user chooses it.
 
@@ -73,23 +108,21 @@ def check_sections(scenario, command: str, plant: str | None = None) -> None:
     ...
     arm_drake.errors.ConfigError: implementation: compare draws the report's continuous Fig5; expected implementation.sample_period_s: null (the sampled controller runs in simulate, animate and experiment digital)
     """
-    if scenario.arm.drivetrain.active():
-        why = _NO_DRIVETRAIN.get(command) or ("runs the linear plant, the rigid design model" if plant == "linear"
-                                              else None)
-        if why is not None:
-            raise ConfigError(f"arm.drivetrain: {command} {why}; expected the drivetrain off (its effects act on the "
-                              "nonlinear arm: simulate --plant nonlinear, the experiments, robustness)")
-    sampled = implementation_of(scenario) is not None and command in SAMPLED_COMMANDS
+    declared = declared_sections(command)
+    for section, (is_set, expected, default_reason) in LOOP_SECTIONS.items():
+        if not is_set(scenario):
+            continue
+        if section in declared.applies:
+            if section == "arm.drivetrain" and plant == "linear":
+                raise ConfigError(f"arm.drivetrain: {command} runs the linear plant, the rigid design model; "
+                                  f"{expected()}")
+            continue
+        raise ConfigError(f"{section}: {command} {declared.refuses.get(section, default_reason)}; {expected()}")
+    sampled = implementation_of(scenario) is not None and "implementation" in declared.applies
     if scenario.arm.drivetrain.motor is not None and (sampled or command == "experiment digital"):
         # the sampled loop's log holds its hold's torque, which the motors' limits act on after it
         raise ConfigError(f"arm.drivetrain.motor: {command} runs a sampled controller, whose log records the torque "
                           "it commands, not what the motors give; expected arm.drivetrain.motor: null")
-    if implementation_of(scenario) is None or command in SAMPLED_COMMANDS:
-        return
-    reasons = _NOT_HONOURED["implementation"]
-    why = reasons.get(command) or reasons.get(command.partition(" ")[0]) or "does not run a sampled controller"
-    raise ConfigError(f"implementation: {command} {why}; expected implementation.sample_period_s: null (the "
-                      f"sampled controller runs in {', '.join(SAMPLED_COMMANDS)} and experiment digital)")
 
 
 def loop_sections(scenario, plant: str) -> dict:

@@ -15,7 +15,7 @@ and imported on first use.
 from __future__ import annotations
 
 import importlib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Callable
 
 from ..errors import ConfigError
@@ -99,6 +99,12 @@ class Experiment:
         Its independent work runs on ``--workers`` / ``--scheduler``.
     samples : bool
         It takes ``--samples`` (perturbed arms).
+    sections : tuple of str
+        The loop sections it applies (``arm.drivetrain``, ``implementation``); a section it does not declare
+        is refused when set (:func:`~arm_drake.experiments.closed_loops.check_sections`).
+    refuses : dict
+        Why it does not apply a loop section (``{"implementation": "takes the margins of the continuous
+        loop"}``): the reason the refusal gives.
     """
 
     name: str
@@ -108,6 +114,8 @@ class Experiment:
     nonlinear_only: str | None = None
     executor: bool = False
     samples: bool = False
+    sections: tuple = ()
+    refuses: dict = field(default_factory=dict)
 
     def runner(self) -> Callable:
         """The run function (imported the first time it is asked for)."""
@@ -135,6 +143,11 @@ def register_experiment(experiment: Experiment) -> Experiment:
         raise ConfigError(f"experiment.parts: {unknown[0]!r} is not a part; expected one of {', '.join(_PARTS)}")
     _EXPERIMENTS[experiment.name] = experiment
     return experiment
+
+
+def unregister_experiment(name: str) -> None:
+    """Remove the experiment ``name`` (a test's, say); a name of none is nothing to do."""
+    _EXPERIMENTS.pop(name, None)
 
 
 def experiment_names() -> tuple[str, ...]:
@@ -177,34 +190,46 @@ for _part in (
     add_part(_part)
 
 _SUITE = "arm_drake.experiments.suite"
+# what the built-in experiments apply of the loop sections: the drivetrain (on the nonlinear arm), never the
+# sampled controller (each design's continuous controller runs; the digital experiment samples its own)
+_ARM = {"sections": ("arm.drivetrain",),
+        "refuses": {"implementation": "runs every design's continuous controller (integral action has no sampled "
+                                      "form)"}}
 _LIMITS = "the torque-limits experiment limits the absolute torque of the nonlinear arm"
 for _experiment in (
-    Experiment(name="disturbance", run=f"{_SUITE}:run_disturbance", parts=("disturbance",),
+    Experiment(name="disturbance", **_ARM, run=f"{_SUITE}:run_disturbance", parts=("disturbance",),
                summary="every design under the scenario's joint-torque disturbance"),
-    Experiment(name="integral", run=f"{_SUITE}:run_integral", parts=("steps", "disturbance", "limits"),
+    Experiment(name="integral", **_ARM, run=f"{_SUITE}:run_integral", parts=("steps", "disturbance", "limits"),
                summary="integral action beside the report's design, with and without anti-windup"),
-    Experiment(name="lqr", run=f"{_SUITE}:run_lqr", parts=("steps",), summary="LQR beside the report's design"),
-    Experiment(name="kalman", run=f"{_SUITE}:run_kalman", parts=("noise",),
+    Experiment(name="lqr", **_ARM, run=f"{_SUITE}:run_lqr", parts=("steps",), summary="LQR beside the report's design"),
+    Experiment(name="kalman", **_ARM, run=f"{_SUITE}:run_kalman", parts=("noise",),
                summary="the Kalman filter beside the report's observer, under noise"),
-    Experiment(name="decoupling", run=f"{_SUITE}:run_decoupling", parts=("steps",),
+    Experiment(name="decoupling", **_ARM, run=f"{_SUITE}:run_decoupling", parts=("steps",),
                summary="decoupling beside the report's design"),
-    Experiment(name="torque-limits", run=f"{_SUITE}:run_torque_limits", parts=("limits",),
+    Experiment(name="torque-limits", **_ARM, run=f"{_SUITE}:run_torque_limits", parts=("limits",),
                summary="every design with torque limits", nonlinear_only=_LIMITS, executor=True),
-    Experiment(name="compare-designs", run=f"{_SUITE}:run_compare_designs",
+    Experiment(name="compare-designs", **_ARM, run=f"{_SUITE}:run_compare_designs",
                parts=("steps", "disturbance", "noise", "limits"),
                summary="every design through steps, a disturbance, noise and torque limits", executor=True),
-    Experiment(name="margins", run=f"{_SUITE}:run_margins", parts=("margins",),
+    Experiment(name="margins", refuses={"implementation": "takes the margins of the continuous loop",
+                                        "arm.drivetrain": "takes the margins with the rigid design model"},
+               run=f"{_SUITE}:run_margins", parts=("margins",),
                summary="stability margins of every design alone and with each observer", executor=True),
-    Experiment(name="digital", run=f"{_SUITE}:run_digital_experiment", parts=("digital",),
+    Experiment(name="digital", sections=("arm.drivetrain",),
+               refuses={"implementation": "sweeps its own sample rates and velocity sources (section digital)"},
+               run=f"{_SUITE}:run_digital_experiment", parts=("digital",),
                summary="sampled controllers against the sample rate", executor=True),
-    Experiment(name="tracking", run=f"{_SUITE}:run_tracking", parts=("tracking", "tracking_samples"),
+    Experiment(name="tracking", **_ARM, run=f"{_SUITE}:run_tracking", parts=("tracking", "tracking_samples"),
                summary="a large motion per design (and on perturbed arms with --samples)", executor=True,
                samples=True),
-    Experiment(name="workspace", run=f"{_SUITE}:run_workspace_map", parts=("workspace",),
+    Experiment(name="workspace", **_ARM, run=f"{_SUITE}:run_workspace_map", parts=("workspace",),
                summary="the map of point-to-point moves over the workspace", executor=True,
                nonlinear_only="the workspace map moves the nonlinear arm far from its design pose (on the "
                               "linear model every move is the same one scaled)"),
-    Experiment(name="drivetrain", run="arm_drake.experiments.drivetrain:run_drivetrain_experiment",
+    Experiment(name="drivetrain",
+               refuses={"implementation": _ARM["refuses"]["implementation"],
+                        "arm.drivetrain": "sets each case's drivetrain itself (section drivetrain_experiment)"},
+               run="arm_drake.experiments.drivetrain:run_drivetrain_experiment",
                parts=("drivetrain",), executor=True,
                summary="every design with gearbox friction, backlash, elastic joints and motor limits",
                nonlinear_only="the drivetrain acts on the nonlinear arm (the linear plant is the rigid design model)"),
@@ -213,4 +238,4 @@ for _experiment in (
 
 
 __all__ = ["Experiment", "Part", "add_part", "experiment", "experiment_names", "part", "part_names",
-           "register_experiment"]
+           "register_experiment", "unregister_experiment"]
