@@ -314,7 +314,8 @@ def test_experiment_compare_designs_cli(tmp_path, capsys):
     out = capsys.readouterr().out
     for name in ad.controller_kinds():
         assert name in out
-    assert "torque limits: [36.7875, 14.715, 2.4525] N m (sizing rule" in out
+    # the terminal says what the report says it ran with (its lines wrapped to the width)
+    assert "Torque limits: [36.7875, 14.715, 2.4525] N m, sizing rule" in " ".join(out.split())
     # the table and the lines above it fit 100 characters (COLUMNS unset; the tests run without it)
     assert max(len(line) for line in out.splitlines()) <= 100
     files = {p.name for p in (tmp_path / "compare-designs").iterdir()}
