@@ -65,10 +65,10 @@ _API = {
     **dict.fromkeys(("step_metrics", "exact_step_metrics", "StepMetrics"), "experiments.metrics"),
     **dict.fromkeys(("run_experiment", "ExperimentResult", "ExperimentContext", "state_feedback_case", "design_entry",
                      "payload_head"), "experiments.suite"),
-    **dict.fromkeys(("Experiment", "Part", "register_experiment", "experiment_names", "part_names"),
-                    "experiments.registry"),
+    **dict.fromkeys(("Experiment", "Part", "PartRun", "register_experiment", "unregister_experiment",
+                     "experiment_names", "part_names"), "experiments.registry"),
     # report: the parts' views (one registration adds a part and its view)
-    **dict.fromkeys(("PartView", "register_part"), "report.parts"),
+    **dict.fromkeys(("PartView", "register_part", "unregister_part"), "report.parts"),
     **dict.fromkeys(("build_for", "check_sections", "loop_sections"), "experiments.closed_loops"),
     **dict.fromkeys(("run_noise", "NoiseRun", "MakeNoisyLoop"), "experiments.noise"),
     "disturbance_metrics": "experiments.disturbance", "record_animation": "experiments.animation",

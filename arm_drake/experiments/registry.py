@@ -21,6 +21,30 @@ from typing import Callable
 from ..errors import ConfigError
 
 @dataclass(frozen=True, kw_only=True)
+class PartRun:
+    """A part's run on each design of :func:`~arm_drake.experiments.suite.run_cases`.
+
+    Attributes
+    ----------
+    evaluate : callable
+        ``evaluate(entry, runs, case, job, scratch)``: adds the part's JSON to the design's ``entry`` and its
+        recorded runs to ``runs``. ``case`` is the design (:class:`~arm_drake.experiments.suite.Case`),
+        ``job`` the :class:`~arm_drake.experiments.suite.CasesJob` (``job.prepared[name]``: what ``prepare``
+        made), ``scratch`` a dict the parts of one design share (the steps' unlimited run). A simulation that
+        fails raises :class:`~arm_drake.errors.SimulationError`: the design's result is the failure.
+    prepare : callable, optional
+        ``prepare(scenario, plant_kind, model, option) -> picklable``: made once per experiment, before the
+        designs run (``option``: what the experiment asked for, ``True`` or a mode such as ``"windup"``).
+    finish : callable, optional
+        ``finish(payload, job) -> dict``: the experiment-level JSON keys the part adds once every design ran.
+    """
+
+    evaluate: Callable
+    prepare: Callable | None = None
+    finish: Callable | None = None
+
+
+@dataclass(frozen=True, kw_only=True)
 class Part:
     """A part an experiment may declare: what each design's JSON (or the experiment's) carries.
 
@@ -34,10 +58,21 @@ class Part:
         The JSON key and ``payload["parts"]`` entry.
     summary : str
         One line of what the part is.
+    run : PartRun or str, optional
+        Its run on each design of :func:`~arm_drake.experiments.suite.run_cases` (``"module:NAME"`` is
+        imported on first use), or None for a part whose experiment makes its JSON itself.
     """
 
     name: str
     summary: str = ""
+    run: PartRun | str | None = None
+
+    def runner(self) -> PartRun | None:
+        """The part's per-design run (imported the first time it is asked for), or None."""
+        if self.run is None or isinstance(self.run, PartRun):
+            return self.run
+        module, _, name = self.run.partition(":")
+        return getattr(importlib.import_module(module), name)
 
 
 _PARTS: dict[str, Part] = {}
@@ -57,6 +92,11 @@ def add_part(p: Part) -> Part:
         raise ConfigError(f"part.name: {p.name!r} is registered already; expected a new name")
     _PARTS[p.name] = p
     return p
+
+
+def remove_part(name: str) -> None:
+    """Forget the part ``name`` (``arm_drake.report.parts.unregister_part`` removes its view too)."""
+    _PARTS.pop(name, None)
 
 
 def part(name: str) -> Part:
@@ -175,12 +215,15 @@ def experiment(name: str) -> Experiment:
     return _EXPERIMENTS[name]
 
 
+_SUITE = "arm_drake.experiments.suite"
+# the parts run on each design in this order (the steps' unlimited run first: the limits compare with it)
 for _part in (
-    Part(name="steps", summary="the three reference steps (9 input-output pairs)"),
-    Part(name="disturbance", summary="the scenario's joint-torque disturbance"),
-    Part(name="noise", summary="seeded measurement and torque noise, K on an observer's estimate"),
-    Part(name="limits", summary="the steps again with the joint torques limited"),
-    Part(name="margins", summary="the stability margins of the controller that runs"),
+    Part(name="steps", summary="the three reference steps (9 input-output pairs)", run=f"{_SUITE}:STEPS"),
+    Part(name="limits", summary="the steps again with the joint torques limited", run=f"{_SUITE}:LIMITS"),
+    Part(name="disturbance", summary="the scenario's joint-torque disturbance", run=f"{_SUITE}:DISTURBANCE"),
+    Part(name="noise", summary="seeded measurement and torque noise, K on an observer's estimate",
+         run=f"{_SUITE}:NOISE"),
+    Part(name="margins", summary="the stability margins of the controller that runs", run=f"{_SUITE}:MARGINS"),
     Part(name="digital", summary="sampled controllers over rates, velocity sources, delays and encoders"),
     Part(name="tracking", summary="the large motion"),
     Part(name="tracking_samples", summary="the large motion on perturbed arms"),
@@ -189,7 +232,6 @@ for _part in (
 ):
     add_part(_part)
 
-_SUITE = "arm_drake.experiments.suite"
 # what the built-in experiments apply of the loop sections: the drivetrain (on the nonlinear arm), never the
 # sampled controller (each design's continuous controller runs; the digital experiment samples its own)
 _ARM = {"sections": ("arm.drivetrain",),
@@ -237,5 +279,6 @@ for _experiment in (
     register_experiment(_experiment)
 
 
-__all__ = ["Experiment", "Part", "add_part", "experiment", "experiment_names", "part", "part_names",
+__all__ = ["Experiment", "Part", "PartRun", "add_part", "experiment", "experiment_names", "part", "part_names",
+           "remove_part",
            "register_experiment", "unregister_experiment"]

@@ -41,7 +41,7 @@ from ..systems.kinds import (
 )
 from .disturbance import disturbance_entry, model_entry
 from .metrics import count_meeting_spec
-from .registry import experiment
+from .registry import PartRun, experiment, part, part_names
 from .digital import run_digital
 from .tracking import run_tracking_experiment, run_tracking_samples
 from .progress import progress_bar
@@ -245,53 +245,63 @@ def payload_head(name: str, plant_kind: str, model, scenario=None) -> dict:
     return head
 
 
-def run_cases(name: str, scenario, plant_kind: str, model, *, cases, steps=False, disturbance=False, noise=False,
-              limits=False, margins=False, executor=None, progress: bool = False) -> ExperimentResult:
-    """Run ``cases`` (designed on ``model``) through the chosen parts of the set; the experiment's result.
+def run_cases(name: str, scenario, plant_kind: str, model, *, cases, parts: dict, executor=None,
+              progress: bool = False) -> ExperimentResult:
+    """Run ``cases`` (designed on ``model``) through ``parts``; the experiment's result.
 
-    ``limits``: False, True (the scenario's or the sizing rule's limits) or
-    ``"windup"`` (the integral experiment's, see :func:`experiment_limits`). The designs go over
-    ``executor`` (inline by default), one design per unit, with the inline run's results; ``progress``: a bar
-    counting the designs (on a terminal).
+    ``parts`` maps registered parts that have a per-design run (:class:`~arm_drake.experiments.registry.PartRun`:
+    ``steps``, ``limits``, ``disturbance``, ``noise``, ``margins`` or a plugin's) to their option (``True``, or
+    the limits' ``"windup"``: the integral experiment's limits, see :func:`experiment_limits`); they run in
+    registration order. The designs go over ``executor`` (inline by default), one design per unit, with the
+    inline run's results; ``progress``: a bar counting the designs (on a terminal).
+
+    Raises
+    ------
+    ConfigError
+        For a part that is not registered or has no per-design run.
     """
     designs, runs = [], {}
-    lim_values, lim_source = (experiment_limits(scenario, model=model, demonstrate_windup=limits == "windup")
-                              if limits and plant_kind == "nonlinear" else (None, None))
-    holding = holding_torques_at_targets(model, scenario) if lim_values is not None else None
-    job = CasesJob(scenario=scenario, plant_kind=plant_kind, model=model, cases=tuple(cases),
-                   parts={"steps": steps, "disturbance": disturbance, "noise": noise, "margins": margins,
-                          "lim_values": lim_values, "holding": holding})
+    chosen = {n: part(n) for n in part_names() if parts.get(n)}
+    for n in parts:
+        if part(n).runner() is None:  # an unknown name is refused by part() itself
+            raise ConfigError(f"parts: {n!r} has no per-design run; expected one of "
+                              f"{', '.join(m for m in part_names() if part(m).runner() is not None)}")
+    prepared = {}
+    for n, p in chosen.items():
+        prepare = p.runner().prepare
+        prepared[n] = prepare(scenario, plant_kind, model, parts[n]) if prepare is not None else None
+    job = CasesJob(scenario=scenario, plant_kind=plant_kind, model=model, cases=tuple(cases), parts=tuple(chosen),
+                   prepared=prepared)
     bar = progress_bar(len(cases), name, "design", progress)
     units = [[i] for i in range(len(cases))]
-    for unit, part in zip(units, map_units(executor or InlineExecutor(), evaluate_cases, job, units,
+    for unit, done in zip(units, map_units(executor or InlineExecutor(), evaluate_cases, job, units,
                                            kept="nothing of the experiment is kept; run it again")):
-        for i, (entry, rec) in zip(unit, part):
+        for i, (entry, rec) in zip(unit, done):
             designs.append(entry)
             runs[cases[i].name] = rec
-        bar.update(len(part))
+        bar.update(len(done))
     bar.close()
     payload = {**payload_head(name, plant_kind, model, scenario), "designs": designs}
-    if limits:
-        payload["limits_source"] = lim_source if lim_values is not None else (
-            "none: torque limits act on the absolute torque of the nonlinear arm (--plant nonlinear)")
-    if noise:
-        payload["noise"] = {"seed": scenario.noise.seed, "sample_period_s": scenario.noise.sample_period_s}
-    if margins:
-        payload["frequency_grid_rad_s"] = frequency_grid()
-        payload["observer_cost_at_input"] = observer_cost([d for d in designs if d["status"] == "ok"])
+    for n, p in chosen.items():
+        finish = p.runner().finish
+        if finish is not None:
+            payload.update(finish(payload, job))
     return ExperimentResult(payload, runs)
 
 
 @dataclass(frozen=True, kw_only=True)
 class CasesJob:
-    """What every design of :func:`run_cases` needs, picklable (the scenario is plain dataclasses): the parts
-    to run are ``parts``' keywords of :func:`_run_parts`."""
+    """What every design of :func:`run_cases` needs, picklable (the scenario is plain dataclasses).
+
+    ``parts``: the parts to run, in order; ``prepared``: what each part's ``prepare`` computed once for all
+    designs (its torque limits, say)."""
 
     scenario: object
     plant_kind: str
     model: object
     cases: tuple
-    parts: dict
+    parts: tuple
+    prepared: dict
 
 
 def evaluate_cases(job: CasesJob, indices) -> list[tuple[dict, dict]]:
@@ -301,9 +311,10 @@ def evaluate_cases(job: CasesJob, indices) -> list[tuple[dict, dict]]:
     out = []
     for i in indices:
         case = job.cases[i]
-        entry, rec = design_entry(case, job.model), {}
+        entry, rec, scratch = design_entry(case, job.model), {}, {}
         try:
-            _run_parts(entry, rec, case, job.model, job.scenario, job.plant_kind, **job.parts)
+            for n in job.parts:  # in registration order: the steps' unlimited run before the limited one
+                part(n).runner().evaluate(entry, rec, case, job, scratch)
             entry["status"] = "ok"
         except SimulationError as exc:  # one design's failure is that design's result; the others still run
             entry = {**design_entry(case, job.model), "status": "failed", "reason": one_line(exc)}
@@ -312,24 +323,67 @@ def evaluate_cases(job: CasesJob, indices) -> list[tuple[dict, dict]]:
     return out
 
 
-def _run_parts(entry, rec, case, model, scenario, plant_kind, *, steps, disturbance, noise, margins, lim_values,
-               holding) -> None:
-    """The parts of one design, into its JSON ``entry`` and its recorded runs ``rec``."""
-    if steps or lim_values is not None:
-        st, rec["steps"] = steps_entry(case, model, scenario, plant_kind)
+def _unlimited_steps(rec, case, job, scratch) -> dict:
+    """The design's three steps without torque limits (made once, for the steps and the limits parts)."""
+    if "unlimited" not in scratch:
+        st, rec["steps"] = steps_entry(case, job.model, job.scenario, job.plant_kind)
         st["peak_command_Nm"] = _peak_command(rec["steps"])
-        if steps:
-            entry.update({k: st[k] for k in ("pairs", "meets_spec", "off_diagonal_peak", "peak_command_Nm")})
-        if lim_values is not None:
-            entry["limits"], rec["limited"] = limits_entry(case, model, scenario, limits=lim_values, unlimited=st,
-                                                           holding=holding)
-    if disturbance:
-        entry["disturbance"], rec["disturbance"] = disturbance_entry(model, case.sf, scenario, plant_kind)
-    if noise:
-        entry["noise"], rec["noise"] = noise_entry(case, model, scenario, plant_kind)
-    if margins:
-        entry["loop"] = "observer_based" if case.L is not None else "state_feedback"
-        entry["margins"], rec["sigma"] = margins_entry(model, case, plant=plant_kind, arm=scenario.arm)
+        scratch["unlimited"] = st
+    return scratch["unlimited"]
+
+
+def _evaluate_steps(entry, rec, case, job, scratch) -> None:
+    st = _unlimited_steps(rec, case, job, scratch)
+    entry.update({k: st[k] for k in ("pairs", "meets_spec", "off_diagonal_peak", "peak_command_Nm")})
+
+
+def _prepare_limits(scenario, plant_kind, model, option) -> dict:
+    if plant_kind != "nonlinear":
+        return {"values": None, "holding": None,
+                "source": "none: torque limits act on the absolute torque of the nonlinear arm (--plant nonlinear)"}
+    values, source = experiment_limits(scenario, model=model, demonstrate_windup=option == "windup")
+    # g at the targets is the same for every design: computed once
+    return {"values": values, "holding": holding_torques_at_targets(model, scenario), "source": source}
+
+
+def _evaluate_limits(entry, rec, case, job, scratch) -> None:
+    lim = job.prepared["limits"]
+    if lim["values"] is not None:
+        entry["limits"], rec["limited"] = limits_entry(case, job.model, job.scenario, limits=lim["values"],
+                                                       unlimited=_unlimited_steps(rec, case, job, scratch),
+                                                       holding=lim["holding"])
+
+
+def _evaluate_disturbance(entry, rec, case, job, scratch) -> None:
+    entry["disturbance"], rec["disturbance"] = disturbance_entry(job.model, case.sf, job.scenario, job.plant_kind)
+
+
+def _evaluate_noise(entry, rec, case, job, scratch) -> None:
+    entry["noise"], rec["noise"] = noise_entry(case, job.model, job.scenario, job.plant_kind)
+
+
+def _finish_noise(payload, job) -> dict:
+    nz = job.scenario.noise
+    return {"noise": {"seed": nz.seed, "sample_period_s": nz.sample_period_s}}
+
+
+def _evaluate_margins(entry, rec, case, job, scratch) -> None:
+    entry["loop"] = "observer_based" if case.L is not None else "state_feedback"
+    entry["margins"], rec["sigma"] = margins_entry(job.model, case, plant=job.plant_kind, arm=job.scenario.arm)
+
+
+def _finish_margins(payload, job) -> dict:
+    return {"frequency_grid_rad_s": frequency_grid(),
+            "observer_cost_at_input": observer_cost([d for d in payload["designs"] if d["status"] == "ok"])}
+
+
+#: The per-design runs of the built-in parts (``experiments/registry.py`` names them).
+STEPS = PartRun(evaluate=_evaluate_steps)
+LIMITS = PartRun(evaluate=_evaluate_limits, prepare=_prepare_limits,
+                 finish=lambda payload, job: {"limits_source": job.prepared["limits"]["source"]})
+DISTURBANCE = PartRun(evaluate=_evaluate_disturbance)
+NOISE = PartRun(evaluate=_evaluate_noise, finish=_finish_noise)
+MARGINS = PartRun(evaluate=_evaluate_margins, finish=_finish_margins)
 
 
 def _workspace(scenario, only, executor, progress: bool = False) -> ExperimentResult:
@@ -454,8 +508,8 @@ class ExperimentContext:
     def run(self, cases, **parts) -> ExperimentResult:
         """:func:`run_cases` on the cases ``only`` keeps."""
         kept = [c for c in cases if c is not None and (self.only is None or c.name in self.only)]
-        return run_cases(self.name, self.scenario, self.plant_kind, self.model, cases=kept, executor=self.executor,
-                         progress=self.progress, **parts)
+        return run_cases(self.name, self.scenario, self.plant_kind, self.model, cases=kept, parts=parts,
+                         executor=self.executor, progress=self.progress)
 
 
 def run_disturbance(ctx: ExperimentContext) -> ExperimentResult:

@@ -7,8 +7,8 @@ designs' table, or whole tables of its own; its figures; its settings lines. ``r
 the parts a payload names (``payload["parts"]``), in registration order; nothing names a part.
 
 A new part is its own module defining a :class:`PartView` plus one :func:`register_part` (which also makes the
-name a part experiments may declare). A plugin module does the same from outside the package; the experiment
-made of it makes the part's JSON in its run function.
+name a part experiments may declare, with its run on each design where it has one). A plugin module does the
+same from outside the package.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 from ...errors import ConfigError
-from ...experiments.registry import Part, add_part
+from ...experiments.registry import Part, PartRun, add_part, remove_part
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -57,7 +57,7 @@ class PartView:
 _VIEWS: dict[str, PartView] = {}
 
 
-def register_part(view: PartView, *, summary: str = "") -> PartView:
+def register_part(view: PartView, *, summary: str = "", run: PartRun | None = None) -> PartView:
     """Register ``view`` and make its name a part experiments may declare.
 
     Parameters
@@ -65,6 +65,9 @@ def register_part(view: PartView, *, summary: str = "") -> PartView:
     view : PartView
     summary : str
         One line of what the part is.
+    run : PartRun, optional
+        Its run on each design, for experiments that run their designs through
+        ``ExperimentContext.run(cases, NAME=True)``; without one, the experiment makes the part's JSON.
 
     Raises
     ------
@@ -75,9 +78,25 @@ def register_part(view: PartView, *, summary: str = "") -> PartView:
         raise ConfigError(f"part: expected a PartView, got {type(view).__name__}")
     if view.name in _VIEWS:
         raise ConfigError(f"part.name: {view.name!r} is registered already; expected a new name")
-    add_part(Part(name=view.name, summary=summary))
+    if run is not None and not isinstance(run, PartRun):
+        raise ConfigError(f"part.run: expected a PartRun, got {type(run).__name__}")
+    add_part(Part(name=view.name, summary=summary, run=run))
     _VIEWS[view.name] = view
     return view
+
+
+def unregister_part(name: str) -> None:
+    """Remove a part of the user's (a test's, say) and its view; the built-in parts stay.
+
+    Raises
+    ------
+    ConfigError
+        For a built-in part.
+    """
+    if name in _BUILTIN:
+        raise ConfigError(f"part: {name!r} is built in; expected a part registered by you")
+    _VIEWS.pop(name, None)
+    remove_part(name)
 
 
 def part_views(payload: dict) -> list[PartView]:
@@ -93,5 +112,6 @@ from . import digital, disturbance, drivetrain, limits, margins, noise, steps, t
 for _module in (steps, disturbance, noise, workspace, tracking, margins, limits, digital, drivetrain):
     for _view in _module.VIEWS:
         _VIEWS[_view.name] = _view
+_BUILTIN = frozenset(_VIEWS)
 
-__all__ = ["PartView", "part_views", "register_part"]
+__all__ = ["PartView", "part_views", "register_part", "unregister_part"]
