@@ -55,10 +55,31 @@ def test_reproduce_refuses_it_too(capsys, tmp_path):
     assert not (tmp_path / "rep").exists()
 
 
+#: The experiments that run their loops without torque limits refuse arm.effort_limits: (experiment, why).
+UNLIMITED = {"digital": "sweeps the sampled loops without torque limits",
+             "margins": "takes the margins of the linear loop, which has no torque limits",
+             "lqr": "runs the steps without torque limits"}
+
+
+@pytest.mark.parametrize("name", sorted(UNLIMITED))
+def test_the_experiments_without_limits_refuse_them_in_one_line(capsys, name):
+    assert main(["experiment", name, *SCENARIO, *CONTINUOUS]) == 2
+    err = _one_line_error(capsys, "arm.effort_limits: ")
+    assert f"experiment {name} {UNLIMITED[name]}" in err
+
+
+def test_the_sweep_refuses_the_limits_in_one_line(capsys, tmp_path):
+    assert main(["robustness", "--out", str(tmp_path / "sweep"), *SCENARIO, *CONTINUOUS]) == 2
+    assert "robustness sweeps the loop without torque limits" in _one_line_error(capsys, "arm.effort_limits: ")
+    assert not (tmp_path / "sweep").exists()
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["disturbance", "kalman", "digital", "tracking", "workspace", "drivetrain"])
 def test_without_sampling_the_experiments_run_on_every_other_section(capsys, name):
-    assert main(["experiment", name, "--json", *SCENARIO, *CONTINUOUS]) == 0
+    # digital sweeps its loops without torque limits (refused above): without them it runs on the rest
+    unlimited = ["--set", "arm: {effort_limits: null}"] if name in UNLIMITED else []
+    assert main(["experiment", name, "--json", *SCENARIO, *CONTINUOUS, *unlimited]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["experiment"] == name and out["parts"]
     if name == "disturbance":

@@ -42,15 +42,21 @@ def implementation_of(scenario):
 
 #: What the commands that are not experiments apply (the experiments declare theirs where they are registered).
 COMMAND_SECTIONS = {
-    "simulate": Sections(("arm.drivetrain", "implementation")),
-    "animate": Sections(("arm.drivetrain", "implementation")),
-    "robustness": Sections(("arm.drivetrain",), {"implementation": "sweeps the continuous loop over perturbed arms"}),
-    "excite": Sections(("arm.drivetrain",), {"implementation": "tracks its motion with a continuous controller"}),
+    "simulate": Sections(("arm.drivetrain", "implementation", "arm.effort_limits")),
+    "animate": Sections(("arm.drivetrain", "implementation", "arm.effort_limits")),
+    "robustness": Sections(("arm.drivetrain",), {
+        "implementation": "sweeps the continuous loop over perturbed arms",
+        "arm.effort_limits": "sweeps the loop without torque limits (they would hide the parameter errors' effect)"}),
+    "excite": Sections(("arm.drivetrain", "arm.effort_limits"),
+                       {"implementation": "tracks its motion with a continuous controller"}),
     "compare": Sections((), {"implementation": "draws the report's continuous Fig5",
-                             "arm.drivetrain": "draws the report's Fig5 on the linear design model"}),
-    "search": Sections((), {"arm.drivetrain": "searches the pole patterns on the linear design model"}),
+                             "arm.drivetrain": "draws the report's Fig5 on the linear design model",
+                             "arm.effort_limits": "draws the report's Fig5 on the linear design model"}),
+    "search": Sections((), {"arm.drivetrain": "searches the pole patterns on the linear design model",
+                            "arm.effort_limits": "searches the pole patterns on the linear design model"}),
     "reproduce": Sections((), {"implementation": "reproduces the report's continuous design",
-                               "arm.drivetrain": "reproduces the report's rigid, ideal arm"}),
+                               "arm.drivetrain": "reproduces the report's rigid, ideal arm",
+                               "arm.effort_limits": "reproduces the report's arm, which has no torque limits"}),
 }
 
 
@@ -68,7 +74,15 @@ LOOP_SECTIONS = {
     "implementation": (lambda s: implementation_of(s) is not None,
                        lambda: "expected implementation.sample_period_s: null (the sampled controller runs in "
                                f"{_sampled_where()})", "does not run a sampled controller"),
+    "arm.effort_limits": (lambda s: s.arm.effort_limits is not None,
+                          lambda: "expected arm.effort_limits: null (the torque limits act on the nonlinear arm "
+                                  "in simulate, animate, excite and the experiments that declare them)",
+                          "does not apply them"),
 }
+#: Why the linear plant refuses a section that acts on the nonlinear arm only.
+_NONLINEAR_ONLY = {"arm.drivetrain": "runs the linear plant, the rigid design model",
+                   "arm.effort_limits": "runs the linear plant, whose torque is relative to u0 (the limits act on "
+                                        "the absolute torque of the nonlinear arm)"}
 
 
 def declared_sections(command: str) -> Sections:
@@ -86,8 +100,10 @@ def check_sections(scenario, command: str, plant: str | None = None) -> None:
 
     What a command applies is its declaration (:func:`declared_sections`): an experiment's on its
     registration, a command's in :data:`COMMAND_SECTIONS`; a section it does not declare is refused, with
-    the reason it declares or a general one. ``arm.drivetrain`` acts on the nonlinear arm only: it is refused
-    for the linear plant too.
+    the reason it declares or a general one. ``arm.drivetrain`` and ``arm.effort_limits`` act on the
+    nonlinear arm only: they are refused for the linear plant too. ``arm.effort_limits`` act in one way, the
+    loop's ``Saturation`` (:func:`loop_sections`' ``torque_limits``; the URDF has no ``<limit effort>``), so
+    the applied torque is a port and a run without limits needs no other arm.
 
     Parameters
     ----------
@@ -113,9 +129,8 @@ def check_sections(scenario, command: str, plant: str | None = None) -> None:
         if not is_set(scenario):
             continue
         if section in declared.applies:
-            if section == "arm.drivetrain" and plant == "linear":
-                raise ConfigError(f"arm.drivetrain: {command} runs the linear plant, the rigid design model; "
-                                  f"{expected()}")
+            if section in _NONLINEAR_ONLY and plant == "linear":
+                raise ConfigError(f"{section}: {command} {_NONLINEAR_ONLY[section]}; {expected()}")
             continue
         raise ConfigError(f"{section}: {command} {declared.refuses.get(section, default_reason)}; {expected()}")
     sampled = implementation_of(scenario) is not None and "implementation" in declared.applies

@@ -18,7 +18,6 @@ with the delay line for a delay.
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -177,7 +176,7 @@ def run_digital(scenario, plant_kind: str, model, *, cases, executor=None, progr
     dg = scenario.digital
     check_digital_horizon(dg, scenario.simulation.t_final)
     spec = scenario.search
-    arm = dataclasses.replace(scenario.arm, effort_limits=None)
+    arm = scenario.arm  # without torque limits (check_sections refuses arm.effort_limits)
     for i, case in enumerate(cases):
         if case.sf.Ki is not None or not controller_kind(case.kind).affine:
             raise ConfigError(f"digital.designs[{i}]: {case.kind!r} has no sampled form here; expected an affine "

@@ -234,19 +234,23 @@ for _part in (
 
 # what the built-in experiments apply of the loop sections: the drivetrain (on the nonlinear arm), never the
 # sampled controller (each design's continuous controller runs; the digital experiment samples its own)
-_ARM = {"sections": ("arm.drivetrain",),
-        "refuses": {"implementation": "runs every design's continuous controller (integral action has no sampled "
-                                      "form)"}}
+_CONTINUOUS = ("runs every design's continuous controller (integral action has no sampled form)")
+_ARM = {"sections": ("arm.drivetrain", "arm.effort_limits"), "refuses": {"implementation": _CONTINUOUS}}
+# the experiments of the unlimited steps alone: the torque-limits experiment runs the designs with limits
+_UNLIMITED = {"sections": ("arm.drivetrain",),
+              "refuses": {"implementation": _CONTINUOUS,
+                          "arm.effort_limits": "runs the steps without torque limits (experiment torque-limits "
+                                               "runs every design with them)"}}
 _LIMITS = "the torque-limits experiment limits the absolute torque of the nonlinear arm"
 for _experiment in (
     Experiment(name="disturbance", **_ARM, run=f"{_SUITE}:run_disturbance", parts=("disturbance",),
                summary="every design under the scenario's joint-torque disturbance"),
     Experiment(name="integral", **_ARM, run=f"{_SUITE}:run_integral", parts=("steps", "disturbance", "limits"),
                summary="integral action beside the report's design, with and without anti-windup"),
-    Experiment(name="lqr", **_ARM, run=f"{_SUITE}:run_lqr", parts=("steps",), summary="LQR beside the report's design"),
+    Experiment(name="lqr", **_UNLIMITED, run=f"{_SUITE}:run_lqr", parts=("steps",), summary="LQR beside the report's design"),
     Experiment(name="kalman", **_ARM, run=f"{_SUITE}:run_kalman", parts=("noise",),
                summary="the Kalman filter beside the report's observer, under noise"),
-    Experiment(name="decoupling", **_ARM, run=f"{_SUITE}:run_decoupling", parts=("steps",),
+    Experiment(name="decoupling", **_UNLIMITED, run=f"{_SUITE}:run_decoupling", parts=("steps",),
                summary="decoupling beside the report's design"),
     Experiment(name="torque-limits", **_ARM, run=f"{_SUITE}:run_torque_limits", parts=("limits",),
                summary="every design with torque limits", nonlinear_only=_LIMITS, executor=True),
@@ -254,11 +258,14 @@ for _experiment in (
                parts=("steps", "disturbance", "noise", "limits"),
                summary="every design through steps, a disturbance, noise and torque limits", executor=True),
     Experiment(name="margins", refuses={"implementation": "takes the margins of the continuous loop",
-                                        "arm.drivetrain": "takes the margins with the rigid design model"},
+                                        "arm.drivetrain": "takes the margins with the rigid design model",
+                                        "arm.effort_limits": "takes the margins of the linear loop, which has no "
+                                                             "torque limits"},
                run=f"{_SUITE}:run_margins", parts=("margins",),
                summary="stability margins of every design alone and with each observer", executor=True),
     Experiment(name="digital", sections=("arm.drivetrain",),
-               refuses={"implementation": "sweeps its own sample rates and velocity sources (section digital)"},
+               refuses={"implementation": "sweeps its own sample rates and velocity sources (section digital)",
+                        "arm.effort_limits": "sweeps the sampled loops without torque limits"},
                run=f"{_SUITE}:run_digital_experiment", parts=("digital",),
                summary="sampled controllers against the sample rate", executor=True),
     Experiment(name="tracking", **_ARM, run=f"{_SUITE}:run_tracking", parts=("tracking", "tracking_samples"),
@@ -268,8 +275,8 @@ for _experiment in (
                summary="the map of point-to-point moves over the workspace", executor=True,
                nonlinear_only="the workspace map moves the nonlinear arm far from its design pose (on the "
                               "linear model every move is the same one scaled)"),
-    Experiment(name="drivetrain",
-               refuses={"implementation": _ARM["refuses"]["implementation"],
+    Experiment(name="drivetrain", sections=("arm.effort_limits",),
+               refuses={"implementation": _CONTINUOUS,
                         "arm.drivetrain": "sets each case's drivetrain itself (section drivetrain_experiment)"},
                run="arm_drake.experiments.drivetrain:run_drivetrain_experiment",
                parts=("drivetrain",), executor=True,

@@ -278,9 +278,8 @@ def make_job(scenario) -> SweepJob:
     designs = tuple((kind, design_state_feedback_of(model, spec_for(kind, scenario), name_errors=True))
                     for kind in rb.designs)
     simulation = simulation_fields(sim)
-    # no torque limits in a sweep: they would clamp inside the plant and hide the parameter effect
-    arm = dataclasses.replace(scenario.arm, effort_limits=None)
-    return SweepJob(arm=arm, uncertainty=rb.uncertainty, seed=rb.seed, model=model, designs=designs,
+    # no torque limits in a sweep (check_sections refuses arm.effort_limits): they would hide the parameter effect
+    return SweepJob(arm=scenario.arm, uncertainty=rb.uncertainty, seed=rb.seed, model=model, designs=designs,
                     simulation=simulation, spec=(scenario.search.max_overshoot_pct, scenario.search.max_settling_time_s),
                     disturbance=scenario.disturbance if rb.disturbance else None)
 

@@ -46,7 +46,7 @@ from .digital import run_digital
 from .tracking import run_tracking_experiment, run_tracking_samples
 from .progress import progress_bar
 from .workspace import make_workspace_job, run_workspace, workspace_offsets
-from .closed_loops import check_sections
+from .closed_loops import check_sections, loop_sections
 from .margins import frequency_grid, margins_entry, observer_cost
 from .noise import MakeNoisyLoop, run_noise
 from .parallel import InlineExecutor, map_units
@@ -127,11 +127,9 @@ def design_entry(case: Case, model) -> dict:
 def steps_entry(case: Case, model, scenario, plant_kind: str, *, torque_limits=None):
     """The three steps of ``case``'s state feedback: (``pairs``/``meets_spec``/``off_diagonal_peak``, runs).
 
-    Without ``torque_limits`` the arm has none either (its URDF's effort limits
-    would clamp the actuation inside the plant): the unlimited reference run.
+    Without ``torque_limits``: the unlimited reference run (the limits act only as the loop's Saturation).
     """
-    arm = scenario.arm if torque_limits is not None else dataclasses.replace(scenario.arm, effort_limits=None)
-    cd = MakeClosedLoopDiagram(model, case.sf, plant=plant_kind, arm=arm, torque_limits=torque_limits)
+    cd = MakeClosedLoopDiagram(model, case.sf, plant=plant_kind, arm=scenario.arm, torque_limits=torque_limits)
     steps = simulate_steps(cd, scenario)
     pay = steps.payload()
     off = [p["peak"] for p in pay["pairs"] if p["input"] != p["output"]]
@@ -217,7 +215,8 @@ def _peak_command(runs) -> list:
 
 def noise_entry(case: Case, model, scenario, plant_kind: str):
     """``case`` (with an observer) under the scenario's noise: (``noise`` object, NoiseRun)."""
-    cd = MakeNoisyLoop(model, case.sf, case.L, plant=plant_kind, arm=scenario.arm, noise=scenario.noise)
+    cd = MakeNoisyLoop(model, case.sf, case.L, plant=plant_kind, arm=scenario.arm, noise=scenario.noise,
+                       torque_limits=loop_sections(scenario, plant_kind)["torque_limits"])
     run = run_noise(cd, scenario.noise, scenario.simulation.t_final, scenario.noise.simulator)
     nz = scenario.noise
     return {**run.metrics(), "measurement_intensity": list(nz.measurement_intensity),
@@ -337,6 +336,15 @@ def _evaluate_steps(entry, rec, case, job, scratch) -> None:
     entry.update({k: st[k] for k in ("pairs", "meets_spec", "off_diagonal_peak", "peak_command_Nm")})
 
 
+def _finish_steps(payload, job) -> dict:
+    # an experiment that declares arm.effort_limits applies them in its limited runs; its steps are the
+    # unlimited reference those compare with, and say so
+    if job.scenario.arm.effort_limits is None:
+        return {}
+    return {"steps_torque_limits": "none: the steps are the unlimited reference of the limited runs "
+                                   "(arm.effort_limits act in the limits part)"}
+
+
 def _prepare_limits(scenario, plant_kind, model, option) -> dict:
     if plant_kind != "nonlinear":
         return {"values": None, "holding": None,
@@ -378,7 +386,7 @@ def _finish_margins(payload, job) -> dict:
 
 
 #: The per-design runs of the built-in parts (``experiments/registry.py`` names them).
-STEPS = PartRun(evaluate=_evaluate_steps)
+STEPS = PartRun(evaluate=_evaluate_steps, finish=_finish_steps)
 LIMITS = PartRun(evaluate=_evaluate_limits, prepare=_prepare_limits,
                  finish=lambda payload, job: {"limits_source": job.prepared["limits"]["source"]})
 DISTURBANCE = PartRun(evaluate=_evaluate_disturbance)

@@ -187,7 +187,7 @@ def evaluate_tracking_samples(job: TrackingSamplesJob, ks) -> list[dict]:
         for name, sf in job.designs:
             # the plant is the sample's arm; a model-based controller keeps the nominal arm it was made for
             cd = MakeClosedLoopDiagram(job.model, sf, plant="nonlinear", arm=arm, controller_arm=job.arm,
-                                       trajectory=traj, loggers=LOG_PERIOD_S)
+                                       trajectory=traj, loggers=LOG_PERIOD_S, torque_limits=job.arm.effort_limits)
             try:
                 t, x, u = run_tracking(cd, traj, t_final, simulator_config=config)
             except SimulationError:
@@ -221,7 +221,7 @@ def run_tracking_samples(scenario, model, cases, *, samples: int, executor, bloc
     ``executor``: the payload's ``samples`` part (``count``, ``seed``, per-design summaries, the samples);
     ``progress``: a bar counting the samples."""
     tr = scenario.trajectory
-    job = TrackingSamplesJob(arm=scenario.arm,  # its effort limits clamp the perturbed plants too
+    job = TrackingSamplesJob(arm=scenario.arm,  # its effort limits clamp the perturbed arms' torques too
                              uncertainty=scenario.robustness.uncertainty, seed=scenario.robustness.seed, model=model,
                              designs=tuple((c.name, c.sf) for c in cases), waypoints=waypoints_of(scenario),
                              duration_s=tr.duration_s, hold_s=tr.hold_s,

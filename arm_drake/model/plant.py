@@ -133,7 +133,7 @@ def needs_rebuild(arm: ArmParameters, built_for: ArmParameters) -> bool:
     """Whether ``arm`` differs from the arm a plant was built for in a parameter a Context cannot carry."""
     return any(list(getattr(arm, p)) != list(getattr(built_for, p)) for p in REBUILD_PARAMETERS) or (
         arm.gravity != built_for.gravity or arm.rotor_model != built_for.rotor_model
-        or arm.effort_limits != built_for.effort_limits or arm.drivetrain != built_for.drivetrain
+        or arm.drivetrain != built_for.drivetrain
         # the elastic model's plant holds the links alone: the rotors' parameters are not in its Context
         or arm.drivetrain.elastic())
 
@@ -145,7 +145,8 @@ def SetArmParameters(plant: MultibodyPlant, context, arm: ArmParameters) -> None
     spatial-inertia and the actuators' rotor-inertia / gear-ratio parameters
     of the plant's own Context (``plant.GetMyMutableContextFromRoot``): one
     diagram serves many arms.  Link lengths, gravity, the rotor model and the
-    effort limits and the drivetrain are not Context parameters (:func:`needs_rebuild`).
+    drivetrain are not Context parameters (:func:`needs_rebuild`); the effort limits are not the plant's at
+    all (they are the loop's ``Saturation``).
 
     Parameters
     ----------

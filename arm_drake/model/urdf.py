@@ -132,7 +132,8 @@ def make_urdf(arm: ArmParameters) -> str:
             f'    <child link="link{n}"/>',
             f'    <origin xyz="{_f(offsets[i])} 0 0" rpy="0 0 0"/>',
             '    <axis xyz="0 0 1"/>',
-            *([f'    <limit effort="{_f(arm.effort_limits[i])}"/>'] if arm.effort_limits is not None else []),
+            # no <limit effort>: arm.effort_limits act in the loop, as a Saturation whose output is the applied
+            # torque (systems/closed_loop.py), not clamped a second time, unseen, inside the plant
             "  </joint>",
             f'  <transmission type="SimpleTransmission" name="transmission{n}">',
             f'    <actuator name="motor{n}_actuator">',

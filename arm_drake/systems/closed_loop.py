@@ -177,9 +177,8 @@ def AddClosedLoop(builder: DiagramBuilder, controller: Diagram, *, plant: str, m
         ``insert(builder, port) -> port`` between the commanded u and the plant.
     torque_limits : array_like (3,), optional
         Joint torque limits [N m], applied by a ``Saturation`` after the inserts
-        (what the motors can give: the nonlinear arm's actuators clamp to the
-        same ``arm.effort_limits`` themselves, and the Saturation makes the
-        applied torque a port).  The external disturbance is not limited: it
+        (what the motors can give; the one place ``arm.effort_limits`` act, so
+        that the applied torque is a port and the plant clamps nothing unseen).  The external disturbance is not limited: it
         enters as a generalized force (see :class:`~arm_drake.systems.plants.PlantPorts`).
     estimator : Diagram, optional
         Inputs ``y``, ``u``; outputs ``state``, ``x_hat``: the controller's

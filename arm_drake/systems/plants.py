@@ -67,9 +67,9 @@ class PlantPorts:
     ----------
     plant : LinearSystem or MultibodyPlant
     actuation : InputPort
-        Joint torques the motors apply [N m].  The nonlinear arm clamps them to
-        its actuators' effort limits (Drake 1.51's continuous ``MultibodyPlant``
-        does, tested).
+        Joint torques the motors apply [N m], unclamped: ``arm.effort_limits``
+        act before this port, as the loop's ``Saturation`` (the URDF has no
+        ``<limit effort>``).
     external_torque : InputPort
         Joint torques from outside [N m]: on the nonlinear arm the plant's
         applied generalized force, which no motor limit touches; on a linear

@@ -116,9 +116,10 @@ def test_reflected_and_full_plants_differ(cfg):
     assert Ms[0][0, 1] - Ms[1][0, 1] == pytest.approx(im * (k + 1), rel=1e-9)
 
 
-def test_the_continuous_plant_clamps_actuation_to_the_effort_limits(cfg):
-    """Drake 1.51's continuous MultibodyPlant clamps u to the URDF's <limit effort> (why an unlimited
-    reference run needs an arm without limits, and why a disturbance enters as a generalized force)."""
+def test_the_plant_does_not_clamp_actuation_the_loops_saturation_does(cfg):
+    """Drake's continuous MultibodyPlant would clamp u to a URDF's <limit effort>; the arm's URDF has none, so
+    arm.effort_limits act once, as the loop's Saturation (whose output is the applied torque), and a run
+    without limits needs no other arm."""
     import dataclasses
 
     from arm_drake.model.plant import MakeArmPlant
@@ -130,9 +131,19 @@ def test_the_continuous_plant_clamps_actuation_to_the_effort_limits(cfg):
         return plant.EvalTimeDerivatives(ctx).CopyToVector()[3:]
 
     limited = dataclasses.replace(cfg.arm, effort_limits=[8.0, 8.0, 1.3])
-    assert np.allclose(accel(limited, [50.0, 0, 0]), accel(cfg.arm, [8.0, 0, 0]), rtol=1e-12, atol=1e-12)
-    assert np.allclose(accel(limited, [0, 0, -5.0]), accel(cfg.arm, [0, 0, -1.3]), rtol=1e-12, atol=1e-12)
+    assert "<limit" not in make_urdf(limited)
+    assert np.array_equal(accel(limited, [50.0, 0, 0]), accel(cfg.arm, [50.0, 0, 0]))
+    assert np.array_equal(accel(limited, [0, 0, -5.0]), accel(cfg.arm, [0, 0, -5.0]))
     assert not np.allclose(accel(cfg.arm, [50.0, 0, 0]), accel(cfg.arm, [8.0, 0, 0]))
+    # what a URDF with <limit effort> would do instead (the second clamp the loop no longer has)
+    from pydrake.multibody.parsing import Parser
+    from pydrake.multibody.plant import MultibodyPlant
+
+    text = make_urdf(limited).replace('<axis xyz="0 0 1"/>', '<axis xyz="0 0 1"/><limit effort="8.0"/>')
+    clamped = MultibodyPlant(0.0)
+    Parser(clamped).AddModelsFromString(text, "urdf")
+    clamped.Finalize()
+    assert [clamped.GetJointActuatorByName(f"motor{i}_actuator").effort_limit() for i in (1, 2, 3)] == [8.0] * 3
 
 
 def test_context_parameters_equal_a_plant_rebuilt_from_the_perturbed_urdf(cfg):

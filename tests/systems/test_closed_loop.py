@@ -200,9 +200,9 @@ def test_torque_limits_saturate_the_applied_torque(cfg):
         assert np.all(np.abs(run.u_applied) <= np.array([9.0, 9.0, 3.0])[:, None] + 1e-12)
     assert np.max(np.abs(res.runs[0].u[0])) > 9.0  # the controller asked joint 1 for more than its limit
     assert res.limits["time_saturated_s"][0] > 0 and res.limits["peak_applied_Nm"][0][0] == pytest.approx(9.0)
-    # the limits are in the URDF too, where Drake reads them
+    # the Saturation is the one place the limits act: the plant's actuators are unlimited (no <limit effort>)
     plant = MakeArmPlant(limited_cfg.arm)
-    assert [plant.GetJointActuatorByName(f"motor{i}_actuator").effort_limit() for i in (1, 2, 3)] == [9.0, 9.0, 3.0]
+    assert [plant.GetJointActuatorByName(f"motor{i}_actuator").effort_limit() for i in (1, 2, 3)] == [np.inf] * 3
 
 
 @pytest.mark.parametrize("controller, exact", [("!PolePlacement {}", False), ("!ComputedTorque {}", True)])
