@@ -194,14 +194,37 @@ def test_the_integral_experiment_defaults_show_what_anti_windup_does():
 
 @pytest.mark.slow
 def test_one_designs_failure_is_that_designs_result():
-    """Gain scheduling fails under tight limits and a large step; the experiment once exited 2 for all."""
-    s = load_scenario(text=["arm: {effort_limits: [8, 8, 1.3]}", "simulation: {nonlinear_step: 0.15}"])
-    out = run_experiment("torque-limits", s, only=["pole_placement", "gain_scheduled"]).payload
+    """A design whose loop diverges is that design's result; the experiment once exited 2 for all. (Gain
+    scheduling under tight limits failed here until the limits acted in the loop alone: the plant's own clamp
+    made its scheduling poses non-equilibria that Drake refused to linearize.)"""
+    from dataclasses import dataclass
+
+    import arm_drake as ad
+
+    @dataclass
+    class Destabilizing:
+        def validate(self, path):
+            pass
+
+    def design(model, spec):  # the LQR gain with its sign turned: every run diverges
+        sf = ad.controller_kind("lqr").design(model, ad.Lqr())
+        return ad.StateFeedbackDesign(K=-sf.K, G=sf.G, poles=np.linalg.eigvals(model.A + model.B @ sf.K),
+                                      placement="the LQR gain, negated (a test's)")
+
+    ad.register_controller_kind(ad.ControllerKind(name="destabilizing", schema=Destabilizing, design=design))
+    try:
+        s = load_scenario(text=["arm: {effort_limits: [8, 8, 1.3]}", "simulation: {nonlinear_step: 0.15}"])
+        out = run_experiment("torque-limits", s, only=["pole_placement", "destabilizing", "gain_scheduled"]).payload
+    finally:
+        ad.unregister_controller_kind("destabilizing")
     by = {d["name"]: d for d in out["designs"]}
-    assert by["gain_scheduled"]["status"] == "failed" and "limits" not in by["gain_scheduled"]
-    assert by["gain_scheduled"]["reason"].startswith("gain_scheduled_nonlinear: ")
+    assert by["destabilizing"]["status"] == "failed" and "limits" not in by["destabilizing"]
+    assert by["destabilizing"]["reason"].startswith("state_feedback_nonlinear: ")
     assert by["pole_placement"]["status"] == "ok" and by["pole_placement"]["limits"]["meets_spec"] == 6
+    assert by["gain_scheduled"]["status"] == "ok"
     from arm_drake.report.experiments import experiment_table
 
     headers, rows = experiment_table(out)
-    assert headers[1] == "status" and rows[1][1].startswith("failed: ") and rows[0][1] == "ok"
+    status = {row[0]: row[1] for row in rows}
+    assert headers[1] == "status" and status["destabilizing"].startswith("failed: ")
+    assert status["pole_placement"] == status["gain_scheduled"] == "ok"
