@@ -48,7 +48,7 @@ def test_dataclasses_of_more_than_four_fields_are_keyword_only():
 def test_the_package_imports_its_own_modules_at_the_top_unless_kept_lazy():
     offenders = []
     for rel, tree in _trees():
-        if rel == "cli.py":  # each command imports what it needs, so --help stays fast
+        if rel.startswith("cli/"):  # each command imports what it needs, so --help stays fast
             continue
         for fn in ast.walk(tree):
             if isinstance(fn, ast.FunctionDef):
@@ -95,3 +95,13 @@ def test_without_graphviz_and_chromium_their_tests_skip_with_the_reason_and_ci_m
                           env=env, capture_output=True, text=True, timeout=300)
     assert done.returncode == 1 and "2 errors" in done.stdout, done.stdout[-2000:]  # the fixtures fail
     assert "ARM_DRAKE_REQUIRE_GRAPHVIZ=1 but no graphviz" in done.stdout
+
+
+def test_the_command_line_is_one_small_module_a_command():
+    # a command is its own module plus one line of arm_drake.cli.COMMANDS; none grows past 300 lines
+    from arm_drake.cli import COMMANDS
+
+    sizes = {p.name: len(p.read_text(encoding="utf-8").splitlines()) for p in (PACKAGE / "cli").glob("*.py")}
+    assert max(sizes.values()) <= 300, sizes
+    assert len({c.name for c in COMMANDS}) == len(COMMANDS)
+    assert {c.run.__module__ for c in COMMANDS} <= {f"arm_drake.cli.{p[:-3]}" for p in sizes}

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..config.constants import ANIMATIONS
 from ..errors import ConfigError, SimulationError, one_line
 from ..model.linearize import linear_model
 from ..model.plant import MakeArmPlant, joint_and_tip_positions
@@ -24,8 +25,6 @@ from .integrator import apply_simulator_config
 from .simulate import check_stable_loop, integrator_for
 from .tracking import desired_angles, trajectory_of
 
-#: What can be animated.
-ANIMATIONS = ("step", "disturbance", "tracking")
 #: Frames per second of the recording.
 FRAME_RATE = 30.0
 #: The longest recording [s]: the standalone page inlines every frame.

@@ -184,6 +184,29 @@ def _setup_for(cd, arm):
     return setup
 
 
+def sample_payload(job: SweepJob, k: int, seed: int) -> dict:
+    """Sample ``k`` alone, as the sweep computes it (it depends on (seed, k) only), as one JSON object: its
+    parameters over the nominal ones and, per design, the pairs' metrics (None where a pair has no number:
+    unsettled, diverged or invalid) and the peak torques."""
+    import math
+
+    rec = evaluate_sample(job, k)
+
+    def finite(v):  # an unsettled pair (inf) or a diverged or invalid run (inf, nan) has no number
+        return float(v) if math.isfinite(v) else None
+
+    return {"k": k, "seed": seed, "valid": bool(rec["valid"]), "reason": rec["reason"],
+            "parameters": dict(zip(parameter_names(), rec["factors"].ravel().tolist())),
+            "designs": [{"name": name, "diverged": bool(rec["diverged"][d]),
+                         "pairs": [{"input": i, "output": j, "overshoot_pct": finite(rec["overshoot"][d, p]),
+                                    "settled": bool(math.isfinite(rec["settling"][d, p])),
+                                    "settling_time_s": finite(rec["settling"][d, p]),
+                                    "steady_state_error": finite(rec["sse"][d, p])}
+                                   for p, (i, j) in enumerate(PAIRS)],
+                         "peak_torque_Nm": rec["peak_u"][d].tolist()}
+                        for d, (name, _) in enumerate(job.designs)]}
+
+
 def evaluate_sample(job: SweepJob, k: int) -> dict:
     """Sample ``k``: its parameters and, per design, its step metrics, peak torques and traces.
 
@@ -555,4 +578,4 @@ def summarize(sweep: Sweep) -> dict:
 
 
 __all__ = ["MIN_FACTOR", "Sweep", "SweepJob", "block_ranges", "check_sweep_folder", "evaluate_block", "evaluate_sample", "job_fingerprint",
-           "make_job", "parameter_names", "run_sweep", "sample_arm", "sample_metrics", "simulation_fields", "simulator_config_of", "simulator_fields", "summarize"]
+           "make_job", "parameter_names", "run_sweep", "sample_arm", "sample_metrics", "sample_payload", "simulation_fields", "simulator_config_of", "simulator_fields", "summarize"]

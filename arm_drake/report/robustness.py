@@ -18,6 +18,7 @@ import numpy as np
 from ..experiments.robustness import TRACE_POINTS, parameter_names, sample_metrics
 from ..fileio import atomic_folder, write_text_atomic
 from .tables import format_table, to_json
+from .text import used_line
 
 
 def robustness_table(payload: dict) -> tuple[list, list]:
@@ -48,6 +49,17 @@ HISTOGRAM_TITLES = {"max_overshoot_pct": "worst overshoot of the 9 pairs",
                     "peak_torque_Nm": "peak |torque| over the joints"}
 HISTOGRAM_AXES = {"max_overshoot_pct": "overshoot [%]", "max_settling_time_s": "settling time [s]",
                   "max_steady_state_error": "steady-state error [per unit step]", "peak_torque_Nm": "torque [N m]"}
+
+
+def sweep_text(payload: dict, *, computed: int, reused: int) -> str:
+    """``arm-drake robustness``: the sweep's summary table."""
+    lines = [used_line(payload["model"]["source"], payload["model"]["at"], payload["plant"])
+             + " (each sample's arm; the designs made on the nominal one's model)",
+             f"robustness: {payload['samples']} samples (seed {payload['seed']}, {payload['n_valid']} valid, "
+             f"{computed} computed, {reused} reused), spreads {payload['uncertainty']}"]
+    if payload["truncated"]:
+        lines.append(f"truncated to physical values: {payload['truncated']}")
+    return "\n".join(lines + [format_table(*robustness_table(payload))])
 
 
 def robustness_figures(sweep, payload: dict, folder: Path) -> list[Path]:
@@ -142,4 +154,4 @@ def write_robustness(sweep, payload: dict, out: Path) -> Path:
     return target
 
 
-__all__ = ["robustness_figures", "robustness_markdown", "robustness_table", "write_robustness"]
+__all__ = ["robustness_figures", "robustness_markdown", "robustness_table", "sweep_text", "write_robustness"]

@@ -16,6 +16,7 @@ import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Adder, ConstantVectorSource, Demultiplexer, LogVectorOutput, TrajectorySource
 
+from ..config.constants import REPORT_DIAGRAMS
 from ..config.implementation import Implementation, validate_implementation
 from ..design.controller import closed_loop_poles
 from ..boundary import instance
@@ -426,9 +427,6 @@ def MakeClosedLoopDiagram(model, design, *, plant: str, arm=None, L=None, observ
                           else 0.0,
                           held_torque_logs=held)
 
-
-#: The report's two loops, by the CLI's ``--diagram`` name.
-REPORT_DIAGRAMS = ("sf", "obc")
 
 
 def MakeReportDiagram(kind: str, model, comp, *, plant: str, arm=None, torque_limits=None,

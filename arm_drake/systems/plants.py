@@ -14,11 +14,9 @@ import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Adder, LinearSystem
 
+from ..config.constants import PLANTS
 from ..errors import ModelError
 from .drivetrain import AddDrivetrainArm
-
-#: The plants a loop can run on.
-PLANTS = ("linear", "nonlinear")
 
 
 def check_plant(plant: str) -> str:

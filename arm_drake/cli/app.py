@@ -1,0 +1,111 @@
+"""The ``arm-drake`` parser, built from the registered commands, and ``main``: every error one line."""
+
+from __future__ import annotations
+
+import signal
+import sys
+
+from ..errors import STOP, ArmDrakeError
+from .base import OneLineParser, Terminated, on_sigint, on_sigterm, scenario
+
+
+def build_parser(commands) -> OneLineParser:
+    """The parser of ``commands`` (:class:`~arm_drake.cli.base.Command`), each a subcommand."""
+    from .. import __version__
+
+    parser = OneLineParser(prog="arm-drake",
+                           description="Model, linearize and control a geared 3-DOF planar arm with Drake.")
+    parser.add_argument("--version", action="version", version=f"arm-drake {__version__}")
+    parser.add_argument("--plugin", metavar="MODULE", action="append", default=[],
+                        help="import MODULE first: its controller kinds, parts and experiments are then known to "
+                             "every command (repeatable; installed packages' entry points of the group "
+                             "arm_drake.plugins load too)")
+    sub = parser.add_subparsers(dest="command", required=True)
+    for command in commands:
+        p = sub.add_parser(command.name, help=command.help)
+        command.arguments(p)
+        p.set_defaults(func=command.run)
+    return parser
+
+
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null: what is still buffered for it cannot fail again at exit."""
+    import os
+
+    os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+
+
+def load_plugins(modules) -> None:
+    """The user's kinds, parts and experiments: ``--plugin`` modules and the installed entry points (only where
+    there are any, so a plain run imports no Drake system for them)."""
+    from importlib.metadata import entry_points
+
+    from ..config.design import PLUGIN_GROUP
+
+    if modules or entry_points(group=PLUGIN_GROUP):
+        from ..systems.kinds import load_plugins as load
+
+        load(modules)
+
+
+def main(commands, argv: list[str] | None = None) -> int:
+    """Run one of ``commands``; every error a user can provoke is one line on stderr.
+
+    Exit status: 0 done, 2 a domain error (bad input, a design or simulation
+    that cannot be done), 130 interrupted (SIGINT, Ctrl-C), 143 terminated
+    (SIGTERM). Interrupted runs leave earlier output files as they were.
+    """
+    import logging
+
+    # the library's notes (a long search's estimate) go to stderr, one line each
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("arm-drake: %(message)s"))
+    root = logging.getLogger("arm_drake")
+    root.addHandler(handler)
+    root.setLevel(logging.INFO)
+    previous = signal.signal(signal.SIGTERM, on_sigterm)
+    # Python's own SIGINT handler, unless the shell that started us ignores SIGINT (a background job)
+    previous_int = (signal.signal(signal.SIGINT, on_sigint)
+                    if signal.getsignal(signal.SIGINT) is signal.default_int_handler else None)
+    STOP["asked"] = None
+    try:
+        args = build_parser(commands).parse_args(argv)
+        load_plugins(args.plugin)
+        if hasattr(args, "set"):  # a command of a scenario: refused here if bad, before the command's imports
+            scenario(args)
+        status = int(args.func(args) or 0)
+        sys.stdout.flush()  # a refused write of the output surfaces here, inside the one-line handling
+        return status
+    except ArmDrakeError as exc:
+        print(f"arm-drake: error: {exc}", file=sys.stderr)
+        return 2
+    except Terminated:
+        print("arm-drake: terminated (SIGTERM); earlier outputs are unchanged", file=sys.stderr)
+        return 143
+    except KeyboardInterrupt:
+        print("arm-drake: interrupted; earlier outputs are unchanged", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        # the reader went away (``| head``): nothing more to say, and nothing to say it to
+        _silence_stdout()
+        return 0
+    except OSError as exc:
+        import errno
+
+        if exc.errno not in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EIO):
+            raise
+        # stdout refused its bytes (``> /dev/full``, a full disk behind a redirection); files go through
+        # fileio, whose errors are OutputErrors above
+        _silence_stdout()
+        print(f"arm-drake: error: stdout: cannot write the output ({exc.strerror}); expected room for it on the "
+              "disk it is redirected to", file=sys.stderr)
+        return 2
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+        if previous_int is not None:
+            signal.signal(signal.SIGINT, previous_int)
+        STOP["asked"] = None
+        root.removeHandler(handler)
+
+
+__all__ = ["build_parser", "load_plugins", "main"]
