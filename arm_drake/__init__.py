@@ -69,7 +69,8 @@ _API = {
                      "experiment_names", "part_names"), "experiments.registry"),
     # report: the parts' views (one registration adds a part and its view)
     **dict.fromkeys(("PartView", "register_part", "unregister_part"), "report.parts"),
-    **dict.fromkeys(("build_for", "check_sections", "loop_sections"), "experiments.closed_loops"),
+    "build_for": "experiments.closed_loops",
+    **dict.fromkeys(("check_sections", "loop_sections"), "experiments.sections"),
     **dict.fromkeys(("run_noise", "NoiseRun", "MakeNoisyLoop"), "experiments.noise"),
     "disturbance_metrics": "experiments.disturbance", "record_animation": "experiments.animation",
     **dict.fromkeys(("loop_controller", "plant_for", "loop_margins", "multivariable_disk_margin",

@@ -15,7 +15,7 @@ def arguments(p) -> None:
 
 def run(args) -> int:
     from ..design.controller import design_report_controller, luenberger_factor
-    from ..experiments.closed_loops import check_sections
+    from ..experiments.sections import check_sections
     from ..experiments.compare import compare
     from ..model.linearize import linear_model
     from ..report.text import compare_text, used

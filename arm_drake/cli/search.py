@@ -23,7 +23,7 @@ def arguments(p) -> None:
 
 
 def run(args) -> int:
-    from ..experiments.closed_loops import check_sections
+    from ..experiments.sections import check_sections
     from ..experiments.parallel import check_workers
     from ..fileio import check_output_file
     from ..model.linearize import linear_model

@@ -20,7 +20,7 @@ from ..model.linearize import linear_model
 from ..model.plant import MakeArmPlant, joint_and_tip_positions
 from ..systems.diagrams import MakeClosedLoopDiagram
 from ..systems.kinds import controller_kinds, design_controller, design_state_feedback_of, sampled_design, spec_for
-from .closed_loops import check_sections, loop_sections
+from .sections import check_sections, loop_sections
 from .integrator import apply_simulator_config
 from .simulate import check_stable_loop, integrator_for
 from .tracking import desired_angles, trajectory_of

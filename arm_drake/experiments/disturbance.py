@@ -29,7 +29,7 @@ from ..model.plant import MakeArmPlant, dynamics_terms
 from ..systems.diagrams import MakeClosedLoopDiagram, MakeLoopController
 from ..systems.linearized import LinearizeController, closed_loop_matrices
 from ..systems.plants import operating_point
-from .closed_loops import loop_sections
+from .sections import loop_sections
 from .metrics import step_metrics
 from .simulate import run_step
 

@@ -36,7 +36,7 @@ from ..errors import SimulationError, one_line
 from ..model.linearize import linear_model
 from ..systems.diagrams import MakeClosedLoopDiagram
 from ..systems.kinds import controller_kinds
-from .closed_loops import loop_sections
+from .sections import loop_sections
 from .parallel import InlineExecutor, map_units
 from .progress import progress_bar
 from .simulate import simulate_steps

@@ -32,7 +32,7 @@ from ..errors import ConfigError, DesignError, SimulationError, one_line
 from ..model.linearize import linear_model
 from ..model.regressor import arm_regressor, base_columns
 from ..systems.diagrams import MakeClosedLoopDiagram
-from .closed_loops import check_sections, loop_sections
+from .sections import check_sections, loop_sections
 from .integrator import apply_simulator_config
 from .suite import state_feedback_case
 

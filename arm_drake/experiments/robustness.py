@@ -47,7 +47,7 @@ from ..model.linearize import linear_model
 from ..model.plant import CONTEXT_PARAMETERS, SetArmParameters, needs_rebuild
 from ..systems.diagrams import MakeClosedLoopDiagram
 from ..systems.kinds import design_state_feedback_of, spec_for
-from .closed_loops import check_sections
+from .sections import check_sections
 from .disturbance import disturbance_metrics
 from .metrics import PAIRS
 from .integrator import simulator_config_of, simulator_fields

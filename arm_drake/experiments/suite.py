@@ -46,7 +46,7 @@ from .digital import run_digital
 from .tracking import run_tracking_experiment, run_tracking_samples
 from .progress import progress_bar
 from .workspace import make_workspace_job, run_workspace, workspace_offsets
-from .closed_loops import check_sections, loop_sections
+from .sections import check_sections, loop_sections
 from .margins import frequency_grid, margins_entry, observer_cost
 from .noise import MakeNoisyLoop, run_noise
 from .parallel import InlineExecutor, map_units

@@ -26,7 +26,7 @@ from ..errors import ArmDrakeError, SimulationError, one_line
 from ..model.kinematics import forward_kinematics, inverse_kinematics, quintic_trajectory
 from ..model.ratings import sized_effort_limits
 from ..systems.diagrams import MakeClosedLoopDiagram
-from .closed_loops import loop_sections
+from .sections import loop_sections
 from .parallel import map_units
 from .progress import progress_bar
 from .integrator import apply_simulator_config, simulator_config_of, simulator_fields

@@ -36,7 +36,7 @@ from ..systems.diagrams import MakeClosedLoopDiagram
 from ..systems.kinds import design_state_feedback_of, spec_for
 from ..systems.kinds.gain_scheduled import GainScheduledDesign, clear_tables, table_for
 from .metrics import step_metrics
-from .closed_loops import loop_sections
+from .sections import loop_sections
 from .parallel import InlineExecutor, map_units
 from .progress import progress_bar
 from .integrator import simulator_config_of

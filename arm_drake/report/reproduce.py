@@ -19,7 +19,7 @@ from ..design.analysis import analyze
 from ..design.controller import design_report_controller, luenberger_factor
 from ..design.decoupling import design_decoupling
 from ..design.placement import PLACEMENT, pole_imaginary_parts, report_poles
-from ..experiments.closed_loops import check_sections
+from ..experiments.sections import check_sections
 from ..experiments.compare import compare, report_code_matrices
 from ..experiments.metrics import PAIRS, exact_step_metrics
 from ..experiments.parallel import InlineExecutor, ahead, start_workers

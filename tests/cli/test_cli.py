@@ -537,3 +537,16 @@ def test_reproduce_refuses_a_worker_count_below_one_before_any_work(tmp_path, ca
     err = capsys.readouterr().err.strip()
     assert err == "arm-drake: error: --workers: expected a number of worker processes >= 1, got 0"
     assert not (tmp_path / "rep").exists()
+
+
+def test_the_printed_model_search_imports_no_drake():
+    # its refusal of a loop section is light (experiments/sections.py), so the report's own search costs the
+    # search alone (benchmarks/cli.py times the process against `import control`)
+    code = ("import sys, io, contextlib\nfrom arm_drake.cli import main\n"
+            "with contextlib.redirect_stdout(io.StringIO()):\n"
+            "    assert main(['search', '--source', 'eq15', '--json', '--no-progress', '--workers', '1',\n"
+            "                 '--set', 'search: {alpha1: [4.8, 5.0, 0.2], alpha2: [7.3, 7.5, 0.2], "
+            "alpha3: [7.1, 7.3, 0.2]}']) == 0\n"
+            "print(sorted({m.split('.')[0] for m in sys.modules} & {'pydrake', 'control', 'matplotlib', 'sympy'}))\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert r.stdout.strip() == "[]", r.stderr

@@ -5,7 +5,7 @@ import pytest
 
 import arm_drake as ad
 from arm_drake.errors import ConfigError
-from arm_drake.experiments.closed_loops import COMMAND_SECTIONS, LOOP_SECTIONS, check_sections
+from arm_drake.experiments.sections import COMMAND_SECTIONS, LOOP_SECTIONS, check_sections
 from arm_drake.experiments.registry import experiment, unregister_experiment
 
 DRIVETRAIN = "arm: {drivetrain: {coulomb_friction_Nm: [0.1, 0.1, 0.1]}}"
