@@ -90,7 +90,8 @@ _API = {
     **dict.fromkeys(("write_diagram_outputs", "joint_traces", "step_grid"), "report.plotting"),
     "write_experiment": "report.experiments", "to_json": "report.tables", "write_steps_csv": "report.tables",
     # scripts: the diagrams/ scripts' argument parser and error handling
-    **dict.fromkeys(("script_parser", "scenario_of", "run_script"), "cli"),
+    **dict.fromkeys(("script_parser", "scenario_of", "run_script"), "cli.scripts"),
+    **dict.fromkeys(("register_command", "unregister_command"), "cli"), "Command": "cli.base",
 }
 
 __all__ = sorted(_API)

@@ -98,8 +98,8 @@ def test_without_graphviz_and_chromium_their_tests_skip_with_the_reason_and_ci_m
 
 
 def test_the_command_line_is_one_small_module_a_command():
-    # a command is its own module plus one line of arm_drake.cli.COMMANDS; none grows past 300 lines
-    from arm_drake.cli import COMMANDS
+    # a command is its own module plus one line of arm_drake.cli.BUILTIN; none grows past 300 lines
+    from arm_drake.cli import BUILTIN as COMMANDS
 
     sizes = {p.name: len(p.read_text(encoding="utf-8").splitlines()) for p in (PACKAGE / "cli").glob("*.py")}
     assert max(sizes.values()) <= 300, sizes

@@ -48,8 +48,17 @@ def load_plugins(modules) -> None:
         load(modules)
 
 
+def plugins_of(argv) -> list[str]:
+    """The ``--plugin`` modules ``argv`` names (read before the parser is built: a plugin may add a command)."""
+    import argparse
+
+    pre = argparse.ArgumentParser(add_help=False, allow_abbrev=False)
+    pre.add_argument("--plugin", action="append", default=[])
+    return pre.parse_known_args(argv)[0].plugin
+
+
 def main(commands, argv: list[str] | None = None) -> int:
-    """Run one of ``commands``; every error a user can provoke is one line on stderr.
+    """Run one of ``commands()``; every error a user can provoke is one line on stderr.
 
     Exit status: 0 done, 2 a domain error (bad input, a design or simulation
     that cannot be done), 130 interrupted (SIGINT, Ctrl-C), 143 terminated
@@ -69,8 +78,9 @@ def main(commands, argv: list[str] | None = None) -> int:
                     if signal.getsignal(signal.SIGINT) is signal.default_int_handler else None)
     STOP["asked"] = None
     try:
-        args = build_parser(commands).parse_args(argv)
-        load_plugins(args.plugin)
+        # the plugins first: their kinds, parts, experiments and commands are then known to the parser
+        load_plugins(plugins_of(sys.argv[1:] if argv is None else argv))
+        args = build_parser(commands()).parse_args(argv)
         if hasattr(args, "set"):  # a command of a scenario: refused here if bad, before the command's imports
             scenario(args)
         status = int(args.func(args) or 0)
@@ -108,4 +118,4 @@ def main(commands, argv: list[str] | None = None) -> int:
         root.removeHandler(handler)
 
 
-__all__ = ["build_parser", "load_plugins", "main"]
+__all__ = ["build_parser", "load_plugins", "main", "plugins_of"]

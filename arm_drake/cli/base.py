@@ -46,7 +46,7 @@ class OneLineParser(argparse.ArgumentParser):
 
 @dataclass(frozen=True, kw_only=True)
 class Command:
-    """One ``arm-drake`` command: its module defines it, :data:`~arm_drake.cli.COMMANDS` lists it.
+    """One ``arm-drake`` command: its module defines it, :data:`~arm_drake.cli.BUILTIN` lists it (or a plugin registers it).
 
     Attributes
     ----------

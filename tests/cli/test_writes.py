@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from arm_drake.cli import COMMANDS, build_parser, main
+from arm_drake.cli import BUILTIN as COMMANDS, build_parser, main
 
 SMALL = ["--set", "simulation: {t_final: 3.0}"]
 #: A command, the arguments it runs with (DIR stands for the folder), what its --out help must name.
