@@ -15,13 +15,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..config.constants import ANIMATIONS
+from ..config.schema import Scenario
 from ..errors import ConfigError, SimulationError, one_line
 from ..model.linearize import linear_model
 from ..model.plant import MakeArmPlant, joint_and_tip_positions
 from ..systems.diagrams import MakeClosedLoopDiagram
 from ..systems.kinds import controller_kinds, design_controller, design_state_feedback_of, sampled_design, spec_for
-from .sections import check_sections, loop_sections
 from .integrator import apply_simulator_config
+from .sections import check_sections, loop_sections
 from .simulate import check_stable_loop, integrator_for
 from .tracking import desired_angles, trajectory_of
 
@@ -127,7 +128,7 @@ def _frame_the_arm(meshcat, arm, poses, *, path=None) -> None:
     meshcat.SetTransform("/target", RigidTransform(shown[-1][-1]))
 
 
-def record_animation(scenario, experiment: str = "step", input_index: int = 1, amplitude: float = 0.3,
+def record_animation(scenario: Scenario, experiment: str = "step", input_index: int = 1, amplitude: float = 0.3,
                      *, duration: float | None = None, torque_Nm: float | None = None,
                      design: str | None = None) -> Animation:
     """Simulate the scenario's controller on the nonlinear arm with a visualizer; the static HTML.
@@ -181,7 +182,7 @@ def record_animation(scenario, experiment: str = "step", input_index: int = 1, a
         gc.collect()
 
 
-def _record(scenario, experiment: str, input_index: int, amplitude: float, duration, design) -> Animation:
+def _record(scenario: Scenario, experiment: str, input_index: int, amplitude: float, duration, design) -> Animation:
     """The recording itself: every Drake object a local of this frame, so all are freed together."""
     import logging
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 import dataclasses
 
 from ..config.constants import REPORT_DIAGRAMS
+from ..config.schema import Scenario
 from ..errors import ConfigError, ModelError
 from ..model.linearize import linear_model
 from ..systems.diagrams import ControlDiagram, MakeReportDiagram
@@ -16,7 +17,7 @@ from ..systems.kinds import design_controller, sampled_design
 from .sections import check_sections, loop_sections
 
 
-def build_for(scenario, diagram: str, plant: str, *, source: str = "drake", alpha=None,
+def build_for(scenario: Scenario, diagram: str, plant: str, *, source: str = "drake", alpha=None,
               at: str | None = None) -> ControlDiagram:
     """Design the scenario's controller and build the chosen loop.
 

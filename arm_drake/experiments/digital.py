@@ -22,11 +22,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..config.implementation import VELOCITY_SOURCES, check_digital_horizon
-from ..config.schema import Implementation
-from ..design.discrete import discrete_observer_gain, zoh_model
 from ..boundary import array, positive
+from ..config.arm import ArmParameters
+from ..config.implementation import VELOCITY_SOURCES, check_digital_horizon
+from ..config.schema import Implementation, Scenario
+from ..design.discrete import discrete_observer_gain, zoh_model
 from ..errors import ArgumentError, ConfigError, SimulationError, one_line
+from ..model.linearize import LinearModel
 from ..systems.diagrams import MakeClosedLoopDiagram
 from ..systems.kinds import controller_kind, sampled_design
 from .metrics import count_meeting_spec
@@ -120,10 +122,10 @@ class DigitalJob:
     ``plan``: (index into ``cases``, velocity source, rate [Hz], delay [samples], encoder counts or None).
     """
 
-    scenario: object
+    scenario: Scenario
     plant_kind: str
-    model: object
-    arm: object
+    model: LinearModel
+    arm: ArmParameters
     cases: tuple
     plan: tuple
 
@@ -166,7 +168,7 @@ def _digital_run(job: DigitalJob, i: int) -> dict:
     return entry
 
 
-def run_digital(scenario, plant_kind: str, model, *, cases, executor=None, progress: bool = False
+def run_digital(scenario: Scenario, plant_kind: str, model, *, cases, executor=None, progress: bool = False
                 ) -> tuple[dict, dict]:
     """(payload entries, runs): the sweep over rates and velocity sources for ``cases``.
 

@@ -24,13 +24,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..config.schema import Scenario
 from ..errors import SimulationError
 from ..model.plant import MakeArmPlant, dynamics_terms
 from ..systems.diagrams import MakeClosedLoopDiagram, MakeLoopController
 from ..systems.linearized import LinearizeController, closed_loop_matrices
 from ..systems.plants import operating_point
-from .sections import loop_sections
 from .metrics import step_metrics
+from .sections import loop_sections
 from .simulate import run_step
 
 #: Relative tolerance of the static balance's solution (its residual, against the torques involved).
@@ -164,7 +165,7 @@ def _static_offset(model, arm, disturbance, controller, lin) -> np.ndarray:
     return np.asarray(model.C, dtype=float)[:, :n] @ (sol.x[:n] - q0)
 
 
-def disturbance_entry(model, sf, scenario, plant_kind: str):
+def disturbance_entry(model, sf, scenario: Scenario, plant_kind: str):
     """Run the scenario's disturbance on ``sf``'s loop; returns (the ``disturbance`` object, the StepRun).
 
     Keys: ``peak_deviation_rad``, ``recovery_time_s``, ``recovered`` and

@@ -32,13 +32,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..config.drivetrain import Drivetrain
+from ..config.schema import Scenario
 from ..errors import SimulationError, one_line
-from ..model.linearize import linear_model
+from ..model.linearize import LinearModel, linear_model
 from ..systems.diagrams import MakeClosedLoopDiagram
 from ..systems.kinds import controller_kinds
-from .sections import loop_sections
 from .parallel import InlineExecutor, map_units
 from .progress import progress_bar
+from .sections import loop_sections
 from .simulate import simulate_steps
 from .suite import Case, ExperimentResult, design_entry, payload_head, state_feedback_case
 
@@ -139,8 +140,8 @@ class DrivetrainJob:
     """What every unit needs, picklable: the scenario (its simulation the experiment's), the design model,
     the designs (name, state feedback) and the units (case or sweep, value, design index)."""
 
-    scenario: object
-    model: object
+    scenario: Scenario
+    model: LinearModel
     designs: tuple
     units: tuple
 
@@ -159,7 +160,7 @@ def drivetrain_units(settings) -> tuple[list, list]:
     return kinds, units
 
 
-def make_drivetrain_job(scenario) -> DrivetrainJob:
+def make_drivetrain_job(scenario: Scenario) -> DrivetrainJob:
     """The experiment's designs and units: every case per design, then every sweep value per design.
 
     Raises

@@ -27,13 +27,13 @@ from pathlib import Path
 import numpy as np
 
 from ..config.drivetrain import DEFAULT_STICTION_VELOCITY
-from ..config.schema import validate_arm
+from ..config.schema import Scenario, validate_arm
 from ..errors import ConfigError, DesignError, SimulationError, one_line
 from ..model.linearize import linear_model
 from ..model.regressor import arm_regressor, base_columns
 from ..systems.diagrams import MakeClosedLoopDiagram
-from .sections import check_sections, loop_sections
 from .integrator import apply_simulator_config
+from .sections import check_sections, loop_sections
 from .suite import state_feedback_case
 
 N = 3
@@ -127,7 +127,7 @@ def true_base_parameters(arm) -> np.ndarray:
     return alpha[base] + K @ alpha[dep]
 
 
-def excitation_motion(scenario) -> tuple[np.ndarray, float]:
+def excitation_motion(scenario: Scenario) -> tuple[np.ndarray, float]:
     """(coefficients (3, harmonics) [rad], condition number) of the best-conditioned of the section's
     candidate motions: the regressor (base columns and friction) on one period, 400 points."""
     ident = scenario.identification
@@ -155,7 +155,7 @@ def _stiction(arm) -> np.ndarray:
     return np.asarray(arm.drivetrain.stiction_velocity_rad_per_s, dtype=float)
 
 
-def excitation_trajectory(scenario, coefficients):
+def excitation_trajectory(scenario: Scenario, coefficients):
     """The motion as a Drake ``PiecewisePolynomial`` (cubic, continuous second derivatives, knots every 5 ms)."""
     from pydrake.trajectories import PiecewisePolynomial
 
@@ -166,7 +166,7 @@ def excitation_trajectory(scenario, coefficients):
     return PiecewisePolynomial.CubicWithContinuousSecondDerivatives(t, q0[:, None] + dq, dqd[:, :1], dqd[:, -1:])
 
 
-def run_excitation(scenario, *, noise: bool = True) -> ExcitationLog:
+def run_excitation(scenario: Scenario, *, noise: bool = True) -> ExcitationLog:
     """Run the scenario's arm along its exciting motion and log it (with the section's noise unless ``noise``
     is False).
 
@@ -299,7 +299,7 @@ def _smoothed(log: ExcitationLog, window_s: float):
     return smooth(log.q), smooth(log.qdot), smooth(log.qdot, 1), smooth(log.u), n
 
 
-def identify(log: ExcitationLog, scenario) -> dict:
+def identify(log: ExcitationLog, scenario: Scenario) -> dict:
     """Fit the base parameters and the friction of the scenario's arm geometry to ``log`` (see the module).
 
     Returns
@@ -376,7 +376,7 @@ def identify(log: ExcitationLog, scenario) -> dict:
     }
 
 
-def identified_arm(result: dict, scenario):
+def identified_arm(result: dict, scenario: Scenario):
     """A physically consistent arm whose base parameters equal ``result``'s estimate, and its friction.
 
     The scenario's geometry (link lengths, gear ratios, gravity, rotor model) is kept; the masses, centres

@@ -25,15 +25,16 @@ import json
 import logging
 import pickle
 from dataclasses import dataclass
-from pathlib import Path
 from functools import lru_cache
+from pathlib import Path
 
 import numpy as np
 
-from ..config.disturbance import check_disturbance_horizon
-from ..config.robustness import DRIVETRAIN_PARAMETERS
-from ..config.schema import UNCERTAIN_PARAMETERS, validate_arm
 from ..boundary import count, instance
+from ..config.arm import ArmParameters
+from ..config.disturbance import Disturbance, check_disturbance_horizon
+from ..config.robustness import DRIVETRAIN_PARAMETERS, Uncertainty
+from ..config.schema import UNCERTAIN_PARAMETERS, Scenario, validate_arm
 from ..errors import ArgumentError, ArmDrakeError, ConfigError, SimulationError, one_line
 from ..fileio import (
     check_output_dir,
@@ -43,15 +44,15 @@ from ..fileio import (
     write_text_atomic,
     writer_lock,
 )
-from ..model.linearize import linear_model
+from ..model.linearize import LinearModel, linear_model
 from ..model.plant import CONTEXT_PARAMETERS, SetArmParameters, needs_rebuild
 from ..systems.diagrams import MakeClosedLoopDiagram
 from ..systems.kinds import design_state_feedback_of, spec_for
-from .sections import check_sections
 from .disturbance import disturbance_metrics
-from .metrics import PAIRS
 from .integrator import simulator_config_of, simulator_fields
+from .metrics import PAIRS
 from .parallel import map_units
+from .sections import check_sections
 from .simulate import run_step, simulate_all
 
 _log = logging.getLogger("arm_drake.robustness")
@@ -84,14 +85,14 @@ class SweepJob:
     disturbance : Disturbance or None
     """
 
-    arm: object
-    uncertainty: object
+    arm: ArmParameters
+    uncertainty: Uncertainty
     seed: int
-    model: object
+    model: LinearModel
     designs: tuple
     simulation: dict
     spec: tuple
-    disturbance: object = None
+    disturbance: Disturbance | None = None
 
 
 def simulation_fields(sim) -> dict:
@@ -277,7 +278,7 @@ def evaluate_block(job: SweepJob, ks) -> dict:
     return {key: np.stack([np.asarray(r[key]) for r in rows]) for key in rows[0]}
 
 
-def make_job(scenario) -> SweepJob:
+def make_job(scenario: Scenario) -> SweepJob:
     """Design the scenario's ``robustness.designs`` on the nominal model at the gravity-compensated equilibrium.
 
     Raises

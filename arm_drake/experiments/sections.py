@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from ..config.schema import Scenario
 from ..errors import ConfigError
 from .registry import experiment
 
@@ -28,7 +29,7 @@ class Sections:
     refuses: dict = field(default_factory=dict)
 
 
-def implementation_of(scenario):
+def implementation_of(scenario: Scenario):
     """The scenario's ``implementation`` when it samples the controller (a ``sample_period_s``), else None."""
     im = scenario.implementation
     return im if im.sample_period_s is not None else None
@@ -89,7 +90,7 @@ def declared_sections(command: str) -> Sections:
     return COMMAND_SECTIONS.get(command, Sections())
 
 
-def check_sections(scenario, command: str, plant: str | None = None) -> None:
+def check_sections(scenario: Scenario, command: str, plant: str | None = None) -> None:
     """A one-line ConfigError when a loop section is set for a command that does not apply it.
 
     What a command applies is its declaration (:func:`declared_sections`): an experiment's on its
@@ -134,7 +135,7 @@ def check_sections(scenario, command: str, plant: str | None = None) -> None:
                           "it commands, not what the motors give; expected arm.drivetrain.motor: null")
 
 
-def loop_sections(scenario, plant: str) -> dict:
+def loop_sections(scenario: Scenario, plant: str) -> dict:
     """The keywords of :func:`~arm_drake.MakeClosedLoopDiagram` that the scenario's loop sections set.
 
     ``torque_limits``: ``arm.effort_limits`` on the nonlinear arm (the limits act on the absolute torque, so

@@ -14,10 +14,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..config.schema import Simulation
-from ..config.simulation import SimulatorConfig
 from ..boundary import array, positive
 from ..config.checks import check_run_count
+from ..config.schema import Scenario, Simulation
+from ..config.simulation import SimulatorConfig
 from ..errors import ArgumentError, SimulationError, one_line, raise_if_stopped
 from ..systems.diagrams import ControlDiagram
 from .integrator import apply_simulator_config
@@ -457,7 +457,7 @@ def simulate_all(cd, amplitude: float = 1.0, t_final: float = 6.0, *, estimation
     return DiagramMetrics(metrics=metrics, peak_u=peak_u, runs=runs, limits=limits, peak_u_applied=peak_applied)
 
 
-def simulate_steps(cd, scenario, estimation_error=None, setup=None) -> DiagramMetrics:
+def simulate_steps(cd, scenario: Scenario, estimation_error=None, setup=None) -> DiagramMetrics:
     """:func:`simulate_all` with the scenario's step size, horizon, sampling and integrator.
 
     Parameters

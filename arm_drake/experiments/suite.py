@@ -20,15 +20,18 @@ The experiment functions also return the recorded runs, for the figures.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
+from concurrent.futures import Executor
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..config import Kalman, Luenberger
-from ..config.schema import check_sweep_samples
+from ..config.schema import Scenario, check_sweep_samples
 from ..design.controller import closed_loop_poles, luenberger_factor, observer_gain
+from ..design.placement import StateFeedbackDesign
 from ..errors import ConfigError, SimulationError, one_line
-from ..model.linearize import linear_model
+from ..model.linearize import LinearModel, linear_model
 from ..model.plant import MakeArmPlant, dynamics_terms
 from ..model.ratings import SIZING_FACTOR, sized_effort_limits
 from ..systems.diagrams import MakeClosedLoopDiagram
@@ -39,18 +42,18 @@ from ..systems.kinds import (
     kind_entries,
     spec_for,
 )
-from .disturbance import disturbance_entry, model_entry
-from .metrics import count_meeting_spec
-from .registry import PartRun, experiment, part, part_names
 from .digital import run_digital
-from .tracking import run_tracking_experiment, run_tracking_samples
-from .progress import progress_bar
-from .workspace import make_workspace_job, run_workspace, workspace_offsets
-from .sections import check_sections, loop_sections
+from .disturbance import disturbance_entry, model_entry
 from .margins import frequency_grid, margins_entry, observer_cost
+from .metrics import count_meeting_spec
 from .noise import MakeNoisyLoop, run_noise
 from .parallel import InlineExecutor, map_units
+from .progress import progress_bar
+from .registry import PartRun, experiment, part, part_names
+from .sections import check_sections, loop_sections
 from .simulate import simulate_steps
+from .tracking import run_tracking_experiment, run_tracking_samples
+from .workspace import make_workspace_job, run_workspace, workspace_offsets
 
 
 @dataclass(kw_only=True)
@@ -74,13 +77,13 @@ class Case:
 
     name: str
     kind: str
-    spec: object
-    sf: object
+    spec: object  # any registered kind's schema (PolePlacement, Lqr, a plugin's): no common base class
+    sf: StateFeedbackDesign
     L: np.ndarray | None = None
     gains: dict = field(default_factory=dict)
 
 
-def state_feedback_case(model, scenario, kind: str, *, spec=None, name: str | None = None) -> Case:
+def state_feedback_case(model, scenario: Scenario, kind: str, *, spec=None, name: str | None = None) -> Case:
     """The state feedback of ``kind`` on ``model``, from ``spec`` or else the kind's configuration
     beside the scenario's (:func:`~arm_drake.systems.kinds.spec_for`: the scenario's own controller if
     of that kind, else the kind's defaults with the scenario's pole pattern).
@@ -97,7 +100,7 @@ def state_feedback_case(model, scenario, kind: str, *, spec=None, name: str | No
     return Case(name=name or kind, kind=kind, spec=spec, sf=sf, gains=kind_entries(model, spec, sf))
 
 
-def with_observer(model, case: Case, observer: str, scenario) -> Case | None:
+def with_observer(model, case: Case, observer: str, scenario: Scenario) -> Case | None:
     """``case`` with a Luenberger observer (the controller's poles on x times the scenario's factor, or the
     report's 5) or the Kalman filter of the scenario's noise; named ``<case>+<observer>``. None for a kind that
     does not accept an estimate (:attr:`~arm_drake.ControllerKind.accepts_estimate`: computed torque)."""
@@ -124,7 +127,7 @@ def design_entry(case: Case, model) -> dict:
     return out
 
 
-def steps_entry(case: Case, model, scenario, plant_kind: str, *, torque_limits=None):
+def steps_entry(case: Case, model, scenario: Scenario, plant_kind: str, *, torque_limits=None):
     """The three steps of ``case``'s state feedback: (``pairs``/``meets_spec``/``off_diagonal_peak``, runs).
 
     Without ``torque_limits``: the unlimited reference run (the limits act only as the loop's Saturation).
@@ -140,7 +143,7 @@ def steps_entry(case: Case, model, scenario, plant_kind: str, *, torque_limits=N
 ANTI_WINDUP_DEMO_FACTOR = 1.2
 
 
-def experiment_limits(scenario, *, model=None, demonstrate_windup: bool = False) -> tuple[list, str]:
+def experiment_limits(scenario: Scenario, *, model=None, demonstrate_windup: bool = False) -> tuple[list, str]:
     """The torque limits [N m] of the limited runs, and where they come from.
 
     ``arm.effort_limits`` where set. Otherwise the sizing rule of
@@ -167,7 +170,7 @@ def experiment_limits(scenario, *, model=None, demonstrate_windup: bool = False)
                    "(arm_drake.model.ratings; the report gives no motor rating)")
 
 
-def holding_torques_at_targets(model, scenario) -> np.ndarray:
+def holding_torques_at_targets(model, scenario: Scenario) -> np.ndarray:
     """g(q) [N m] at each step's target q0 + step e_i (rows: steps 1..3, columns: joints), from Drake's plant.
 
     The torque the motors must give to hold the arm still where the step sends it.
@@ -179,7 +182,7 @@ def holding_torques_at_targets(model, scenario) -> np.ndarray:
     return np.array([dynamics_terms(plant, context, q0 + amp * np.eye(3)[i], np.zeros(3))[2] for i in range(3)])
 
 
-def limits_entry(case: Case, model, scenario, *, limits, unlimited: dict, holding=None):
+def limits_entry(case: Case, model, scenario: Scenario, *, limits, unlimited: dict, holding=None):
     """The steps with the torques limited: the ``limits`` object and the runs.
 
     ``spec_met_within_limits``: all 9 pairs meet the spec with the torque
@@ -213,7 +216,7 @@ def _peak_command(runs) -> list:
     return [np.max(np.abs(r.u), axis=1).tolist() for r in runs]
 
 
-def noise_entry(case: Case, model, scenario, plant_kind: str):
+def noise_entry(case: Case, model, scenario: Scenario, plant_kind: str):
     """``case`` (with an observer) under the scenario's noise: (``noise`` object, NoiseRun)."""
     cd = MakeNoisyLoop(model, case.sf, case.L, plant=plant_kind, arm=scenario.arm, noise=scenario.noise,
                        torque_limits=loop_sections(scenario, plant_kind)["torque_limits"])
@@ -231,11 +234,11 @@ class ExperimentResult:
     runs: dict
 
 
-def _model_for(scenario, plant_kind: str):
+def _model_for(scenario: Scenario, plant_kind: str):
     return linear_model(scenario, "drake", "equilibrium" if plant_kind == "nonlinear" else "report")
 
 
-def payload_head(name: str, plant_kind: str, model, scenario=None) -> dict:
+def payload_head(name: str, plant_kind: str, model, scenario: Scenario=None) -> dict:
     """The keys every experiment's JSON starts with (``spec`` where ``scenario`` is given: step metrics)."""
     head = {"experiment": name, "plant": plant_kind, "model": model_entry(model)}
     if scenario is not None:
@@ -244,7 +247,7 @@ def payload_head(name: str, plant_kind: str, model, scenario=None) -> dict:
     return head
 
 
-def run_cases(name: str, scenario, plant_kind: str, model, *, cases, parts: dict, executor=None,
+def run_cases(name: str, scenario: Scenario, plant_kind: str, model, *, cases, parts: dict, executor=None,
               progress: bool = False) -> ExperimentResult:
     """Run ``cases`` (designed on ``model``) through ``parts``; the experiment's result.
 
@@ -295,9 +298,9 @@ class CasesJob:
     ``parts``: the parts to run, in order; ``prepared``: what each part's ``prepare`` computed once for all
     designs (its torque limits, say)."""
 
-    scenario: object
+    scenario: Scenario
     plant_kind: str
-    model: object
+    model: LinearModel
     cases: tuple
     parts: tuple
     prepared: dict
@@ -345,7 +348,7 @@ def _finish_steps(payload, job) -> dict:
                                    "(arm.effort_limits act in the limits part)"}
 
 
-def _prepare_limits(scenario, plant_kind, model, option) -> dict:
+def _prepare_limits(scenario: Scenario, plant_kind, model, option) -> dict:
     if plant_kind != "nonlinear":
         return {"values": None, "holding": None,
                 "source": "none: torque limits act on the absolute torque of the nonlinear arm (--plant nonlinear)"}
@@ -394,7 +397,7 @@ NOISE = PartRun(evaluate=_evaluate_noise, finish=_finish_noise)
 MARGINS = PartRun(evaluate=_evaluate_margins, finish=_finish_margins)
 
 
-def _workspace(scenario, only, executor, progress: bool = False) -> ExperimentResult:
+def _workspace(scenario: Scenario, only, executor, progress: bool = False) -> ExperimentResult:
     """The workspace map (:mod:`.workspace`) over ``executor``: its designs' entries and fractions, its cells."""
     if only is not None:
         scenario = dataclasses.replace(scenario, workspace=dataclasses.replace(scenario.workspace, designs=[
@@ -419,7 +422,7 @@ def _workspace(scenario, only, executor, progress: bool = False) -> ExperimentRe
     return ExperimentResult(payload, {})
 
 
-def run_experiment(name: str, scenario, plant_kind: str = "nonlinear", only=None, *, executor=None,
+def run_experiment(name: str, scenario: Scenario, plant_kind: str = "nonlinear", only=None, *, executor=None,
                    samples: int | None = None, progress: bool = False) -> ExperimentResult:
     """Run the registered experiment ``name`` (:func:`~arm_drake.experiments.registry.experiment_names`) on
     ``scenario``.
@@ -480,13 +483,13 @@ class ExperimentContext:
     """What an experiment's run function gets (:func:`run_experiment` builds it after the common checks)."""
 
     name: str
-    scenario: object
+    scenario: Scenario
     plant_kind: str
-    only: object = None
-    executor: object = None
+    only: Sequence[str] | None = None
+    executor: Executor | None = None
     samples: int | None = None
     progress: bool = False
-    _model: object = None
+    _model: LinearModel | None = None
 
     @property
     def model(self):

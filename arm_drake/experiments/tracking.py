@@ -20,24 +20,27 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..config.schema import validate_arm
+from ..config.arm import ArmParameters
+from ..config.robustness import Uncertainty
+from ..config.schema import Scenario, validate_arm
 from ..config.trajectory import TRACKING_LOG_PERIOD_S
 from ..errors import ArmDrakeError, SimulationError, one_line
 from ..model.kinematics import forward_kinematics, inverse_kinematics, quintic_trajectory
+from ..model.linearize import LinearModel
 from ..model.ratings import sized_effort_limits
 from ..systems.diagrams import MakeClosedLoopDiagram
-from .sections import loop_sections
+from .integrator import apply_simulator_config, simulator_config_of, simulator_fields
 from .parallel import map_units
 from .progress import progress_bar
-from .integrator import apply_simulator_config, simulator_config_of, simulator_fields
 from .robustness import sample_arm
+from .sections import loop_sections
 from .simulate import check_control_diagram, check_run_arguments, check_stable_loop
 
 #: The period of the recorded signals [s] (the configuration bounds a motion's length with it).
 LOG_PERIOD_S = TRACKING_LOG_PERIOD_S
 
 
-def waypoints_of(scenario) -> np.ndarray:
+def waypoints_of(scenario: Scenario) -> np.ndarray:
     """The trajectory's joint waypoints [rad] (k x 3): as given, or by inverse kinematics of the tool poses."""
     tr = scenario.trajectory
     if tr.end_effector_targets_m is None:
@@ -47,7 +50,7 @@ def waypoints_of(scenario) -> np.ndarray:
                      for i, t in enumerate(tr.end_effector_targets_m)])
 
 
-def trajectory_of(scenario, waypoints=None):
+def trajectory_of(scenario: Scenario, waypoints=None):
     """(PiecewisePolynomial of q_d, t_final [s]) of the scenario's trajectory (through ``waypoints`` when
     already resolved by :func:`waypoints_of`)."""
     W = waypoints_of(scenario) if waypoints is None else waypoints
@@ -105,7 +108,7 @@ def tracking_metrics(t, x, u, *, trajectory, lengths) -> dict:
             "final_error_rad": np.abs(e[:, -1]), "peak_applied_Nm": np.max(np.abs(u), axis=1)}
 
 
-def run_tracking_experiment(scenario, plant_kind: str, model, *, cases, progress: bool = False) -> tuple[dict, dict]:
+def run_tracking_experiment(scenario: Scenario, plant_kind: str, model, *, cases, progress: bool = False) -> tuple[dict, dict]:
     """(payload entries, runs for the figures) of the tracking experiment over ``cases``; ``progress``: a bar
     counting the designs."""
     W = waypoints_of(scenario)
@@ -157,10 +160,10 @@ class TrackingSamplesJob:
         Drake's ``SimulatorConfig`` fields.
     """
 
-    arm: object
-    uncertainty: object
+    arm: ArmParameters
+    uncertainty: Uncertainty
     seed: int
-    model: object
+    model: LinearModel
     designs: tuple
     waypoints: np.ndarray
     duration_s: float
@@ -215,7 +218,7 @@ def summarize_tracking_samples(records: list[dict], names) -> dict:
     return summary
 
 
-def run_tracking_samples(scenario, model, cases, *, samples: int, executor, block: int = 4,
+def run_tracking_samples(scenario: Scenario, model, cases, *, samples: int, executor, block: int = 4,
                          progress: bool = False) -> dict:
     """The tracking runs of ``cases`` on ``samples`` arms of the robustness sweep's uncertainty, mapped over
     ``executor``: the payload's ``samples`` part (``count``, ``seed``, per-design summaries, the samples);

@@ -30,17 +30,19 @@ from functools import lru_cache
 import numpy as np
 
 from ..boundary import count, instance
+from ..config.arm import ArmParameters
+from ..config.schema import Scenario
 from ..errors import DesignError, SimulationError
-from ..model.linearize import linear_model
+from ..model.linearize import LinearModel, linear_model
 from ..systems.diagrams import MakeClosedLoopDiagram
 from ..systems.kinds import design_state_feedback_of, spec_for
 from ..systems.kinds.gain_scheduled import GainScheduledDesign, clear_tables, table_for
+from .integrator import simulator_config_of
 from .metrics import step_metrics
-from .sections import loop_sections
 from .parallel import InlineExecutor, map_units
 from .progress import progress_bar
-from .integrator import simulator_config_of
 from .robustness import simulation_fields
+from .sections import loop_sections
 from .simulate import check_stable_loop, run_reference
 
 
@@ -67,8 +69,8 @@ class WorkspaceJob:
         worker's table starts from; empty: every node is designed where a run needs it.
     """
 
-    arm: object
-    model: object
+    arm: ArmParameters
+    model: LinearModel
     designs: tuple
     targets: np.ndarray
     simulation: dict
@@ -77,13 +79,13 @@ class WorkspaceJob:
     scheduled_nodes: tuple = ()
 
 
-def workspace_offsets(scenario) -> tuple[np.ndarray, np.ndarray]:
+def workspace_offsets(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
     """The offsets [rad] of q1 and q2 from the design pose, per grid axis."""
     ws = scenario.workspace
     return (np.linspace(*ws.q1_offsets_rad, ws.cells[0]), np.linspace(*ws.q2_offsets_rad, ws.cells[1]))
 
 
-def make_workspace_job(scenario) -> WorkspaceJob:
+def make_workspace_job(scenario: Scenario) -> WorkspaceJob:
     """Design ``workspace.designs`` at the design pose and lay out the grid of targets.
 
     Raises

@@ -22,6 +22,7 @@ import contextlib
 import dataclasses
 import math
 
+from ..config.schema import Scenario
 from ..experiments.parallel import InlineExecutor
 from ..experiments.robustness import make_job, run_sweep, summarize
 from ..experiments.suite import run_experiment
@@ -48,7 +49,7 @@ def _rates(v) -> str:
     return "no rate tried" if v is None else f"{v:g} Hz"
 
 
-def beyond_pose_evidence(cfg, *, executor=None) -> dict:
+def beyond_pose_evidence(cfg: Scenario, *, executor=None) -> dict:
     """The report's design on perturbed arms, over the workspace and along the large motion (section 10).
 
     Runs ``BOTTOM_LINE_SAMPLES`` arms of ``robustness.uncertainty``, ``experiment workspace`` and

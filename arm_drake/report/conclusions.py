@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 
+from ..config.schema import Scenario
 from ..experiments.suite import run_experiment
 from .tables import format_table
 
@@ -32,7 +33,7 @@ def _fmt(v, digits=3):
 MARGIN_DESIGNS = ("pole_placement", "pole_placement+luenberger", "pole_placement+kalman")
 
 
-def conclusions_runs(cfg, *, executor=None) -> dict:
+def conclusions_runs(cfg: Scenario, *, executor=None) -> dict:
     """The experiments the verdicts rest on, which need nothing of the other sections: the margins of
     :data:`MARGIN_DESIGNS` and the report's design sampled at :data:`CONCLUSION_RATES_HZ` (``{"margins",
     "digital"}``, their payloads); ``executor`` runs their designs and runs."""
@@ -43,7 +44,7 @@ def conclusions_runs(cfg, *, executor=None) -> dict:
     return {"margins": margins, "digital": digital}
 
 
-def conclusions_evidence(cfg, results: dict, *, executor=None, runs: dict | None = None) -> dict:
+def conclusions_evidence(cfg: Scenario, results: dict, *, executor=None, runs: dict | None = None) -> dict:
     """The numbers the verdicts rest on (into ``results["conclusions"]``): ``runs`` (:func:`conclusions_runs`,
     run here on ``executor`` when not given) with sections 4 and 7 of ``results``."""
     pairs = results["compare"]["pairs"]
@@ -118,7 +119,7 @@ def conclusion_rows(ev: dict) -> list[list[str]]:
     return rows
 
 
-def conclusions_section(cfg, results: dict, progress, *, executor=None, run=None) -> list[str]:
+def conclusions_section(cfg: Scenario, results: dict, progress, *, executor=None, run=None) -> list[str]:
     """Section 9's Markdown; the evidence goes into ``results["conclusions"]``. ``run``, when given, is
     :func:`conclusions_runs` started earlier: its ``result()`` is taken here."""
     progress("the report's conclusions, tested: margins and sampled runs of its design")

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..config.schema import Scenario
 from ..fileio import atomic_folder, write_text_atomic
 from .html import markdown_to_html
 from .parts import part_views
@@ -41,7 +42,7 @@ def experiment_table(payload: dict) -> tuple[list, list]:
     return headers, rows
 
 
-def experiment_figures(result, scenario, stem_prefix: Path, *, executor=None) -> list[Path]:
+def experiment_figures(result, scenario: Scenario, stem_prefix: Path, *, executor=None) -> list[Path]:
     """Write the experiment's figures as ``<stem_prefix>_<figure>.png/.svg``: each part's, in the parts'
     order; returns the paths.
 
@@ -140,7 +141,7 @@ def experiment_markdown(payload: dict, figures: list[Path], header: str | None =
     return "\n".join(lines)
 
 
-def write_experiment(result, scenario, out: Path, *, executor=None) -> Path:
+def write_experiment(result, scenario: Scenario, out: Path, *, executor=None) -> Path:
     """``out/<name>/``: results.json, report.md (and the same as a self-contained report.html) and the figures,
     swapped in whole."""
 

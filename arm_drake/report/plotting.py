@@ -12,11 +12,12 @@ import matplotlib
 import numpy as np
 from matplotlib.figure import Figure
 
+from ..config.schema import Scenario
 from ..experiments.metrics import ExactStepResponse
 from ..experiments.parallel import ProcessPool
 from ..experiments.tracking import desired_angles
-from ..model.kinematics import forward_kinematics
 from ..fileio import write_bytes_atomic
+from ..model.kinematics import forward_kinematics
 from ..systems.graphviz import export_graphviz
 
 
@@ -521,7 +522,7 @@ def channel_loop_plot(sensitivities: dict, omega, stem, title: str, *, names):
     return save_figure(fig, stem)
 
 
-def write_diagram_outputs(cd, res, scenario, out) -> list[Path]:
+def write_diagram_outputs(cd, res, scenario: Scenario, out) -> list[Path]:
     """What a ``diagrams/`` script writes into ``out``: the graphviz export and the step grid.
 
     Returns the paths written (``.dot``, ``.svg`` when graphviz is installed, ``.png``, ``.svg``).

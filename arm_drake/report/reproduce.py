@@ -15,14 +15,15 @@ from pathlib import Path
 import numpy as np
 
 from ..config import load_scenario
+from ..config.schema import Scenario
 from ..design.analysis import analyze
 from ..design.controller import design_report_controller, luenberger_factor
 from ..design.decoupling import design_decoupling
 from ..design.placement import PLACEMENT, pole_imaginary_parts, report_poles
-from ..experiments.sections import check_sections
 from ..experiments.compare import compare, report_code_matrices
 from ..experiments.metrics import PAIRS, exact_step_metrics
 from ..experiments.parallel import InlineExecutor, ahead, start_workers
+from ..experiments.sections import check_sections
 from ..experiments.simulate import simulate_steps
 from ..experiments.suite import run_experiment
 from ..fileio import atomic_folder, write_text_atomic
@@ -31,13 +32,17 @@ from ..model.linearize import linear_model
 from ..systems.diagrams import MakeReportDiagram
 from ..systems.graphviz import export_graphviz
 from ..systems.kinds import design_controller
-from .bottom_line import BOTTOM_LINE_SAMPLES, beyond_pose_evidence, beyond_pose_section, bottom_line_findings, \
-    bottom_line_section
+from .bottom_line import (
+    BOTTOM_LINE_SAMPLES,
+    beyond_pose_evidence,
+    beyond_pose_section,
+    bottom_line_findings,
+    bottom_line_section,
+)
 from .conclusions import conclusions_runs, conclusions_section
 from .experiments import experiment_figures, experiment_table
 from .html import markdown_to_html
 from .tables import format_table, model_payload, to_json, versus_rows
-
 
 #: What the workers' units import (placement: scipy.signal; the margins: python-control and scipy.optimize;
 #: figures: matplotlib), imported before the workers are forked, which then inherit them: each would otherwise
@@ -55,7 +60,7 @@ class _Progress:
             print(f"[{time.perf_counter() - self.t0:6.1f} s] {msg}", file=sys.stderr, flush=True)
 
 
-def model_section(cfg, progress) -> tuple[list[str], dict]:
+def model_section(cfg: Scenario, progress) -> tuple[list[str], dict]:
     """Model and analysis: Eq15/Eq18 against the as-printed and corrected derivations and Drake."""
     progress("linearizing: eq15, symbolic-as-printed, symbolic, drake (report point and equilibrium)")
     models = {
@@ -114,7 +119,7 @@ def model_section(cfg, progress) -> tuple[list[str], dict]:
     return lines, {"models": results}
 
 
-def decoupling_section(cfg, eq15, comp, results: dict, *, progress, allow_large: bool = False,
+def decoupling_section(cfg: Scenario, eq15, comp, results: dict, *, progress, allow_large: bool = False,
                        search_executor=None) -> list[str]:
     """Section 6: the decoupling design at the printed alpha beside the report's, and the decoupled search
     (its blocks on ``search_executor``; by default a pool of its own)."""
@@ -156,7 +161,7 @@ def decoupling_section(cfg, eq15, comp, results: dict, *, progress, allow_large:
     ]
 
 
-def designs_section(cfg, out: Path, results: dict, progress, *, executor=None, run=None) -> list[str]:
+def designs_section(cfg: Scenario, out: Path, results: dict, progress, *, executor=None, run=None) -> list[str]:
     """Section 7: every design through the steps, a disturbance, noise and torque limits (``compare-designs``;
     ``run``, when given, is that experiment started earlier: its ``result()`` is taken here)."""
 
@@ -183,12 +188,13 @@ def designs_section(cfg, out: Path, results: dict, progress, *, executor=None, r
     return lines + [""]
 
 
-def control_section(cfg, progress, out: Path, allow_large: bool = False, *, executor=None
+def control_section(cfg: Scenario, progress, out: Path, allow_large: bool = False, *, executor=None
                     ) -> tuple[list[str], dict]:
     """Search, Fig2, Fig5, the nonlinear arm, figures and graphviz, the conclusions and the bottom line's evidence
     (``results["bottom_line"]``); ``executor`` runs the experiments' independent parts."""
     # lazy: scipy's and python-control's placement, only for a search
     from ..search import search
+
     # lazy: matplotlib, only for figures
     from . import plotting
 
@@ -418,7 +424,7 @@ def reproduce(config_path, out: Path, progress: bool = True, sections=("model", 
     return results
 
 
-def _write_report(cfg, out: Path, say, sections, allow_large: bool = False, *, executor=None) -> dict:
+def _write_report(cfg: Scenario, out: Path, say, sections, allow_large: bool = False, *, executor=None) -> dict:
     lines = [
         "# arm_drake: the report reproduced",
         "",

@@ -22,7 +22,7 @@ and what measures it.  The usual whole diagram comes from
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable, Sequence
+from typing import TYPE_CHECKING, Callable, Sequence
 
 import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
@@ -31,6 +31,13 @@ from pydrake.systems.primitives import MatrixGain
 from ..errors import ModelError
 from .plants import AddPlant, operating_point
 from .sources import AddTorqueSaturation
+
+if TYPE_CHECKING:  # the annotations' types only (the module does not need them at run time)
+    from pydrake.geometry import SceneGraph
+    from pydrake.multibody.plant import MultibodyPlant
+    from pydrake.systems.framework import InputPort, OutputPort
+    from pydrake.systems.primitives import LinearSystem
+
 
 
 @dataclass(kw_only=True)
@@ -80,30 +87,30 @@ class ClosedLoop:
         motors): a log of ``u`` then gives it without evaluating the diagram again.
     """
 
-    plant: object
+    plant: MultibodyPlant | LinearSystem
     plant_kind: str
     controller: Diagram
-    reference: object
-    torque_disturbance: object
-    y: object
-    u: object
-    x: object
-    x_hat: object
+    reference: InputPort
+    torque_disturbance: InputPort
+    y: OutputPort
+    u: OutputPort
+    x: OutputPort
+    x_hat: OutputPort | None
     x0: np.ndarray
     u0: np.ndarray
     y0: np.ndarray
     state_selector: np.ndarray | None = None
-    u_applied: object = None
+    u_applied: OutputPort | None = None
     torque_limits: np.ndarray | None = None
     estimator: Diagram | None = None
-    measured_y: object = None
-    scene_graph: object = None
+    measured_y: OutputPort | None = None
+    scene_graph: SceneGraph | None = None
     controller_init: Callable | None = None
-    reference_derivatives: object = None
+    reference_derivatives: InputPort | None = None
     plant_init: Callable | None = None
-    x_sensed: object = None
-    motor_current: object = None
-    motor_voltage: object = None
+    x_sensed: OutputPort | None = None
+    motor_current: OutputPort | None = None
+    motor_voltage: OutputPort | None = None
     applied_is_limited_u: bool = False
 
     def observer(self):

@@ -11,15 +11,16 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Adder, ConstantVectorSource, Demultiplexer, LogVectorOutput, TrajectorySource
 
+from ..boundary import instance
 from ..config.constants import REPORT_DIAGRAMS
 from ..config.implementation import Implementation, validate_implementation
 from ..design.controller import closed_loop_poles
-from ..boundary import instance
 from ..design.placement import StateFeedbackDesign
 from ..errors import ModelError
 from ..model.linearize import LinearModel
@@ -40,6 +41,10 @@ from .sources import (
     AddWhiteNoiseSource,
     MeasurementNoise,
 )
+
+if TYPE_CHECKING:  # the annotations' types only (the module does not need them at run time)
+    from pydrake.geometry import MeshcatVisualizer
+
 
 #: How an observer gain is used: a state estimator feeding the design's own controller (it sees the
 #: applied torque), or the report's observer-based compensator (Eq20: the observer inside the
@@ -90,15 +95,15 @@ class ControlDiagram:
 
     diagram: Diagram
     loop: ClosedLoop
-    model: object
-    design: object
+    model: LinearModel
+    design: StateFeedbackDesign
     L: np.ndarray | None = None
     affine_u: bool = False
     loggers: dict = field(default_factory=dict)
-    visualizer: object = None
+    visualizer: MeshcatVisualizer | None = None
     sample_period_s: float | None = None
     held_torque_logs: dict = field(default_factory=dict)
-    law: object = None
+    law: StateFeedbackDesign | None = None
     state_torque: Callable | None = None
     delay_s: float = 0.0
 
@@ -156,7 +161,7 @@ class LoopController:
     controller: Diagram
     estimator: Diagram | None = None
     affine: bool = True
-    law: object = None
+    law: StateFeedbackDesign | None = None
     state_torque: Callable | None = None
 
 

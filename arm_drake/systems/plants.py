@@ -9,6 +9,7 @@ deviation coordinates; the model's equilibrium on the nonlinear arm).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
@@ -17,6 +18,12 @@ from pydrake.systems.primitives import Adder, LinearSystem
 from ..config.constants import PLANTS
 from ..errors import ModelError
 from .drivetrain import AddDrivetrainArm
+
+if TYPE_CHECKING:  # the annotations' types only (the module does not need them at run time)
+    from pydrake.geometry import SceneGraph
+    from pydrake.multibody.plant import MultibodyPlant
+    from pydrake.systems.framework import InputPort, OutputPort
+
 
 
 def check_plant(plant: str) -> str:
@@ -88,17 +95,17 @@ class PlantPorts:
         gears hold them against gravity.
     """
 
-    plant: object
-    actuation: object
-    external_torque: object
-    state: object
+    plant: MultibodyPlant | LinearSystem
+    actuation: InputPort
+    external_torque: InputPort
+    state: OutputPort
     selector: np.ndarray | None = None
-    scene_graph: object = None
-    sensed_state: object = None
-    applied_torque: object = None
-    motor_current: object = None
-    motor_voltage: object = None
-    init: object = None
+    scene_graph: SceneGraph | None = None
+    sensed_state: OutputPort | None = None
+    applied_torque: OutputPort | None = None
+    motor_current: OutputPort | None = None
+    motor_voltage: OutputPort | None = None
+    init: Callable | None = None
 
     def __post_init__(self):
         if self.sensed_state is None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from ...config.schema import Scenario
 from . import PartView
 
 
@@ -23,7 +24,7 @@ def _settings(payload):
     return [f"Disturbance: {d['shape']} of {d['torque_Nm']:g} N m on joint {d['joint']} from t = {d['start_s']:g} s."]
 
 
-def _figures(result, scenario, stem, draw):
+def _figures(result, scenario: Scenario, stem, draw):
     from .. import plotting
 
     dist = {k: v["disturbance"] for k, v in result.runs.items() if "disturbance" in v}

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from ...config.schema import Scenario
 from . import PartView
 
 
@@ -43,7 +44,7 @@ def _tables(payload):
             ("where each design stops meeting the spec, each effect swept alone", *drivetrain_threshold_table(payload))]
 
 
-def _figures(result, scenario, stem, draw):
+def _figures(result, scenario: Scenario, stem, draw):
     from .. import plotting
 
     spec, name, payload = scenario.search, result.payload["experiment"], result.payload

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from ...config.schema import Scenario
 from . import PartView
 from .steps import step_figure, worst_settling
 
@@ -27,7 +28,7 @@ def _settings(payload):
     return [f"Torque limits: {values}{payload['limits_source']}."]
 
 
-def _figures(result, scenario, stem, draw):
+def _figures(result, scenario: Scenario, stem, draw):
     from .. import plotting
 
     if "steps" not in result.payload["parts"]:

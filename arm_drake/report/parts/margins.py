@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from ...config.schema import Scenario
 from ...experiments.margins import OMEGA
 from . import PartView
 
@@ -21,7 +22,7 @@ def _columns(payload):
             ("output: peak |T|", lambda d: d["margins"]["output"]["peak_complementary_sensitivity"])]
 
 
-def _figures(result, scenario, stem, draw):
+def _figures(result, scenario: Scenario, stem, draw):
     from .. import plotting
 
     name = result.payload["experiment"]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from ...config.schema import Scenario
 from . import PartView
 
 
@@ -26,7 +27,7 @@ def _settings(payload):
             f"{n['process_intensity']} N^2 m^2 s, held {n['sample_period_s']:g} s, seed {n['seed']}."]
 
 
-def _figures(result, scenario, stem, draw):
+def _figures(result, scenario: Scenario, stem, draw):
     from .. import plotting
 
     noise = {k: v["noise"] for k, v in result.runs.items() if "noise" in v and v["noise"].x_hat is not None}

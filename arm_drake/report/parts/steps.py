@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from ...config.schema import Scenario
 from . import PartView
 
 
@@ -19,7 +20,7 @@ def _columns(payload):
             ("peak command |u - u0| N m/rad", lambda d: max(p["peak_command_Nm_per_rad"] for p in d["pairs"]))]
 
 
-def step_figure(result, scenario, stem, draw) -> None:
+def step_figure(result, scenario: Scenario, stem, draw) -> None:
     """The unit-normalized steps of every design that has them, on one grid with the spec band."""
     from .. import plotting
 

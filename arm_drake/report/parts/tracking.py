@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...config.schema import Scenario
 from . import PartView
 
 
@@ -26,7 +27,7 @@ def _sample_columns(payload):
             ("samples diverged", lambda d: f"{d['tracking_samples']['diverged']}/{d['tracking_samples']['samples']}")]
 
 
-def _figures(result, scenario, stem, draw):
+def _figures(result, scenario: Scenario, stem, draw):
     from .. import plotting
 
     draw(plotting.tracking_plot, result.runs["tracking"], result.runs["trajectory"], f"{stem}_tracking",

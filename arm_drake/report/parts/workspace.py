@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from ...config.schema import Scenario
 from . import PartView
 
 
@@ -12,7 +13,7 @@ def _columns(payload):
             ("diverged cells", lambda d: d["diverged_cells"])]
 
 
-def _figures(result, scenario, stem, draw):
+def _figures(result, scenario: Scenario, stem, draw):
     from .. import plotting
 
     payload = result.payload

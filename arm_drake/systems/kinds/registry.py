@@ -14,15 +14,15 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Callable
 
+from ...boundary import instance, positive
 from ...config import register_controller_schema, unregister_controller_schema
-from ...config.schema import Design
 from ...config.design import PLUGIN_GROUP
+from ...config.schema import Design, Scenario
 from ...design.controller import Compensator, observer_gain
 from ...design.discrete import discrete_design
 from ...design.placement import StateFeedbackDesign
-from ...boundary import instance, positive
-from ...model.linearize import LinearModel
 from ...errors import ArmDrakeError, ConfigError, DesignError, ModelError
+from ...model.linearize import LinearModel
 from ..controllers import MakeStateFeedbackController
 
 
@@ -304,7 +304,7 @@ def controller_kind(name_or_spec) -> ControllerKind:
                       f"{', '.join('!' + k.schema.__name__ for k in _KINDS.values())}")
 
 
-def spec_for(name: str, scenario):
+def spec_for(name: str, scenario: Scenario):
     """The configuration of kind ``name`` an experiment runs beside the scenario's own.
 
     The scenario's controller if it is of that kind; else the kind's defaults,
