@@ -57,7 +57,7 @@ def logger_path(scenario, model, comp, diagram_kind):
         loop = AddClosedLoop(builder, ctrl, plant="nonlinear", model=model, arm=scenario.arm)
         builder.ExportInput(loop.reference, "reference")
         builder.ExportInput(loop.torque_disturbance, "torque_disturbance")
-        logs = {k: LogVectorOutput(getattr(loop, k), builder, 1e-3) for k in ("y", "u", "x")}
+        logs = {k: LogVectorOutput(getattr(loop, k), builder, 1e-3) for k in ("output", "actuation", "state")}
         diagram = builder.Build()
         sim = Simulator(diagram)
         ctx = sim.get_mutable_context()
@@ -69,7 +69,7 @@ def logger_path(scenario, model, comp, diagram_kind):
         sim.get_mutable_integrator().set_target_accuracy(1e-9)
         sim.Initialize()
         sim.AdvanceTo(t_final)
-        log = logs["y"].FindLog(ctx)
+        log = logs["output"].FindLog(ctx)
         y = log.data() - loop.y0[:, None]
         for j in (1, 2, 3):
             metrics[(i, j)] = step_metrics(log.sample_times(), y[j - 1] / amp, target=1.0 if i == j else 0.0)

@@ -144,10 +144,10 @@ def _static_offset(model, arm, disturbance, controller, lin) -> np.ndarray:
 
     def balance(z):
         q = z[:n]
-        controller.GetInputPort("state").FixValue(ctx, np.concatenate([q, zero]))
+        controller.GetInputPort("estimated_state").FixValue(ctx, np.concatenate([q, zero]))
         if stateful:
             ctx.SetContinuousState(z[n:])
-        u = controller.GetOutputPort("u").Eval(ctx)
+        u = controller.GetOutputPort("actuation").Eval(ctx)
         residual = u + d - dynamics_terms(plant, context, q, zero)[2]
         if not stateful:
             return residual

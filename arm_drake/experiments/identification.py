@@ -200,7 +200,7 @@ def run_excitation(scenario: Scenario, *, noise: bool = True) -> ExcitationLog:
         sim.AdvanceTo(ident.duration_s)
     except RuntimeError as exc:
         raise SimulationError(f"excite: the run failed ({one_line(exc)})") from None
-    x_log, u_log = cd.loggers["x"].FindLog(root), cd.loggers["u_applied"].FindLog(root)
+    x_log, u_log = cd.loggers["state"].FindLog(root), cd.loggers["applied_actuation"].FindLog(root)
     t, x, u = x_log.sample_times(), x_log.data(), u_log.data()
     # a logger publishes at its period from t = 0; keep the samples on the period's grid only
     keep = np.isclose(np.round(t / ident.sample_period_s) * ident.sample_period_s, t, rtol=0, atol=1e-9)

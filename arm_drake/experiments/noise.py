@@ -122,10 +122,10 @@ def run_noise(cd, noise, t_final: float, simulator_config=None) -> NoiseRun:
     except RuntimeError as exc:
         raise SimulationError(f"{diagram.get_name()}: the simulation failed ({one_line(exc)})") from None
     logs = {k: s.FindLog(context) for k, s in sinks.items()}
-    t = logs["x"].sample_times()
-    dx = logs["x"].data() - loop.x0[:, None]
-    x_hat = logs["x_hat"].data() if "x_hat" in logs else None
-    du = logs["u_applied"].data() - loop.u0[:, None]
+    t = logs["state"].sample_times()
+    dx = logs["state"].data() - loop.x0[:, None]
+    x_hat = logs["estimated_deviation"].data() if "estimated_deviation" in logs else None
+    du = logs["applied_actuation"].data() - loop.u0[:, None]
     if not all(np.all(np.isfinite(v)) for v in (dx, x_hat, du) if v is not None):
         raise SimulationError(f"{diagram.get_name()}: simulation diverged (non-finite state)")
     return NoiseRun(t=t, dx=dx, x_hat=x_hat, dy=np.asarray(cd.model.C, dtype=float) @ dx, du=du, seed=int(noise.seed))

@@ -345,29 +345,29 @@ def run_reference(cd, r, t_final: float = 6.0, *, estimation_error=None, x_initi
     x_hat = Ph @ Z if Ph is not None else None
     if cd.held_torque_logs:
         # a sampled controller: the torque is the hold's discrete state, recorded at every sample
-        u, u_applied = (held_torque(cd.held_torque_logs[k].FindLog(root), t) for k in ("u", "u_applied"))
+        u, u_applied = (held_torque(cd.held_torque_logs[k].FindLog(root), t) for k in ("actuation", "applied_actuation"))
     else:
         if cd.affine_u:
             # the report's controllers: u = u0 + G r - K (x - x0 or x_hat), on all samples at once
             dev = x_hat if x_hat is not None else x - loop.x0[:, None]
             u = loop.u0[:, None] + (cd.law.G @ r)[:, None] - cd.law.K @ dev
-        elif cd.state_torque is not None and loop.x_sensed is None:
+        elif cd.state_torque is not None and loop.sensed_state is None:
             # a kind that gives its torque at many states at once, its controller on the plant's state (an
             # elastic arm's encoders read the motors instead: evaluated below) and the fixed reference
             u = cd.state_torque(x, r)
         else:
-            u = sample_output(diagram.GetOutputPort("u"), root, Z, t)
+            u = sample_output(diagram.GetOutputPort("actuation"), root, Z, t)
         u_applied = u
-        if loop.applied_is_limited_u:
+        if loop.applied_is_limited_actuation:
             # Drake's Saturation is min(max(u, -limit), limit): its port's value at every sample, taken on the
             # logged command instead of one more evaluation of the diagram per sample
             limits = loop.torque_limits[:, None]
             u_applied = np.minimum(np.maximum(u, -limits), limits)
         elif loop.torque_limits is not None or loop.motor_current is not None:
-            u_applied = sample_output(diagram.GetOutputPort("u_applied"), root, Z, t)
+            u_applied = sample_output(diagram.GetOutputPort("applied_actuation"), root, Z, t)
     current = voltage = sensed = None
-    if loop.x_sensed is not None:
-        sensed = sample_output(diagram.GetOutputPort("x_sensed"), root, Z, t)
+    if loop.sensed_state is not None:
+        sensed = sample_output(diagram.GetOutputPort("sensed_state"), root, Z, t)
     if loop.motor_current is not None:
         current, voltage = (sample_output(diagram.GetOutputPort(name), root, Z, t)
                             for name in ("motor_current", "motor_voltage"))

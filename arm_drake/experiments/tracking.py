@@ -88,8 +88,8 @@ def run_tracking(cd, trajectory, t_final: float, *, simulator_config=None, x_ini
     except RuntimeError as exc:
         raise SimulationError(f"{cd.name}: the tracking run failed ({one_line(exc)})") from None
     logs = {k: v.FindLog(root) for k, v in cd.loggers.items()}
-    out = (logs["x"].sample_times(), logs["x"].data(), logs["u_applied"].data())
-    return (*out, logs["u"].data()) if commanded else out
+    out = (logs["state"].sample_times(), logs["state"].data(), logs["applied_actuation"].data())
+    return (*out, logs["actuation"].data()) if commanded else out
 
 
 def desired_angles(trajectory, t) -> np.ndarray:

@@ -2,17 +2,23 @@
 
 ::
 
-    reference --> [controller] --u--> [inserts...] --> [torque_saturation] --u_applied--> [plant] --x--> [output_C] --y-->
-                        ^                                                                  ^    |                     |
-                        |                                       torque_disturbance (generalized force)          [measurement inserts]
-                        +------- state x (state feedback), or the state estimator's x0 + x_hat <------------------+
-                        +------- y (observer-based controller) <--------------------------------------------------+
+    reference --> [controller] --actuation--> [inserts...] --> [torque_saturation] --applied_actuation--> [plant]
+                        ^                                                                                   ^  |
+                        |                                                 torque_disturbance (generalized force)  state
+                        |                                                                                      |
+                        |          output <-- [output_C] <--------------------------------------------------------+
+                        |                         |
+                        |                   [measurement inserts] --> measured_output
+                        +------- estimated_state: the state (state feedback), or the state estimator's x0 + x_hat
+                        +------- measured_output (observer-based controller)
 
 :func:`AddClosedLoop` adds everything to a caller's builder and returns a
 :class:`ClosedLoop` with the port handles (the caller exports or connects what
 it wants; :func:`ExportClosedLoopPorts` exports the usual ones).  Signals are
-in the report's order; ``x`` and ``y`` are absolute on the nonlinear arm and
-deviations on a linear plant.  An insert is a function
+in the report's order; ``state`` and ``output`` are absolute on the nonlinear arm and
+deviations on a linear plant.  The ports are named one way, after Drake's controllers: what a controller acts
+on is its ``estimated_state`` (the plant's state itself in state feedback), what it commands its
+``actuation``, what it measures its ``measured_output``.  An insert is a function
 ``insert(builder, u_port) -> port``; a measurement insert (noise, say: see
 :func:`~arm_drake.systems.sources.MeasurementNoise`) goes between ``output_C``
 and what measures it.  The usual whole diagram comes from
@@ -52,17 +58,18 @@ class ClosedLoop:
     controller : Diagram
     reference, torque_disturbance : InputPort
         Not yet connected: export or connect them.
-    y, u, x : OutputPort
-        Measured joint angles [rad], commanded torque [N m], state [rad, rad/s].
-    x_hat : OutputPort or None
-    u_applied : OutputPort
-        The torque the plant receives before the disturbance [N m]: ``u`` after
-        the inserts, the torque limits and the motors' limits (``u`` itself when there are none).
+    output, actuation, state : OutputPort
+        The joint angles C x [rad], the commanded torque [N m], the plant's state [rad, rad/s].
+    estimated_deviation : OutputPort or None
+        The observer's deviation estimate x_hat [rad, rad/s], where there is an observer.
+    applied_actuation : OutputPort
+        The torque the plant receives before the disturbance [N m]: ``actuation`` after
+        the inserts, the torque limits and the motors' limits (``actuation`` itself when there are none).
     estimator : Diagram or None
         A state estimator (:func:`~arm_drake.systems.controllers.MakeStateEstimator`)
         between the measurement and a state-feedback controller.
-    measured_y : OutputPort
-        What the controller or estimator measures [rad]: ``y`` after the
+    measured_output : OutputPort
+        What the controller or estimator measures [rad]: ``output`` after the
         measurement inserts (measurement noise, say).
     scene_graph : SceneGraph or None
         With ``with_scene_graph``: the arm's geometry, for a visualizer.
@@ -78,13 +85,13 @@ class ClosedLoop:
     plant_init : callable or None
         ``plant_init(root_context, x_report)``: the nonlinear arm's own initializer (with an elastic
         drivetrain it also starts the motors where the gears hold the links).
-    x_sensed : OutputPort or None
-        On elastic joints, what the encoders read: the motors' side [rad, rad/s] (``x`` is the links').
+    sensed_state : OutputPort or None
+        On elastic joints, what the encoders read: the motors' side [rad, rad/s] (``state`` is the links').
     motor_current, motor_voltage : OutputPort or None
         With motors modelled (``arm.drivetrain.motor``): their currents [A] and voltages [V].
-    applied_is_limited_u : bool
-        Whether ``u_applied`` is ``u`` clipped to +-``torque_limits`` and nothing else (no inserts, no
-        motors): a log of ``u`` then gives it without evaluating the diagram again.
+    applied_is_limited_actuation : bool
+        Whether ``applied_actuation`` is ``actuation`` clipped to +-``torque_limits`` and nothing else (no
+        inserts, no motors): a log of ``actuation`` then gives it without evaluating the diagram again.
     """
 
     plant: MultibodyPlant | LinearSystem
@@ -92,26 +99,26 @@ class ClosedLoop:
     controller: Diagram
     reference: InputPort
     torque_disturbance: InputPort
-    y: OutputPort
-    u: OutputPort
-    x: OutputPort
-    x_hat: OutputPort | None
+    output: OutputPort
+    actuation: OutputPort
+    state: OutputPort
+    estimated_deviation: OutputPort | None
     x0: np.ndarray
     u0: np.ndarray
     y0: np.ndarray
     state_selector: np.ndarray | None = None
-    u_applied: OutputPort | None = None
+    applied_actuation: OutputPort | None = None
     torque_limits: np.ndarray | None = None
     estimator: Diagram | None = None
-    measured_y: OutputPort | None = None
+    measured_output: OutputPort | None = None
     scene_graph: SceneGraph | None = None
     controller_init: Callable | None = None
     reference_derivatives: InputPort | None = None
     plant_init: Callable | None = None
-    x_sensed: OutputPort | None = None
+    sensed_state: OutputPort | None = None
     motor_current: OutputPort | None = None
     motor_voltage: OutputPort | None = None
-    applied_is_limited_u: bool = False
+    applied_is_limited_actuation: bool = False
 
     def observer(self):
         """The ``LuenbergerObserver`` of the state estimator or of the controller, or None."""
@@ -171,7 +178,7 @@ def AddClosedLoop(builder: DiagramBuilder, controller: Diagram, *, plant: str, m
     ----------
     builder : DiagramBuilder
     controller : Diagram
-        Input ``reference`` and ``state`` or ``y``; output ``u`` (a kind's
+        Input ``reference`` and ``estimated_state`` or ``measured_output``; output ``actuation`` (a kind's
         controller, :mod:`arm_drake.systems.kinds`, or one of
         :mod:`arm_drake.systems.controllers`).
     plant : {"linear", "nonlinear"}
@@ -188,11 +195,11 @@ def AddClosedLoop(builder: DiagramBuilder, controller: Diagram, *, plant: str, m
         that the applied torque is a port and the plant clamps nothing unseen).  The external disturbance is not limited: it
         enters as a generalized force (see :class:`~arm_drake.systems.plants.PlantPorts`).
     estimator : Diagram, optional
-        Inputs ``y``, ``u``; outputs ``state``, ``x_hat``: the controller's
-        ``state`` input then gets the estimate instead of the plant's state,
+        Inputs ``measured_output``, ``actuation``; outputs ``estimated_state``, ``estimated_deviation``: the
+        controller's ``estimated_state`` input then gets the estimate instead of the plant's state,
         and the estimator sees the applied torque (after the limits).
     measurement_inserts : sequence of callables
-        ``insert(builder, port) -> port`` between ``y`` and what measures it.
+        ``insert(builder, port) -> port`` between ``output`` and what measures it.
     with_scene_graph : bool
         The nonlinear arm with a ``SceneGraph`` (``loop.scene_graph``), for a visualizer.
     controller_init : callable, optional
@@ -203,7 +210,7 @@ def AddClosedLoop(builder: DiagramBuilder, controller: Diagram, *, plant: str, m
     ModelError
         For an unknown plant, a missing arm, a nonlinear plant with a
         controller designed away from an equilibrium (report erratum E3), or an
-        estimator with a controller that has no ``state`` input.
+        estimator with a controller that has no ``estimated_state`` input.
 
     Examples
     --------
@@ -220,8 +227,8 @@ def AddClosedLoop(builder: DiagramBuilder, controller: Diagram, *, plant: str, m
     (2, 'linear')
     """
     x0, u0 = operating_point(model, plant)
-    if estimator is not None and not controller.HasInputPort("state"):
-        raise ModelError("estimator: needs a state-feedback controller (an input 'state')")
+    if estimator is not None and not controller.HasInputPort("estimated_state"):
+        raise ModelError("estimator: needs a state-feedback controller (an input 'estimated_state')")
     ports = AddPlant(builder, plant, model, arm, with_scene_graph=with_scene_graph)
     x_port, sensed = ports.state, ports.sensed_state
     builder.AddSystem(controller)
@@ -236,13 +243,13 @@ def AddClosedLoop(builder: DiagramBuilder, controller: Diagram, *, plant: str, m
         measured = insert(builder, measured)
     if estimator is not None:
         builder.AddSystem(estimator)
-        builder.Connect(measured, estimator.GetInputPort("y"))
-        builder.Connect(estimator.GetOutputPort("state"), controller.GetInputPort("state"))
-    elif controller.HasInputPort("state"):
-        builder.Connect(sensed, controller.GetInputPort("state"))
+        builder.Connect(measured, estimator.GetInputPort("measured_output"))
+        builder.Connect(estimator.GetOutputPort("estimated_state"), controller.GetInputPort("estimated_state"))
+    elif controller.HasInputPort("estimated_state"):
+        builder.Connect(sensed, controller.GetInputPort("estimated_state"))
     else:
-        builder.Connect(measured, controller.GetInputPort("y"))
-    u = controller.GetOutputPort("u")
+        builder.Connect(measured, controller.GetInputPort("measured_output"))
+    u = controller.GetOutputPort("actuation")
     port = u
     for insert in inserts:
         port = insert(builder, port)
@@ -252,29 +259,31 @@ def AddClosedLoop(builder: DiagramBuilder, controller: Diagram, *, plant: str, m
     if ports.applied_torque is not None:  # the motors' torque-speed limits act inside the plant
         port = ports.applied_torque
     if estimator is not None:
-        builder.Connect(port, estimator.GetInputPort("u"))
-    x_hat = next((d.GetOutputPort("x_hat") for d in (estimator, controller)
-                  if d is not None and d.HasOutputPort("x_hat")), None)
+        builder.Connect(port, estimator.GetInputPort("actuation"))
+    x_hat = next((d.GetOutputPort("estimated_deviation") for d in (estimator, controller)
+                  if d is not None and d.HasOutputPort("estimated_deviation")), None)
     return ClosedLoop(plant=ports.plant, plant_kind=plant, controller=controller,
                       reference=controller.GetInputPort("reference"), torque_disturbance=ports.external_torque,
-                      y=output_C.get_output_port(), u=u, x=x_port, x_hat=x_hat, x0=x0, u0=u0,
-                      y0=np.asarray(model.C) @ x0, state_selector=ports.selector, u_applied=port,
+                      output=output_C.get_output_port(), actuation=u, state=x_port, estimated_deviation=x_hat,
+                      x0=x0, u0=u0, y0=np.asarray(model.C) @ x0, state_selector=ports.selector,
+                      applied_actuation=port,
                       torque_limits=None if torque_limits is None else np.asarray(torque_limits, dtype=float),
-                      estimator=estimator, measured_y=measured, scene_graph=ports.scene_graph,
+                      estimator=estimator, measured_output=measured, scene_graph=ports.scene_graph,
                       controller_init=controller_init, plant_init=ports.init,
-                      x_sensed=None if sensed is x_port else sensed,
+                      sensed_state=None if sensed is x_port else sensed,
                       motor_current=ports.motor_current, motor_voltage=ports.motor_voltage,
                       reference_derivatives=(controller.GetInputPort("reference_derivatives")
                                              if controller.HasInputPort("reference_derivatives") else None),
-                      applied_is_limited_u=(torque_limits is not None and not inserts
+                      applied_is_limited_actuation=(torque_limits is not None and not inserts
                                             and ports.applied_torque is None))
 
 
 def ExportClosedLoopPorts(builder: DiagramBuilder, loop: ClosedLoop, *, reference: bool = True,
                           torque_disturbance: bool = True) -> None:
     """Export the usual ports of ``loop`` under their usual names: the inputs ``reference`` and
-    ``torque_disturbance`` (each unless told not to: a source drives it), the outputs ``y``, ``u``,
-    ``u_applied``, ``x`` (and ``x_hat``).
+    ``torque_disturbance`` (each unless told not to: a source drives it), the outputs ``output``,
+    ``actuation``, ``applied_actuation``, ``state`` (and ``estimated_deviation``, ``sensed_state``,
+    ``motor_current``, ``motor_voltage`` where the loop has them).
 
     Examples
     --------
@@ -290,13 +299,14 @@ def ExportClosedLoopPorts(builder: DiagramBuilder, loop: ClosedLoop, *, referenc
     >>> ad.ExportClosedLoopPorts(builder, loop)
     >>> d = builder.Build()
     >>> [d.get_output_port(i).get_name() for i in range(d.num_output_ports())]
-    ['y', 'u', 'u_applied', 'x']
+    ['output', 'actuation', 'applied_actuation', 'state']
     """
     if reference:
         builder.ExportInput(loop.reference, "reference")
     if torque_disturbance:
         builder.ExportInput(loop.torque_disturbance, "torque_disturbance")
-    for name in ("y", "u", "u_applied", "x", "x_hat", "x_sensed", "motor_current", "motor_voltage"):
+    for name in ("output", "actuation", "applied_actuation", "state", "estimated_deviation", "sensed_state",
+                 "motor_current", "motor_voltage"):
         port = getattr(loop, name)
         if port is not None:
             builder.ExportOutput(port, name)

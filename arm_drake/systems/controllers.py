@@ -1,19 +1,19 @@
 """Controllers as small Drake diagrams with named ports.
 
 Every controller has the input ``reference`` r [rad] (a joint-angle command,
-deviation from y0) and the output ``u`` [N m] (absolute joint torque, report
+deviation from y0) and the output ``actuation`` [N m] (absolute joint torque, report
 order).  What it measures differs:
 
-* :func:`MakeStateFeedbackController`: input ``state`` x = [q; qdot]
+* :func:`MakeStateFeedbackController`: input ``estimated_state`` x = [q; qdot]
   [rad, rad/s] (absolute, report order); ``u = u0 + G r - K (x - x0)``.
-* :func:`MakeObserverBasedController`: input ``y`` = joint angles [rad]
+* :func:`MakeObserverBasedController`: input ``measured_output`` = joint angles [rad]
   (absolute); Drake's ``LuenbergerObserver`` on the linear model estimates
   the deviation x_hat from (y - y0, u - u0); ``u = u0 + G r - K x_hat``.
-  Extra output ``x_hat`` [rad, rad/s].
+  Extra output ``estimated_deviation`` [rad, rad/s].
 * :func:`MakeIntegralController`: state feedback plus the integral of the
   tracking error, with back-calculation anti-windup under torque limits.
 * :func:`MakeStateEstimator`: not a controller but a state source (inputs
-  ``y``, ``u``; outputs ``state``, ``x_hat``) for any state-feedback
+  ``measured_output``, ``actuation``; outputs ``estimated_state``, ``estimated_deviation``) for any state-feedback
   controller, with the report's observer gain or the Kalman filter's.
 
 The operating point (x0, u0) is zero for a linear plant in deviation
@@ -77,7 +77,7 @@ def MakeStateFeedbackController(design: StateFeedbackDesign, x0, u0, name: str =
     Returns
     -------
     Diagram
-        Inputs ``reference`` [rad], ``state`` [rad, rad/s]; output ``u`` [N m].
+        Inputs ``reference`` [rad], ``estimated_state`` [rad, rad/s]; output ``actuation`` [N m].
         The operating point enters as one constant, ``u0 + K x0`` (the
         ``u0_feedforward`` source): one adder fewer on the simulation's hot path.
 
@@ -88,16 +88,16 @@ def MakeStateFeedbackController(design: StateFeedbackDesign, x0, u0, name: str =
     >>> ctrl = ad.MakeStateFeedbackController(sf, np.zeros(6), [1.0, 2.0, 3.0])
     >>> ctx = ctrl.CreateDefaultContext()
     >>> _ = ctrl.GetInputPort("reference").FixValue(ctx, [0.1, 0.0, 0.0])
-    >>> _ = ctrl.GetInputPort("state").FixValue(ctx, np.zeros(6))
-    >>> ctrl.GetOutputPort("u").Eval(ctx).round(3).tolist()
+    >>> _ = ctrl.GetInputPort("estimated_state").FixValue(ctx, np.zeros(6))
+    >>> ctrl.GetOutputPort("actuation").Eval(ctx).round(3).tolist()
     [1.1, 2.0, 3.0]
     """
     builder = DiagramBuilder()
     offset = np.asarray(u0, dtype=float) + design.K @ np.asarray(x0, dtype=float)
     r_in, x_in, u_out = _control_law(builder, design, offset)
     builder.ExportInput(r_in, "reference")
-    builder.ExportInput(x_in, "state")
-    builder.ExportOutput(u_out, "u")
+    builder.ExportInput(x_in, "estimated_state")
+    builder.ExportOutput(u_out, "actuation")
     diagram = builder.Build()
     diagram.set_name(name)
     return diagram
@@ -139,7 +139,7 @@ def MakeObserverBasedController(design: StateFeedbackDesign, L, model, *, x0, u0
     Returns
     -------
     Diagram
-        Inputs ``reference`` [rad], ``y`` [rad]; outputs ``u`` [N m], ``x_hat``
+        Inputs ``reference`` [rad], ``measured_output`` [rad]; outputs ``actuation`` [N m], ``estimated_deviation``
         [rad, rad/s] (estimated deviation from x0).  The observer's continuous
         state is the estimate: set it through the ``luenberger_observer``
         subsystem's context.
@@ -152,7 +152,7 @@ def MakeObserverBasedController(design: StateFeedbackDesign, L, model, *, x0, u0
     >>> comp = ad.design_controller(model, s.design)
     >>> ctrl = ad.MakeObserverBasedController(comp.sf, comp.L, model, x0=np.zeros(6), u0=np.zeros(3))
     >>> sorted(ctrl.get_output_port(i).get_name() for i in range(ctrl.num_output_ports()))
-    ['u', 'x_hat']
+    ['actuation', 'estimated_deviation']
     """
     builder = DiagramBuilder()
     r_in, dx_in, u_out = _control_law(builder, design, u0)
@@ -160,9 +160,9 @@ def MakeObserverBasedController(design: StateFeedbackDesign, L, model, *, x0, u0
     builder.Connect(u_out, u_in)
     builder.Connect(observer.get_estimated_state_output_port(), dx_in)
     builder.ExportInput(r_in, "reference")
-    builder.ExportInput(y_in, "y")
-    builder.ExportOutput(u_out, "u")
-    builder.ExportOutput(observer.get_estimated_state_output_port(), "x_hat")
+    builder.ExportInput(y_in, "measured_output")
+    builder.ExportOutput(u_out, "actuation")
+    builder.ExportOutput(observer.get_estimated_state_output_port(), "estimated_deviation")
     diagram = builder.Build()
     diagram.set_name(name)
     return diagram
@@ -183,9 +183,9 @@ def MakeStateEstimator(L, model, x0, u0, *, name: str = "state_estimator") -> Di
     Returns
     -------
     Diagram
-        Inputs ``y`` [rad] (measured, absolute) and ``u`` [N m] (the applied
-        torque, absolute); outputs ``state`` = x0 + x_hat [rad, rad/s], for a
-        state-feedback controller, and ``x_hat`` (the deviation estimate).  Its
+        Inputs ``measured_output`` [rad] (measured, absolute) and ``actuation`` [N m] (the applied
+        torque, absolute); outputs ``estimated_state`` = x0 + x_hat [rad, rad/s], for a
+        state-feedback controller, and ``estimated_deviation`` (the deviation estimate).  Its
         continuous state, in the ``luenberger_observer`` subsystem, is x_hat.
         No direct feedthrough: the estimate is a state, so feeding it the
         torque its own output produced forms no algebraic loop.
@@ -198,16 +198,16 @@ def MakeStateEstimator(L, model, x0, u0, *, name: str = "state_estimator") -> Di
     >>> L = ad.observer_gain(model, ad.Kalman(), ad.design_controller(model, s.design).sf, noise=s.noise).L
     >>> est = ad.MakeStateEstimator(L, model, model.x0, model.u0)
     >>> [est.get_input_port(i).get_name() for i in range(2)], est.num_continuous_states()
-    (['y', 'u'], 6)
+    (['measured_output', 'actuation'], 6)
     """
     builder = DiagramBuilder()
     observer, y_in, u_in = _add_luenberger(builder, L, model, x0, u0)
     state = AddOffset(builder, x0, "estimated_state")
     builder.Connect(observer.get_estimated_state_output_port(), state.get_input_port(0))
-    builder.ExportInput(y_in, "y")
-    builder.ExportInput(u_in, "u")
-    builder.ExportOutput(state.get_output_port(), "state")
-    builder.ExportOutput(observer.get_estimated_state_output_port(), "x_hat")
+    builder.ExportInput(y_in, "measured_output")
+    builder.ExportInput(u_in, "actuation")
+    builder.ExportOutput(state.get_output_port(), "estimated_state")
+    builder.ExportOutput(observer.get_estimated_state_output_port(), "estimated_deviation")
     diagram = builder.Build()
     diagram.set_name(name)
     return diagram
@@ -220,28 +220,28 @@ def MakeObserverCompensator(controller: Diagram, estimator: Diagram, *, name: st
     Parameters
     ----------
     controller : Diagram
-        Inputs ``reference`` [rad], ``state`` [rad, rad/s] (and optionally
-        ``reference_derivatives``), output ``u`` [N m] (a kind's controller).
+        Inputs ``reference`` [rad], ``estimated_state`` [rad, rad/s] (and optionally
+        ``reference_derivatives``), output ``actuation`` [N m] (a kind's controller).
     estimator : Diagram
-        :func:`MakeStateEstimator`: inputs ``y``, ``u``, outputs ``state``, ``x_hat``.
+        :func:`MakeStateEstimator`: inputs ``measured_output``, ``actuation``, outputs ``estimated_state``, ``estimated_deviation``.
 
     Returns
     -------
     Diagram
-        Inputs ``reference`` [rad], ``y`` [rad] (and ``reference_derivatives``); outputs ``u`` [N m],
-        ``x_hat`` [rad, rad/s]. Named ``<controller>_observer_compensator`` by default.
+        Inputs ``reference`` [rad], ``measured_output`` [rad] (and ``reference_derivatives``); outputs ``actuation`` [N m],
+        ``estimated_deviation`` [rad, rad/s]. Named ``<controller>_observer_compensator`` by default.
     """
     builder = DiagramBuilder()
     law = builder.AddSystem(controller)
     est = builder.AddSystem(estimator)
-    builder.Connect(est.GetOutputPort("state"), law.GetInputPort("state"))
-    builder.Connect(law.GetOutputPort("u"), est.GetInputPort("u"))  # its own command, as in Eq20
+    builder.Connect(est.GetOutputPort("estimated_state"), law.GetInputPort("estimated_state"))
+    builder.Connect(law.GetOutputPort("actuation"), est.GetInputPort("actuation"))  # its own command, as in Eq20
     builder.ExportInput(law.GetInputPort("reference"), "reference")
     if law.HasInputPort("reference_derivatives"):
         builder.ExportInput(law.GetInputPort("reference_derivatives"), "reference_derivatives")
-    builder.ExportInput(est.GetInputPort("y"), "y")
-    builder.ExportOutput(law.GetOutputPort("u"), "u")
-    builder.ExportOutput(est.GetOutputPort("x_hat"), "x_hat")
+    builder.ExportInput(est.GetInputPort("measured_output"), "measured_output")
+    builder.ExportOutput(law.GetOutputPort("actuation"), "actuation")
+    builder.ExportOutput(est.GetOutputPort("estimated_deviation"), "estimated_deviation")
     diagram = builder.Build()
     diagram.set_name(name or f"{controller.get_name()}_observer_compensator")
     if hasattr(controller, "arm_plant"):  # a model-based law's own plant, which Drake holds by pointer only
@@ -258,9 +258,9 @@ def MakeIntegralController(design, C, x0, u0, *, torque_limits=None, tracking_ti
     z' = r - (y - y0) + Ki^-1 (u_sat - u) / T_t: back-calculation anti-windup
     (Astrom and Hagglund), which drives the integral term Ki z towards the value
     at which the command sits at the limit instead of letting it grow while the
-    torque cannot follow.  Its output ``u`` stays the command before the
+    torque cannot follow.  Its output ``actuation`` stays the command before the
     limits, as every controller's: the loop's own ``torque_saturation`` limits
-    what the plant receives (``u_applied``).
+    what the plant receives (``applied_actuation``).
 
     Parameters
     ----------
@@ -278,7 +278,7 @@ def MakeIntegralController(design, C, x0, u0, *, torque_limits=None, tracking_ti
     Returns
     -------
     Diagram
-        Inputs ``reference`` [rad], ``state`` [rad, rad/s]; output ``u`` [N m].
+        Inputs ``reference`` [rad], ``estimated_state`` [rad, rad/s]; output ``actuation`` [N m].
         Its continuous state is z [rad s], zero at the start.
 
     Examples
@@ -334,9 +334,9 @@ def MakeIntegralController(design, C, x0, u0, *, torque_limits=None, tracking_ti
         builder.Connect(back.get_output_port(), error.get_input_port(3))
     builder.ExportInput(prescaler.get_input_port(), "reference")
     builder.ConnectInput("reference", error.get_input_port(0))
-    builder.ExportInput(feedback.get_input_port(), "state")
-    builder.ConnectInput("state", minus_y.get_input_port())
-    builder.ExportOutput(u_out, "u")
+    builder.ExportInput(feedback.get_input_port(), "estimated_state")
+    builder.ConnectInput("estimated_state", minus_y.get_input_port())
+    builder.ExportOutput(u_out, "actuation")
     diagram = builder.Build()
     diagram.set_name(name + ("_anti_windup" if anti_windup else ""))
     return diagram

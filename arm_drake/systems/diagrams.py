@@ -60,8 +60,8 @@ class ControlDiagram:
     ----------
     diagram : Diagram
         Inputs ``reference`` [rad] and ``torque_disturbance`` [N m] unless a
-        source drives them; outputs ``y`` [rad], ``u`` [N m] (commanded),
-        ``u_applied`` [N m], ``x`` [rad, rad/s] (and ``x_hat``).
+        source drives them; outputs ``output`` [rad], ``actuation`` [N m] (commanded),
+        ``applied_actuation`` [N m], ``state`` [rad, rad/s] (and ``estimated_deviation``).
     loop : ClosedLoop
         The port and subsystem handles.
     model : LinearModel
@@ -72,7 +72,7 @@ class ControlDiagram:
     affine_u : bool
         The controller is the report's ``u = u0 + G r - K (x - x0 or x_hat)``, so
         simulations compute u from the sampled states in one product; otherwise
-        they evaluate the diagram's ``u`` port at each sample.
+        they evaluate the diagram's ``actuation`` port at each sample.
     loggers : dict
         Port name -> Drake ``VectorLogSink`` (with ``loggers=`` only).
     visualizer : MeshcatVisualizer or None
@@ -80,13 +80,13 @@ class ControlDiagram:
     sample_period_s : float or None
         A sampled controller's period [s] (``implementation=``).
     held_torque_logs : dict
-        With a sampled controller: ``u`` and ``u_applied`` -> a ``VectorLogSink`` publishing at each
+        With a sampled controller: ``actuation`` and ``applied_actuation`` -> a ``VectorLogSink`` publishing at each
         sample, so a run records the torque the plant was held at, not the law between samples.
     law : StateFeedbackDesign or None
         With ``affine_u``: the K and G the affine law runs (the design's, the default, or a model-based
         kind's linear equivalent on the linear model).
     state_torque : callable or None
-        ``state_torque(x, r)``: the controller's ``u`` at many states at once, for a kind that gives it
+        ``state_torque(x, r)``: the controller's ``actuation`` at many states at once, for a kind that gives it
         (:attr:`~arm_drake.systems.kinds.registry.ControllerKind.state_torque`) running on the plant's state
         (no observer, not sampled).
     delay_s : float
@@ -147,7 +147,8 @@ class LoopController:
     Attributes
     ----------
     controller : Diagram
-        Inputs ``reference`` and ``state`` (or ``y`` in the compensator form), output ``u``.
+        Inputs ``reference`` and ``estimated_state`` (or ``measured_output`` in the compensator form), output
+        ``actuation``.
     estimator : Diagram or None
         A state estimator between the measurement and ``controller`` (the estimator form).
     affine : bool
@@ -312,8 +313,8 @@ def MakeClosedLoopDiagram(model, design, *, plant: str, arm=None, L=None, observ
     torque_limits : array_like (3,), optional
         Joint torque limits [N m] before the plant (and for integral action's anti-windup).
     loggers : float, optional
-        A period [s]: Drake ``LogVectorOutput`` sinks on ``x``, ``x_hat``, ``u``,
-        ``u_applied`` and ``y`` (``ControlDiagram.loggers``).  Each publish
+        A period [s]: Drake ``LogVectorOutput`` sinks on ``state``, ``estimated_deviation``, ``actuation``,
+        ``applied_actuation`` and ``output`` (``ControlDiagram.loggers``).  Each publish
         forces an integrator step; :func:`arm_drake.simulate_steps` needs none.
     reference : array_like (3,), optional
         A constant reference [rad] inside the diagram instead of the exported input.
@@ -404,10 +405,11 @@ def MakeClosedLoopDiagram(model, design, *, plant: str, arm=None, L=None, observ
     ExportClosedLoopPorts(builder, loop, reference=reference is None and trajectory is None,
                           torque_disturbance=not driven)
     sinks = {} if loggers is None else AddLoggers(builder, loop, loggers,
-                                                  names=("x", "x_hat", "u", "u_applied", "y"))
+                                                  names=("state", "estimated_deviation", "actuation",
+                                                         "applied_actuation", "output"))
     held = {}
     if sampled:  # the torque is a discrete state: record it at the samples (dense output has only x)
-        for port_name in ("u", "u_applied"):
+        for port_name in ("actuation", "applied_actuation"):
             held[port_name] = LogVectorOutput(getattr(loop, port_name), builder,
                                               publish_period=float(implementation.sample_period_s))
             held[port_name].set_name(f"held_{port_name}_log")

@@ -34,7 +34,7 @@ class LinearizedController:
         torque deviation ``u - u_op = C xc + D (m - m_op)`` [N m].
     Dr : ndarray (3, 3)
         The direct gain from the reference [N m/rad] (the prescaler G of an affine law).
-    measured : {"state", "y"}
+    measured : {"estimated_state", "measured_output"}
         What the controller measures: x [rad, rad/s] (6) or y [rad] (3).
     u_op : ndarray (3,)
         The controller's torque at the operating point [N m].
@@ -106,10 +106,10 @@ def LinearizeController(controller, *, measurement) -> LinearizedController:
     Parameters
     ----------
     controller : Diagram
-        Inputs ``reference`` [rad] and ``state`` or ``y`` (and optionally ``reference_derivatives``),
-        output ``u`` [N m]; its own state, if any, at its default (zero: at rest).
+        Inputs ``reference`` [rad] and ``estimated_state`` or ``measured_output`` (and optionally ``reference_derivatives``),
+        output ``actuation`` [N m]; its own state, if any, at its default (zero: at rest).
     measurement : array_like
-        The operating point's measured value: x0 for ``state``, y0 = C x0 for ``y``.
+        The operating point's measured value: x0 for ``estimated_state``, y0 = C x0 for ``measured_output``.
 
     Returns
     -------
@@ -118,7 +118,7 @@ def LinearizeController(controller, *, measurement) -> LinearizedController:
     Raises
     ------
     ModelError
-        For a controller without a ``reference`` input and a ``state`` or ``y`` input.
+        For a controller without a ``reference`` input and a ``estimated_state`` or ``measured_output`` input.
 
     Examples
     --------
@@ -133,9 +133,9 @@ def LinearizeController(controller, *, measurement) -> LinearizedController:
     """
     from pydrake.systems.primitives import Linearize
 
-    measured = "state" if controller.HasInputPort("state") else "y"
+    measured = "estimated_state" if controller.HasInputPort("estimated_state") else "measured_output"
     if not (controller.HasInputPort("reference") and controller.HasInputPort(measured)):
-        raise ModelError(f"controller: {controller.get_name()!r} needs inputs 'reference' and 'state' or 'y' "
+        raise ModelError(f"controller: {controller.get_name()!r} needs inputs 'reference' and 'estimated_state' or 'measured_output' "
                          "to be linearized")
     context = controller.CreateDefaultContext()
     controller.GetInputPort("reference").FixValue(context, np.zeros(3))
@@ -143,7 +143,7 @@ def LinearizeController(controller, *, measurement) -> LinearizedController:
         controller.GetInputPort("reference_derivatives").FixValue(context, np.zeros(6))
     m_port = controller.GetInputPort(measured)
     m_port.FixValue(context, np.asarray(measurement, dtype=float))
-    u_port = controller.GetOutputPort("u")
+    u_port = controller.GetOutputPort("actuation")
     u_op = np.asarray(u_port.Eval(context), dtype=float).copy()
     try:
         controller.ToAutoDiffXd()
@@ -172,7 +172,7 @@ def closed_loop_matrices(model, lin: LinearizedController):
     state and the controller's, a joint torque d entering as ``B_d d``, the output deviation ``C_y``. A
     controller state the torque never sees (computed torque's unused integrator) is left out: it has no
     steady state and no effect."""
-    if lin.measured != "state":
+    if lin.measured != "estimated_state":
         raise ModelError("controller: the closed loop of an observer-based controller is not formed here; "
                          "expected a state-feedback controller")
     A, B, C = (np.asarray(v, dtype=float) for v in (model.A, model.B, model.C))

@@ -111,8 +111,8 @@ def MakeSampledController(controller, *, model, implementation, x0, u0, gear_rat
     Parameters
     ----------
     controller : Diagram
-        Inputs ``reference`` [rad] and ``state`` [rad, rad/s] (and optionally
-        ``reference_derivatives``), output ``u`` [N m]; no continuous state (a
+        Inputs ``reference`` [rad] and ``estimated_state`` [rad, rad/s] (and optionally
+        ``reference_derivatives``), output ``actuation`` [N m]; no continuous state (a
         kind's controller: :func:`~arm_drake.systems.kinds.MakeControllerFor`).
     model : LinearModel
         For the observer's zero-order-hold model.
@@ -133,8 +133,8 @@ def MakeSampledController(controller, *, model, implementation, x0, u0, gear_rat
     Returns
     -------
     sampled : Diagram
-        Inputs ``reference`` [rad], ``state`` [rad, rad/s] (and ``reference_derivatives`` where
-        ``controller`` has it); output ``u`` [N m], the held (or delayed) torque.
+        Inputs ``reference`` [rad], ``estimated_state`` [rad, rad/s] (and ``reference_derivatives`` where
+        ``controller`` has it); output ``actuation`` [N m], the held (or delayed) torque.
     initialize : callable
         ``initialize(root_context, x_initial)``: the hold (or the delay line) at u0, the difference
         at the first angles, the observer at the initial state.
@@ -143,7 +143,7 @@ def MakeSampledController(controller, *, model, implementation, x0, u0, gear_rat
     ------
     ModelError
         Without a sample period, an unknown velocity source, or a controller with a continuous state
-        (integral action) or without a ``state`` input.
+        (integral action) or without a ``estimated_state`` input.
     """
     im = instance(implementation, Implementation, "MakeSampledController(implementation)", "an Implementation section")
     if im.sample_period_s is None:
@@ -152,8 +152,8 @@ def MakeSampledController(controller, *, model, implementation, x0, u0, gear_rat
     if controller.num_continuous_states() > 0 and not inert_continuous_state:
         raise ModelError(f"implementation: the controller {controller.get_name()!r} has a continuous state of its own "
                          "(integral action); expected a controller without one to sample")
-    if not controller.HasInputPort("state"):
-        raise ModelError(f"implementation: the controller {controller.get_name()!r} has no 'state' input; expected a "
+    if not controller.HasInputPort("estimated_state"):
+        raise ModelError(f"implementation: the controller {controller.get_name()!r} has no 'estimated_state' input; expected a "
                          "state-feedback controller (a sampled controller estimates its velocities itself)")
     T = float(im.sample_period_s)
     x0, u0 = np.asarray(x0, dtype=float), np.asarray(u0, dtype=float)
@@ -170,7 +170,7 @@ def MakeSampledController(controller, *, model, implementation, x0, u0, gear_rat
         hold = builder.AddNamedSystem("torque_hold", ZeroOrderHold(T, 3))
     else:
         hold = builder.AddNamedSystem("computation_delay", DiscreteTimeDelay(T, im.delay_samples, 3))
-    builder.Connect(law.GetOutputPort("u"), hold.get_input_port())
+    builder.Connect(law.GetOutputPort("actuation"), hold.get_input_port())
     difference = observer = None
     if im.velocity_source == "observer":
         if observer_poles is None:
@@ -185,23 +185,23 @@ def MakeSampledController(controller, *, model, implementation, x0, u0, gear_rat
             y0=x0, time_period=T))
         inputs = builder.AddNamedSystem("observer_inputs", Multiplexer([3, 3]))
         # the torque applied from t_k on: the law's own with no delay, the delay line's output with one
-        applied = law.GetOutputPort("u") if im.delay_samples == 0 else hold.get_output_port()
+        applied = law.GetOutputPort("actuation") if im.delay_samples == 0 else hold.get_output_port()
         builder.Connect(applied, inputs.get_input_port(0))
         builder.Connect(q_port, inputs.get_input_port(1))
         builder.Connect(inputs.get_output_port(), observer.get_input_port())
-        builder.Connect(observer.get_output_port(), law.GetInputPort("state"))
+        builder.Connect(observer.get_output_port(), law.GetInputPort("estimated_state"))
     else:
         if im.velocity_source == "difference":
             v_port, difference = AddBackwardDifference(builder, q_port, T, im.velocity_filter_hz)
         measured = builder.AddNamedSystem("measured_state", Multiplexer([3, 3]))
         builder.Connect(q_port, measured.get_input_port(0))
         builder.Connect(v_port, measured.get_input_port(1))
-        builder.Connect(measured.get_output_port(), law.GetInputPort("state"))
-    builder.ExportInput(split.get_input_port(), "state")
+        builder.Connect(measured.get_output_port(), law.GetInputPort("estimated_state"))
+    builder.ExportInput(split.get_input_port(), "estimated_state")
     builder.ExportInput(law.GetInputPort("reference"), "reference")
     if law.HasInputPort("reference_derivatives"):
         builder.ExportInput(law.GetInputPort("reference_derivatives"), "reference_derivatives")
-    builder.ExportOutput(hold.get_output_port(), "u")
+    builder.ExportOutput(hold.get_output_port(), "actuation")
     sampled = builder.Build()
     sampled.set_name(f"sampled_{controller.get_name()}")
     for keep in ("arm_plant",):  # a model-based law's own plant, which Drake holds by pointer only

@@ -26,9 +26,9 @@ def AddTorqueSaturation(builder: DiagramBuilder, port, limits):
     >>> import arm_drake as ad
     >>> builder = DiagramBuilder()
     >>> u = builder.AddSystem(ConstantVectorSource([10.0, -10.0, 0.5])).get_output_port()
-    >>> _ = builder.ExportOutput(ad.AddTorqueSaturation(builder, u, [8.0, 8.0, 1.3]), "u_applied")
+    >>> _ = builder.ExportOutput(ad.AddTorqueSaturation(builder, u, [8.0, 8.0, 1.3]), "applied_actuation")
     >>> d = builder.Build()
-    >>> d.GetOutputPort("u_applied").Eval(d.CreateDefaultContext()).tolist()
+    >>> d.GetOutputPort("applied_actuation").Eval(d.CreateDefaultContext()).tolist()
     [8.0, -8.0, 0.5]
     """
     from pydrake.systems.primitives import Saturation
@@ -41,7 +41,7 @@ def AddTorqueSaturation(builder: DiagramBuilder, port, limits):
     return sat.get_output_port()
 
 
-def AddLoggers(builder: DiagramBuilder, loop, period: float, names=("y", "u", "x")) -> dict:
+def AddLoggers(builder: DiagramBuilder, loop, period: float, names=("output", "actuation", "state")) -> dict:
     """``LogVectorOutput`` sinks on the loop's ports, named ``log_<port>`` (only when a caller asks).
 
     Each publish forces an integrator step boundary: the step responses of
@@ -62,8 +62,8 @@ def AddLoggers(builder: DiagramBuilder, loop, period: float, names=("y", "u", "x
     >>> builder = DiagramBuilder()
     >>> loop = ad.AddClosedLoop(builder, ad.MakeStateFeedbackController(sf, np.zeros(6), np.zeros(3)),
     ...                         plant="linear", model=model)
-    >>> sorted(ad.AddLoggers(builder, loop, 0.01, names=("y", "u")))
-    ['u', 'y']
+    >>> sorted(ad.AddLoggers(builder, loop, 0.01, names=("output", "actuation")))
+    ['actuation', 'output']
     """
     from pydrake.systems.primitives import LogVectorOutput
 

@@ -244,7 +244,7 @@ def test_on_the_linear_model_gravity_compensation_runs_its_linear_equivalent(mod
     cd.diagram.GetInputPort("reference").FixValue(ctx, np.zeros(3))
     cd.diagram.GetInputPort("torque_disturbance").FixValue(ctx, np.zeros(3))
     A = Linearize(cd.diagram, ctx, input_port_index=cd.diagram.GetInputPort("reference").get_index(),
-                  output_port_index=cd.diagram.GetOutputPort("y").get_index()).A()
+                  output_port_index=cd.diagram.GetOutputPort("output").get_index()).A()
     np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(A)),
                                np.sort_complex(case.sf.loop_poles(model.A, model.B)), atol=1e-6)
     assert abs(run.y[0, -1] - 1.0) < 1e-3  # and G is the one of that loop: no offset

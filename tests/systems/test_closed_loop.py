@@ -52,7 +52,7 @@ def test_every_system_is_named(eq15, equilibrium, cfg):
         assert {"prescaler_G", "feedback_minus_K", "output_C"} <= set(names)
         # the disturbance: an adder before a linear plant, the arm's generalized force on the nonlinear one
         assert ("to_plant_generalized_force" if cd.loop.plant_kind == "nonlinear" else "torque_disturbance_sum") in names
-        assert cd.diagram.HasInputPort("reference") and cd.diagram.HasOutputPort("u")
+        assert cd.diagram.HasInputPort("reference") and cd.diagram.HasOutputPort("actuation")
 
 
 def test_state_feedback_logs_match_exact_response(eq15):
@@ -166,18 +166,18 @@ def test_loggers_on_request_record_what_the_dense_output_gives(eq15_model, eq15_
     builder.ExportInput(loop.torque_disturbance, "torque_disturbance")
     logs = AddLoggers(builder, loop, 0.01)
     diagram = builder.Build()
-    assert set(logs) == {"y", "u", "x"} and logs["y"].get_name() == "log_y"
+    assert set(logs) == {"output", "actuation", "state"} and logs["output"].get_name() == "log_output"
     sim = Simulator(diagram)
     ctx = sim.get_mutable_context()
     diagram.GetInputPort("reference").FixValue(ctx, [0.0, 1.0, 0.0])
     diagram.GetInputPort("torque_disturbance").FixValue(ctx, np.zeros(3))
     sim.get_mutable_integrator().set_target_accuracy(1e-10)
     sim.AdvanceTo(2.0)
-    log = logs["y"].FindLog(ctx)
+    log = logs["output"].FindLog(ctx)
     dense = run_step(MakeClosedLoopDiagram(eq15_model, eq15_design.sf, plant="linear"), 2, 1.0, 2.0, log_period=0.01)
     assert np.allclose(log.data(), dense.y, atol=1e-7)
     # the reference is an input: u = G r - K x at t = 0 is G r
-    assert np.allclose(logs["u"].FindLog(ctx).data()[:, 0], eq15_design.sf.G @ [0.0, 1.0, 0.0])
+    assert np.allclose(logs["actuation"].FindLog(ctx).data()[:, 0], eq15_design.sf.G @ [0.0, 1.0, 0.0])
 
 
 def test_torque_limits_saturate_the_applied_torque(cfg):
@@ -191,7 +191,7 @@ def test_torque_limits_saturate_the_applied_torque(cfg):
     limited_cfg = copy.deepcopy(cfg)
     limited_cfg.arm.effort_limits = [9.0, 9.0, 3.0]  # joint 1 holds 7.36 N m of gravity; the step asks more
     cd = build_for(limited_cfg, "sf", "nonlinear")
-    assert cd.diagram.HasOutputPort("u_applied")
+    assert cd.diagram.HasOutputPort("applied_actuation")
     names = [s.get_name() for s in cd.diagram.GetSystems()]
     assert "torque_saturation" in names
     res = simulate_steps(cd, limited_cfg)
@@ -217,9 +217,9 @@ def test_the_applied_torque_of_a_limited_loop_is_the_saturation_port_at_every_sa
 
     s = load_scenario(text=f"arm: {{effort_limits: [9.0, 9.0, 3.0]}}\ndesign: {{controller: {controller}}}")
     cd = build_for(s, "sf", "nonlinear")
-    assert cd.loop.applied_is_limited_u
+    assert cd.loop.applied_is_limited_actuation
     fast = run_step(cd, 1, amplitude=0.3, t_final=1.0)
-    cd.loop = dataclasses.replace(cd.loop, applied_is_limited_u=False)
+    cd.loop = dataclasses.replace(cd.loop, applied_is_limited_actuation=False)
     general = run_step(cd, 1, amplitude=0.3, t_final=1.0)
     assert np.array_equal(fast.x, general.x) and np.array_equal(fast.u, general.u)
     assert np.any(np.abs(general.u_applied) >= np.array([9.0, 9.0, 3.0])[:, None])  # the limits are reached
@@ -242,7 +242,7 @@ def test_a_loop_with_a_torque_insert_evaluates_its_applied_torque(equilibrium, c
 
     limits = np.array([4.0, 4.0, 1.0])
     cd = MakeClosedLoopDiagram(m, c.sf, plant="nonlinear", arm=cfg.arm, torque_limits=limits, inserts=[halve])
-    assert not cd.loop.applied_is_limited_u
+    assert not cd.loop.applied_is_limited_actuation
     run = run_step(cd, 1, amplitude=0.05, t_final=0.5)
     assert np.allclose(run.u_applied, np.clip(0.5 * run.u, -limits[:, None], limits[:, None]), rtol=1e-9, atol=1e-9)
     assert not np.allclose(run.u_applied, np.clip(run.u, -limits[:, None], limits[:, None]))

@@ -30,7 +30,7 @@ def _plant_with_torque(s, torque):
     zero = builder.AddSystem(ConstantVectorSource(np.zeros(3)))
     builder.Connect(src.get_output_port(), ports.actuation)
     builder.Connect(zero.get_output_port(), ports.external_torque)
-    builder.ExportOutput(ports.state, "x")
+    builder.ExportOutput(ports.state, "state")
     builder.ExportOutput(ports.sensed_state, "sensed")
     for name in ("applied_torque", "motor_current", "motor_voltage"):
         if getattr(ports, name) is not None:
@@ -45,7 +45,7 @@ def _velocity_after(s, torque, t):
     diagram, context, _ = _plant_with_torque(s, torque)
     sim = Simulator(diagram, context)
     sim.AdvanceTo(t)
-    return diagram.GetOutputPort("x").Eval(context)[3:]
+    return diagram.GetOutputPort("state").Eval(context)[3:]
 
 
 # --- Coulomb friction -----------------------------------------------------------------------------------
@@ -95,7 +95,7 @@ def test_a_torque_ramp_breaks_away_at_the_coulomb_level():
     builder.Connect(ramp.get_output_port(), ports.actuation)
     zero = builder.AddSystem(ConstantVectorSource(np.zeros(3)))
     builder.Connect(zero.get_output_port(), ports.external_torque)
-    builder.ExportOutput(ports.state, "x")
+    builder.ExportOutput(ports.state, "state")
     diagram = builder.Build()
     context = diagram.CreateDefaultContext()
     ports.init(context, np.concatenate([Q0, np.zeros(3)]))
@@ -104,7 +104,7 @@ def test_a_torque_ramp_breaks_away_at_the_coulomb_level():
     while t < 2 * FC / rate:
         t += 0.05
         sim.AdvanceTo(t)
-        if diagram.GetOutputPort("x").Eval(context)[3] > 10 * WS:
+        if diagram.GetOutputPort("state").Eval(context)[3] > 10 * WS:
             breakaway = rate * t
             break
     assert breakaway is not None
@@ -124,9 +124,9 @@ def _linearized_plant(s):
     model = ad.linear_model(s, "drake", "report")
     builder = DiagramBuilder()
     ports = AddPlant(builder, "nonlinear", model, s.arm)
-    builder.ExportInput(ports.actuation, "u")
+    builder.ExportInput(ports.actuation, "actuation")
     builder.ExportInput(ports.external_torque, "d")
-    builder.ExportOutput(ports.state, "x")
+    builder.ExportOutput(ports.state, "state")
     builder.ExportOutput(ports.sensed_state, "sensed")
     diagram = builder.Build()
     context = diagram.CreateDefaultContext()
@@ -143,7 +143,7 @@ def _linearized_plant(s):
         e[k] = 1.0
         probe = context.Clone()
         probe.SetContinuousState(e)
-        if np.any(diagram.GetOutputPort("x").Eval(probe)):
+        if np.any(diagram.GetOutputPort("state").Eval(probe)):
             link.append(k)
         if np.any(diagram.GetOutputPort("sensed").Eval(probe)):
             motor.append(k)
@@ -183,7 +183,7 @@ def test_the_encoder_measures_the_motor_side_and_gravity_deflects_the_gear():
     # at rest the motors read the pose asked for; the links hang below by g(q) / k, g from the symbolic model
     s = _scenario(ELASTIC, gravity=9.81)
     diagram, context, _ = _plant_with_torque(s, np.zeros(3))
-    x = diagram.GetOutputPort("x").Eval(context)
+    x = diagram.GetOutputPort("state").Eval(context)
     sensed = diagram.GetOutputPort("sensed").Eval(context)
     np.testing.assert_allclose(sensed[:3], Q0)
     g = derive("corrected", "full").g(x[:3], param_vector(s.arm))

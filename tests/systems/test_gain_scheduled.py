@@ -58,11 +58,11 @@ def test_the_controller_applies_the_report_law_of_the_pose_it_is_at(arm, table):
     p = table.pose((5, 2, 6))
     x = np.concatenate([p, [0.3, -0.2, 0.1]])
     r = np.array([0.2, -0.1, 0.05]) + p - q0  # a reference near p, as the deviation from q0
-    ctrl.GetInputPort("state").FixValue(ctx, x)
+    ctrl.GetInputPort("estimated_state").FixValue(ctx, x)
     ctrl.GetInputPort("reference").FixValue(ctx, r)
     u0, K, G = table.at(p)
     want = u0 + G @ (q0 + r - p) - K @ (x - np.concatenate([p, np.zeros(3)]))  # the report's law about p
-    np.testing.assert_allclose(ctrl.GetOutputPort("u").Eval(ctx), want, atol=1e-9)
+    np.testing.assert_allclose(ctrl.GetOutputPort("actuation").Eval(ctx), want, atol=1e-9)
 
 
 def test_the_torque_at_many_states_at_once_is_the_law_sample_by_sample(arm, table):

@@ -105,7 +105,7 @@ def test_every_builtin_kind_declares_its_controller_and_poles(cfg):
         sf = ad.design_state_feedback_of(model, ad.spec_for(name, cfg))
         assert sf.kind == name
         ctrl, affine = ad.MakeControllerFor(sf, C=model.C, x0=model.x0, u0=model.u0, arm=cfg.arm)
-        assert ctrl.HasInputPort("reference") and ctrl.HasInputPort("state") and ctrl.HasOutputPort("u")
+        assert ctrl.HasInputPort("reference") and ctrl.HasInputPort("estimated_state") and ctrl.HasOutputPort("actuation")
         assert affine is ad.controller_kind(name).affine
         poles = ad.closed_loop_poles(model, sf)
         assert np.all(poles.real < 0), name

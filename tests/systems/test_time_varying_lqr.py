@@ -42,8 +42,8 @@ def test_in_the_hold_the_gain_is_python_controls_lqr_at_the_last_waypoint(setup)
     ctrl.GetInputPort("reference").FixValue(ctx, np.zeros(3))
 
     def u(x):
-        ctrl.GetInputPort("state").FixValue(ctx, x)
-        return ctrl.GetOutputPort("u").Eval(ctx).copy()
+        ctrl.GetInputPort("estimated_state").FixValue(ctx, x)
+        return ctrl.GetOutputPort("actuation").Eval(ctx).copy()
 
     u_end = u(x_end)
     K = -np.column_stack([(u(x_end + 1e-6 * e) - u_end) / 1e-6 for e in np.eye(6)])
@@ -64,9 +64,9 @@ def test_it_tracks_the_large_motion_far_closer_than_the_fixed_point_design_and_i
     ctrl, _ = ad.MakeControllerFor(sf, C=model.C, x0=model.x0, u0=model.u0, arm=s.arm)
     ctx = ctrl.CreateDefaultContext()
     x = model.x0 + np.array([0.01, -0.02, 0.03, 0.1, 0.0, -0.1])
-    ctrl.GetInputPort("state").FixValue(ctx, x)
+    ctrl.GetInputPort("estimated_state").FixValue(ctx, x)
     ctrl.GetInputPort("reference").FixValue(ctx, [0.05, 0.0, 0.0])
-    np.testing.assert_allclose(ctrl.GetOutputPort("u").Eval(ctx),
+    np.testing.assert_allclose(ctrl.GetOutputPort("actuation").Eval(ctx),
                                model.u0 + lqr.G @ [0.05, 0.0, 0.0] - lqr.K @ (x - model.x0), atol=1e-9)
 
 

@@ -70,8 +70,8 @@ def MakeComputedTorqueController(design: ComputedTorqueDesign, *, x0, u0, arm, n
     """Drake's ``InverseDynamicsController`` on a plant of ``arm``, in the report's signal order.
 
     Ports: inputs ``reference`` (q_d - q0 [rad], 3), ``reference_derivatives``
-    (qdot_d [rad/s], qddot_d [rad/s^2], 6), ``state`` ([q; qdot] [rad, rad/s],
-    6); output ``u`` [N m] (3).
+    (qdot_d [rad/s], qddot_d [rad/s^2], 6), ``estimated_state`` ([q; qdot] [rad, rad/s],
+    6); output ``actuation`` [N m] (3).
     """
     if arm is None:
         raise ModelError("arm: computed torque builds the arm's own plant; expected the arm's parameters")
@@ -101,8 +101,8 @@ def MakeComputedTorqueController(design: ComputedTorqueDesign, *, x0, u0, arm, n
     builder.Connect(idc.get_output_port_control(), torque.get_input_port())
     builder.ExportInput(desired.get_input_port(0), "reference")
     builder.ExportInput(desired.get_input_port(1), "reference_derivatives")
-    builder.ExportInput(state.get_input_port(), "state")
-    builder.ExportOutput(torque.get_output_port(), "u")
+    builder.ExportInput(state.get_input_port(), "estimated_state")
+    builder.ExportOutput(torque.get_output_port(), "actuation")
     diagram = builder.Build()
     diagram.set_name(name)
     diagram.arm_plant = plant  # the controller holds its model of the arm alive (Drake keeps a pointer to it)

@@ -253,11 +253,11 @@ class GainScheduledLaw(LeafSystem):
         self._table = table
         self._q0 = np.asarray(q0, dtype=float).copy()
         self._reference = self.DeclareVectorInputPort("reference", 3)
-        self._state = self.DeclareVectorInputPort("state", 6)
-        self._u = self.DeclareVectorOutputPort("u", BasicVector(3), self._calc_u)
+        self._state = self.DeclareVectorInputPort("estimated_state", 6)
+        self._u = self.DeclareVectorOutputPort("actuation", BasicVector(3), self._calc_u)
 
     def torques_at(self, x, reference) -> np.ndarray:
-        """The output ``u`` [N m] at many states at once: ``x`` (6, T) [rad, rad/s] on the ``state`` input,
+        """The output ``actuation`` [N m] at many states at once: ``x`` (6, T) [rad, rad/s] on the ``estimated_state`` input,
         ``reference`` (3,) [rad] on the ``reference`` input; (3, T), equal to the port's value at each to
         rounding (:meth:`SchedulingTable.torques`)."""
         x = np.asarray(x, dtype=float)
@@ -282,7 +282,7 @@ def design(model, spec: GainScheduled):
 def MakeGainScheduledController(design, *, x0, arm, spec: GainScheduled, name: str = "gain_scheduled"):
     """The scheduled law (:class:`GainScheduledLaw`) on the table of ``arm`` and ``spec``.
 
-    Ports: inputs ``reference`` (q_ref - q0 [rad]), ``state`` ([q; qdot] [rad, rad/s]); output ``u`` [N m].
+    Ports: inputs ``reference`` (q_ref - q0 [rad]), ``estimated_state`` ([q; qdot] [rad, rad/s]); output ``actuation`` [N m].
     """
     from pydrake.systems.framework import DiagramBuilder
 
@@ -292,8 +292,8 @@ def MakeGainScheduledController(design, *, x0, arm, spec: GainScheduled, name: s
     builder = DiagramBuilder()
     law = builder.AddNamedSystem("scheduled_law", GainScheduledLaw(table_for(arm, spec), np.asarray(x0)[:3]))
     builder.ExportInput(law.GetInputPort("reference"), "reference")
-    builder.ExportInput(law.GetInputPort("state"), "state")
-    builder.ExportOutput(law.GetOutputPort("u"), "u")
+    builder.ExportInput(law.GetInputPort("estimated_state"), "estimated_state")
+    builder.ExportOutput(law.GetOutputPort("actuation"), "actuation")
     diagram = builder.Build()
     diagram.set_name(name)
     return diagram

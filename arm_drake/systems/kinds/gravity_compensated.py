@@ -55,7 +55,7 @@ def design(model, spec: GravityCompensated):
 
 
 def MakeGravityCompensatedController(design, *, x0, arm, name: str = "gravity_compensated"):
-    """``u = g(q) + G r - K (x - x0)``; inputs ``reference`` [rad], ``state`` [rad, rad/s]; output ``u`` [N m].
+    """``u = g(q) + G r - K (x - x0)``; inputs ``reference`` [rad], ``estimated_state`` [rad, rad/s]; output ``actuation`` [N m].
 
     ``g(q)`` is Drake's ``InverseDynamics`` (gravity compensation) on a plant of ``arm``, evaluated at the
     measured state (report order in, report order out).
@@ -73,12 +73,12 @@ def MakeGravityCompensatedController(design, *, x0, arm, name: str = "gravity_co
     to_report = builder.AddNamedSystem("gravity_to_report_order", MatrixGain(S[3:, plant.num_positions():]))
     builder.Connect(gravity.get_output_port_generalized_force(), to_report.get_input_port())
     total = builder.AddNamedSystem("torque_sum", Adder(2, 3))
-    builder.Connect(law.GetOutputPort("u"), total.get_input_port(0))
+    builder.Connect(law.GetOutputPort("actuation"), total.get_input_port(0))
     builder.Connect(to_report.get_output_port(), total.get_input_port(1))
     builder.ExportInput(law.GetInputPort("reference"), "reference")
-    builder.ExportInput(law.GetInputPort("state"), "state")
-    builder.ConnectInput("state", to_plant.get_input_port())  # the same exported input feeds both
-    builder.ExportOutput(total.get_output_port(), "u")
+    builder.ExportInput(law.GetInputPort("estimated_state"), "estimated_state")
+    builder.ConnectInput("estimated_state", to_plant.get_input_port())  # the same exported input feeds both
+    builder.ExportOutput(total.get_output_port(), "actuation")
     diagram = builder.Build()
     diagram.set_name(name)
     # InverseDynamics keeps a pointer to the plant without owning it: the controller holds the plant alive

@@ -3,7 +3,7 @@
 A kind declares its schema (a config dataclass with ``validate(path)``; its YAML
 tag is the class name), its design function, the controller it runs as (a
 ``Make...Controller`` with the standard ports: inputs ``reference`` [rad] and
-``state`` [rad, rad/s], output ``u`` [N m]) and what it adds to an
+``estimated_state`` [rad, rad/s], output ``actuation`` [N m]) and what it adds to an
 experiment's JSON.  :func:`design_controller`, the experiments, the sweep and
 the CLI take the kinds from here; nothing else tells them apart.
 """
@@ -70,12 +70,12 @@ class ControllerKind:
         linear model, deviation coordinates; raises ``DesignError``.
     make_controller : callable
         ``make_controller(design, *, C, x0, u0, torque_limits=None) -> Diagram``
-        with inputs ``reference``, ``state`` and output ``u`` (absolute torque
+        with inputs ``reference``, ``estimated_state`` and output ``actuation`` (absolute torque
         about the operating point x0, u0).  Default: the report's affine law.
     affine : bool
         The controller is exactly ``u = u0 + G r - K (x - x0)`` with no state of
         its own, so a simulation computes u from the sampled states in one
-        product (otherwise it evaluates the diagram's ``u`` port per sample).
+        product (otherwise it evaluates the diagram's ``actuation`` port per sample).
     entries : callable, optional
         ``entries(model, spec, design) -> dict``: what the kind adds to a
         design's JSON (its weights, its Riccati residual, ...).
@@ -106,8 +106,8 @@ class ControllerKind:
         None: the kind has no discrete design (refused in one line).
     state_torque : callable or None
         ``state_torque(controller) -> f`` for a controller without state of
-        its own (not ``affine``): ``f(x, r)`` is its ``u`` [N m] at many states
-        at once, ``x`` (6, T) on its ``state`` input and ``r`` (3,) on its
+        its own (not ``affine``): ``f(x, r)`` is its ``actuation`` [N m] at many states
+        at once, ``x`` (6, T) on its ``estimated_state`` input and ``r`` (3,) on its
         ``reference`` input, (3, T), equal to the port to rounding. A run on
         the controller's own state then takes its logged torque from it
         instead of evaluating the diagram at each sample. None: the diagram
@@ -429,7 +429,7 @@ def MakeControllerFor(design, *, C, x0, u0, torque_limits=None, arm=None, trajec
     Returns
     -------
     controller : Diagram
-        Inputs ``reference``, ``state``; output ``u``.
+        Inputs ``reference``, ``estimated_state``; output ``actuation``.
     affine : bool
         See :attr:`ControllerKind.affine`.
 

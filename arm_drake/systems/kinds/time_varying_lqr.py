@@ -80,7 +80,7 @@ def MakeTimeVaryingLqrController(design, *, arm, trajectory, name: str = "time_v
     """Drake's finite-horizon LQR along ``trajectory`` (q_d(t) [rad]) on a plant of ``arm``, in report order.
 
     Ports: inputs ``reference`` [rad] (q_d - q0, unused: the regulator follows its own copy of the motion in
-    time), ``state`` ([q; qdot] [rad, rad/s]); output ``u`` [N m].
+    time), ``estimated_state`` ([q; qdot] [rad, rad/s]); output ``actuation`` [N m].
     """
     from pydrake.systems.controllers import (
         FiniteHorizonLinearQuadraticRegulatorOptions,
@@ -116,8 +116,8 @@ def MakeTimeVaryingLqrController(design, *, arm, trajectory, name: str = "time_v
     builder.Connect(reg.get_output_port(0), torque.get_input_port())
     unused = builder.AddNamedSystem("reference_unused", PassThrough(3))  # its output left unconnected
     builder.ExportInput(unused.get_input_port(), "reference")
-    builder.ExportInput(state.get_input_port(), "state")
-    builder.ExportOutput(torque.get_output_port(), "u")
+    builder.ExportInput(state.get_input_port(), "estimated_state")
+    builder.ExportOutput(torque.get_output_port(), "actuation")
     diagram = builder.Build()
     diagram.set_name(name)
     diagram.arm_plant = plant  # the regulator's linearizations were made on it; keep it with the controller
