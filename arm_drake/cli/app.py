@@ -35,6 +35,39 @@ def _silence_stdout() -> None:
     os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
 
 
+def exit_status(exc: BaseException, prog: str) -> int | None:
+    """What ``prog`` says of ``exc`` on stderr (one line) and the exit status it ends with; None for an exception
+    that is not the user's to see in one line (a bug: its traceback).
+
+    0 for a reader that went away (``| head``), 2 for a domain error or a stdout that refused its bytes, 130
+    interrupted (SIGINT, Ctrl-C), 143 terminated (SIGTERM). The command line and the scripts in ``diagrams/``
+    (:func:`~arm_drake.cli.scripts.run_script`) end the same way.
+    """
+    import errno
+
+    if isinstance(exc, ArmDrakeError):
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return 2
+    if isinstance(exc, Terminated):
+        print(f"{prog}: terminated (SIGTERM); earlier outputs are unchanged", file=sys.stderr)
+        return 143
+    if isinstance(exc, KeyboardInterrupt):
+        print(f"{prog}: interrupted; earlier outputs are unchanged", file=sys.stderr)
+        return 130
+    if isinstance(exc, BrokenPipeError):
+        # the reader went away: nothing more to say, and nothing to say it to
+        _silence_stdout()
+        return 0
+    if isinstance(exc, OSError) and exc.errno in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EIO):
+        # stdout refused its bytes (``> /dev/full``, a full disk behind a redirection); files go through
+        # fileio, whose errors are OutputErrors above
+        _silence_stdout()
+        print(f"{prog}: error: stdout: cannot write the output ({exc.strerror}); expected room for it on the "
+              "disk it is redirected to", file=sys.stderr)
+        return 2
+    return None
+
+
 def load_plugins(modules) -> None:
     """The user's kinds, parts and experiments: ``--plugin`` modules and the installed entry points (only where
     there are any, so a plain run imports no Drake system for them)."""
@@ -86,30 +119,11 @@ def main(commands, argv: list[str] | None = None) -> int:
         status = int(args.func(args) or 0)
         sys.stdout.flush()  # a refused write of the output surfaces here, inside the one-line handling
         return status
-    except ArmDrakeError as exc:
-        print(f"arm-drake: error: {exc}", file=sys.stderr)
-        return 2
-    except Terminated:
-        print("arm-drake: terminated (SIGTERM); earlier outputs are unchanged", file=sys.stderr)
-        return 143
-    except KeyboardInterrupt:
-        print("arm-drake: interrupted; earlier outputs are unchanged", file=sys.stderr)
-        return 130
-    except BrokenPipeError:
-        # the reader went away (``| head``): nothing more to say, and nothing to say it to
-        _silence_stdout()
-        return 0
-    except OSError as exc:
-        import errno
-
-        if exc.errno not in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EIO):
+    except (ArmDrakeError, KeyboardInterrupt, OSError) as exc:
+        status = exit_status(exc, "arm-drake")
+        if status is None:
             raise
-        # stdout refused its bytes (``> /dev/full``, a full disk behind a redirection); files go through
-        # fileio, whose errors are OutputErrors above
-        _silence_stdout()
-        print(f"arm-drake: error: stdout: cannot write the output ({exc.strerror}); expected room for it on the "
-              "disk it is redirected to", file=sys.stderr)
-        return 2
+        return status
     finally:
         signal.signal(signal.SIGTERM, previous)
         if previous_int is not None:
@@ -118,4 +132,4 @@ def main(commands, argv: list[str] | None = None) -> int:
         root.removeHandler(handler)
 
 
-__all__ = ["build_parser", "load_plugins", "main", "plugins_of"]
+__all__ = ["build_parser", "exit_status", "load_plugins", "main", "plugins_of"]

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from ..errors import ArmDrakeError
+from .app import exit_status
 from .base import OneLineParser, scenario, scenario_options
 
 
@@ -48,18 +49,17 @@ def run_script(main) -> None:
     """Run a script's ``main()`` the way the CLI runs a command, then exit.
 
     An :class:`~arm_drake.errors.ArmDrakeError` is one line on stderr and exit
-    status 2; Ctrl-C is one line and 130; otherwise ``main()``'s return value
+    status 2; Ctrl-C is one line and 130 (as the command line ends, by
+    :func:`~arm_drake.cli.app.exit_status`); otherwise ``main()``'s return value
     (0 by default) is the exit status.
     """
     prog = Path(sys.argv[0]).name
     try:
         status = int(main() or 0)
-    except ArmDrakeError as exc:
-        print(f"{prog}: error: {exc}", file=sys.stderr)
-        status = 2
-    except KeyboardInterrupt:
-        print(f"{prog}: interrupted", file=sys.stderr)
-        status = 130
+    except (ArmDrakeError, KeyboardInterrupt, OSError) as exc:
+        status = exit_status(exc, prog)
+        if status is None:
+            raise
     sys.exit(status)
 
 
