@@ -1,9 +1,10 @@
-"""The registry of experiments: one :class:`Experiment` per name, what it runs and what it shows.
+"""The registries of parts and experiments: one :class:`Part` and one :class:`Experiment` per name.
 
-An experiment declares its parts (the JSON objects each design gets and the
-table columns and figures the report layer draws for them), its constraints
-(the nonlinear arm only, an executor, perturbed samples) and the function that
-runs it. :func:`~arm_drake.experiments.suite.run_experiment`, the CLI's
+A part is what an experiment's JSON carries (per design or as a whole), with its
+run on each design where it has one (:class:`PartRun`); the report layer draws
+its columns and figures (:mod:`arm_drake.report.parts`). An experiment declares
+its parts, its constraints (the nonlinear arm only, an executor, perturbed
+samples), the loop sections it applies and the function that runs it. :func:`~arm_drake.experiments.suite.run_experiment`, the CLI's
 ``experiment NAME`` and the report take the experiments from here; a new one
 is its run function plus one :func:`register_experiment`.
 

@@ -1,12 +1,11 @@
-"""An experiment's outputs: its table, its figures and a folder written whole.
+"""An experiment's outputs: its table, its figures, its terminal text and a folder written whole.
 
 ``arm-drake experiment NAME --out DIR`` writes ``DIR/NAME/``: ``results.json``
-(the ``--json`` object), ``report.md`` (the table and the figures) and the
-figures, PNG and SVG each: step responses with the spec band
-(``steps``), the same steps under the torque limits with the applied torques
-and the limits (``limited_steps``, ``limited_torques``), the disturbance
-response per joint (``disturbance``) and the estimation errors under noise
-(``estimation_error``), each where the experiment has that part.
+(the ``--json`` object), ``report.md`` and ``report.html`` (the settings, the
+tables and the figures) and the figures, PNG and SVG each. What each part
+adds (columns or tables of its own, figures, settings lines) is its view
+(:mod:`arm_drake.report.parts`); this module only iterates the views of the
+parts the payload names.
 """
 
 from __future__ import annotations
