@@ -7,8 +7,8 @@ it runs, so ``arm-drake --help`` costs little more than Python.
 
 from __future__ import annotations
 
-from . import animate, compare, experiment, identification, model, reproduce, robustness, scenarios, search, simulate
 from ..errors import ConfigError
+from . import animate, compare, experiment, identification, model, reproduce, robustness, scenarios, search, simulate
 from .app import build_parser as _build
 from .app import main as _main
 from .base import Command, Terminated

@@ -157,6 +157,16 @@ def print_json(payload) -> None:
     print(to_json(payload))
 
 
+def print_result(args, payload, text: Callable[[], str]) -> int:
+    """What a command prints: with ``--json`` its ``payload`` as one JSON object, else ``text()`` (rendered only
+    then, in the report layer); the exit status 0."""
+    if args.json:
+        print_json(payload)
+    else:
+        print(text())
+    return 0
+
+
 def note(text: str | None) -> None:
     """A note of the library's on stderr, one line (a capped --workers, say)."""
     if text:
@@ -192,5 +202,5 @@ def executor_context(args):
 
 __all__ = ["AT_REPORT", "Command", "OneLineParser", "SOURCE_WHY", "Terminated", "at_option", "check_figures",
            "executor_context", "executor_options", "json_option", "note", "on_sigint", "on_sigterm", "out_option",
-           "plant_option", "print_json", "scenario", "scenario_options", "scheduler_option", "source_option",
+           "plant_option", "print_json", "print_result", "scenario", "scenario_options", "scheduler_option", "source_option",
            "workers_option"]

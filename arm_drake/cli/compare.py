@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .base import Command, at_option, json_option, print_json, scenario, scenario_options, source_option
+from .base import Command, at_option, json_option, print_result, scenario, scenario_options, source_option
 
 
 def arguments(p) -> None:
@@ -15,8 +15,8 @@ def arguments(p) -> None:
 
 def run(args) -> int:
     from ..design.controller import design_report_controller, luenberger_factor
-    from ..experiments.sections import check_sections
     from ..experiments.compare import compare
+    from ..experiments.sections import check_sections
     from ..model.linearize import linear_model
     from ..report.text import compare_text, used
 
@@ -30,11 +30,7 @@ def run(args) -> int:
     res = compare(model, comp, dcfg.estimation_error, max(simcfg.t_final, 8.0), log_period=simcfg.log_period,
                   simulator_config=simcfg.simulator)
     payload = {**res.payload(), **used(args.source, model.at, "linear")}
-    if args.json:
-        print_json(payload)
-    else:
-        print(compare_text(payload))
-    return 0
+    return print_result(args, payload, lambda: compare_text(payload))
 
 
 COMMAND = Command(name="compare", help="state feedback vs observer-based compensator (Fig5), 4 variants",

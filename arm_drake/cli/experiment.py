@@ -14,7 +14,7 @@ from .base import (
     json_option,
     out_option,
     plant_option,
-    print_json,
+    print_result,
     scenario,
     scenario_options,
     scheduler_option,
@@ -84,14 +84,10 @@ def run(args) -> int:
             from ..report.experiments import write_experiment
 
             write_experiment(result, cfg, Path(args.out), executor=executor)
-    if args.json:
-        print_json(result.payload)
-        return 0
     from ..report.experiments import experiment_text
     from ..report.tables import terminal_width
 
-    print(experiment_text(result.payload, terminal_width()))
-    return 0
+    return print_result(args, result.payload, lambda: experiment_text(result.payload, terminal_width()))
 
 
 COMMAND = Command(name="experiment", help="run an experiment beyond the report (each design side by side)",

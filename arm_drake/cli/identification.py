@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .base import Command, json_option, out_option, print_json, scenario, scenario_options
+from .base import Command, json_option, out_option, print_result, scenario, scenario_options
 
 #: What ``excite --out DIR`` writes: the log ``identify --data`` reads.
 WRITES = ("DIR/excitation.csv",)
@@ -37,7 +37,8 @@ def identify_arguments(p) -> None:
 
 
 def identify(args) -> int:
-    from ..experiments.identification import arm_yaml, identified_arm, identify as fit, read_log
+    from ..experiments.identification import arm_yaml, identified_arm, read_log
+    from ..experiments.identification import identify as fit
     from ..fileio import check_output_file, write_text_atomic
     from ..report.text import identification_text
 
@@ -50,11 +51,7 @@ def identify(args) -> int:
         write_text_atomic(args.write_scenario, "# the arm identified by arm-drake identify from "
                           f"{args.data}: use it with --config\n" + arm_yaml(arm))
         res["written_scenario"] = {"path": str(args.write_scenario), "base_parameter_residual": residual.tolist()}
-    if args.json:
-        print_json(res)
-    else:
-        print(identification_text(res))
-    return 0
+    return print_result(args, res, lambda: identification_text(res))
 
 
 EXCITE = Command(name="excite", help="run the arm along an exciting motion and log it for identify",

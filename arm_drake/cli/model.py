@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from ..config.constants import SOURCES
 from ..errors import ConfigError
-from .base import Command, at_option, json_option, print_json, scenario, scenario_options, source_option
+from .base import Command, at_option, json_option, print_result, scenario, scenario_options, source_option
 
 
 def arguments(p) -> None:
@@ -27,18 +27,12 @@ def run(args) -> int:
     m = linear_model(cfg, args.source, args.at)
     if args.versus:
         rows = versus_rows(m, linear_model(cfg, args.versus, args.at))
-        if args.json:
-            print_json({"a": args.source, "b": args.versus, "at": args.at,
-                        "rows": [{"quantity": r[0], "a": r[1], "b": r[2], "b_minus_a": r[3]} for r in rows]})
-        else:
-            print(format_table(["quantity", args.source, args.versus, "difference"], rows, markdown=args.markdown))
-        return 0
+        payload = {"a": args.source, "b": args.versus, "at": args.at,
+                   "rows": [{"quantity": r[0], "a": r[1], "b": r[2], "b_minus_a": r[3]} for r in rows]}
+        return print_result(args, payload, lambda: format_table(["quantity", args.source, args.versus, "difference"],
+                                                                rows, markdown=args.markdown))
     an = analyze(m.A, m.B, m.C)
-    if args.json:
-        print_json(model_payload(m, an))
-    else:
-        print(model_text(m, an))
-    return 0
+    return print_result(args, model_payload(m, an), lambda: model_text(m, an))
 
 
 COMMAND = Command(name="model", help="print the linear model, its operating point and analysis", arguments=arguments,

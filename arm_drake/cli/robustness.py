@@ -13,7 +13,7 @@ from .base import (
     json_option,
     note,
     out_option,
-    print_json,
+    print_result,
     scenario,
     scenario_options,
     scheduler_option,
@@ -79,11 +79,7 @@ def run(args) -> int:
     job = make_job(cfg)
     if args.sample is not None:  # one sample alone, as the sweep computed it (sample k depends on (seed, k) only)
         payload = sample_payload(job, args.sample, rb.seed)
-        if args.json:
-            print_json(payload)
-        else:
-            print(sample_text(payload))
-        return 0
+        return print_result(args, payload, lambda: sample_text(payload))
     note(said)
     if context is None:
         context = default_executor(min(workers, -(-rb.samples // rb.block)))
@@ -95,11 +91,7 @@ def run(args) -> int:
         payload = summarize(sweep)
         if args.out:
             write_robustness(sweep, payload, Path(args.out))
-    if args.json:
-        print_json(payload)
-    else:
-        print(sweep_text(payload, computed=sweep.computed, reused=sweep.reused))
-    return 0
+    return print_result(args, payload, lambda: sweep_text(payload, computed=sweep.computed, reused=sweep.reused))
 
 
 COMMAND = Command(name="robustness", help="Monte Carlo over parameter errors: nominal designs on perturbed arms",

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..config.search import SEARCH_PLACEMENTS
-from .base import Command, at_option, json_option, note, print_json, scenario, scenario_options, source_option
+from .base import Command, at_option, json_option, note, print_result, scenario, scenario_options, source_option
 
 
 def arguments(p) -> None:
@@ -23,8 +23,8 @@ def arguments(p) -> None:
 
 
 def run(args) -> int:
-    from ..experiments.sections import check_sections
     from ..experiments.parallel import check_workers
+    from ..experiments.sections import check_sections
     from ..fileio import check_output_file
     from ..model.linearize import linear_model
     from ..report.text import search_text, used
@@ -42,11 +42,7 @@ def run(args) -> int:
     res = search(model, cfg.search, args.csv, progress=not (args.no_progress or args.json), fast=not args.slow,
                  workers=workers, allow_large=args.allow_large)
     payload = {**res.payload(), **used(args.source, model.at, "linear")}
-    if args.json:
-        print_json(payload)
-    else:
-        print(search_text(payload, message=res.message, csv=args.csv))
-    return 0
+    return print_result(args, payload, lambda: search_text(payload, message=res.message, csv=args.csv))
 
 
 COMMAND = Command(name="search", help="the report's alpha search over the pole pattern", arguments=arguments, run=run)

@@ -12,7 +12,7 @@ from .base import (
     json_option,
     out_option,
     plant_option,
-    print_json,
+    print_result,
     scenario,
     scenario_options,
     source_option,
@@ -66,11 +66,7 @@ def run(args) -> int:
             written = write_diagram_outputs(cd, res, cfg, tmp)  # graphviz and the step-response figure
             written.append(write_steps_csv(res, tmp / f"{cd.name}_steps.csv"))
         payload["files"] = [str(folder / p.name) for p in written]
-    if args.json:
-        print_json(payload)
-    else:
-        print(simulate_text(payload))
-    return 0
+    return print_result(args, payload, lambda: simulate_text(payload))
 
 
 COMMAND = Command(name="simulate", help="simulate one controller diagram (3 step runs) and print its metrics",

@@ -175,9 +175,8 @@ def _join(path: str, key: str) -> str:
 def check_against_schema(value: Any, schema: Any, path: str) -> None:
     """Check raw YAML ``value`` against the type ``schema``; raise ConfigError naming ``path``.
 
-    Handles the types the schema uses: dataclasses, Drake's bound config
-    structs (``__fields__``), ``Union`` of dataclasses (tagged), ``Optional``,
-    ``list[float]``, ``float``, ``bool``, ``str``.
+    Handles the types the schema uses: dataclasses, ``Union`` of dataclasses
+    (tagged), ``Optional``, ``list[float]``, ``float``, ``bool``, ``str``.
     """
     origin = typing.get_origin(schema)
     args = typing.get_args(schema)
@@ -205,16 +204,13 @@ def check_against_schema(value: Any, schema: Any, path: str) -> None:
         for i, v in enumerate(value):
             check_against_schema(v, args[0], f"{path}[{i}]")
         return
-    if dataclasses.is_dataclass(schema) or hasattr(schema, "__fields__"):
+    if dataclasses.is_dataclass(schema):
         if not isinstance(value, Mapping):
             hint = _colon_hint(value)
             raise ConfigError(f"{path or 'the top level'}: expected a mapping, got {type(value).__name__} "
                               f"{value!r}{hint}")
-        if dataclasses.is_dataclass(schema):
-            hints = typing.get_type_hints(schema)
-            fields = {f.name: hints[f.name] for f in dataclasses.fields(schema) if f.name != "name"}
-        else:
-            fields = {f.name: f.type for f in schema.__fields__}
+        hints = typing.get_type_hints(schema)
+        fields = {f.name: hints[f.name] for f in dataclasses.fields(schema) if f.name != "name"}
         for key, v in value.items():
             if not isinstance(key, str):
                 raise ConfigError(f"{path or 'the top level'}: keys are field names; expected a string, "
