@@ -21,7 +21,8 @@ _API = {
     **dict.fromkeys(("Scenario", "Arm", "ArmParameters", "OperatingPoint", "Design", "PolePlacement", "Lqr",
                      "Decoupling", "Integral", "Luenberger", "Kalman", "Noise", "Disturbance", "Simulation",
                      "Search", "Robustness", "Uncertainty", "Implementation", "Digital", "ComputedTorque", "Drivetrain", "Motor",
-                     "GravityCompensated", "GainScheduled", "TimeVaryingLqr", "Trajectory", "Workspace", "load_scenario", "default_scenario",
+                     "GravityCompensated", "GainScheduled", "TimeVaryingLqr", "Trajectory", "Workspace", "FrictionCompensation",
+                     "DisturbanceObserver", "load_scenario", "default_scenario",
                      "scenario_from_mapping", "scenario_names", "scenario_descriptions", "validate", "check_alpha", "check_finite",
                      "check_list", "check_lqr_weights", "check_positive"), "config"),
     # errors
@@ -39,6 +40,7 @@ _API = {
                      "place_gain", "prescaler"), "design.placement"),
     "IntegralDesign": "design.integral", "lqr_gain": "design.lqr", "kalman_gain": "design.kalman",
     **dict.fromkeys(("zoh_model", "discrete_observer_gain"), "design.discrete"),
+    **dict.fromkeys(("augmented_disturbance_model", "disturbance_observer_gain"), "design.observer"),
     **dict.fromkeys(("Compensator", "ObserverDesign", "observer_gain", "closed_loop_poles",
                      "design_report_controller"), "design.controller"),
     # systems: the controller kinds, controllers, plant, sources, wiring, whole diagrams
@@ -56,6 +58,8 @@ _API = {
     **dict.fromkeys(("LinearizeController", "LinearizedController"), "systems.linearized"),
     "export_graphviz": "systems.graphviz",
     **dict.fromkeys(("MakeSampledController", "AddBackwardDifference", "EncoderQuantizer"), "systems.sampled"),
+    **dict.fromkeys(("MakeFrictionCompensated", "MakeDisturbanceObserver", "MakeDisturbanceCancelling",
+                     "AddDisturbanceCancellation"), "systems.remedies"),
     # experiments
     **dict.fromkeys(("simulate_steps", "simulate_all", "run_step", "run_reference", "StepRun", "DiagramMetrics"),
                     "experiments.simulate"),

@@ -12,7 +12,7 @@ from importlib import import_module
 from .constants import NUM_JOINTS, POINTS, ROTOR_MODELS, SOURCES
 
 _LOAD = ("default_scenario", "load_scenario", "scenario_descriptions", "scenario_from_mapping", "scenario_names")
-_SCHEMA = ("Arm", "ArmParameters", "CONTROLLER_SCHEMAS", "ComputedTorque", "Controller", "GravityCompensated", "GainScheduled", "TimeVaryingLqr", "MAX_SCHEDULING_POSES", "Decoupling", "Design", "Digital", "Drivetrain", "DrivetrainExperiment", "Identification", "Motor", "Disturbance", "Implementation", "Trajectory", "Workspace", "MAX_WORKSPACE_CELLS", "Integral", "Kalman", "Lqr", "Luenberger", "Noise", "Observer", "Robustness", "Uncertainty", "OperatingPoint", "PolePlacement",
+_SCHEMA = ("DisturbanceObserver", "FrictionCompensation", "Arm", "ArmParameters", "CONTROLLER_SCHEMAS", "ComputedTorque", "Controller", "GravityCompensated", "GainScheduled", "TimeVaryingLqr", "MAX_SCHEDULING_POSES", "Decoupling", "Design", "Digital", "Drivetrain", "DrivetrainExperiment", "Identification", "Motor", "Disturbance", "Implementation", "Trajectory", "Workspace", "MAX_WORKSPACE_CELLS", "Integral", "Kalman", "Lqr", "Luenberger", "Noise", "Observer", "Robustness", "Uncertainty", "OperatingPoint", "PolePlacement",
            "Scenario", "Search", "Simulation", "check_alpha", "check_finite", "check_list", "check_lqr_weights",
            "check_positive", "colon_range", "controller_kind_name", "register_controller_schema",
            "unregister_controller_schema", "validate", "validate_arm")

@@ -10,6 +10,7 @@ from ..errors import ConfigError
 from .checks import check_list, check_positive
 from .constants import NUM_JOINTS
 from .controllers import BUILTIN_SCHEMAS, CONTROLLER_SCHEMAS, PolePlacement, controller_kind_name
+from .remedies import DisturbanceObserver, FrictionCompensation
 
 
 #: Controller kinds, a tagged union in YAML (``controller: !Lqr {}``) of the registered schemas: the built-in
@@ -66,6 +67,11 @@ class Design:
     observer : Luenberger or Kalman
     estimation_error : list of 6 float
         x_hat(0) - x(0) of the Fig5 variant [rad, rad/s].
+    friction_compensation : FrictionCompensation, optional
+        A friction feedforward added to the kind's command (null: none).
+    disturbance_observer : DisturbanceObserver, optional
+        An observer of a lumped input disturbance that the law cancels; the law then acts on its estimate
+        (null: none).
     alpha, observer_factor, allow_unstable : optional
         The flat keys of earlier configuration files; :func:`normalize` folds
         them into ``controller`` and ``observer`` and clears them.
@@ -74,6 +80,8 @@ class Design:
     controller: Controller = field(default_factory=PolePlacement)
     observer: Observer = field(default_factory=Luenberger)
     estimation_error: list[float] = field(default_factory=lambda: [0.05, 0.05, 0.05, 0.0, 0.0, 0.0])
+    friction_compensation: Optional[FrictionCompensation] = None
+    disturbance_observer: Optional[DisturbanceObserver] = None
     alpha: Optional[list[float]] = None
     observer_factor: Optional[float] = None
     allow_unstable: Optional[bool] = None
@@ -183,3 +191,7 @@ def validate_design(d: Design) -> None:
                           "expected !Luenberger or !Kalman")
     d.observer.validate("design.observer")
     check_list(d.estimation_error, 2 * NUM_JOINTS, "design.estimation_error", "numbers (x_hat(0) - x(0))")
+    if d.friction_compensation is not None:
+        d.friction_compensation.validate("design.friction_compensation")
+    if d.disturbance_observer is not None:
+        d.disturbance_observer.validate("design.disturbance_observer")

@@ -13,6 +13,9 @@ from .controllers import check_kind_list
 VELOCITY_SOURCES = ("ideal", "difference", "observer")
 #: How a sampled controller gets its gain (``implementation.gain``).
 SAMPLED_GAINS = ("emulation", "discrete")
+#: Where the encoders sit (``implementation.encoders``): the motor shafts (the report's arm), the links
+#: (after the gear: the link angle and velocity), or both (the link's angle, the motor's velocity).
+ENCODER_SIDES = ("motor", "link", "both")
 
 
 @dataclass(kw_only=True)
@@ -38,6 +41,12 @@ class Implementation:
         ``emulation`` (the continuous design's K, G) or ``discrete`` (a design on the
         zero-order-hold model: the continuous poles mapped by z = exp(s T), or Drake's
         ``DiscreteTimeLinearQuadraticRegulator`` for LQR).
+    encoders : str
+        Where the encoders sit, continuous or sampled: ``motor`` (on the motor shafts, the default),
+        ``link`` (after the gear: the link's angle and velocity) or ``both`` (dual encoders: the link's
+        angle, the motor's velocity). On rigid joints the three read the same; on elastic or backlashed
+        joints the motor side does not see the deflection nor the play. A link encoder's counts are per
+        link revolution (``encoder_counts_per_rev`` without the gear ratio).
     """
 
     sample_period_s: float | None = None
@@ -46,6 +55,7 @@ class Implementation:
     velocity_source: str = "ideal"
     velocity_filter_hz: float | None = None
     gain: str = "emulation"
+    encoders: str = "motor"
 
 
 def _digital_rates() -> list:
@@ -113,6 +123,8 @@ def validate_implementation(im: Implementation, path: str, t_final: float) -> No
         check_positive(im.velocity_filter_hz, f"{path}.velocity_filter_hz", "a cut-off frequency [Hz]")
     if im.gain not in SAMPLED_GAINS:
         raise ConfigError(f"{path}.gain: expected one of {', '.join(SAMPLED_GAINS)}, got {im.gain!r}")
+    if im.encoders not in ENCODER_SIDES:
+        raise ConfigError(f"{path}.encoders: expected one of {', '.join(ENCODER_SIDES)}, got {im.encoders!r}")
 
 
 def check_digital_horizon(dg: Digital, t_final: float) -> None:

@@ -80,6 +80,7 @@ from .implementation import (
     validate_digital,
     validate_implementation,
 )
+from .remedies import DisturbanceObserver, FrictionCompensation
 from .robustness import UNCERTAIN_PARAMETERS, UNCERTAINTY_DISTRIBUTIONS, Robustness, Uncertainty, validate_robustness
 from .search import SEARCH_PLACEMENTS, Search, validate_search
 from .simulation import (
@@ -206,7 +207,7 @@ def validate(s: Scenario) -> None:
 
 
 __all__ = [
-    "Arm", "ArmParameters", "CONTROLLER_SCHEMAS", "ComputedTorque", "Decoupling", "Design", "Digital", "Drivetrain", "DrivetrainExperiment",
+    "DisturbanceObserver", "FrictionCompensation", "Arm", "ArmParameters", "CONTROLLER_SCHEMAS", "ComputedTorque", "Decoupling", "Design", "Digital", "Drivetrain", "DrivetrainExperiment",
     "Motor", "validate_drivetrain", "validate_drivetrain_experiment", "Identification", "validate_identification",
     "DISTURBANCE_SHAPES", "Disturbance", "GainScheduled", "GravityCompensated", "Implementation",
     "INTEGRAL_METHODS", "INTEGRATION_SCHEMES", "Integral", "Kalman", "Lqr", "Luenberger", "MAX_GEAR_RATIO",

@@ -572,37 +572,43 @@ def loop_margins(Lsys, names, omega=OMEGA) -> dict:
             "_sigma": {"S": sS, "T": sT, "Sjj": np.array([Sw[j, j] for j in range(k)])}}
 
 
-def running_controller(model, case, *, plant: str = "nonlinear", arm=None):
+def running_controller(model, case, *, plant: str = "nonlinear", arm=None, disturbance_observer=None):
     """``(Kn, measured, lin)``: the controller that runs for ``case`` (its kind's, with its observer fed its
     own command), linearized at the operating point, as ``u = -Kn(s) m``; ``lin`` the
     :class:`~arm_drake.systems.linearized.LinearizedController` (``lin.loop_K``) of the state feedback;
-    ``Kn`` a python-control StateSpace."""
+    ``Kn`` a python-control StateSpace. With ``disturbance_observer`` (a
+    :class:`~arm_drake.config.remedies.DisturbanceObserver`) the observer is that one, its disturbance
+    estimate cancelled by the law (:func:`~arm_drake.systems.remedies.MakeDisturbanceCancelling`)."""
     import control as ct  # lazy: python-control, for the caller's own frequency-domain work
 
-    Kn, measured, lin = _running_controller(model, case, plant=plant, arm=arm)
+    Kn, measured, lin = _running_controller(model, case, plant=plant, arm=arm,
+                                            disturbance_observer=disturbance_observer)
     return ct.ss(Kn.A, Kn.B, Kn.C, Kn.D), measured, lin
 
 
-def _running_controller(model, case, *, plant: str, arm) -> tuple[_System, str, object]:
+def _running_controller(model, case, *, plant: str, arm, disturbance_observer=None) -> tuple[_System, str, object]:
     x0, _ = operating_point(model, plant)
-    made = MakeLoopController(model, case.sf, plant=plant, arm=arm, L=case.L, observer_form="compensator")
-    measured = "state" if case.L is None else "output"
-    m0 = x0 if case.L is None else np.asarray(model.C, dtype=float) @ x0
+    made = MakeLoopController(model, case.sf, plant=plant, arm=arm, L=case.L, observer_form="compensator",
+                              disturbance_observer=disturbance_observer)
+    observed = case.L is not None or disturbance_observer is not None
+    measured = "state" if not observed else "output"
+    m0 = x0 if not observed else np.asarray(model.C, dtype=float) @ x0
     lin = LinearizeController(made.controller, measurement=m0)
     if lin.has_inert_state():  # no state, or one the torque never sees (computed torque's unused integrator)
         Kn = _system(np.zeros((0, 0)), np.zeros((0, lin.D.shape[1])), np.zeros((3, 0)), -lin.D)
     else:
         Kn = _system(lin.A, lin.B, -lin.C, -lin.D)
-    if case.L is not None:  # loop_K: the law's own gain on the state, without its observer
+    if observed:  # loop_K: the law's own gain on the state, without its observer
         law = MakeLoopController(model, case.sf, plant=plant, arm=arm).controller
         lin = LinearizeController(law, measurement=x0)
     return Kn, measured, lin
 
 
-def margins_entry(model, case, *, plant: str = "nonlinear", arm=None) -> tuple[dict, dict]:
+def margins_entry(model, case, *, plant: str = "nonlinear", arm=None, disturbance_observer=None) -> tuple[dict, dict]:
     """(the JSON of one design's margins, its singular-value responses for the figures): the loop of the
     controller that runs (:func:`running_controller`); ``loop_K`` is its gain on the deviation state."""
-    Kn, measured, lin = _running_controller(model, case, plant=plant, arm=arm)
+    Kn, measured, lin = _running_controller(model, case, plant=plant, arm=arm,
+                                            disturbance_observer=disturbance_observer)
     P = _plant_for(model, measured)
     out, sigma = {"loop_K": lin.loop_K, "linearization": lin.method}, {}
     for point, Lsys in (("input", Kn * P), ("output", P * Kn)):

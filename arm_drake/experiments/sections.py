@@ -36,9 +36,13 @@ def implementation_of(scenario: Scenario):
 
 
 #: What the commands that are not experiments apply (the experiments declare theirs where they are registered).
+#: The remedies a loop composes around its kind (``design.friction_compensation``,
+#: ``design.disturbance_observer``, ``implementation.encoders``).
+REMEDIES = ("design.friction_compensation", "design.disturbance_observer", "implementation.encoders")
+
 COMMAND_SECTIONS = {
-    "simulate": Sections(("arm.drivetrain", "implementation", "arm.effort_limits")),
-    "animate": Sections(("arm.drivetrain", "implementation", "arm.effort_limits")),
+    "simulate": Sections(("arm.drivetrain", "implementation", "arm.effort_limits", *REMEDIES)),
+    "animate": Sections(("arm.drivetrain", "implementation", "arm.effort_limits", *REMEDIES)),
     "robustness": Sections(("arm.drivetrain",), {
         "implementation": "sweeps the continuous loop over perturbed arms",
         "arm.effort_limits": "sweeps the loop without torque limits (they would hide the parameter errors' effect)"}),
@@ -73,9 +77,24 @@ LOOP_SECTIONS = {
                           lambda: "expected arm.effort_limits: null (the torque limits act on the nonlinear arm "
                                   "in simulate, animate, excite and the experiments that declare them)",
                           "does not apply them"),
+    "design.friction_compensation": (lambda s: s.design.friction_compensation is not None,
+                                     lambda: "expected design.friction_compensation: null (it runs in simulate and "
+                                             "animate; experiment drivetrain runs drivetrain_experiment.remedies)",
+                                     "does not apply it"),
+    "design.disturbance_observer": (lambda s: s.design.disturbance_observer is not None,
+                                    lambda: "expected design.disturbance_observer: null (it runs in simulate and "
+                                            "animate; experiment drivetrain runs drivetrain_experiment.remedies)",
+                                    "does not apply it"),
+    "implementation.encoders": (lambda s: s.implementation.encoders != "motor",
+                                lambda: "expected implementation.encoders: motor (the encoders' side acts on the "
+                                        "drivetrain in simulate and animate; experiment drivetrain runs "
+                                        "drivetrain_experiment.remedies)",
+                                "does not apply it"),
 }
 #: Why the linear plant refuses a section that acts on the nonlinear arm only.
 _NONLINEAR_ONLY = {"arm.drivetrain": "runs the linear plant, the rigid design model",
+                   "design.friction_compensation": "runs the linear plant, the frictionless design model",
+                   "implementation.encoders": "runs the linear plant, whose joints are rigid (no side to choose)",
                    "arm.effort_limits": "runs the linear plant, whose torque is relative to u0 (the limits act on "
                                         "the absolute torque of the nonlinear arm)"}
 
@@ -139,11 +158,17 @@ def loop_sections(scenario: Scenario, plant: str) -> dict:
     """The keywords of :func:`~arm_drake.MakeClosedLoopDiagram` that the scenario's loop sections set.
 
     ``torque_limits``: ``arm.effort_limits`` on the nonlinear arm (the limits act on the absolute torque, so
-    only where u is absolute); ``implementation``: the sampled controller, where one is set.
+    only where u is absolute); ``implementation``: the sampled controller, where one is set; the remedies
+    (:data:`REMEDIES`): ``encoders`` on the nonlinear arm, ``friction_compensation`` and
+    ``disturbance_observer`` of the ``design`` section.
     """
-    return {"torque_limits": scenario.arm.effort_limits if plant == "nonlinear" else None,
-            "implementation": implementation_of(scenario)}
+    nonlinear = plant == "nonlinear"
+    return {"torque_limits": scenario.arm.effort_limits if nonlinear else None,
+            "implementation": implementation_of(scenario),
+            "encoders": scenario.implementation.encoders if nonlinear else "motor",
+            "friction_compensation": scenario.design.friction_compensation if nonlinear else None,
+            "disturbance_observer": scenario.design.disturbance_observer}
 
 
-__all__ = ["COMMAND_SECTIONS", "LOOP_SECTIONS", "Sections", "check_sections", "declared_sections",
+__all__ = ["COMMAND_SECTIONS", "LOOP_SECTIONS", "REMEDIES", "Sections", "check_sections", "declared_sections",
            "implementation_of", "loop_sections"]

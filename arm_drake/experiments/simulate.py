@@ -87,8 +87,8 @@ def _state_maps(cd, context):
         xc.SetFromVector(e)
         xs = plant_ctx.get_continuous_state_vector().CopyToVector()
         Px[:, k] = xs if loop.state_selector is None else loop.state_selector @ xs
-        if obs_ctx is not None:
-            Ph[:, k] = obs_ctx.get_continuous_state_vector().CopyToVector()
+        if obs_ctx is not None:  # x_hat: a disturbance observer's state is [x_hat; d_hat]
+            Ph[:, k] = obs_ctx.get_continuous_state_vector().CopyToVector()[:6]
     xc.SetFromVector(saved)
     return Px, Ph
 

@@ -32,10 +32,11 @@ from typing import TYPE_CHECKING, Callable, Sequence
 
 import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import MatrixGain
+from pydrake.systems.primitives import Adder, MatrixGain
 
 from ..errors import ModelError
 from .plants import AddPlant, operating_point
+from .remedies import AddDisturbanceCancellation
 from .sources import AddTorqueSaturation
 
 if TYPE_CHECKING:  # the annotations' types only (the module does not need them at run time)
@@ -153,7 +154,10 @@ class ClosedLoop:
         obs = self.observer()
         if obs is not None:
             e0 = np.zeros(6) if estimation_error is None else np.asarray(estimation_error, dtype=float)
-            obs.GetMyMutableContextFromRoot(root_context).SetContinuousState(dx0 + e0)
+            obs_ctx = obs.GetMyMutableContextFromRoot(root_context)
+            # a disturbance observer's [x_hat; d_hat]: no disturbance known at the start
+            extra = obs_ctx.num_continuous_states() - 6
+            obs_ctx.SetContinuousState(np.concatenate([dx0 + e0, np.zeros(extra)]))
 
 
 def _find_subsystem(diagram, name: str):
@@ -168,10 +172,25 @@ def _find_subsystem(diagram, name: str):
     return None
 
 
+def _without_feedforward(builder: DiagramBuilder, controller: Diagram, applied):
+    """What an estimator on the frictionless model is to see of the ``applied`` torque: less the controller's
+    friction feedforward (``friction_feedforward``), which the drivetrain's friction takes; else ``applied``.
+    Fed the whole torque, a disturbance observer would take that friction for a disturbance to cancel and
+    cancel it twice."""
+    if not controller.HasOutputPort("friction_feedforward"):
+        return applied
+    negate = builder.AddNamedSystem("minus_friction_feedforward", MatrixGain(-np.eye(3)))
+    net = builder.AddNamedSystem("estimator_actuation", Adder(2, 3))
+    builder.Connect(controller.GetOutputPort("friction_feedforward"), negate.get_input_port())
+    builder.Connect(applied, net.get_input_port(0))
+    builder.Connect(negate.get_output_port(), net.get_input_port(1))
+    return net.get_output_port()
+
+
 def AddClosedLoop(builder: DiagramBuilder, controller: Diagram, *, plant: str, model, arm=None,
                   inserts: Sequence[Callable] = (), torque_limits=None, estimator: Diagram | None = None,
                   measurement_inserts: Sequence[Callable] = (), with_scene_graph: bool = False,
-                  controller_init: Callable | None = None) -> ClosedLoop:
+                  controller_init: Callable | None = None, encoders: str = "motor") -> ClosedLoop:
     """Add the plant and ``controller`` to ``builder`` and connect them.
 
     Parameters
@@ -197,13 +216,18 @@ def AddClosedLoop(builder: DiagramBuilder, controller: Diagram, *, plant: str, m
     estimator : Diagram, optional
         Inputs ``measured_output``, ``actuation``; outputs ``estimated_state``, ``estimated_deviation``: the
         controller's ``estimated_state`` input then gets the estimate instead of the plant's state,
-        and the estimator sees the applied torque (after the limits).
+        and the estimator sees the applied torque (after the limits; less a friction feedforward, which
+        the drivetrain's friction takes: the estimator's model has none). An estimator with a
+        ``disturbance_estimate`` output (:func:`~arm_drake.systems.remedies.MakeDisturbanceObserver`) has it
+        subtracted from the controller's command: ``actuation`` is the law's less the estimate.
     measurement_inserts : sequence of callables
         ``insert(builder, port) -> port`` between ``output`` and what measures it.
     with_scene_graph : bool
         The nonlinear arm with a ``SceneGraph`` (``loop.scene_graph``), for a visualizer.
     controller_init : callable, optional
         Kept as ``ClosedLoop.controller_init`` (see there).
+    encoders : {"motor", "link", "both"}
+        Where the encoders sit on an elastic drivetrain (:func:`~arm_drake.systems.plants.AddPlant`).
 
     Raises
     ------
@@ -229,7 +253,7 @@ def AddClosedLoop(builder: DiagramBuilder, controller: Diagram, *, plant: str, m
     x0, u0 = operating_point(model, plant)
     if estimator is not None and not controller.HasInputPort("estimated_state"):
         raise ModelError("estimator: needs a state-feedback controller (an input 'estimated_state')")
-    ports = AddPlant(builder, plant, model, arm, with_scene_graph=with_scene_graph)
+    ports = AddPlant(builder, plant, model, arm, with_scene_graph=with_scene_graph, encoders=encoders)
     x_port, sensed = ports.state, ports.sensed_state
     builder.AddSystem(controller)
     output_C = builder.AddNamedSystem("output_C", MatrixGain(model.C))
@@ -250,6 +274,8 @@ def AddClosedLoop(builder: DiagramBuilder, controller: Diagram, *, plant: str, m
     else:
         builder.Connect(measured, controller.GetInputPort("measured_output"))
     u = controller.GetOutputPort("actuation")
+    if estimator is not None and estimator.HasOutputPort("disturbance_estimate"):  # the law cancels it
+        u = AddDisturbanceCancellation(builder, u, estimator.GetOutputPort("disturbance_estimate"))
     port = u
     for insert in inserts:
         port = insert(builder, port)
@@ -259,7 +285,7 @@ def AddClosedLoop(builder: DiagramBuilder, controller: Diagram, *, plant: str, m
     if ports.applied_torque is not None:  # the motors' torque-speed limits act inside the plant
         port = ports.applied_torque
     if estimator is not None:
-        builder.Connect(port, estimator.GetInputPort("actuation"))
+        builder.Connect(_without_feedforward(builder, controller, port), estimator.GetInputPort("actuation"))
     x_hat = next((d.GetOutputPort("estimated_deviation") for d in (estimator, controller)
                   if d is not None and d.HasOutputPort("estimated_deviation")), None)
     return ClosedLoop(plant=ports.plant, plant_kind=plant, controller=controller,

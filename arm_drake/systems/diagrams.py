@@ -21,6 +21,7 @@ from ..boundary import instance
 from ..config.constants import REPORT_DIAGRAMS
 from ..config.implementation import Implementation, validate_implementation
 from ..design.controller import closed_loop_poles
+from ..design.observer import disturbance_observer_gain
 from ..design.placement import StateFeedbackDesign
 from ..errors import ModelError
 from ..model.linearize import LinearModel
@@ -34,6 +35,7 @@ from .controllers import (
 from .kinds import MakeControllerFor, controller_kind
 from .linearized import linear_equivalent
 from .plants import operating_point
+from .remedies import MakeDisturbanceCancelling, MakeDisturbanceObserver, MakeFrictionCompensated
 from .sampled import MakeSampledController
 from .sources import (
     AddLoggers,
@@ -140,6 +142,37 @@ def check_loop_options(kind, *, L=None, sampled: bool = False) -> None:
                          "implementation.sample_period_s: null")
 
 
+def check_remedies(kind, *, plant: str, L=None, sampled: bool = False, friction_compensation=None,
+                   disturbance_observer=None) -> None:
+    """A one-line ModelError for remedies that do not compose with the loop: friction compensation on the
+    linear plant (it has no friction to cancel) or with a kind that gets no state; a disturbance observer
+    beside another observer, in a sampled controller (it estimates its velocities itself) or in front of a
+    kind that does not accept an estimate."""
+    name = kind.name if kind is not None else None
+    if friction_compensation is not None and plant == "linear":
+        raise ModelError("design.friction_compensation: the linear plant is the frictionless design model, with "
+                         "no friction to cancel; expected plant nonlinear or no friction compensation")
+    if disturbance_observer is None:
+        return
+    if L is not None:
+        raise ModelError("design.disturbance_observer: it is the loop's observer, in place of design.observer's; "
+                         "expected diagram sf (no other observer)")
+    if sampled:
+        raise ModelError("design.disturbance_observer: a sampled controller estimates its velocities itself "
+                         "(implementation.velocity_source); expected implementation.sample_period_s: null")
+    if kind is not None and not kind.accepts_estimate:
+        raise ModelError(f"design.disturbance_observer: the kind {name!r} does not act on an estimate (it cancels "
+                         "the arm's dynamics over large motions); expected a kind that accepts one")
+
+
+def disturbance_gain(model, design, disturbance_observer) -> np.ndarray:
+    """The disturbance observer's gain (9, 3) for ``design`` on ``model``: its state part's poles at
+    ``state_factor`` x the design's loop poles, its disturbance poles at its bandwidth."""
+    state_poles = float(disturbance_observer.state_factor) * np.asarray(design.estimate_poles(model.A, model.B))
+    return disturbance_observer_gain(model.A, model.B, model.C, state_poles=state_poles,
+                                     disturbance_poles=disturbance_observer.disturbance_poles())
+
+
 @dataclass(kw_only=True)
 class LoopController:
     """The controller of a loop, before it is wired (:func:`MakeLoopController`).
@@ -167,7 +200,8 @@ class LoopController:
 
 
 def MakeLoopController(model, design, *, plant: str, arm=None, L=None, observer_form: str = "estimator",
-                       torque_limits=None, trajectory=None, sampled: bool = False) -> LoopController:
+                       torque_limits=None, trajectory=None, sampled: bool = False, friction_compensation=None,
+                       disturbance_observer=None) -> LoopController:
     """The controller that runs in the loop of ``design`` on ``plant``: the kind's own, composed with the options.
 
     The one place a kind's controller meets the options around it:
@@ -178,6 +212,12 @@ def MakeLoopController(model, design, *, plant: str, arm=None, L=None, observer_
       so gravity compensation cancels the model's gravity stiffness there too;
     * with ``L``: a state estimator in front of it (``estimator``), or the compensator form (the observer fed
       the controller's command: the report's Eq20 for an affine law, :func:`MakeObserverCompensator` else);
+    * with ``friction_compensation`` (:class:`~arm_drake.config.remedies.FrictionCompensation`): its
+      feedforward added to the law's command (:func:`~arm_drake.systems.remedies.MakeFrictionCompensated`),
+      its model from ``arm.drivetrain`` unless it has its own;
+    * with ``disturbance_observer`` (:class:`~arm_drake.config.remedies.DisturbanceObserver`): the law on
+      its estimate, less its disturbance estimate (the estimator form: the loop subtracts it; the compensator
+      form: :func:`~arm_drake.systems.remedies.MakeDisturbanceCancelling`), in place of ``L``;
     * options that do not compose with the kind are refused in one line (:func:`check_loop_options`).
 
     ``sampled`` only checks that sampling composes; :func:`MakeClosedLoopDiagram` wraps the controller.
@@ -202,6 +242,8 @@ def MakeLoopController(model, design, *, plant: str, arm=None, L=None, observer_
         raise ModelError(f"observer_form: expected one of {', '.join(OBSERVER_FORMS)}, got {observer_form!r}")
     kind = controller_kind(design.kind) if design.kind is not None else None
     check_loop_options(kind, L=L, sampled=sampled)
+    check_remedies(kind, plant=plant, L=L, sampled=sampled, friction_compensation=friction_compensation,
+                   disturbance_observer=disturbance_observer)
     x0, u0 = operating_point(model, plant)
     if plant == "linear" and kind is not None and kind.needs_arm:
         if arm is None:
@@ -213,6 +255,16 @@ def MakeLoopController(model, design, *, plant: str, arm=None, L=None, observer_
     else:
         law, affine = MakeControllerFor(design, C=model.C, x0=x0, u0=u0, torque_limits=torque_limits, arm=arm,
                                         trajectory=trajectory)
+    if friction_compensation is not None:
+        viscous, coulomb, widths = friction_compensation.model(arm.drivetrain)
+        law = MakeFrictionCompensated(law, viscous, coulomb, sign_width=widths,
+                                      scale=friction_compensation.scale, velocity=friction_compensation.velocity)
+        affine = False
+    if disturbance_observer is not None:
+        observer = MakeDisturbanceObserver(disturbance_gain(model, design, disturbance_observer), model, x0, u0)
+        if observer_form == "compensator":
+            return LoopController(controller=MakeDisturbanceCancelling(law, observer), affine=False)
+        return LoopController(controller=law, estimator=observer, affine=False)
     gains = design if affine else None
     if L is None:
         own = kind.state_torque(law) if kind is not None and kind.state_torque is not None and not affine else None
@@ -281,7 +333,8 @@ def MakeClosedLoopDiagram(model, design, *, plant: str, arm=None, L=None, observ
                           loggers: float | None = None, reference=None, inserts=(), meshcat=None,
                           meshcat_publish_period: float = 1.0 / 30.0, name: str | None = None,
                           implementation=None, observer_poles=None, trajectory=None,
-                          controller_arm=None) -> ControlDiagram:
+                          controller_arm=None, encoders: str | None = None, friction_compensation=None,
+                          disturbance_observer=None) -> ControlDiagram:
     """The closed loop of ``design`` on ``plant``, built and named, with the usual ports.
 
     Parameters
@@ -347,6 +400,14 @@ def MakeClosedLoopDiagram(model, design, *, plant: str, arm=None, L=None, observ
         compensation, gain scheduling) believes it drives; default ``arm``. A
         perturbed plant with the nominal controller: ``arm`` perturbed,
         ``controller_arm`` nominal.
+    encoders : {"motor", "link", "both"}, optional
+        Where the encoders sit on an elastic drivetrain; default ``implementation.encoders`` (``motor``
+        without one). A link encoder's counts are per link revolution.
+    friction_compensation : FrictionCompensation, optional
+        A friction feedforward added to the kind's command, its model from ``controller_arm``'s drivetrain
+        unless it has its own (:func:`MakeLoopController`).
+    disturbance_observer : DisturbanceObserver, optional
+        The law on its estimate, less its disturbance estimate, in place of ``L``.
 
     Returns
     -------
@@ -373,14 +434,18 @@ def MakeClosedLoopDiagram(model, design, *, plant: str, arm=None, L=None, observ
     x0, u0 = operating_point(model, plant)
     builder = DiagramBuilder()
     sampled = implementation is not None and implementation.sample_period_s is not None
+    if encoders is None:
+        encoders = implementation.encoders if implementation is not None else "motor"
     made = MakeLoopController(model, design, plant=plant, arm=arm if controller_arm is None else controller_arm,
                               L=L, observer_form=observer_form, torque_limits=torque_limits, trajectory=trajectory,
-                              sampled=sampled)
+                              sampled=sampled, friction_compensation=friction_compensation,
+                              disturbance_observer=disturbance_observer)
     controller, estimator, affine, controller_init = made.controller, made.estimator, made.affine, None
     if sampled:
         if observer_poles is None:
             observer_poles = 5.0 * np.asarray(design.estimate_poles(model.A, model.B))
-        gears = arm.gear_ratios if arm is not None else [1.0, 1.0, 1.0]
+        # a link encoder turns with the link: its counts are per link revolution
+        gears = arm.gear_ratios if arm is not None and encoders == "motor" else [1.0, 1.0, 1.0]
         controller, controller_init = MakeSampledController(controller, model=model, implementation=implementation,
                                                             x0=x0, u0=u0, gear_ratios=gears,
                                                             observer_poles=observer_poles,
@@ -390,7 +455,8 @@ def MakeClosedLoopDiagram(model, design, *, plant: str, arm=None, L=None, observ
     measurement = [] if noise is None else [MeasurementNoise(noise.measurement_intensity, noise.sample_period_s)]
     loop = AddClosedLoop(builder, controller, plant=plant, model=model, arm=arm, inserts=inserts,
                          torque_limits=torque_limits, estimator=estimator, measurement_inserts=measurement,
-                         with_scene_graph=meshcat is not None, controller_init=controller_init)
+                         with_scene_graph=meshcat is not None, controller_init=controller_init,
+                         encoders=encoders)
     if reference is not None and trajectory is not None:
         raise ModelError("reference: a constant reference or a trajectory, not both")
     if reference is not None:
@@ -437,11 +503,13 @@ def MakeClosedLoopDiagram(model, design, *, plant: str, arm=None, L=None, observ
 
 
 def MakeReportDiagram(kind: str, model, comp, *, plant: str, arm=None, torque_limits=None,
-                      implementation=None) -> ControlDiagram:
+                      implementation=None, encoders=None, friction_compensation=None,
+                      disturbance_observer=None) -> ControlDiagram:
     """The report's two loops by name: ``sf`` (state feedback) or ``obc`` (the observer-based compensator, Eq20).
 
     ``comp`` is a :class:`~arm_drake.design.controller.Compensator`; ``implementation`` samples the ``sf``
-    loop (:func:`MakeClosedLoopDiagram`).
+    loop; ``encoders``, ``friction_compensation`` and ``disturbance_observer`` are
+    :func:`MakeClosedLoopDiagram`'s (a disturbance observer is the ``sf`` loop's observer).
 
     Raises
     ------
@@ -456,14 +524,15 @@ def MakeReportDiagram(kind: str, model, comp, *, plant: str, arm=None, torque_li
     >>> ad.MakeReportDiagram("obc", model, ad.design_controller(model, s.design), plant="linear").name
     'observer_compensator_linear'
     """
+    options = {"torque_limits": torque_limits, "implementation": implementation, "encoders": encoders,
+               "friction_compensation": friction_compensation, "disturbance_observer": disturbance_observer}
     if kind == "sf":
-        return MakeClosedLoopDiagram(model, comp.sf, plant=plant, arm=arm, torque_limits=torque_limits,
-                                     implementation=implementation)
+        return MakeClosedLoopDiagram(model, comp.sf, plant=plant, arm=arm, **options)
     if kind == "obc":
         return MakeClosedLoopDiagram(model, comp.sf, plant=plant, arm=arm, L=comp.L, observer_form="compensator",
-                                     torque_limits=torque_limits, implementation=implementation)
+                                     **options)
     raise ModelError(f"diagram: expected one of {', '.join(REPORT_DIAGRAMS)}, got {kind!r}")
 
 
 __all__ = ["OBSERVER_FORMS", "REPORT_DIAGRAMS", "ControlDiagram", "LoopController", "MakeLoopController",
-           "check_loop_options", "MakeClosedLoopDiagram", "MakeReportDiagram"]
+           "check_loop_options", "check_remedies", "disturbance_gain", "MakeClosedLoopDiagram", "MakeReportDiagram"]

@@ -16,7 +16,9 @@ rotor's gyroscopic coupling to the links is neglected, so the link side carries 
     torque command --> [motor_drive] --> [motor_inertia] --theta_m, w_m--> [gear_transmission] --spring torque--> MultibodyPlant
                                             ^  spring reaction, coulomb_friction(w_m), viscous (in its A)     ^ link state q
 
-The encoder measures the motor side (``sensed_state``); ``state`` is the link's.
+The encoders measure the motor side (``sensed_state``, ``encoders="motor"``), the link (``link``) or the
+link's angle with the motor's velocity (``both``); ``state`` is the link's. On rigid joints the three are the
+link's state itself.
 
 The nonlinear pieces are Drake ``SymbolicVectorSystem`` s: their expressions are evaluated in C++, so a run
 pays no Python callback per integrator step, and they show as named systems in the diagram.
@@ -52,7 +54,7 @@ def _variables(name: str, n: int = N):
     return np.array([Variable(f"{name}{i + 1}") for i in range(n)])
 
 
-def _stateless(inputs, outputs) -> SymbolicVectorSystem:
+def stateless_symbolic_system(inputs, outputs) -> SymbolicVectorSystem:
     """A ``SymbolicVectorSystem`` computing ``outputs`` from ``inputs`` alone.
 
     Drake 1.51's SymbolicVectorSystem asserts it has dynamics whenever a diagram asks its subsystems for
@@ -75,7 +77,7 @@ def coulomb_friction_system(coulomb_Nm, stiction_velocity_rad_per_s) -> Symbolic
 
     th, w = _variables("theta"), _variables("w")
     out = [-float(fc) * tanh(w[i] / float(ws)) for i, (fc, ws) in enumerate(zip(coulomb_Nm, stiction_velocity_rad_per_s))]
-    return _stateless(np.concatenate([th, w]), out)
+    return stateless_symbolic_system(np.concatenate([th, w]), out)
 
 
 def dead_zone(d, half_width: float):
@@ -93,7 +95,7 @@ def transmission_system(stiffness, backlash) -> SymbolicVectorSystem:
     """
     th, wm, q, qd = _variables("theta_m"), _variables("w_m"), _variables("q"), _variables("qdot")
     out = [float(k) * dead_zone(th[i] - q[i], 0.5 * float(b)) for i, (k, b) in enumerate(zip(stiffness, backlash))]
-    return _stateless(np.concatenate([th, wm, q, qd]), out)
+    return stateless_symbolic_system(np.concatenate([th, wm, q, qd]), out)
 
 
 def _min(a, b):
@@ -141,7 +143,7 @@ def motor_drive_system(motor, gear_ratios) -> SymbolicVectorSystem:
     current = [applied[i] / (float(gear_ratios[i]) * float(motor.torque_constant_Nm_per_A[i])) for i in range(N)]
     voltage = [float(motor.resistance_ohm[i]) * current[i]
                + float(motor.torque_constant_Nm_per_A[i]) * float(gear_ratios[i]) * w[i] for i in range(N)]
-    return _stateless(np.concatenate([tau, th, w]), [*applied, *current, *voltage])
+    return stateless_symbolic_system(np.concatenate([tau, th, w]), [*applied, *current, *voltage])
 
 
 def motor_side_inertias(arm) -> np.ndarray:
@@ -168,8 +170,14 @@ def _mux(builder, name, ports, sizes):
     return mux.get_output_port()
 
 
-def AddDrivetrainArm(builder: DiagramBuilder, arm, *, with_scene_graph: bool = False) -> dict:
-    """The nonlinear arm with ``arm.drivetrain`` applied (see the module docstring).
+#: Where the encoders sit (``implementation.encoders``).
+ENCODERS = ("motor", "link", "both")
+
+
+def AddDrivetrainArm(builder: DiagramBuilder, arm, *, with_scene_graph: bool = False,
+                     encoders: str = "motor") -> dict:
+    """The nonlinear arm with ``arm.drivetrain`` applied (see the module docstring), its encoders on the
+    ``encoders`` side (``motor``, ``link`` or ``both``: the link's angle, the motor's velocity).
 
     Returns
     -------
@@ -181,6 +189,8 @@ def AddDrivetrainArm(builder: DiagramBuilder, arm, *, with_scene_graph: bool = F
         (``init(plant_context, motor_context_or_None, x_report)``) and ``motor_inertia`` (the elastic
         model's motor system, or None).
     """
+    if encoders not in ENCODERS:
+        raise ValueError(f"encoders: expected one of {', '.join(ENCODERS)}, got {encoders!r}")  # a caller's bug
     d = arm.drivetrain
     elastic = d.elastic()
     plant_arm = link_side_arm(arm) if elastic else arm
@@ -208,15 +218,15 @@ def AddDrivetrainArm(builder: DiagramBuilder, arm, *, with_scene_graph: bool = F
         Bcols = [Jinv, -Jinv] + ([Jinv] if coulomb else [])
         B = np.vstack([np.zeros((N, N * len(Bcols))), np.hstack(Bcols)])
         motor_sys = builder.AddNamedSystem("motor_inertia", LinearSystem(A, B, np.eye(2 * N), np.zeros((2 * N, B.shape[1]))))
-        sensed = motor_sys.get_output_port()
+        motor_state = motor_sys.get_output_port()
         gear = builder.AddNamedSystem("gear_transmission", transmission_system(d.joint_stiffness_Nm_per_rad, d.backlash_rad))
-        builder.Connect(_mux(builder, "gear_transmission_inputs", [sensed, link_state], (2 * N, 2 * N)),
+        builder.Connect(_mux(builder, "gear_transmission_inputs", [motor_state, link_state], (2 * N, 2 * N)),
                         gear.get_input_port())
         builder.Connect(gear.get_output_port(), to_plant.get_input_port())
         motor_inputs = [None, gear.get_output_port()]
         external = to_forces.get_input_port()
     else:
-        sensed = link_state
+        motor_state = link_state
         coulomb = any(d.coulomb_friction_Nm)
         external = to_forces.get_input_port()
         motor_inputs = None
@@ -224,7 +234,7 @@ def AddDrivetrainArm(builder: DiagramBuilder, arm, *, with_scene_graph: bool = F
     if coulomb:
         friction = builder.AddNamedSystem("coulomb_friction", coulomb_friction_system(
             d.coulomb_friction_Nm, d.stiction_velocity_rad_per_s))
-        builder.Connect(sensed, friction.get_input_port())
+        builder.Connect(motor_state, friction.get_input_port())  # the gear's friction sees the motor side
         friction_port = friction.get_output_port()
         if not elastic:  # on a rigid joint the gear's friction acts on the joint itself, beside the outside torque
             total = builder.AddNamedSystem("external_and_friction", Adder(2, N))
@@ -236,7 +246,7 @@ def AddDrivetrainArm(builder: DiagramBuilder, arm, *, with_scene_graph: bool = F
     if d.motor is not None:
         drive = builder.AddNamedSystem("motor_drive", motor_drive_system(d.motor, arm.gear_ratios))
         command = builder.AddNamedSystem("motor_command", MatrixGain(np.eye(N)))
-        builder.Connect(_mux(builder, "motor_drive_inputs", [command.get_output_port(), sensed], (N, 2 * N)),
+        builder.Connect(_mux(builder, "motor_drive_inputs", [command.get_output_port(), motor_state], (N, 2 * N)),
                         drive.get_input_port())
         split = builder.AddNamedSystem("motor_drive_outputs", Demultiplexer([N, N, N]))
         builder.Connect(drive.get_output_port(), split.get_input_port())
@@ -261,10 +271,29 @@ def AddDrivetrainArm(builder: DiagramBuilder, arm, *, with_scene_graph: bool = F
         else:
             builder.Connect(applied, to_plant.get_input_port())
 
+    if not elastic or encoders == "link":
+        sensed = link_state  # on rigid joints the motor's state is the link's: one port, whichever side
+    elif encoders == "motor":
+        sensed = motor_state
+    else:  # dual encoders: the link's angle, the motor's velocity
+        link_split = builder.AddNamedSystem("link_state_split", Demultiplexer([N, N]))
+        motor_split = builder.AddNamedSystem("motor_state_split", Demultiplexer([N, N]))
+        builder.Connect(link_state, link_split.get_input_port())
+        builder.Connect(motor_state, motor_split.get_input_port())
+        sensed = _mux(builder, "dual_encoders", [link_split.get_output_port(0), motor_split.get_output_port(1)],
+                      (N, N))
+
     def init(plant_context, motor_context, x_report) -> None:
         x_report = np.asarray(x_report, dtype=float)
         if motor_context is None:
             plant.SetPositionsAndVelocities(plant_context, Sx.T @ x_report)
+            return
+        if encoders != "motor":
+            # x_report is the links' state (what a link encoder reads): the motors at rest where the gears
+            # hold those links against gravity, theta_m = q + deflection(g(q))
+            plant.SetPositionsAndVelocities(plant_context, Sx.T @ x_report)
+            g = -index.velocity_matrix() @ plant.CalcGravityGeneralizedForces(plant_context)
+            motor_context.SetContinuousState(np.concatenate([x_report[:N] + static_deflection(d, g), x_report[N:]]))
             return
         # x_report is what the encoders read: the motors there, at rest, and the links where the gears hold
         # them against gravity, q = theta_m - deflection(g(q)) (a fixed point: the deflection is small)
@@ -282,5 +311,5 @@ def AddDrivetrainArm(builder: DiagramBuilder, arm, *, with_scene_graph: bool = F
             "motor_current": current, "motor_voltage": voltage, "init": init, "motor_inertia": motor_sys}
 
 
-__all__ = ["AddDrivetrainArm", "coulomb_friction_system", "dead_zone", "link_side_arm", "motor_drive_system",
-           "motor_limits", "motor_side_inertias", "static_deflection", "transmission_system"]
+__all__ = ["ENCODERS", "AddDrivetrainArm", "coulomb_friction_system", "dead_zone", "link_side_arm", "motor_drive_system",
+           "motor_limits", "motor_side_inertias", "static_deflection", "stateless_symbolic_system", "transmission_system"]

@@ -84,15 +84,17 @@ class PlantPorts:
     selector : ndarray or None
         x_report = selector x_plant (nonlinear arm).
     sensed_state : OutputPort
-        What the encoders measure, [rad, rad/s]: the motor side of an elastic drivetrain, else ``state``.
+        What the encoders measure, [rad, rad/s]: on an elastic drivetrain the motor side, the link's or the
+        link's angle with the motor's velocity (``encoders``), else ``state``.
     applied_torque : OutputPort or None
         With motors modelled (``arm.drivetrain.motor``), the joint torque they give [N m].
     motor_current, motor_voltage : OutputPort or None
         With motors modelled, their currents [A] and terminal voltages [V].
     init : callable or None
         ``init(root_context, x_report)`` puts the plant at the report-order state ``x_report``; with an
-        elastic drivetrain that is the motors' state (what the encoders read), the links at rest where the
-        gears hold them against gravity.
+        elastic drivetrain that is what the encoders read: with motor encoders the motors' state, the links
+        at rest where the gears hold them against gravity; with link encoders the links' state, the motors
+        where they hold those links.
     """
 
     plant: MultibodyPlant | LinearSystem
@@ -112,9 +114,11 @@ class PlantPorts:
             self.sensed_state = self.state
 
 
-def AddPlant(builder: DiagramBuilder, plant: str, model, arm=None, *, with_scene_graph: bool = False) -> PlantPorts:
+def AddPlant(builder: DiagramBuilder, plant: str, model, arm=None, *, with_scene_graph: bool = False,
+             encoders: str = "motor") -> PlantPorts:
     """The plant with report-order ports (see :class:`PlantPorts`); the arm with a ``SceneGraph`` if asked
-    (for a visualizer: the URDF's visual geometry).
+    (for a visualizer: the URDF's visual geometry), its encoders on the ``encoders`` side of the drivetrain
+    (``motor``, ``link`` or ``both``; the same on rigid joints and on the linear plant).
 
     This is the one place the nonlinear arm is built, so the arm's ``drivetrain`` section
     (:mod:`arm_drake.systems.drivetrain`) applies wherever it runs.  The linear plant is the design
@@ -135,7 +139,7 @@ def AddPlant(builder: DiagramBuilder, plant: str, model, arm=None, *, with_scene
                           state=system.get_output_port())
     if arm is None:
         raise ModelError("arm: the nonlinear plant needs the arm's parameters")
-    parts = AddDrivetrainArm(builder, arm, with_scene_graph=with_scene_graph)
+    parts = AddDrivetrainArm(builder, arm, with_scene_graph=with_scene_graph, encoders=encoders)
     motor_sys = parts.pop("motor_inertia")
     init_parts = parts.pop("init")
     system = parts["plant"]

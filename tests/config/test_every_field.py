@@ -73,6 +73,13 @@ def _nonlinear_steps(s):
     return _steps(s, "nonlinear")
 
 
+def _elastic_steps(s):
+    """The nonlinear steps on elastic joints, where the encoders' side matters (on rigid joints it reads the
+    same state: tests/systems/test_remedies.py)."""
+    arm = dataclasses.replace(s.arm, drivetrain=ad.Drivetrain(joint_stiffness_Nm_per_rad=[2000.0] * 3))
+    return _steps(dataclasses.replace(s, arm=arm), "nonlinear")
+
+
 def _drivetrain_job(s):
     """What `experiment drivetrain` runs: each case's drivetrain, the units and sweeps, the designs, each run."""
     from arm_drake.experiments.drivetrain import CASES, case_drivetrain, drivetrain_units
@@ -317,6 +324,10 @@ FIELDS = {
     "implementation.velocity_filter_hz": ("implementation: {sample_period_s: 0.01, velocity_source: difference, "
                                           "velocity_filter_hz: 20}", _sampled),
     "implementation.gain": ("implementation: {sample_period_s: 0.01, gain: discrete}", _sampled),
+    "implementation.encoders": ("implementation: {encoders: both}", _elastic_steps),
+    "design.friction_compensation": ("design: {friction_compensation: {viscous_Nm_s_per_rad: [0.1, 0.1, 0.1], "
+                                     "coulomb_Nm: [0.2, 0.2, 0.2]}}", _nonlinear_steps),
+    "design.disturbance_observer": ("design: {disturbance_observer: {bandwidth_hz: 3}}", _nonlinear_steps),
     "digital.sample_rates_hz": ("digital: {sample_rates_hz: [100.0]}", _digital),
     "digital.velocity_sources": ("digital: {velocity_sources: [difference]}", _digital),
     "digital.designs": ("digital: {designs: [lqr]}", _digital),

@@ -1,0 +1,189 @@
+"""The remedies for the arm as it is: friction compensation and a disturbance observer (options of the
+``design`` section around any kind), and the ``drivetrain_experiment``'s remedy designs, with their validation.
+
+Where the encoders sit is ``implementation.encoders`` (:mod:`.implementation`).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Optional
+
+from ..errors import ConfigError
+from .checks import check_finite, check_list, check_positive
+from .constants import NUM_JOINTS
+from .drivetrain import DEFAULT_STICTION_VELOCITY
+
+#: What drives a friction compensation's velocity (``velocity``).
+FRICTION_VELOCITIES = ("measured", "reference", "blend")
+#: The largest factor a friction model may be scaled by (a sweep of a wrong model stays a friction model).
+MAX_FRICTION_SCALE = 10.0
+#: The narrowest smooth sign a compensation may use [rad/s]: narrower makes the law a relay the integrator
+#: steps through at its smallest step, and measured-velocity compensation chatter.
+MIN_SIGN_WIDTH = 1e-4
+#: The widest disturbance-observer bandwidth [Hz]: beyond it the observer is stiffer than the arm's
+#: fastest dynamics the runs resolve.
+MAX_OBSERVER_BANDWIDTH_HZ = 1000.0
+#: The largest identification file a friction compensation reads [bytes] (``identify --json`` is a few kB).
+MAX_IDENTIFICATION_BYTES = 1_000_000
+
+
+@dataclass(kw_only=True)
+class FrictionCompensation:
+    """A feedforward torque that cancels the drivetrain's friction, added to any kind's command.
+
+    ``tau_ff = scale (b v + F_c tanh(v / sign_width))`` per joint, with ``v`` the velocity named by
+    ``velocity``:
+
+    - ``measured`` (the default): the velocity the law acts on (measured, or its estimate). It is the one
+      that knows where a joint moves when the reference stands still, as in every step of the report; its
+      chatter about rest (on a sampled or noisy velocity) is what a wider ``sign_width_rad_per_s`` trades
+      against the friction it leaves uncancelled at low speed.
+    - ``reference``: the reference's velocity (a trajectory's q_d'). Noise-free, but nothing while the
+      reference stands still: a step gets no compensation.
+    - ``blend``: ``s v_ref + (1 - s) v`` with ``s = tanh((v_ref / sign_width)^2)``: the reference's
+      velocity while it moves, the measured one at rest.
+
+    The model is the arm's own ``arm.drivetrain`` values (the default), the fields below, or the friction
+    of an ``identify --json`` file.
+
+    Attributes
+    ----------
+    viscous_Nm_s_per_rad, coulomb_Nm : list of 3 float, optional
+        The model's viscous [N m s/rad] and Coulomb [N m] friction (>= 0), both or neither; null: the
+        arm's ``arm.drivetrain`` (or ``identification``).
+    identification : str, optional
+        An ``identify --json`` output: its ``friction`` estimates are the model (negative ones as 0).
+    sign_width_rad_per_s : float, optional
+        The smooth sign's width [rad/s] (>= 1e-4); null: the model's own, ``arm.drivetrain``'s
+        ``stiction_velocity_rad_per_s`` (with the fields or an identification, the drivetrain's default
+        1e-3 rad/s).
+    scale : float
+        The model's over- (> 1) or under-estimate (< 1) (0 to 10): what a wrong model costs.
+    velocity : str
+        ``measured``, ``reference`` or ``blend``.
+    """
+
+    viscous_Nm_s_per_rad: Optional[list[float]] = None
+    coulomb_Nm: Optional[list[float]] = None
+    identification: Optional[str] = None
+    sign_width_rad_per_s: Optional[float] = None
+    scale: float = 1.0
+    velocity: str = "measured"
+
+    def validate(self, path: str) -> None:
+        """Check the values; ConfigError naming ``path.<field>``."""
+        if (self.viscous_Nm_s_per_rad is None) != (self.coulomb_Nm is None):
+            raise ConfigError(f"{path}.coulomb_Nm: the model's viscous and Coulomb friction are set together; "
+                              "expected both lists or neither (the arm's own drivetrain)")
+        if self.coulomb_Nm is not None:
+            if self.identification is not None:
+                raise ConfigError(f"{path}.identification: the model is the fields or an identification, not "
+                                  "both; expected identification: null")
+            for name in ("viscous_Nm_s_per_rad", "coulomb_Nm"):
+                for i, v in enumerate(check_list(getattr(self, name), NUM_JOINTS, f"{path}.{name}")):
+                    if v < 0:
+                        raise ConfigError(f"{path}.{name}[{i}]: expected a friction >= 0, got {v}")
+        if self.identification is not None:
+            identified_friction(self.identification, f"{path}.identification")
+        if self.sign_width_rad_per_s is not None:
+            w = check_finite(self.sign_width_rad_per_s, f"{path}.sign_width_rad_per_s")
+            if not w >= MIN_SIGN_WIDTH:
+                raise ConfigError(f"{path}.sign_width_rad_per_s: expected a width >= {MIN_SIGN_WIDTH:g} rad/s "
+                                  f"(or null: the drivetrain's own), got {w}")
+        s = check_finite(self.scale, f"{path}.scale")
+        if not 0.0 <= s <= MAX_FRICTION_SCALE:
+            raise ConfigError(f"{path}.scale: expected a factor from 0 to {MAX_FRICTION_SCALE:g}, got {s}")
+        if self.velocity not in FRICTION_VELOCITIES:
+            raise ConfigError(f"{path}.velocity: expected one of {', '.join(FRICTION_VELOCITIES)}, got "
+                              f"{self.velocity!r}")
+
+    def model(self, drivetrain) -> tuple[list[float], list[float], list[float]]:
+        """(viscous [N m s/rad], Coulomb [N m], sign widths [rad/s]) per joint, before ``scale``: the fields,
+        the identification's, or ``drivetrain``'s (an :class:`~arm_drake.config.drivetrain.Drivetrain`)."""
+        own = self.coulomb_Nm is None and self.identification is None
+        if self.sign_width_rad_per_s is not None:
+            widths = [float(self.sign_width_rad_per_s)] * NUM_JOINTS
+        else:
+            widths = ([float(v) for v in drivetrain.stiction_velocity_rad_per_s] if own
+                      else [DEFAULT_STICTION_VELOCITY] * NUM_JOINTS)
+        if self.coulomb_Nm is not None:
+            return [float(v) for v in self.viscous_Nm_s_per_rad], [float(v) for v in self.coulomb_Nm], widths
+        if self.identification is not None:
+            return (*identified_friction(self.identification, "identification"), widths)
+        return ([float(v) for v in drivetrain.viscous_friction_Nm_s_per_rad],
+                [float(v) for v in drivetrain.coulomb_friction_Nm], widths)
+
+
+def identified_friction(filename: str, name: str) -> tuple[list[float], list[float]]:
+    """(viscous, Coulomb) per joint from an ``identify --json`` file, negative estimates as 0.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``name`` for a file that cannot be read or is not ``identify``'s output.
+    """
+    path = Path(filename)
+    try:
+        if not path.is_file():
+            raise ConfigError(f"{name}: {filename!r} is not a file; expected the output of identify --json")
+        with open(path, "rb") as fh:
+            raw = fh.read(MAX_IDENTIFICATION_BYTES + 1)
+    except OSError as exc:
+        raise ConfigError(f"{name}: cannot read {filename!r} ({exc.strerror})") from None
+    if len(raw) > MAX_IDENTIFICATION_BYTES:
+        raise ConfigError(f"{name}: {filename!r} is larger than {MAX_IDENTIFICATION_BYTES} bytes; expected the "
+                          "output of identify --json")
+    try:
+        data = json.loads(raw.decode("utf-8"))
+        rows = data["friction"]
+        by_joint = {int(r["joint"]): (float(r["viscous_Nm_s_per_rad"]), float(r["coulomb_Nm"])) for r in rows}
+        values = [by_joint[j + 1] for j in range(NUM_JOINTS)]
+    except (UnicodeDecodeError, ValueError, KeyError, TypeError, AttributeError):
+        raise ConfigError(f"{name}: {filename!r} is not the output of identify --json (expected a 'friction' list "
+                          "with viscous_Nm_s_per_rad and coulomb_Nm of joints 1 to 3)") from None
+    for j, (b, fc) in enumerate(values):
+        if not (math.isfinite(b) and math.isfinite(fc)):
+            raise ConfigError(f"{name}: joint {j + 1}'s friction in {filename!r} is not finite; expected a fit "
+                              "identify wrote")
+    return [max(0.0, b) for b, _ in values], [max(0.0, fc) for _, fc in values]
+
+
+@dataclass(kw_only=True)
+class DisturbanceObserver:
+    """An extended-state observer of a lumped input disturbance d (friction, gravity error, load), which the
+    law cancels: u = law(x_hat) - d_hat.
+
+    On the design model with d' = 0 (``x' = A x + B (u + d)``, ``y = C x``) a Luenberger observer of
+    [x; d] from the measured angles: the state part's poles at ``state_factor`` x the design's loop poles
+    (the report's observer), the disturbance's three at -2 pi ``bandwidth_hz`` x (1, 1.1, 1.2).
+
+    Attributes
+    ----------
+    bandwidth_hz : float
+        How fast d_hat follows d [Hz] (> 0, at most 1000).
+    state_factor : float
+        The state part's poles over the design's (> 0).
+    """
+
+    bandwidth_hz: float = 2.0
+    state_factor: float = 5.0
+
+    def validate(self, path: str) -> None:
+        """Check the values; ConfigError naming ``path.<field>``."""
+        check_positive(self.bandwidth_hz, f"{path}.bandwidth_hz", "a bandwidth [Hz]")
+        if self.bandwidth_hz > MAX_OBSERVER_BANDWIDTH_HZ:
+            raise ConfigError(f"{path}.bandwidth_hz: expected at most {MAX_OBSERVER_BANDWIDTH_HZ:g} Hz, got "
+                              f"{self.bandwidth_hz}")
+        check_positive(self.state_factor, f"{path}.state_factor", "a factor")
+
+    def disturbance_poles(self) -> list[float]:
+        """The observer's three disturbance poles [1/s]."""
+        w = 2.0 * math.pi * float(self.bandwidth_hz)
+        return [-w, -1.1 * w, -1.2 * w]
+
+
+__all__ = ["DisturbanceObserver", "FRICTION_VELOCITIES", "FrictionCompensation", "identified_friction"]
