@@ -9,8 +9,9 @@ from typing import Optional
 from ..errors import ConfigError
 from .checks import check_finite
 from .constants import NUM_JOINTS
-from .controllers import check_kind_list
+from .controllers import CONTROLLER_SCHEMAS, check_kind_list
 from .drivetrain import DEFAULT_STICTION_VELOCITY, Drivetrain, Motor, validate_drivetrain
+from .remedies import Remedy, default_remedies
 from .simulation import Simulation, sweep_simulation, validate_simulation
 
 
@@ -51,6 +52,10 @@ class DrivetrainExperiment:
     designs : list of str, optional
         The registered controller kinds each case runs, designed on the nominal arm at the gravity-compensated
         equilibrium; None (the default): every registered kind.
+    remedies : list of Remedy
+        Designs with remedies (friction compensation, a disturbance observer, the encoders' side), each run
+        on every case beside ``designs`` (at most 32): by default each remedy on pole placement and on
+        integral action.
     sweep_designs : list of str
         The kinds each sweep runs (they run the cases too): the report's pole placement and integral action,
         whose stiction and hunting the sweeps are for.
@@ -74,6 +79,7 @@ class DrivetrainExperiment:
     joint_stiffness_Nm_per_rad: float = 5000.0
     motor: Motor = field(default_factory=Motor)
     designs: Optional[list[str]] = None
+    remedies: list[Remedy] = field(default_factory=default_remedies)
     sweep_designs: list[str] = field(default_factory=lambda: ["pole_placement", "integral"])
     coulomb_sweep_Nm: list[float] = field(default_factory=lambda: [0.01, 0.03, 0.1, 0.3, 1.0])
     backlash_sweep_rad: list[float] = field(default_factory=lambda: [0.0002, 0.0005, 0.001, 0.002, 0.005, 0.01])
@@ -87,6 +93,8 @@ class DrivetrainExperiment:
 
 #: The most values a drivetrain sweep may have (each one run per design and step).
 MAX_SWEEP_VALUES = 16
+#: The most remedy designs (each one runs every case).
+MAX_REMEDIES = 32
 
 
 def validate_drivetrain_experiment(e: DrivetrainExperiment, p: str = "drivetrain_experiment") -> None:
@@ -108,6 +116,17 @@ def validate_drivetrain_experiment(e: DrivetrainExperiment, p: str = "drivetrain
     if e.designs is not None:
         check_kind_list(e.designs, f"{p}.designs")
     check_kind_list(e.sweep_designs, f"{p}.sweep_designs")
+    if len(e.remedies) > MAX_REMEDIES:
+        raise ConfigError(f"{p}.remedies: expected at most {MAX_REMEDIES} designs, got {len(e.remedies)}")
+    names = set()
+    for i, remedy in enumerate(e.remedies):
+        if remedy.kind not in CONTROLLER_SCHEMAS:
+            raise ConfigError(f"{p}.remedies[{i}].kind: expected one of {', '.join(CONTROLLER_SCHEMAS)}, got "
+                              f"{remedy.kind!r}")
+        remedy.validate(f"{p}.remedies[{i}]")
+        if remedy.name in names:
+            raise ConfigError(f"{p}.remedies[{i}]: expected each design once, got {remedy.name} again")
+        names.add(remedy.name)
     for name in ("coulomb_sweep_Nm", "backlash_sweep_rad", "stiffness_sweep_Nm_per_rad", "current_limit_sweep_A"):
         values = getattr(e, name)
         if not 1 <= len(values) <= MAX_SWEEP_VALUES:
@@ -120,4 +139,4 @@ def validate_drivetrain_experiment(e: DrivetrainExperiment, p: str = "drivetrain
     validate_simulation(e.simulation, f"{p}.simulation")
 
 
-__all__ = ["DrivetrainExperiment", "MAX_SWEEP_VALUES", "validate_drivetrain_experiment"]
+__all__ = ["DrivetrainExperiment", "MAX_REMEDIES", "MAX_SWEEP_VALUES", "validate_drivetrain_experiment"]

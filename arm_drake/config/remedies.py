@@ -4,8 +4,6 @@
 Where the encoders sit is ``implementation.encoders`` (:mod:`.implementation`).
 """
 
-from __future__ import annotations
-
 import json
 import math
 from dataclasses import dataclass
@@ -186,4 +184,70 @@ class DisturbanceObserver:
         return [-w, -1.1 * w, -1.2 * w]
 
 
-__all__ = ["DisturbanceObserver", "FRICTION_VELOCITIES", "FrictionCompensation", "identified_friction"]
+#: Where the encoders sit, as a remedy's name says it.
+ENCODER_NAMES = {"motor": None, "link": "link_encoders", "both": "dual_encoders"}
+
+
+@dataclass(kw_only=True)
+class Remedy:
+    """A design of the drivetrain experiment with remedies: a registered kind with friction compensation, a
+    disturbance observer and the encoders' side, in any combination.
+
+    Attributes
+    ----------
+    kind : str
+        A registered controller kind (designed as the experiment's other designs).
+    friction_compensation : FrictionCompensation, optional
+        Its model the case's drivetrain (the friction the arm has), unless it has its own.
+    disturbance_observer : DisturbanceObserver, optional
+    encoders : str
+        ``motor``, ``link`` or ``both`` (dual encoders).
+    """
+
+    kind: str = "pole_placement"
+    friction_compensation: Optional[FrictionCompensation] = None
+    disturbance_observer: Optional[DisturbanceObserver] = None
+    encoders: str = "motor"
+
+    @property
+    def name(self) -> str:
+        """``kind+friction_compensation+disturbance_observer+dual_encoders`` (the remedies it has)."""
+        parts = [self.kind, "friction_compensation" if self.friction_compensation is not None else None,
+                 "disturbance_observer" if self.disturbance_observer is not None else None,
+                 ENCODER_NAMES.get(self.encoders)]
+        return "+".join(p for p in parts if p)
+
+    def options(self) -> dict:
+        """The keywords of ``MakeClosedLoopDiagram`` it sets."""
+        return {"friction_compensation": self.friction_compensation,
+                "disturbance_observer": self.disturbance_observer, "encoders": self.encoders}
+
+    def validate(self, path: str) -> None:
+        """Check the remedies; ConfigError naming ``path.<field>``."""
+        if self.friction_compensation is not None:
+            self.friction_compensation.validate(f"{path}.friction_compensation")
+        if self.disturbance_observer is not None:
+            self.disturbance_observer.validate(f"{path}.disturbance_observer")
+        if self.encoders not in ENCODER_NAMES:
+            raise ConfigError(f"{path}.encoders: expected one of {', '.join(ENCODER_NAMES)}, got {self.encoders!r}")
+        if self.name == self.kind:
+            raise ConfigError(f"{path}: expected at least one remedy (friction_compensation, disturbance_observer, "
+                              f"encoders: link or both); the kind {self.kind!r} alone is drivetrain_experiment.designs'")
+
+
+def default_remedies() -> list:
+    """Each remedy on the report's pole placement and on integral action, and the two that combine."""
+    fc, dob = FrictionCompensation, DisturbanceObserver
+    out = []
+    for kind in ("pole_placement", "integral"):
+        out += [Remedy(kind=kind, friction_compensation=fc()), Remedy(kind=kind, disturbance_observer=dob()),
+                Remedy(kind=kind, encoders="both"), Remedy(kind=kind, encoders="both", friction_compensation=fc())]
+    # link encoders need the observer's velocity (the link's own, fed back, excites the spring: the runs
+    # diverge), and the two observers' remedies together
+    out += [Remedy(encoders="link", disturbance_observer=dob()),
+            Remedy(encoders="both", friction_compensation=fc(), disturbance_observer=dob())]
+    return out
+
+
+__all__ = ["DisturbanceObserver", "ENCODER_NAMES", "FRICTION_VELOCITIES", "FrictionCompensation", "Remedy",
+           "default_remedies", "identified_friction"]

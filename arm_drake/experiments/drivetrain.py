@@ -37,6 +37,7 @@ from ..errors import SimulationError, one_line
 from ..model.linearize import LinearModel, linear_model
 from ..systems.diagrams import MakeClosedLoopDiagram
 from ..systems.kinds import controller_kinds
+from .margins import margins_entry
 from .parallel import InlineExecutor, map_units
 from .progress import progress_bar
 from .sections import loop_sections
@@ -138,7 +139,8 @@ def limit_cycle(t, y, *, threshold: float) -> dict:
 @dataclass(frozen=True, kw_only=True)
 class DrivetrainJob:
     """What every unit needs, picklable: the scenario (its simulation the experiment's), the design model,
-    the designs (name, state feedback) and the units (case or sweep, value, design index)."""
+    the designs (name, state feedback, the remedies' loop keywords) and the units (case or sweep, value,
+    design index)."""
 
     scenario: Scenario
     model: LinearModel
@@ -147,17 +149,19 @@ class DrivetrainJob:
 
 
 def drivetrain_units(settings) -> tuple[list, list]:
-    """(the kinds designed, the units (case or effect, value or None, kind index)) of the experiment's
-    ``settings``: every case per kind, then every sweep value per swept kind, in growing severity."""
+    """(the designs: (name, kind, remedy or None), the units (case or effect, value or None, design index))
+    of the experiment's ``settings``: every case per kind and per remedy design, then every sweep value per
+    swept kind, in growing severity."""
     e = settings
     kinds = list(e.designs if e.designs is not None else controller_kinds())
     kinds += [k for k in e.sweep_designs if k not in kinds]  # a swept design runs the cases too (the ideal one)
-    units = [(case, None, i) for case in CASES for i in range(len(kinds))]
+    designs = [(k, k, None) for k in kinds] + [(r.name, r.kind, r) for r in e.remedies]
+    units = [(case, None, i) for case in CASES for i in range(len(designs))]
     swept = [kinds.index(k) for k in e.sweep_designs]
     for effect, (field_name, _, larger_worse) in SWEEPS.items():
         values = sorted(getattr(e, field_name), reverse=not larger_worse)
         units += [(effect, float(v), i) for v in values for i in swept]
-    return kinds, units
+    return designs, units
 
 
 def make_drivetrain_job(scenario: Scenario) -> DrivetrainJob:
@@ -170,8 +174,9 @@ def make_drivetrain_job(scenario: Scenario) -> DrivetrainJob:
     """
     e = scenario.drivetrain_experiment
     model = linear_model(scenario, "drake", "equilibrium")
-    kinds, units = drivetrain_units(e)
-    designs = tuple((kind, state_feedback_case(model, scenario, kind).sf) for kind in kinds)
+    named, units = drivetrain_units(e)
+    sfs = {kind: state_feedback_case(model, scenario, kind).sf for kind in dict.fromkeys(k for _, k, _ in named)}
+    designs = tuple((name, sfs[kind], {} if remedy is None else remedy.options()) for name, kind, remedy in named)
     run_scenario = dataclasses.replace(scenario, simulation=e.simulation)
     return DrivetrainJob(scenario=run_scenario, model=model, designs=designs, units=tuple(units))
 
@@ -187,7 +192,7 @@ def evaluate_unit(job: DrivetrainJob, index: int) -> tuple[dict, list | None]:
     """(JSON entry, the step runs or None) of unit ``index``: a run that fails or diverges is that unit's
     result (``status: failed`` and the reason). A pure function of its arguments."""
     case, value, i = job.units[index]
-    name, sf = job.designs[i]
+    name, sf, options = job.designs[i]
     s = job.scenario
     e = s.drivetrain_experiment
     arm = dataclasses.replace(s.arm, drivetrain=case_drivetrain(e, case, value))
@@ -196,7 +201,7 @@ def evaluate_unit(job: DrivetrainJob, index: int) -> tuple[dict, list | None]:
         entry["value"] = value
     try:
         cd = MakeClosedLoopDiagram(job.model, sf, plant="nonlinear", arm=arm,
-                                   torque_limits=loop_sections(s, "nonlinear")["torque_limits"])
+                                   torque_limits=loop_sections(s, "nonlinear")["torque_limits"], **options)
         steps = simulate_steps(cd, s)
     except SimulationError as exc:  # one unit's failure is its result; the others still run
         return {**entry, "status": "failed", "reason": one_line(exc)}, None
@@ -217,6 +222,7 @@ def evaluate_unit(job: DrivetrainJob, index: int) -> tuple[dict, list | None]:
         "limit_cycle_amplitude_rad": worst["amplitude_rad"],
         "limit_cycle_period_s": worst["period_s"],
         "limit_cycle_growth": worst["growth"],
+        "peak_torque_Nm": np.max([np.max(np.abs(r.u_applied), axis=1) for r in runs], axis=0).tolist(),
     })
     if runs[0].motor_current is not None:
         entry["peak_current_A"] = np.max([np.max(np.abs(r.motor_current), axis=1) for r in runs], axis=0).tolist()
@@ -250,7 +256,7 @@ def run_drivetrain(job: DrivetrainJob, *, executor=None, progress: bool = False)
         results += part
         bar.update(len(part))
     bar.close()
-    names = [n for n, _ in job.designs]
+    names = [d[0] for d in job.designs]
     cases, runs = {}, {}
     swept = [names[i] for i in dict.fromkeys(i for (_, value, i) in job.units if value is not None)]
     sweeps = {effect: {"parameter": SWEEPS[effect][1], "values": [], "designs": {n: [] for n in swept}}
@@ -281,14 +287,51 @@ def _thresholds(points, ideal: dict) -> dict:
     return {"ideal_pairs_meeting_spec": met, "fails_from": fails, "hunts_from": hunts}
 
 
+def design_margins(job: DrivetrainJob) -> list:
+    """Per design of ``job``, the multivariable disk margins at the plant input and output of the controller
+    that runs (its disturbance observer among it), on the rigid design model at the operating point.
+
+    The friction feedforward is left out: at rest its slope ``scale F_c / w`` cancels the drivetrain's own
+    friction slope ``F_c / w_s`` (the same for the drivetrain's own model), which the rigid design model does
+    not have; taken on that model alone it would read as a negative damping the arm never sees. The encoders'
+    side changes nothing on the rigid model."""
+    s = job.scenario
+    out = []
+    for name, sf, options in job.designs:
+        kind = sf.kind or name
+        entry, _ = margins_entry(job.model, Case(name=name, kind=kind, spec=None, sf=sf), plant="nonlinear",
+                                 arm=s.arm, disturbance_observer=options.get("disturbance_observer"))
+        out.append({"input_disk_margin": entry["input"]["multivariable"]["disk_margin"],
+                    "output_disk_margin": entry["output"]["multivariable"]["disk_margin"]})
+    return out
+
+
+def best_designs(cases: list, margins: dict) -> list:
+    """Per case, the design meeting the spec on the most pairs (ties: the larger disk margin at the plant
+    input, then the smaller peak torque), with what it costs: its peak torque [N m] (per joint) and its disk
+    margins (:func:`design_margins`)."""
+    out = []
+    for case in cases:
+        ok = [d for d in case["designs"] if d["status"] == "ok"]
+        if not ok:
+            out.append({"case": case["name"], "design": None})
+            continue
+        best = min(ok, key=lambda d: (-d["pairs_meeting_spec"], -margins[d["design"]]["input_disk_margin"],
+                                      max(d["peak_torque_Nm"])))
+        out.append({"case": case["name"], "design": best["design"], "pairs_meeting_spec": best["pairs_meeting_spec"],
+                    "peak_torque_Nm": best["peak_torque_Nm"], **margins[best["design"]]})
+    return out
+
+
 def run_drivetrain_experiment(ctx):
     """``arm-drake experiment drivetrain``: the cases and sweeps of ``drivetrain_experiment`` for its designs
-    (those of ``only`` among them), over the context's executor."""
+    and remedies (those of ``only`` among them), over the context's executor."""
     scenario = ctx.scenario
     if ctx.only is not None:
         e = scenario.drivetrain_experiment
         kinds = e.designs if e.designs is not None else controller_kinds()
         e = dataclasses.replace(e, designs=[k for k in kinds if k in ctx.only],
+                                remedies=[r for r in e.remedies if r.name in ctx.only],
                                 sweep_designs=[k for k in e.sweep_designs if k in ctx.only])
         scenario = dataclasses.replace(scenario, drivetrain_experiment=e)
     job = make_drivetrain_job(scenario)
@@ -296,11 +339,27 @@ def run_drivetrain_experiment(ctx):
     e = scenario.drivetrain_experiment
     head = payload_head("drivetrain", "nonlinear", job.model, scenario)
     head["spec"]["max_final_error_pct"] = e.max_final_error_pct
-    designs = [design_entry(Case(name=n, kind=n, spec=None, sf=sf), job.model) for n, sf in job.designs]
+    margins = design_margins(job)
+    remedies = {r.name: r for r in e.remedies}
+    designs = []
+    for (name, sf, options), m in zip(job.designs, margins):
+        entry = design_entry(Case(name=name, kind=sf.kind or name, spec=None, sf=sf), job.model)
+        remedy = remedies.get(name)
+        if remedy is not None:
+            entry["remedies"] = {"friction_compensation": None if remedy.friction_compensation is None
+                                 else dataclasses.asdict(remedy.friction_compensation),
+                                 "disturbance_observer": None if remedy.disturbance_observer is None
+                                 else dataclasses.asdict(remedy.disturbance_observer),
+                                 "encoders": remedy.encoders}
+        designs.append({**entry, "margins": m})
     payload = {**head, "step_rad": job.scenario.simulation.nonlinear_step, "t_final_s": e.simulation.t_final,
-               "designs": designs, **parts}
+               "designs": designs, **parts,
+               "best": best_designs(parts["cases"], {d["name"]: d["margins"] for d in designs}),
+               "margins_note": "multivariable disk margins of the controller that runs (its disturbance observer "
+                               "among it) on the rigid design model; a friction feedforward is left out (at rest "
+                               "its slope cancels the friction's, which that model does not have)"}
     return ExperimentResult(payload, {"drivetrain": runs})
 
 
-__all__ = ["CASES", "EFFECTS", "SWEEPS", "DrivetrainJob", "case_drivetrain", "drivetrain_units", "evaluate_unit", "evaluate_units",
+__all__ = ["CASES", "EFFECTS", "SWEEPS", "DrivetrainJob", "best_designs", "case_drivetrain", "design_margins", "drivetrain_units", "evaluate_unit", "evaluate_units",
            "limit_cycle", "make_drivetrain_job", "run_drivetrain", "run_drivetrain_experiment"]

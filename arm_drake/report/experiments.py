@@ -76,6 +76,11 @@ def settings_lines(payload: dict, *, markdown: bool = True) -> list[str]:
     return [f"* {line}" for line in out] + ([""] if out else [])
 
 
+def findings_lines(payload: dict) -> list[str]:
+    """What the run found, each part's sentences (:attr:`~arm_drake.report.parts.PartView.findings`)."""
+    return [line for v in part_views(payload) if v.findings is not None for line in v.findings(payload)]
+
+
 def experiment_heading(payload: dict) -> str:
     """What the experiment's table is of: the experiment and its plant, or, for the margins, the linear loop
     they are taken on."""
@@ -118,6 +123,9 @@ def experiment_text(payload: dict, width: int) -> str:
         return textwrap.fill(text, width, subsequent_indent="  ")
 
     lines = [fill(line) for line in settings_lines(payload, markdown=False)]
+    found = findings_lines(payload)
+    if found:
+        lines += ["", "Found:", *(fill(f"- {line}") for line in found), ""]
     for k, (caption, headers, rows) in enumerate(experiment_sections(payload)):
         if k:
             lines.append("")
@@ -132,6 +140,9 @@ def experiment_markdown(payload: dict, figures: list[Path], header: str | None =
 
     lines = [header or f"# arm-drake experiment {payload['experiment']} ({payload['plant']} plant)", ""]
     lines += settings_lines(payload)
+    found = findings_lines(payload)
+    if found:
+        lines += ["## Findings", "", *(f"* {line}" for line in found), ""]
     for caption, headers, rows in experiment_sections(payload):
         lines += [f"{caption}:", "", format_table(headers, rows, markdown=True), ""]
     for f in figures:
@@ -155,5 +166,5 @@ def write_experiment(result, scenario: Scenario, out: Path, *, executor=None) ->
     return target
 
 
-__all__ = ["experiment_figures", "experiment_heading", "experiment_markdown", "experiment_notes",
+__all__ = ["experiment_figures", "experiment_heading", "findings_lines", "experiment_markdown", "experiment_notes",
            "experiment_sections", "experiment_table", "experiment_text", "settings_lines", "write_experiment"]

@@ -62,7 +62,7 @@ def test_each_case_sets_its_effect_alone_and_all_sets_every_one():
 def short():
     """Pole placement, a 3 s horizon."""
     return ad.load_scenario(text="drivetrain_experiment: {designs: [pole_placement], sweep_designs: [pole_placement], "
-                                 "simulation: {t_final: 3.0}}")
+                                 "remedies: [], simulation: {t_final: 3.0}}")
 
 
 def _unit(job, case, value=None):
@@ -107,6 +107,7 @@ def small():
 drivetrain_experiment:
   designs: [pole_placement, lqr]
   sweep_designs: [pole_placement]
+  remedies: []
   mesh_stiffness_Nm_per_rad: 5000.0  # soft springs: the fewest integrator steps
   joint_stiffness_Nm_per_rad: 2000.0
   coulomb_sweep_Nm: [0.05, 2.0]
@@ -143,9 +144,15 @@ def test_the_sweeps_find_where_a_design_stops_meeting_the_spec_and_the_pool_chan
 
 
 def test_by_default_every_registered_kind_runs_the_cases_and_the_swept_ones_the_sweeps():
-    job = make_drivetrain_job(ad.default_scenario())
-    names = [n for n, _ in job.designs]
-    assert names == list(ad.controller_kinds())
+    s = ad.default_scenario()
+    job = make_drivetrain_job(s)
+    names = [n for n, _, _ in job.designs]
+    remedies = [r.name for r in s.drivetrain_experiment.remedies]
+    assert names == list(ad.controller_kinds()) + remedies
+    # each remedy on pole placement and on integral action
+    for kind in ("pole_placement", "integral"):
+        for remedy in ("friction_compensation", "disturbance_observer", "dual_encoders"):
+            assert f"{kind}+{remedy}" in remedies
     swept = {names[i] for (_, value, i) in job.units if value is not None}
     assert swept == {"pole_placement", "integral"}
     assert {(c, names[i]) for (c, v, i) in job.units if v is None} == {(c, n) for c in CASES for n in names}
@@ -184,3 +191,70 @@ robustness:
         pooled = ad.summarize(ad.run_sweep(job, 2, block=1, executor=pool))
     assert inline["n_valid"] == 2
     assert json.dumps(pooled, default=str, sort_keys=True) == json.dumps(inline, default=str, sort_keys=True)
+
+
+def _remedy_unit(job, case, design):
+    names = [n for n, _, _ in job.designs]
+    return next(i for i, u in enumerate(job.units) if u[0] == case and u[1] is None and names[u[2]] == design)
+
+
+@pytest.mark.slow
+def test_the_remedies_meet_the_spec_where_the_reports_design_does_not():
+    """The issue's targets at the cases' typical values: 9/9 with the friction, with the elasticity, with the
+    play on link-side (dual) encoders, and at least 7/9 with everything at once, where the report's pole
+    placement meets 0/9, 3/9, 0/9 and 0/9 (each count from the runs' own pairs)."""
+    s = ad.load_scenario(text="drivetrain_experiment: {designs: [pole_placement], sweep_designs: [pole_placement]}")
+    job = make_drivetrain_job(s)
+    for case, design, least in (("friction", "pole_placement+friction_compensation", 9),
+                                ("elasticity", "pole_placement+dual_encoders", 9),
+                                ("backlash", "pole_placement+dual_encoders", 9),
+                                ("all", "pole_placement+friction_compensation+dual_encoders", 7)):
+        entry, runs = evaluate_unit(job, _remedy_unit(job, case, design))
+        report, _ = evaluate_unit(job, _remedy_unit(job, case, "pole_placement"))
+        assert entry["pairs_meeting_spec"] >= least > report["pairs_meeting_spec"], (case, design)
+        # within 2 % of each target at the end, recomputed from the runs
+        ends = [abs(r.y[j, -1] - (r.amplitude if j == r.input - 1 else 0.0)) for r in runs for j in range(3)]
+        assert max(ends) == pytest.approx(entry["max_final_error_rad"])
+
+
+def test_link_encoders_without_an_observer_excite_the_spring():
+    """Why the link-encoder remedy has an observer: feeding back the link's own velocity through the spring
+    (non-collocated) diverges on the 5000 N m/rad joints, where dual encoders meet the spec."""
+    s = ad.load_scenario(text="drivetrain_experiment: {designs: [pole_placement], sweep_designs: [pole_placement], "
+                              "remedies: [{encoders: link}], simulation: {t_final: 2.0}}")
+    job = make_drivetrain_job(s)
+    entry, _ = evaluate_unit(job, _remedy_unit(job, "elasticity", "pole_placement+link_encoders"))
+    assert entry["status"] == "failed" and "diverged" in entry["reason"]
+
+
+def test_the_best_design_has_the_most_pairs_then_the_larger_margin_then_the_smaller_torque():
+    from arm_drake.experiments.drivetrain import best_designs
+
+    def d(name, pairs, torque):
+        return {"design": name, "status": "ok", "pairs_meeting_spec": pairs, "peak_torque_Nm": [torque, 1, 1]}
+
+    cases = [{"name": "friction", "designs": [d("a", 9, 12.0), d("b", 9, 11.0), d("c", 9, 10.0), d("e", 8, 1.0)]},
+             {"name": "all", "designs": [{"design": "a", "status": "failed", "reason": "x"}]}]
+    margins = {"a": {"input_disk_margin": 1.0, "output_disk_margin": 0.5},
+               "b": {"input_disk_margin": 1.0, "output_disk_margin": 0.4},
+               "c": {"input_disk_margin": 0.6, "output_disk_margin": 0.6},
+               "e": {"input_disk_margin": 1.5, "output_disk_margin": 0.6}}
+    best = best_designs(cases, margins)
+    assert best[0]["design"] == "b" and best[0]["input_disk_margin"] == 1.0 and best[0]["peak_torque_Nm"][0] == 11.0
+    assert best[1] == {"case": "all", "design": None}
+
+
+@pytest.mark.parametrize("text, message", [
+    ("[{kind: pole_placement}]", r"drivetrain_experiment\.remedies\[0\]: expected at least one remedy"),
+    ("[{kind: nothing, encoders: both}]", r"drivetrain_experiment\.remedies\[0\]\.kind: expected one of"),
+    ("[{encoders: both}, {encoders: both}]", r"drivetrain_experiment\.remedies\[1\]: expected each design once"),
+    ("[{encoders: wrist}]", r"drivetrain_experiment\.remedies\[0\]\.encoders: expected one of motor, link, both"),
+    ("[{disturbance_observer: {bandwidth_hz: 0}}]",
+     r"drivetrain_experiment\.remedies\[0\]\.disturbance_observer\.bandwidth_hz: expected"),
+    ("[{friction_compensation: {scale: .inf}}]",
+     r"drivetrain_experiment\.remedies\[0\]\.friction_compensation\.scale: expected a finite number"),
+])
+def test_a_bad_remedy_is_refused_naming_the_field(text, message):
+    with pytest.raises(ad.ConfigError, match=message):
+        ad.load_scenario(text=f"drivetrain_experiment: {{remedies: {text}}}")
+

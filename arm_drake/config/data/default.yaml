@@ -30,6 +30,9 @@ design:
   observer: !Luenberger                    # poles at factor x the controller poles; or !Kalman {} (W, V from noise)
     factor: 5.0
   estimation_error: [0.05, 0.05, 0.05, 0.0, 0.0, 0.0]  # x_hat(0) - x(0) of the Fig5 variant [rad, rad/s]
+  friction_compensation: null              # or {viscous_Nm_s_per_rad, coulomb_Nm | identification: FILE,
+                                           #     sign_width_rad_per_s, scale, velocity: measured|reference|blend}
+  disturbance_observer: null               # or {bandwidth_hz: 2.0, state_factor: 5.0}: the law cancels d_hat
 search:
   alpha1: [3.0, 5.0, 0.1]                  # [start, stop, step] [1/s], MATLAB's 3:0.1:5
   alpha2: [6.0, 8.0, 0.1]
@@ -108,6 +111,7 @@ implementation:                            # the controller as it runs on a proc
   velocity_source: ideal                   # ideal | difference (of encoder angles) | observer (discrete)
   velocity_filter_hz: null                 # first-order filter on differenced velocities [Hz]; null: none
   gain: emulation                          # emulation (the continuous K) | discrete (designed on the ZOH model)
+  encoders: motor                          # motor | link | both (link angle, motor velocity); elastic joints
 digital:                                   # arm-drake experiment digital
   sample_rates_hz: [5.0, 10.0, 20.0, 50.0, 200.0, 1000.0, 5000.0]
   velocity_sources: [ideal, difference, observer]
@@ -157,6 +161,17 @@ drivetrain_experiment:                     # arm-drake experiment drivetrain: on
     voltage_limit_V: [24.0, 24.0, 24.0]
     current_limit_A: [6.0, 6.0, 6.0]
   designs: null                            # each case's designs; null: every registered kind
+  remedies:                                # designs with remedies, each run on every case
+    - {kind: pole_placement, friction_compensation: {}}
+    - {kind: pole_placement, disturbance_observer: {}}
+    - {kind: pole_placement, encoders: both}
+    - {kind: pole_placement, encoders: both, friction_compensation: {}}
+    - {kind: integral, friction_compensation: {}}
+    - {kind: integral, disturbance_observer: {}}
+    - {kind: integral, encoders: both}
+    - {kind: integral, encoders: both, friction_compensation: {}}
+    - {kind: pole_placement, encoders: link, disturbance_observer: {}}
+    - {kind: pole_placement, encoders: both, friction_compensation: {}, disturbance_observer: {}}
   sweep_designs: [pole_placement, integral]  # each sweep's (they run the cases too)
   coulomb_sweep_Nm: [0.01, 0.03, 0.1, 0.3, 1.0]
   backlash_sweep_rad: [0.0002, 0.0005, 0.001, 0.002, 0.005, 0.01]

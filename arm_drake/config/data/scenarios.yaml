@@ -74,6 +74,7 @@ OneOfEverything:
   workspace: {cells: [2, 2], q1_offsets_rad: [-0.3, 0.3], q2_offsets_rad: [-0.3, 0.3],
               designs: [pole_placement, gravity_compensated]}
   drivetrain_experiment: {designs: [pole_placement], sweep_designs: [pole_placement], coulomb_sweep_Nm: [0.1],
+                          remedies: [{friction_compensation: {}, encoders: both}],
                           backlash_sweep_rad: [0.001], stiffness_sweep_Nm_per_rad: [10000.0],
                           current_limit_sweep_A: [3.0], simulation: {t_final: 2.0}}
   identification: {duration_s: 6.0, seed: 3, candidates: 10}

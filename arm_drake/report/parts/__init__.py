@@ -44,6 +44,9 @@ class PartView:
         them, the terminal prints them).
     notes : callable, optional
         ``notes(payload) -> [(caption, headers, rows), ...]``: tables the terminal text adds below the others.
+    findings : callable, optional
+        ``findings(payload) -> [str, ...]``: what the run found, one sentence a line, from its JSON
+        (``report.md`` lists them before the tables, the terminal prints them after the settings).
     """
 
     name: str
@@ -52,6 +55,7 @@ class PartView:
     figures: Callable | None = None
     settings: Callable | None = None
     notes: Callable | None = None
+    findings: Callable | None = None
 
 
 _VIEWS: dict[str, PartView] = {}
