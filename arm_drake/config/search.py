@@ -20,6 +20,10 @@ class Search:
         Spec on overshoot [%] (5); > 0.
     max_settling_time_s : float
         Spec on the 2 % settling time [s] (3); > 0.
+    max_final_error_pct : float
+        A pair that settles farther than this % of its step from its target is reported as settled off
+        target (2; > 0): the settling band is about where the response ends, which friction or a play can
+        leave short of the target.
     placement : str
         ``robust`` (the report's: Tits-Yang, as python-control's ``place``) or
         ``decoupling`` (each pole pair on its own joint, closed form: see
@@ -31,6 +35,7 @@ class Search:
     alpha3: list[float] = three(6.0, 8.0, 0.1)
     max_overshoot_pct: float = 5.0
     max_settling_time_s: float = 3.0
+    max_final_error_pct: float = 2.0
     placement: str = "robust"
 
     def grids(self):
@@ -62,6 +67,7 @@ def validate_search(sr: Search) -> None:
             )
     check_positive(sr.max_overshoot_pct, "search.max_overshoot_pct")
     check_positive(sr.max_settling_time_s, "search.max_settling_time_s")
+    check_positive(sr.max_final_error_pct, "search.max_final_error_pct")
     if sr.placement not in SEARCH_PLACEMENTS:
         raise ConfigError(f"search.placement: expected one of {', '.join(SEARCH_PLACEMENTS)}, "
                           f"got {sr.placement!r}")

@@ -215,6 +215,7 @@ def evaluate_unit(job: DrivetrainJob, index: int) -> tuple[dict, list | None]:
     entry.update({
         "status": "ok",
         "pairs_meeting_spec": sum(_pair_meets(p, s.search, e.max_final_error_pct) for p in pairs),
+        "pairs_settled_off_target": sum(p["settled"] and p["final_error_pct"] > e.max_final_error_pct for p in pairs),
         "max_final_error_rad": float(final_error),
         "max_settling_time_s": None if any(v is None for v in settling) else float(max(settling)),
         "max_overshoot_pct": float(max(p["overshoot_pct"] for p in pairs)),

@@ -37,6 +37,31 @@ ZERO_FINAL_RTOL = 1e-6
 ZERO_RESPONSE_TOL = 1e-9
 
 
+#: How a response that never settles, and one that settles away from its target, are said everywhere (the
+#: tables, the JSON's ``settling``, the figures).
+NOT_SETTLED = "not settled"
+OFF_TARGET = "settled off target"
+#: The final error beyond which a settled pair is off target, when no spec says (``search.max_final_error_pct``).
+DEFAULT_MAX_FINAL_ERROR_PCT = 2.0
+
+
+def settling_verdict(settled: bool, final_error_pct: float, max_final_error_pct: float) -> str:
+    """``settled``, :data:`OFF_TARGET` (settled, but ending more than ``max_final_error_pct`` % of its step
+    from its target: friction stopped it short, a spring or a play holds it off) or :data:`NOT_SETTLED`."""
+    if not settled:
+        return NOT_SETTLED
+    return OFF_TARGET if final_error_pct > max_final_error_pct else "settled"
+
+
+def settling_cell(pair: dict):
+    """A pair's settling time [s] for a table, or its verdict in words when it did not settle on its target
+    (with how far off it ended)."""
+    verdict = pair.get("settling", "settled" if pair["settled"] else NOT_SETTLED)
+    if verdict == OFF_TARGET:
+        return f"{pair['settling_time_s']:.3g} s, {OFF_TARGET} ({pair['final_error_pct']:.3g} % off)"
+    return NOT_SETTLED if verdict == NOT_SETTLED else pair["settling_time_s"]
+
+
 def count_meeting_spec(pairs, spec) -> int:
     """How many of the step pairs (JSON entries) settled within ``spec.max_settling_time_s`` with an overshoot
     of at most ``spec.max_overshoot_pct``."""

@@ -21,7 +21,7 @@ from ..config.simulation import SimulatorConfig
 from ..errors import ArgumentError, SimulationError, one_line, raise_if_stopped
 from ..systems.diagrams import ControlDiagram
 from .integrator import apply_simulator_config
-from .metrics import PAIRS, step_metrics
+from .metrics import DEFAULT_MAX_FINAL_ERROR_PCT, PAIRS, settling_verdict, step_metrics
 
 
 @dataclass(kw_only=True)
@@ -399,13 +399,23 @@ class DiagramMetrics:
     runs: list
     limits: dict | None = None
     peak_u_applied: dict | None = None
+    max_final_error_pct: float = DEFAULT_MAX_FINAL_ERROR_PCT
+
+    def verdict(self, pair) -> str:
+        """The pair's ``settled``, ``settled off target`` or ``not settled``
+        (:func:`~arm_drake.experiments.metrics.settling_verdict`)."""
+        m = self.metrics[pair]
+        return settling_verdict(m.settled, 100.0 * m.steady_state_error, self.max_final_error_pct)
 
     def payload(self) -> dict:
-        """``pairs`` (each with ``peak_command_Nm_per_rad`` and ``peak_applied_Nm_per_rad``) and ``limits``."""
+        """``pairs`` (each with ``final_error_pct``, |final - target| in % of the step, ``settling``: its
+        verdict, ``peak_command_Nm_per_rad`` and ``peak_applied_Nm_per_rad``) and ``limits``."""
         applied = self.peak_u_applied or self.peak_u
         out = {
             "pairs": [
-                {"input": i, "output": j, **self.metrics[(i, j)].as_dict(), "peak_command_Nm_per_rad": self.peak_u[i],
+                {"input": i, "output": j, **self.metrics[(i, j)].as_dict(),
+                 "final_error_pct": 100.0 * self.metrics[(i, j)].steady_state_error,
+                 "settling": self.verdict((i, j)), "peak_command_Nm_per_rad": self.peak_u[i],
                  "peak_applied_Nm_per_rad": applied[i]}
                 for (i, j) in PAIRS
             ]
@@ -498,9 +508,11 @@ def simulate_steps(cd, scenario: Scenario, estimation_error=None, setup=None) ->
     check_control_diagram(cd)
     sim = scenario.simulation
     amp = sim.nonlinear_step if cd.loop.plant_kind == "nonlinear" else 1.0
-    return simulate_all(cd, amp, sim.t_final, estimation_error=estimation_error,
-                        simulator_config=integrator_for(cd, sim), log_period=sim.log_period,
-                        divergence_bound=sim.divergence_bound, setup=setup)
+    res = simulate_all(cd, amp, sim.t_final, estimation_error=estimation_error,
+                       simulator_config=integrator_for(cd, sim), log_period=sim.log_period,
+                       divergence_bound=sim.divergence_bound, setup=setup)
+    res.max_final_error_pct = float(scenario.search.max_final_error_pct)
+    return res
 
 
 #: The longest integrator step of a sampled run [s]: the torque is constant within a sample, so a fixed-step

@@ -23,6 +23,7 @@ import dataclasses
 import math
 
 from ..config.schema import Scenario
+from ..experiments.metrics import NOT_SETTLED
 from ..experiments.parallel import InlineExecutor
 from ..experiments.robustness import make_job, run_sweep, summarize
 from ..experiments.suite import run_experiment
@@ -97,7 +98,7 @@ def bottom_line_findings(results: dict, beyond: dict, spec) -> list[dict]:
             sentence=f"On the nonlinear arm at the pose, the report's design meets the spec (overshoot <= "
                      f"{spec.max_overshoot_pct:g} %, settling <= {spec.max_settling_time_s:g} s) on {n}/9 pairs: "
                      f"worst overshoot {_fmt(worst_os)} %, worst settling time "
-                     f"{_fmt(worst_ts) + ' s' if worst_ts is not None else 'not settled'}")
+                     f"{_fmt(worst_ts) + ' s' if worst_ts is not None else NOT_SETTLED}")
 
     slow = ev["slowest_rate_meeting_spec_hz"]
     tried = ", ".join(f"{r:g}" for r in ev["digital_rates_hz"])

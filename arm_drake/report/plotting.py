@@ -13,7 +13,13 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from ..config.schema import Scenario
-from ..experiments.metrics import ExactStepResponse
+from ..experiments.metrics import (
+    DEFAULT_MAX_FINAL_ERROR_PCT,
+    NOT_SETTLED,
+    OFF_TARGET,
+    ExactStepResponse,
+    settling_verdict,
+)
 from ..experiments.parallel import ProcessPool
 from ..experiments.tracking import desired_angles
 from ..fileio import write_bytes_atomic
@@ -100,7 +106,7 @@ def legend_outside(fig, axes, *, ncol: int = 4, **kwargs):
 
 
 def step_grid(series: dict, stem, title: str, *, settle_max: float = 3.0, os_max: float = 5.0, metrics=None,
-              merge_rtol: float = 1e-6):
+              merge_rtol: float = 1e-6, max_final_error_pct: float = DEFAULT_MAX_FINAL_ERROR_PCT):
     """A 3x3 grid: row = output, column = input.
 
     Parameters
@@ -108,7 +114,8 @@ def step_grid(series: dict, stem, title: str, *, settle_max: float = 3.0, os_max
     series : dict
         label -> (t, Y) with Y of shape (T, 3 outputs, 3 inputs).
     metrics : dict, optional
-        (input, output) -> StepMetrics of the first series, annotated per panel.
+        (input, output) -> StepMetrics of the first series, annotated per panel (a pair that did not settle
+        on its target, within ``max_final_error_pct`` % of its step, says so).
     merge_rtol : float
         Series within this of each other (relative to the largest value) are drawn once, named together
         (:func:`merge_close_series`): two identical designs would hide each other.
@@ -129,7 +136,10 @@ def step_grid(series: dict, stem, title: str, *, settle_max: float = 3.0, os_max
             ax.grid(alpha=0.3)
             if metrics is not None:
                 m = metrics[(i + 1, j + 1)]
-                ax.text(0.98, 0.05, f"OS {m.overshoot_pct:.3g}%\nTs {m.settling_time_s:.3f}s",
+                verdict = settling_verdict(m.settled, 100.0 * m.steady_state_error, max_final_error_pct)
+                ts = NOT_SETTLED if verdict == NOT_SETTLED else f"{m.settling_time_s:.3f}s"
+                off = (f"\n{OFF_TARGET} ({100.0 * m.steady_state_error:.3g} % off)" if verdict == OFF_TARGET else "")
+                ax.text(0.98, 0.05, f"OS {m.overshoot_pct:.3g}%\nTs {ts}{off}",
                         transform=ax.transAxes, ha="right", va="bottom", fontsize=8)
             if j == 2:
                 ax.set_xlabel("t [s]")
@@ -543,7 +553,7 @@ def write_diagram_outputs(cd, res, scenario: Scenario, out) -> list[Path]:
     paths = step_grid({cd.name: runs_series(res.runs)}, out / f"{cd.name}_steps",
                       f"{cd.name}: step responses (step {amp} rad, normalized)",
                       settle_max=scenario.search.max_settling_time_s, os_max=scenario.search.max_overshoot_pct,
-                      metrics=res.metrics)
+                      metrics=res.metrics, max_final_error_pct=scenario.search.max_final_error_pct)
     if info["note"]:  # graphviz missing: say so, on stderr (stdout may carry JSON)
         import sys
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..experiments.metrics import NOT_SETTLED, settling_cell
 from .tables import format_table
 
 #: Said once above a table of input-output pairs.
@@ -41,7 +42,7 @@ def simulate_text(payload: dict) -> str:
         PAIR_NOTE,
         format_table(["pair", "overshoot %", "settling s", "rise s", "ss error", "peak command N m/rad",
                       "peak applied N m/rad"],
-                     [[f"{p['input']}-{p['output']}", p["overshoot_pct"], p["settling_time_s"],
+                     [[f"{p['input']}-{p['output']}", p["overshoot_pct"], settling_cell(p),
                        p["rise_time_s"] if p["rise_time_s"] is not None else "-", p["steady_state_error"],
                        p["peak_command_Nm_per_rad"], p["peak_applied_Nm_per_rad"]] for p in payload["pairs"]])])
 
@@ -64,7 +65,7 @@ def sample_text(payload: dict) -> str:
         lines += [f"{des['name']}:",
                   format_table(["pair", "overshoot %", "settling s", "ss error"],
                                [[f"{p['input']}-{p['output']}", "-" if p["overshoot_pct"] is None else p["overshoot_pct"],
-                                 p["settling_time_s"] if p["settled"] else "not settled",
+                                 p["settling_time_s"] if p["settled"] else NOT_SETTLED,
                                  "-" if p["steady_state_error"] is None else p["steady_state_error"]]
                                 for p in des["pairs"]])]
     return "\n".join(lines)

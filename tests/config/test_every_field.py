@@ -73,6 +73,11 @@ def _nonlinear_steps(s):
     return _steps(s, "nonlinear")
 
 
+def _step_verdicts(s):
+    """Each pair's settling verdict on the nonlinear arm (``settled``, ``settled off target``, ``not settled``)."""
+    return [p["settling"] for p in ad.simulate_steps(ad.build_for(s, "sf", "nonlinear"), s).payload()["pairs"]]
+
+
 def _elastic_steps(s):
     """The nonlinear steps on elastic joints, where the encoders' side matters (on rigid joints it reads the
     same state: tests/systems/test_remedies.py)."""
@@ -243,6 +248,7 @@ FIELDS = {
     "search.alpha3": ("search: {alpha3: [7.0, 7.3, 0.3]}", _search),
     "search.max_overshoot_pct": ("search: {max_overshoot_pct: 0.01}", _search),
     "search.max_settling_time_s": ("search: {max_settling_time_s: 0.9}", _search),
+    "search.max_final_error_pct": ("search: {max_final_error_pct: 0.01}", _step_verdicts),
     "search.placement": ("search: {placement: decoupling}", _search),
     "simulation.t_final": ("simulation: {t_final: 1.5}", _steps),
     "simulation.log_period": ("simulation: {log_period: 0.002}", _steps),

@@ -39,6 +39,7 @@ search:
   alpha3: [6.0, 8.0, 0.1]
   max_overshoot_pct: 5.0                   # spec [%]
   max_settling_time_s: 3.0                 # spec, 2 % band [s]
+  max_final_error_pct: 2.0                 # settled farther than this % of the step off: "settled off target"
   placement: robust                        # robust (Tits-Yang, the report's) | decoupling (one pair per joint)
 simulation:
   t_final: 6.0                             # per step response [s]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from ...config.schema import Scenario
+from ...experiments.metrics import NOT_SETTLED
 from . import PartView
 
 
@@ -12,7 +13,7 @@ def _runs_table(payload):
     rows = [[r["design"], r["velocity_source"], r["sample_rate_hz"], r["delay_samples"],
              r["encoder_counts_per_rev"] or "-", f"{r['n_meeting_spec']}/9",
              "diverged" if r.get("diverged") else r["max_overshoot_pct"],
-             "not settled" if r["max_settling_time_s"] is None else r["max_settling_time_s"],
+             NOT_SETTLED if r["max_settling_time_s"] is None else r["max_settling_time_s"],
              r.get("spectral_radius", "-")] for r in payload["runs"]]
     return headers, rows
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from ...config.schema import Scenario
+from ...experiments.metrics import NOT_SETTLED, OFF_TARGET
 from . import PartView
 
 
@@ -18,8 +19,11 @@ def drivetrain_table(payload: dict) -> tuple[list, list]:
                 continue
             cycle = (f"{d['limit_cycle_amplitude_rad']:.3g} rad, {d['limit_cycle_period_s']:.3g} s"
                      if d["limit_cycle"] else "none")
-            rows.append([case["name"], d["design"], f"{d['pairs_meeting_spec']}/9", d["max_final_error_rad"],
-                         "not settled" if d["max_settling_time_s"] is None else d["max_settling_time_s"],
+            off = d.get("pairs_settled_off_target", 0)
+            rows.append([case["name"], d["design"],
+                         f"{d['pairs_meeting_spec']}/9" + (f" ({off} {OFF_TARGET})" if off else ""),
+                         d["max_final_error_rad"],
+                         NOT_SETTLED if d["max_settling_time_s"] is None else d["max_settling_time_s"],
                          d["max_overshoot_pct"], cycle, max(d["peak_torque_Nm"]),
                          max(d["peak_current_A"]) if "peak_current_A" in d else "-",
                          max(d["peak_voltage_V"]) if "peak_voltage_V" in d else "-"])

@@ -3,12 +3,18 @@
 from __future__ import annotations
 
 from ...config.schema import Scenario
+from ...experiments.metrics import NOT_SETTLED, OFF_TARGET
 from . import PartView
 
 
 def worst_settling(pairs):
-    """The longest settling time of ``pairs``, or ``not settled`` if one has not."""
-    return max(p["settling_time_s"] for p in pairs) if all(p["settled"] for p in pairs) else "not settled"
+    """The longest settling time of ``pairs``, or ``not settled`` if one has not; with how many settled off
+    their target (:data:`~arm_drake.experiments.metrics.OFF_TARGET`)."""
+    if not all(p["settled"] for p in pairs):
+        return NOT_SETTLED
+    worst = max(p["settling_time_s"] for p in pairs)
+    off = sum(p.get("settling") == OFF_TARGET for p in pairs)
+    return f"{worst:.6g} ({off} {OFF_TARGET})" if off else worst
 
 
 def _columns(payload):
@@ -28,7 +34,8 @@ def step_figure(result, scenario: Scenario, stem, draw) -> None:
     steps = {k: plotting.runs_series(v["steps"]) for k, v in result.runs.items() if "steps" in v}
     if steps:
         draw(plotting.step_grid, steps, f"{stem}_steps", f"{result.payload['experiment']}: unit-normalized steps",
-             settle_max=spec.max_settling_time_s, os_max=spec.max_overshoot_pct)
+             settle_max=spec.max_settling_time_s, os_max=spec.max_overshoot_pct,
+             max_final_error_pct=spec.max_final_error_pct)
 
 
 VIEWS = (PartView(name="steps", columns=_columns, figures=step_figure),)
