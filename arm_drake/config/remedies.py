@@ -184,6 +184,9 @@ class DisturbanceObserver:
         return [-w, -1.1 * w, -1.2 * w]
 
 
+#: What a remedy design is made on (``Remedy.design_model``), and the kinds that design on the drivetrain's.
+DESIGN_MODELS = ("rigid", "drivetrain")
+DRIVETRAIN_MODEL_KINDS = ("pole_placement", "lqr")
 #: Where the encoders sit, as a remedy's name says it.
 ENCODER_NAMES = {"motor": None, "link": "link_encoders", "both": "dual_encoders"}
 
@@ -202,25 +205,40 @@ class Remedy:
     disturbance_observer : DisturbanceObserver, optional
     encoders : str
         ``motor``, ``link`` or ``both`` (dual encoders).
+    design_model : str
+        ``rigid`` (the report's model, as every design) or ``drivetrain``: pole placement or LQR on the
+        elastic arm's own 12-state linearization (Drake's ``Linearize`` of the plant the loop runs: the
+        springs and viscous friction), with an observer of the 12 states from the encoders' angles (the
+        motors', the links' or both). On rigid joints there are no springs: the rigid model.
+    spring_damping : float
+        With ``design_model: drivetrain`` and pole placement: the damping ratio the three spring modes are
+        placed at, their frequencies kept (0 to 1; the default adds a little to the springs' none).
     """
 
     kind: str = "pole_placement"
     friction_compensation: Optional[FrictionCompensation] = None
     disturbance_observer: Optional[DisturbanceObserver] = None
     encoders: str = "motor"
+    design_model: str = "rigid"
+    spring_damping: float = 0.02
 
     @property
     def name(self) -> str:
         """``kind+friction_compensation+disturbance_observer+dual_encoders`` (the remedies it has)."""
         parts = [self.kind, "friction_compensation" if self.friction_compensation is not None else None,
                  "disturbance_observer" if self.disturbance_observer is not None else None,
-                 ENCODER_NAMES.get(self.encoders)]
+                 ENCODER_NAMES.get(self.encoders),
+                 "drivetrain_model" if self.design_model == "drivetrain" else None]
         return "+".join(p for p in parts if p)
 
     def options(self) -> dict:
-        """The keywords of ``MakeClosedLoopDiagram`` it sets."""
-        return {"friction_compensation": self.friction_compensation,
-                "disturbance_observer": self.disturbance_observer, "encoders": self.encoders}
+        """The keywords of ``MakeClosedLoopDiagram`` it sets (and, for a design on the drivetrain's model,
+        ``design_model`` and ``spring_damping``, which the drivetrain experiment reads)."""
+        out = {"friction_compensation": self.friction_compensation,
+               "disturbance_observer": self.disturbance_observer, "encoders": self.encoders}
+        if self.design_model == "drivetrain":
+            out.update(design_model="drivetrain", spring_damping=self.spring_damping)
+        return out
 
     def validate(self, path: str) -> None:
         """Check the remedies; ConfigError naming ``path.<field>``."""
@@ -230,6 +248,19 @@ class Remedy:
             self.disturbance_observer.validate(f"{path}.disturbance_observer")
         if self.encoders not in ENCODER_NAMES:
             raise ConfigError(f"{path}.encoders: expected one of {', '.join(ENCODER_NAMES)}, got {self.encoders!r}")
+        if self.design_model not in DESIGN_MODELS:
+            raise ConfigError(f"{path}.design_model: expected one of {', '.join(DESIGN_MODELS)}, got "
+                              f"{self.design_model!r}")
+        if self.design_model == "drivetrain":
+            if self.kind not in DRIVETRAIN_MODEL_KINDS:
+                raise ConfigError(f"{path}.kind: the kinds that design on the drivetrain's model are "
+                                  f"{', '.join(DRIVETRAIN_MODEL_KINDS)}; got {self.kind!r}")
+            if self.friction_compensation is not None or self.disturbance_observer is not None:
+                raise ConfigError(f"{path}.design_model: a design on the drivetrain's model has its own observer "
+                                  "and no feedforward; expected no friction_compensation nor disturbance_observer")
+        d = check_finite(self.spring_damping, f"{path}.spring_damping")
+        if not 0.0 < d <= 1.0:
+            raise ConfigError(f"{path}.spring_damping: expected a damping ratio > 0 and <= 1, got {d}")
         if self.name == self.kind:
             raise ConfigError(f"{path}: expected at least one remedy (friction_compensation, disturbance_observer, "
                               f"encoders: link or both); the kind {self.kind!r} alone is drivetrain_experiment.designs'")
@@ -245,9 +276,10 @@ def default_remedies() -> list:
     # link encoders need the observer's velocity (the link's own, fed back, excites the spring: the runs
     # diverge), and the two observers' remedies together
     out += [Remedy(encoders="link", disturbance_observer=dob()),
-            Remedy(encoders="both", friction_compensation=fc(), disturbance_observer=dob())]
+            Remedy(encoders="both", friction_compensation=fc(), disturbance_observer=dob()),
+            Remedy(encoders="both", design_model="drivetrain")]
     return out
 
 
-__all__ = ["DisturbanceObserver", "ENCODER_NAMES", "FRICTION_VELOCITIES", "FrictionCompensation", "Remedy",
+__all__ = ["DESIGN_MODELS", "DRIVETRAIN_MODEL_KINDS", "DisturbanceObserver", "ENCODER_NAMES", "FRICTION_VELOCITIES", "FrictionCompensation", "Remedy",
            "default_remedies", "identified_friction"]

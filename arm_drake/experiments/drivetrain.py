@@ -33,11 +33,12 @@ import numpy as np
 
 from ..config.drivetrain import Drivetrain
 from ..config.schema import Scenario
-from ..errors import SimulationError, one_line
+from ..errors import DesignError, SimulationError, one_line
 from ..model.linearize import LinearModel, linear_model
 from ..systems.diagrams import MakeClosedLoopDiagram
-from ..systems.kinds import controller_kinds
-from .margins import margins_entry
+from ..systems.drivetrain_model import MakeDrivetrainModelDiagram, drivetrain_design, drivetrain_linear_model
+from ..systems.kinds import controller_kinds, spec_for
+from .margins import loop_margins, margins_entry
 from .parallel import InlineExecutor, map_units
 from .progress import progress_bar
 from .sections import loop_sections
@@ -199,11 +200,27 @@ def evaluate_unit(job: DrivetrainJob, index: int) -> tuple[dict, list | None]:
     entry = {"case" if value is None else "effect": case, "design": name}
     if value is not None:
         entry["value"] = value
+    options = dict(options)
+    on_drivetrain = options.pop("design_model", "rigid") == "drivetrain"
+    damping = options.pop("spring_damping", None)
+    limits = loop_sections(s, "nonlinear")["torque_limits"]
+    margins = None
     try:
-        cd = MakeClosedLoopDiagram(job.model, sf, plant="nonlinear", arm=arm,
-                                   torque_limits=loop_sections(s, "nonlinear")["torque_limits"], **options)
+        if on_drivetrain and arm.drivetrain.elastic():  # the design on the case's own 12-state model
+            model12 = drivetrain_linear_model(arm, job.model.q0)
+            sf = drivetrain_design(model12, sf.kind, spec=spec_for(sf.kind, s), rigid=sf, rigid_model=job.model,
+                                   spring_damping=damping)
+            cd = MakeDrivetrainModelDiagram(job.model, model12, sf, arm=arm, encoders=options["encoders"],
+                                            torque_limits=limits)
+            margins = drivetrain_model_margins(cd)
+            entry["design_model"] = "drivetrain"
+        else:
+            if on_drivetrain:  # no springs: the drivetrain's model is the rigid one
+                options = {"encoders": options["encoders"]}
+                entry["design_model"] = "rigid (no springs)"
+            cd = MakeClosedLoopDiagram(job.model, sf, plant="nonlinear", arm=arm, torque_limits=limits, **options)
         steps = simulate_steps(cd, s)
-    except SimulationError as exc:  # one unit's failure is its result; the others still run
+    except (SimulationError, DesignError) as exc:  # one unit's failure is its result; the others still run
         return {**entry, "status": "failed", "reason": one_line(exc)}, None
     pairs = steps.payload()["pairs"]
     runs = steps.runs
@@ -225,6 +242,8 @@ def evaluate_unit(job: DrivetrainJob, index: int) -> tuple[dict, list | None]:
         "limit_cycle_growth": worst["growth"],
         "peak_torque_Nm": np.max([np.max(np.abs(r.u_applied), axis=1) for r in runs], axis=0).tolist(),
     })
+    if margins is not None:
+        entry["margins"] = margins
     if runs[0].motor_current is not None:
         entry["peak_current_A"] = np.max([np.max(np.abs(r.motor_current), axis=1) for r in runs], axis=0).tolist()
         entry["peak_voltage_V"] = np.max([np.max(np.abs(r.motor_voltage), axis=1) for r in runs], axis=0).tolist()
@@ -288,6 +307,23 @@ def _thresholds(points, ideal: dict) -> dict:
     return {"ideal_pairs_meeting_spec": met, "fails_from": fails, "hunts_from": hunts}
 
 
+def drivetrain_model_margins(cd) -> dict:
+    """The multivariable disk margins of a design on the drivetrain's model (``cd`` from
+    :func:`~arm_drake.systems.drivetrain_model.MakeDrivetrainModelDiagram`), on that model: the compensator
+    ``x_hat' = (A - B K - L C) x_hat + L y``, ``u = -K x_hat`` against ``y = C x`` (the encoders' angles)."""
+    import control as ct
+
+    m, sf, L = cd.design_model, cd.design, cd.L
+    A, B, C = (np.asarray(v, dtype=float) for v in (m.A, m.B, m.C))
+    Kn = ct.ss(A - B @ sf.K - L @ C, L, sf.K, np.zeros((B.shape[1], C.shape[0])))
+    P = ct.ss(A, B, C, np.zeros((C.shape[0], B.shape[1])))
+    out = {}
+    for point, Lsys in (("input", Kn * P), ("output", P * Kn)):
+        names = [f"{'u' if point == 'input' else 'y'}{k + 1}" for k in range(Lsys.ninputs)]
+        out[f"{point}_disk_margin"] = loop_margins(Lsys, names)["multivariable"]["disk_margin"]
+    return out
+
+
 def design_margins(job: DrivetrainJob) -> list:
     """Per design of ``job``, the multivariable disk margins at the plant input and output of the controller
     that runs (its disturbance observer among it), on the rigid design model at the operating point.
@@ -299,6 +335,10 @@ def design_margins(job: DrivetrainJob) -> list:
     s = job.scenario
     out = []
     for name, sf, options in job.designs:
+        if options.get("design_model") == "drivetrain":  # each elastic case's own model: in its units
+            out.append({"input_disk_margin": None, "output_disk_margin": None,
+                        "note": "on each elastic case's own model: in its entries"})
+            continue
         kind = sf.kind or name
         entry, _ = margins_entry(job.model, Case(name=name, kind=kind, spec=None, sf=sf), plant="nonlinear",
                                  arm=s.arm, disturbance_observer=options.get("disturbance_observer"))
@@ -317,10 +357,14 @@ def best_designs(cases: list, margins: dict) -> list:
         if not ok:
             out.append({"case": case["name"], "design": None})
             continue
-        best = min(ok, key=lambda d: (-d["pairs_meeting_spec"], -margins[d["design"]]["input_disk_margin"],
+        def margin(d):  # a design on the drivetrain's model has the case's own
+            m = d.get("margins") or margins[d["design"]]
+            return {"input_disk_margin": m["input_disk_margin"], "output_disk_margin": m["output_disk_margin"]}
+
+        best = min(ok, key=lambda d: (-d["pairs_meeting_spec"], -(margin(d)["input_disk_margin"] or 0.0),
                                       max(d["peak_torque_Nm"])))
         out.append({"case": case["name"], "design": best["design"], "pairs_meeting_spec": best["pairs_meeting_spec"],
-                    "peak_torque_Nm": best["peak_torque_Nm"], **margins[best["design"]]})
+                    "peak_torque_Nm": best["peak_torque_Nm"], **margin(best)})
     return out
 
 
@@ -347,11 +391,9 @@ def run_drivetrain_experiment(ctx):
         entry = design_entry(Case(name=name, kind=sf.kind or name, spec=None, sf=sf), job.model)
         remedy = remedies.get(name)
         if remedy is not None:
-            entry["remedies"] = {"friction_compensation": None if remedy.friction_compensation is None
-                                 else dataclasses.asdict(remedy.friction_compensation),
-                                 "disturbance_observer": None if remedy.disturbance_observer is None
-                                 else dataclasses.asdict(remedy.disturbance_observer),
-                                 "encoders": remedy.encoders}
+            entry["remedies"] = {k: v for k, v in dataclasses.asdict(remedy).items() if k != "kind"}
+            if remedy.design_model == "drivetrain":  # the gains above are the rigid model's; each case's own
+                entry["design_model"] = "drivetrain (each elastic case's 12-state model; rigid cases: the rigid one)"
         designs.append({**entry, "margins": m})
     payload = {**head, "step_rad": job.scenario.simulation.nonlinear_step, "t_final_s": e.simulation.t_final,
                "designs": designs, **parts,

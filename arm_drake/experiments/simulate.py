@@ -87,8 +87,8 @@ def _state_maps(cd, context):
         xc.SetFromVector(e)
         xs = plant_ctx.get_continuous_state_vector().CopyToVector()
         Px[:, k] = xs if loop.state_selector is None else loop.state_selector @ xs
-        if obs_ctx is not None:  # x_hat: a disturbance observer's state is [x_hat; d_hat]
-            Ph[:, k] = obs_ctx.get_continuous_state_vector().CopyToVector()[:6]
+        if obs_ctx is not None:  # x_hat, within a larger estimate ([x_hat; d_hat], the drivetrain model's)
+            Ph[:, k] = obs_ctx.get_continuous_state_vector().CopyToVector()[list(loop.estimate_rows or range(6))]
     xc.SetFromVector(saved)
     return Px, Ph
 
@@ -193,8 +193,9 @@ def check_run_arguments(cd, t_final, log_period, divergence_bound=1.0, *, where:
 def _fast_loop_note(cd) -> str:
     """Evidence for a failed run: the designed loop's fastest pole, when it is far beyond the arm's own."""
     try:
-        poles = np.asarray(cd.design.loop_poles(cd.model.A, cd.model.B))
-        arm = np.abs(np.linalg.eigvals(cd.model.A)).max()
+        model = cd.designed_on
+        poles = np.asarray(cd.design.loop_poles(model.A, model.B))
+        arm = np.abs(np.linalg.eigvals(model.A)).max()
     except Exception:  # noqa: BLE001 - a note only; the failure itself is the message
         return ""
     fastest = float(np.abs(poles).max()) if poles.size else 0.0

@@ -90,6 +90,9 @@ class ClosedLoop:
         On elastic joints, what the encoders read: the motors' side [rad, rad/s] (``state`` is the links').
     motor_current, motor_voltage : OutputPort or None
         With motors modelled (``arm.drivetrain.motor``): their currents [A] and voltages [V].
+    estimate_rows : tuple or None
+        Where x_hat [q; qdot] sits in the observer's state (None: its first six entries; a disturbance
+        observer's state is [x_hat; d_hat], the drivetrain model's [q, theta_m, qdot, w_m]).
     applied_is_limited_actuation : bool
         Whether ``applied_actuation`` is ``actuation`` clipped to +-``torque_limits`` and nothing else (no
         inserts, no motors): a log of ``actuation`` then gives it without evaluating the diagram again.
@@ -120,6 +123,7 @@ class ClosedLoop:
     motor_current: OutputPort | None = None
     motor_voltage: OutputPort | None = None
     applied_is_limited_actuation: bool = False
+    estimate_rows: tuple | None = None
 
     def observer(self):
         """The ``LuenbergerObserver`` of the state estimator or of the controller, or None."""
@@ -155,9 +159,10 @@ class ClosedLoop:
         if obs is not None:
             e0 = np.zeros(6) if estimation_error is None else np.asarray(estimation_error, dtype=float)
             obs_ctx = obs.GetMyMutableContextFromRoot(root_context)
-            # a disturbance observer's [x_hat; d_hat]: no disturbance known at the start
-            extra = obs_ctx.num_continuous_states() - 6
-            obs_ctx.SetContinuousState(np.concatenate([dx0 + e0, np.zeros(extra)]))
+            # the rest of a larger estimate starts at 0: no disturbance known, the motors at their rest
+            z = np.zeros(obs_ctx.num_continuous_states())
+            z[list(self.estimate_rows or range(6))] = dx0 + e0
+            obs_ctx.SetContinuousState(z)
 
 
 def _find_subsystem(diagram, name: str):
@@ -190,7 +195,8 @@ def _without_feedforward(builder: DiagramBuilder, controller: Diagram, applied):
 def AddClosedLoop(builder: DiagramBuilder, controller: Diagram, *, plant: str, model, arm=None,
                   inserts: Sequence[Callable] = (), torque_limits=None, estimator: Diagram | None = None,
                   measurement_inserts: Sequence[Callable] = (), with_scene_graph: bool = False,
-                  controller_init: Callable | None = None, encoders: str = "motor") -> ClosedLoop:
+                  controller_init: Callable | None = None, encoders: str = "motor",
+                  measure: Callable | None = None) -> ClosedLoop:
     """Add the plant and ``controller`` to ``builder`` and connect them.
 
     Parameters
@@ -228,6 +234,9 @@ def AddClosedLoop(builder: DiagramBuilder, controller: Diagram, *, plant: str, m
         Kept as ``ClosedLoop.controller_init`` (see there).
     encoders : {"motor", "link", "both"}
         Where the encoders sit on an elastic drivetrain (:func:`~arm_drake.systems.plants.AddPlant`).
+    measure : callable, optional
+        ``measure(builder, plant_ports) -> port``: what the controller or estimator measures instead of C x
+        (the encoders' angles of both sides, for a design on the drivetrain's model).
 
     Raises
     ------
@@ -259,7 +268,9 @@ def AddClosedLoop(builder: DiagramBuilder, controller: Diagram, *, plant: str, m
     output_C = builder.AddNamedSystem("output_C", MatrixGain(model.C))
     builder.Connect(x_port, output_C.get_input_port())
     measured = output_C.get_output_port()
-    if sensed is not x_port:  # the encoders measure the motor side of an elastic drivetrain; y is the link's
+    if measure is not None:
+        measured = measure(builder, ports)
+    elif sensed is not x_port:  # the encoders measure the motor side of an elastic drivetrain; y is the link's
         sensor_C = builder.AddNamedSystem("sensor_C", MatrixGain(model.C))
         builder.Connect(sensed, sensor_C.get_input_port())
         measured = sensor_C.get_output_port()

@@ -93,6 +93,9 @@ class ControlDiagram:
         (no observer, not sampled).
     delay_s : float
         A sampled controller's computation delay [s] (``delay_samples`` x the period): a run must be longer.
+    design_model : LinearModel or None
+        The model the design was made on when it is not ``model`` (the drivetrain's 12-state model,
+        measuring the encoders' angles); ``model`` then gives the loop's operating point and output.
     """
 
     diagram: Diagram
@@ -108,14 +111,20 @@ class ControlDiagram:
     law: StateFeedbackDesign | None = None
     state_torque: Callable | None = None
     delay_s: float = 0.0
+    design_model: LinearModel | None = None
 
     def __post_init__(self):
         if self.law is None and self.affine_u:  # a loop wired by hand runs its design's own K and G
             self.law = self.design
 
+    @property
+    def designed_on(self) -> LinearModel:
+        """The model the design was made on: ``design_model``, else ``model``."""
+        return self.design_model if self.design_model is not None else self.model
+
     def linear_closed_loop_poles(self) -> np.ndarray:
         """Poles of the loop on its design model: the design's, and eig(A - L C) with an observer."""
-        return closed_loop_poles(self.model, self.design, self.L)
+        return closed_loop_poles(self.designed_on, self.design, self.L)
 
     @property
     def name(self) -> str:

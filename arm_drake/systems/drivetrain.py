@@ -187,7 +187,9 @@ def AddDrivetrainArm(builder: DiagramBuilder, arm, *, with_scene_graph: bool = F
         rad/s]), ``selector`` (x_report = selector x_plant), ``applied_torque`` (output [N m]: what the
         motors give, or None), ``motor_current`` [A] and ``motor_voltage`` [V] (outputs or None), ``init``
         (``init(plant_context, motor_context_or_None, x_report)``) and ``motor_inertia`` (the elastic
-        model's motor system, or None).
+        model's motor system, or None), ``two_mass_state`` (on elastic joints: (q, theta_m, qdot, w_m, in rad
+        and rad/s), the state of :func:`~arm_drake.systems.drivetrain_model.drivetrain_linear_model`; else
+        None).
     """
     if encoders not in ENCODERS:
         raise ValueError(f"encoders: expected one of {', '.join(ENCODERS)}, got {encoders!r}")  # a caller's bug
@@ -283,6 +285,16 @@ def AddDrivetrainArm(builder: DiagramBuilder, arm, *, with_scene_graph: bool = F
         sensed = _mux(builder, "dual_encoders", [link_split.get_output_port(0), motor_split.get_output_port(1)],
                       (N, N))
 
+    two_mass = None
+    if elastic:  # [q; theta_m; qdot; w_m]: the state of the drivetrain's own linear model (drivetrain_model.py)
+        link_parts = builder.AddNamedSystem("two_mass_link_split", Demultiplexer([N, N]))
+        motor_parts = builder.AddNamedSystem("two_mass_motor_split", Demultiplexer([N, N]))
+        builder.Connect(link_state, link_parts.get_input_port())
+        builder.Connect(motor_state, motor_parts.get_input_port())
+        two_mass = _mux(builder, "two_mass_state", [link_parts.get_output_port(0), motor_parts.get_output_port(0),
+                                                    link_parts.get_output_port(1), motor_parts.get_output_port(1)],
+                        (N, N, N, N))
+
     def init(plant_context, motor_context, x_report) -> None:
         x_report = np.asarray(x_report, dtype=float)
         if motor_context is None:
@@ -307,7 +319,8 @@ def AddDrivetrainArm(builder: DiagramBuilder, arm, *, with_scene_graph: bool = F
         motor_context.SetContinuousState(x_report)
 
     return {"plant": plant, "scene_graph": scene_graph, "actuation": actuation, "external_torque": external,
-            "state": link_state, "sensed_state": sensed, "selector": Sx, "applied_torque": applied,
+            "state": link_state, "sensed_state": sensed, "two_mass_state": two_mass, "selector": Sx,
+            "applied_torque": applied,
             "motor_current": current, "motor_voltage": voltage, "init": init, "motor_inertia": motor_sys}
 
 

@@ -90,6 +90,8 @@ class PlantPorts:
         With motors modelled (``arm.drivetrain.motor``), the joint torque they give [N m].
     motor_current, motor_voltage : OutputPort or None
         With motors modelled, their currents [A] and terminal voltages [V].
+    two_mass_state : OutputPort or None
+        On elastic joints, (q, theta_m, qdot, w_m, in rad and rad/s) (the drivetrain model's state).
     init : callable or None
         ``init(root_context, x_report)`` puts the plant at the report-order state ``x_report``; with an
         elastic drivetrain that is what the encoders read: with motor encoders the motors' state, the links
@@ -108,6 +110,7 @@ class PlantPorts:
     motor_current: OutputPort | None = None
     motor_voltage: OutputPort | None = None
     init: Callable | None = None
+    two_mass_state: OutputPort | None = None
 
     def __post_init__(self):
         if self.sensed_state is None:

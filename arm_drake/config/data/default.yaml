@@ -173,6 +173,7 @@ drivetrain_experiment:                     # arm-drake experiment drivetrain: on
     - {kind: integral, encoders: both, friction_compensation: {}}
     - {kind: pole_placement, encoders: link, disturbance_observer: {}}
     - {kind: pole_placement, encoders: both, friction_compensation: {}, disturbance_observer: {}}
+    - {kind: pole_placement, encoders: both, design_model: drivetrain}  # on the elastic arm's 12 states
   sweep_designs: [pole_placement, integral]  # each sweep's (they run the cases too)
   coulomb_sweep_Nm: [0.01, 0.03, 0.1, 0.3, 1.0]
   backlash_sweep_rad: [0.0002, 0.0005, 0.001, 0.002, 0.005, 0.01]
