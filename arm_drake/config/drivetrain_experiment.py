@@ -11,7 +11,7 @@ from .checks import check_finite
 from .constants import NUM_JOINTS
 from .controllers import CONTROLLER_SCHEMAS, check_kind_list
 from .drivetrain import DEFAULT_STICTION_VELOCITY, Drivetrain, Motor, validate_drivetrain
-from .remedies import Remedy, default_remedies
+from .remedies import MAX_FRICTION_SCALE, Remedy, default_remedies
 from .simulation import Simulation, sweep_simulation, validate_simulation
 
 
@@ -62,6 +62,10 @@ class DrivetrainExperiment:
     coulomb_sweep_Nm, backlash_sweep_rad, stiffness_sweep_Nm_per_rad, current_limit_sweep_A : list of float
         The values each sweep runs (each > 0, at most 16): one effect at a time at each value (the backlash
         sweep on the mesh stiffness, the current-limit sweep on the case's motor).
+    friction_scale_sweep : list of float
+        The factors (> 0, at most 10; at most 16) the friction sweep scales each friction-compensating remedy's
+        model by (its ``scale``), on the friction case, for the remedies of the swept kinds: what a wrong
+        model costs.
     max_final_error_pct : float
         A pair meets the spec when it also ends within this % of the step of its target (> 0): friction
         can stop a joint short of its target and still "settle".
@@ -86,6 +90,7 @@ class DrivetrainExperiment:
     stiffness_sweep_Nm_per_rad: list[float] = field(default_factory=lambda: [50000.0, 20000.0, 10000.0, 5000.0,
                                                                              2000.0, 1000.0])
     current_limit_sweep_A: list[float] = field(default_factory=lambda: [6.0, 3.0, 1.5])
+    friction_scale_sweep: list[float] = field(default_factory=lambda: [0.5, 0.8, 1.25, 2.0])
     max_final_error_pct: float = 2.0
     limit_cycle_amplitude_rad: float = 1e-4
     simulation: Simulation = field(default_factory=_drivetrain_simulation)
@@ -116,6 +121,14 @@ def validate_drivetrain_experiment(e: DrivetrainExperiment, p: str = "drivetrain
     if e.designs is not None:
         check_kind_list(e.designs, f"{p}.designs")
     check_kind_list(e.sweep_designs, f"{p}.sweep_designs")
+    values = e.friction_scale_sweep
+    if len(values) > MAX_SWEEP_VALUES:
+        raise ConfigError(f"{p}.friction_scale_sweep: expected at most {MAX_SWEEP_VALUES} values, got {len(values)}")
+    for i, v in enumerate(values):
+        check_finite(v, f"{p}.friction_scale_sweep[{i}]")
+        if not 0 < v <= MAX_FRICTION_SCALE:
+            raise ConfigError(f"{p}.friction_scale_sweep[{i}]: expected a factor > 0 and <= {MAX_FRICTION_SCALE:g}, "
+                              f"got {v}")
     if len(e.remedies) > MAX_REMEDIES:
         raise ConfigError(f"{p}.remedies: expected at most {MAX_REMEDIES} designs, got {len(e.remedies)}")
     names = set()

@@ -27,6 +27,7 @@ below, where the gears hold them against gravity: the encoders cannot see the de
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -49,6 +50,8 @@ from .suite import Case, ExperimentResult, design_entry, payload_head, state_fee
 EFFECTS = ("friction", "backlash", "elasticity", "motor_limits")
 #: The cases: the ideal arm (the reference every case is read against), each effect, all of them.
 CASES = ("ideal", *EFFECTS, "all")
+#: The sweep of a friction compensation's model (its ``scale``) on the friction case.
+FRICTION_MODEL = "friction_model"
 #: Per effect: the sweep's field of ``drivetrain_experiment``, the drivetrain value it sets, and whether a
 #: larger value is more severe.
 SWEEPS = {
@@ -162,6 +165,12 @@ def drivetrain_units(settings) -> tuple[list, list]:
     for effect, (field_name, _, larger_worse) in SWEEPS.items():
         values = sorted(getattr(e, field_name), reverse=not larger_worse)
         units += [(effect, float(v), i) for v in values for i in swept]
+    # what a wrong friction model costs: each friction-compensating remedy of a swept kind on the friction
+    # case, its model scaled, in growing error (|log scale|)
+    compensating = [i for i, (_, kind, r) in enumerate(designs)
+                    if r is not None and r.friction_compensation is not None and kind in e.sweep_designs]
+    scales = sorted(e.friction_scale_sweep, key=lambda v: (abs(math.log(v)), v))
+    units += [(FRICTION_MODEL, float(v), i) for v in scales for i in compensating]
     return designs, units
 
 
@@ -196,11 +205,15 @@ def evaluate_unit(job: DrivetrainJob, index: int) -> tuple[dict, list | None]:
     name, sf, options = job.designs[i]
     s = job.scenario
     e = s.drivetrain_experiment
-    arm = dataclasses.replace(s.arm, drivetrain=case_drivetrain(e, case, value))
+    options = dict(options)
+    if case == FRICTION_MODEL:  # the friction case, the compensation's model scaled by the value
+        arm = dataclasses.replace(s.arm, drivetrain=case_drivetrain(e, "friction"))
+        options["friction_compensation"] = dataclasses.replace(options["friction_compensation"], scale=value)
+    else:
+        arm = dataclasses.replace(s.arm, drivetrain=case_drivetrain(e, case, value))
     entry = {"case" if value is None else "effect": case, "design": name}
     if value is not None:
         entry["value"] = value
-    options = dict(options)
     on_drivetrain = options.pop("design_model", "rigid") == "drivetrain"
     damping = options.pop("spring_damping", None)
     limits = loop_sections(s, "nonlinear")["torque_limits"]
@@ -278,9 +291,13 @@ def run_drivetrain(job: DrivetrainJob, *, executor=None, progress: bool = False)
     bar.close()
     names = [d[0] for d in job.designs]
     cases, runs = {}, {}
-    swept = [names[i] for i in dict.fromkeys(i for (_, value, i) in job.units if value is not None)]
-    sweeps = {effect: {"parameter": SWEEPS[effect][1], "values": [], "designs": {n: [] for n in swept}}
-              for effect in SWEEPS}
+    parameters = {**{effect: SWEEPS[effect][1] for effect in SWEEPS},
+                  FRICTION_MODEL: "friction_compensation.scale (the model's factor)"}
+    sweeps = {}
+    for (effect, value, i) in job.units:
+        if value is not None:
+            sw = sweeps.setdefault(effect, {"parameter": parameters[effect], "values": [], "designs": {}})
+            sw["designs"].setdefault(names[i], [])
     for (case, value, i), (entry, rec) in zip(job.units, results):
         if value is None:
             cases.setdefault(case, {"drivetrain": dataclasses.asdict(case_drivetrain(e, case)), "designs": []})
@@ -404,5 +421,5 @@ def run_drivetrain_experiment(ctx):
     return ExperimentResult(payload, {"drivetrain": runs})
 
 
-__all__ = ["CASES", "EFFECTS", "SWEEPS", "DrivetrainJob", "best_designs", "case_drivetrain", "design_margins", "drivetrain_units", "evaluate_unit", "evaluate_units",
+__all__ = ["CASES", "EFFECTS", "FRICTION_MODEL", "SWEEPS", "DrivetrainJob", "best_designs", "case_drivetrain", "design_margins", "drivetrain_units", "evaluate_unit", "evaluate_units",
            "limit_cycle", "make_drivetrain_job", "run_drivetrain", "run_drivetrain_experiment"]

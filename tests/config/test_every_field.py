@@ -395,6 +395,8 @@ FIELDS = {
     "drivetrain_experiment.motor.current_limit_A": (
         "drivetrain_experiment: {motor: {current_limit_A: [3.0, 3.0, 3.0]}}", _drivetrain_job),
     "drivetrain_experiment.designs": ("drivetrain_experiment: {designs: [lqr]}", _drivetrain_job),
+    "drivetrain_experiment.friction_scale_sweep": ("drivetrain_experiment: {friction_scale_sweep: [0.7]}",
+                                                    _drivetrain_job),
     "drivetrain_experiment.remedies": ("drivetrain_experiment: {remedies: [{encoders: both}]}", _drivetrain_job),
     "drivetrain_experiment.sweep_designs": ("drivetrain_experiment: {sweep_designs: [lqr]}", _drivetrain_job),
     "drivetrain_experiment.coulomb_sweep_Nm": ("drivetrain_experiment: {coulomb_sweep_Nm: [0.3]}", _drivetrain_job),

@@ -258,3 +258,34 @@ def test_a_bad_remedy_is_refused_naming_the_field(text, message):
     with pytest.raises(ad.ConfigError, match=message):
         ad.load_scenario(text=f"drivetrain_experiment: {{remedies: {text}}}")
 
+
+
+def test_a_wrong_friction_model_is_swept_on_the_friction_case_in_growing_error():
+    from arm_drake.experiments.drivetrain import FRICTION_MODEL, drivetrain_units
+
+    s = ad.load_scenario(text="drivetrain_experiment: {designs: [pole_placement], sweep_designs: [pole_placement], "
+                              "friction_scale_sweep: [2.0, 0.5, 0.9, 1.25], remedies: [{friction_compensation: {}}, "
+                              "{kind: lqr, friction_compensation: {}}, {encoders: both}]}")
+    designs, units = drivetrain_units(s.drivetrain_experiment)
+    swept = [(v, designs[i][0]) for (effect, v, i) in units if effect == FRICTION_MODEL]
+    # only the compensating remedy of a swept kind; |log scale| growing, the smaller first on a tie
+    assert swept == [(0.9, "pole_placement+friction_compensation"), (1.25, "pole_placement+friction_compensation"),
+                     (0.5, "pole_placement+friction_compensation"), (2.0, "pole_placement+friction_compensation")]
+    job = make_drivetrain_job(dataclasses.replace(s, drivetrain_experiment=dataclasses.replace(
+        s.drivetrain_experiment, simulation=dataclasses.replace(s.drivetrain_experiment.simulation, t_final=3.0))))
+    k = next(k for k, (effect, v, _) in enumerate(job.units) if effect == FRICTION_MODEL and v == 0.5)
+    under, _ = evaluate_unit(job, k)
+    exact, _ = evaluate_unit(job, next(k for k, (c, v, i) in enumerate(job.units) if c == "friction" and v is None
+                                       and job.designs[i][0] == "pole_placement+friction_compensation"))
+    assert under["effect"] == FRICTION_MODEL and under["value"] == 0.5
+    assert under["max_final_error_rad"] > 10 * exact["max_final_error_rad"]  # half the friction left uncancelled
+
+
+@pytest.mark.parametrize("text, message", [
+    ("{friction_scale_sweep: [0]}", r"drivetrain_experiment\.friction_scale_sweep\[0\]: expected a factor > 0"),
+    ("{friction_scale_sweep: [11]}", r"drivetrain_experiment\.friction_scale_sweep\[0\]: expected a factor > 0 and <= 10"),
+    ("{friction_scale_sweep: [.nan]}", r"drivetrain_experiment\.friction_scale_sweep\[0\]: expected a finite number"),
+])
+def test_a_bad_friction_scale_sweep_is_refused(text, message):
+    with pytest.raises(ad.ConfigError, match=message):
+        ad.load_scenario(text=f"drivetrain_experiment: {text}")

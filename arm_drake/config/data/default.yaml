@@ -179,6 +179,7 @@ drivetrain_experiment:                     # arm-drake experiment drivetrain: on
   backlash_sweep_rad: [0.0002, 0.0005, 0.001, 0.002, 0.005, 0.01]
   stiffness_sweep_Nm_per_rad: [50000.0, 20000.0, 10000.0, 5000.0, 2000.0, 1000.0]
   current_limit_sweep_A: [6.0, 3.0, 1.5]
+  friction_scale_sweep: [0.5, 0.8, 1.25, 2.0]  # a friction compensation's model scaled: a wrong model's cost
   max_final_error_pct: 2.0                 # a pair also ends within this % of its step
   limit_cycle_amplitude_rad: 1.0e-4        # the smallest persisting oscillation called a limit cycle
   simulation:                              # each run
