@@ -153,8 +153,11 @@ def test_by_default_every_registered_kind_runs_the_cases_and_the_swept_ones_the_
     for kind in ("pole_placement", "integral"):
         for remedy in ("friction_compensation", "disturbance_observer", "dual_encoders"):
             assert f"{kind}+{remedy}" in remedies
-    swept = {names[i] for (_, value, i) in job.units if value is not None}
+    swept = {names[i] for (effect, value, i) in job.units if value is not None and effect != "friction_model"}
     assert swept == {"pole_placement", "integral"}
+    # the wrong-model sweep: the friction-compensating remedies of those kinds
+    assert {names[i] for (effect, _, i) in job.units if effect == "friction_model"} == {
+        r.name for r in s.drivetrain_experiment.remedies if r.friction_compensation is not None}
     assert {(c, names[i]) for (c, v, i) in job.units if v is None} == {(c, n) for c in CASES for n in names}
 
 
