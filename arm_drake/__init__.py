@@ -60,6 +60,8 @@ _API = {
     **dict.fromkeys(("MakeSampledController", "AddBackwardDifference", "EncoderQuantizer"), "systems.sampled"),
     **dict.fromkeys(("MakeFrictionCompensated", "MakeDisturbanceObserver", "MakeDisturbanceCancelling",
                      "AddDisturbanceCancellation"), "systems.remedies"),
+    **dict.fromkeys(("drivetrain_linear_model", "drivetrain_design", "MakeDrivetrainModelDiagram"),
+                    "systems.drivetrain_model"),
     # experiments
     **dict.fromkeys(("simulate_steps", "simulate_all", "run_step", "run_reference", "StepRun", "DiagramMetrics"),
                     "experiments.simulate"),

@@ -258,7 +258,7 @@ for _experiment in (
     Experiment(name="compare-designs", **_ARM, run=f"{_SUITE}:run_compare_designs",
                parts=("steps", "disturbance", "noise", "limits"),
                summary="every design through steps, a disturbance, noise and torque limits", executor=True),
-    Experiment(name="margins", refuses={"implementation": "takes the margins of the continuous loop",
+    Experiment(name="margins", sections=("design.disturbance_observer",), refuses={"implementation": "takes the margins of the continuous loop",
                                         "arm.drivetrain": "takes the margins with the rigid design model",
                                         "arm.effort_limits": "takes the margins of the linear loop, which has no "
                                                              "torque limits"},

@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..config import Kalman, Luenberger
+from ..config.remedies import DisturbanceObserver
 from ..config.schema import Scenario, check_sweep_samples
 from ..design.controller import closed_loop_poles, luenberger_factor, observer_gain
 from ..design.placement import StateFeedbackDesign
@@ -73,6 +74,8 @@ class Case:
         The observer gain where the experiment has an observer.
     gains : dict
         What the kind and the observer add to the JSON (``Q``, ``R``, ``riccati_residual``, ``Ki``, ``W``, ``V``).
+    disturbance_observer : DisturbanceObserver or None
+        The loop's observer when it is a disturbance observer (``L`` then None).
     """
 
     name: str
@@ -81,6 +84,7 @@ class Case:
     sf: StateFeedbackDesign
     L: np.ndarray | None = None
     gains: dict = field(default_factory=dict)
+    disturbance_observer: object = None
 
 
 def state_feedback_case(model, scenario: Scenario, kind: str, *, spec=None, name: str | None = None) -> Case:
@@ -112,6 +116,16 @@ def with_observer(model, case: Case, observer: str, scenario: Scenario) -> Case 
     obs = observer_gain(model, specs[observer], case.sf, noise=scenario.noise)
     return Case(name=f"{case.name}+{observer}", kind=case.kind, spec=case.spec, sf=case.sf, L=obs.L,
                 gains={**case.gains, **obs.entries})
+
+
+def with_disturbance_observer(case: Case, scenario: Scenario) -> Case | None:
+    """``case`` with the scenario's disturbance observer (``design.disturbance_observer``, else its defaults),
+    named ``<case>+disturbance_observer``; None for a kind that does not accept an estimate."""
+    if not controller_kind(case.kind).accepts_estimate:
+        return None
+    dob = scenario.design.disturbance_observer or DisturbanceObserver()
+    return Case(name=f"{case.name}+disturbance_observer", kind=case.kind, spec=case.spec, sf=case.sf,
+                gains={**case.gains, "disturbance_observer": dataclasses.asdict(dob)}, disturbance_observer=dob)
 
 
 def design_entry(case: Case, model) -> dict:
@@ -379,8 +393,10 @@ def _finish_noise(payload, job) -> dict:
 
 
 def _evaluate_margins(entry, rec, case, job, scratch) -> None:
-    entry["loop"] = "observer_based" if case.L is not None else "state_feedback"
-    entry["margins"], rec["sigma"] = margins_entry(job.model, case, plant=job.plant_kind, arm=job.scenario.arm)
+    entry["loop"] = ("disturbance_observer" if case.disturbance_observer is not None
+                     else "observer_based" if case.L is not None else "state_feedback")
+    entry["margins"], rec["sigma"] = margins_entry(job.model, case, plant=job.plant_kind, arm=job.scenario.arm,
+                                                   disturbance_observer=case.disturbance_observer)
 
 
 def _finish_margins(payload, job) -> dict:
@@ -557,9 +573,12 @@ def run_kalman(ctx: ExperimentContext) -> ExperimentResult:
 
 
 def run_margins(ctx: ExperimentContext) -> ExperimentResult:
-    """Every design alone and with each observer (where its kind takes an estimate)."""
+    """Every design alone and with each observer, the disturbance observer among them (where its kind takes an
+    estimate)."""
     return ctx.run([c for case in ctx.every() for c in (case, ctx.observed(case, "luenberger"),
-                                                       ctx.observed(case, "kalman"))], margins=True)
+                                                       ctx.observed(case, "kalman"),
+                                                       with_disturbance_observer(case, ctx.scenario))],
+                   margins=True)
 
 
 def run_compare_designs(ctx: ExperimentContext) -> ExperimentResult:

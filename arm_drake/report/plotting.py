@@ -462,11 +462,12 @@ def sweep_plot(sweeps: dict, stem, title: str):
 
 def singular_value_plot(sigmas: dict, omega, stem, title: str):
     """Largest singular value of S and of T [dB] against omega [rad/s]: a row per loop (state feedback, with
-    the Luenberger observer, with the Kalman filter), S left and T right, a colour per kind in every row.
+    the Luenberger observer, with the Kalman filter, with the disturbance observer), S left and T right, a
+    colour per kind in every row.
 
     Designs whose curves agree to 1e-6 are one line, named together (several kinds share a loop at the
     operating point)."""
-    loops = ("state_feedback", "luenberger", "kalman")
+    loops = ("state_feedback", "luenberger", "kalman", "disturbance_observer")
     rows = [lp for lp in loops if any((n.partition("+")[2] or "state_feedback") == lp for n in sigmas)]
     kinds = list(dict.fromkeys(n.partition("+")[0] for n in sigmas))
     fig, axes = new_figure(len(rows), 2, figsize=(13, 2.2 + 3.0 * len(rows)), layout="constrained", sharex=True,

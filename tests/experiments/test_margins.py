@@ -51,12 +51,15 @@ def _sensitivity(model, case, point):
 def test_the_json_has_every_design_and_loop_with_its_keys(margins):
     names = [d["name"] for d in margins["designs"]]
     for kind in ad.controller_kinds():
-        observed = {f"{kind}+luenberger", f"{kind}+kalman"} if ad.controller_kind(kind).accepts_estimate else set()
+        observed = ({f"{kind}+luenberger", f"{kind}+kalman", f"{kind}+disturbance_observer"}
+                    if ad.controller_kind(kind).accepts_estimate else set())
         assert {n for n in names if n.partition("+")[0] == kind} == {kind} | observed
     disk = {"disk_margin", "disk_gain_margin_db", "disk_phase_margin_deg"}
     for d in margins["designs"]:
-        assert d["loop"] == ("observer_based" if "+" in d["name"] else "state_feedback")
-        assert ("L" in d) == ("+" in d["name"]) and "K" in d
+        loop = d["name"].partition("+")[2]
+        assert d["loop"] == {"": "state_feedback", "disturbance_observer": "disturbance_observer"}.get(
+            loop, "observer_based")
+        assert ("L" in d) == (loop in ("luenberger", "kalman")) and "K" in d
         assert np.asarray(d["margins"]["loop_K"]).shape == (3, 6)
         for point in ("input", "output"):
             m = d["margins"][point]
@@ -433,3 +436,30 @@ def test_the_margins_command_imports_neither_python_control_nor_matplotlib(tmp_p
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path, timeout=300)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip().splitlines()[-1] == "[]"
+
+
+def test_the_disturbance_observers_loop_equals_a_direct_sweep_of_S(margins, model):
+    """Its compensator written from the matrices (u = -[K I] z, z' = (A_a - L C_a - B_a [K I]) z + L y) against
+    the plant's angles: the loop-at-a-time disk margins at the plant input, from S by numpy."""
+    s = ad.default_scenario()
+    sf = state_feedback_case(model, s, "pole_placement").sf
+    dob = ad.DisturbanceObserver()
+    L = ad.disturbance_observer_gain(model.A, model.B, model.C, state_poles=5.0 * sf.loop_poles(model.A, model.B),
+                                     disturbance_poles=dob.disturbance_poles())
+    A_a = np.block([[model.A, model.B], [np.zeros((3, 9))]])
+    B_a = np.vstack([model.B, np.zeros((3, 3))])
+    C_a = np.hstack([model.C, np.zeros((3, 3))])
+    F = np.hstack([sf.K, np.eye(3)])
+    Ac = A_a - L @ C_a - B_a @ F
+    S = []
+    for w in OMEGA:
+        z = 1j * w
+        Kn = F @ np.linalg.solve(z * np.eye(9) - Ac, L)
+        P = model.C @ np.linalg.solve(z * np.eye(6) - model.A, model.B)
+        S.append(np.linalg.inv(np.eye(3) + Kn @ P))
+    S = np.array(S)
+    direct = [1.0 / np.max(np.abs(S[:, j, j] - 0.5)) for j in range(3)]
+    d = next(x for x in margins["designs"] if x["name"] == "pole_placement+disturbance_observer")
+    assert d["loop"] == "disturbance_observer"
+    np.testing.assert_allclose([c["disk_margin"] for c in d["margins"]["input"]["loop_at_a_time"]], direct,
+                               rtol=1e-9)
