@@ -25,6 +25,47 @@ from typing import IO, Iterator
 from .errors import ConfigError, OutputError
 
 
+def read_regular_file(path: str | Path, limit: int, name: str, expected: str, *, show_path: bool = True) -> bytes:
+    """The bytes of the regular file ``path``, read bounded: at most ``limit`` bytes.
+
+    Opened without blocking and checked on the open descriptor, so a FIFO with no writer, a device
+    (``/dev/zero``), a folder or a file larger than ``limit`` is refused at once, never read for ever.
+
+    Raises
+    ------
+    ConfigError
+        ``"<name>: <path> <what is wrong>; expected <expected>"`` (without the path when ``show_path`` is
+        False: ``name`` is the path): a missing or unreadable file, not a regular file, or a larger one.
+    """
+    import stat
+
+    where = f"{path} " if show_path else ""
+    try:
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    except OSError as exc:
+        raise ConfigError(f"{name}: cannot read {where}({exc.strerror}); expected {expected}") from None
+    try:
+        info = os.fstat(fd)
+        if not stat.S_ISREG(info.st_mode):
+            what = "a folder" if stat.S_ISDIR(info.st_mode) else "not a regular file (a device, a pipe or a socket)"
+            raise ConfigError(f"{name}: {where}{'is ' if show_path else ''}{what}; expected {expected}")
+        chunks, total = [], 0
+        while total <= limit and info.st_size <= limit:  # bounded even when the file grows while it is read
+            chunk = os.read(fd, min(1 << 20, limit + 1 - total))
+            if not chunk:
+                break
+            chunks.append(chunk)
+            total += len(chunk)
+        if info.st_size > limit or total > limit:
+            raise ConfigError(f"{name}: {where}{'is ' if show_path else ''}larger than {limit} bytes; expected "
+                              f"{expected}")
+        return b"".join(chunks)
+    except OSError as exc:
+        raise ConfigError(f"{name}: cannot read {where}({exc.strerror}); expected {expected}") from None
+    finally:
+        os.close(fd)
+
+
 #: The file that marks a folder written whole by :func:`atomic_folder` (only such a folder is replaced).
 MARKER = ".arm_drake_output"
 MARKER_TEXT = "arm-drake wrote this folder whole; the next run into it replaces it whole.\n"

@@ -27,6 +27,35 @@ from .constants import NUM_JOINTS
 DEFAULT_STICTION_VELOCITY = 1e-3
 
 
+#: The bounds of each drivetrain value, by physics and by work: (low, high, unit, why). Friction of at most
+#: 1000 (a hundred times the 7.4 N m that holds the arm); a regularization an integrator steps through (1e-4
+#: rad/s already costs ten times the steps); springs that carry the arm's gravity (below 100 N m/rad they
+#: fold under it) and that the integrator resolves (above 1e7 N m/rad the motor's mode is faster than 4000
+#: rad/s); a motor's constants within a hundred times any industrial one's.
+BOUNDS = {
+    "viscous_friction_Nm_s_per_rad": (0.0, 1e3, "N m s/rad", "a gearbox's damping"),
+    "coulomb_friction_Nm": (0.0, 1e3, "N m", "a gearbox's friction"),
+    "stiction_velocity_rad_per_s": (1e-5, 10.0, "rad/s", "a width the integrator steps through"),
+    "joint_stiffness_Nm_per_rad": (100.0, 1e7, "N m/rad", "a spring that carries the arm and that the "
+                                                          "integrator resolves"),
+    "torque_constant_Nm_per_A": (1e-4, 10.0, "N m/A", "a motor's torque constant"),
+    "resistance_ohm": (1e-4, 1e3, "ohm", "a motor's winding"),
+    "voltage_limit_V": (0.1, 1e4, "V", "an amplifier's supply"),
+    "current_limit_A": (1e-3, 1e3, "A", "an amplifier's current limit"),
+}
+
+
+def check_drivetrain_value(field_name: str, v: float, name: str) -> float:
+    """``v`` within :data:`BOUNDS` of ``field_name``; else a ConfigError naming ``name``."""
+    check_finite(v, name)
+    lo, hi, unit, what = BOUNDS[field_name]
+    if not v <= hi:
+        raise ConfigError(f"{name}: expected {what} of at most {hi:g} {unit}, got {v}")
+    if lo > 0 and 0 < v < lo:
+        raise ConfigError(f"{name}: expected {what} of at least {lo:g} {unit}, got {v}")
+    return v
+
+
 def _three(*values):
     return field(default_factory=lambda: list(values))
 
@@ -124,6 +153,8 @@ def validate_drivetrain(d: Drivetrain, rotor_inertias, p: str = "arm.drivetrain"
         for i, v in enumerate(values):
             if not ok(v):
                 raise ConfigError(f"{p}.{name}[{i}]: {msg}, got {v}")
+            if name in BOUNDS:
+                check_drivetrain_value(name, v, f"{p}.{name}[{i}]")
     for i, (ws, fc) in enumerate(zip(d.stiction_velocity_rad_per_s, d.coulomb_friction_Nm)):
         if fc == 0 and ws != DEFAULT_STICTION_VELOCITY:
             raise ConfigError(f"{p}.stiction_velocity_rad_per_s[{i}]: the width of the Coulomb friction's "
@@ -134,6 +165,7 @@ def validate_drivetrain(d: Drivetrain, rotor_inertias, p: str = "arm.drivetrain"
             if v <= 0:
                 raise ConfigError(f"{p}.joint_stiffness_Nm_per_rad[{i}]: expected a stiffness > 0 N m/rad "
                                   f"(null for rigid joints), got {v}")
+            check_drivetrain_value("joint_stiffness_Nm_per_rad", v, f"{p}.joint_stiffness_Nm_per_rad[{i}]")
         for i, im in enumerate(rotor_inertias):
             if im <= 0:
                 raise ConfigError(f"arm.rotor_inertias[{i}]: an elastic joint's motor side is the rotor's "
@@ -150,6 +182,8 @@ def validate_drivetrain(d: Drivetrain, rotor_inertias, p: str = "arm.drivetrain"
                 check_finite(v, f"{q}.{name}[{i}]")
                 if v <= 0:
                     raise ConfigError(f"{q}.{name}[{i}]: expected a value > 0 {unit}, got {v}")
+                check_drivetrain_value(name, v, f"{q}.{name}[{i}]")
 
 
-__all__ = ["DEFAULT_STICTION_VELOCITY", "Drivetrain", "Motor", "validate_drivetrain"]
+__all__ = ["BOUNDS", "DEFAULT_STICTION_VELOCITY", "Drivetrain", "Motor", "check_drivetrain_value",
+           "validate_drivetrain"]

@@ -10,7 +10,7 @@ from ..errors import ConfigError
 from .checks import check_finite
 from .constants import NUM_JOINTS
 from .controllers import CONTROLLER_SCHEMAS, check_kind_list
-from .drivetrain import DEFAULT_STICTION_VELOCITY, Drivetrain, Motor, validate_drivetrain
+from .drivetrain import DEFAULT_STICTION_VELOCITY, Drivetrain, Motor, check_drivetrain_value, validate_drivetrain
 from .remedies import MAX_FRICTION_SCALE, Remedy, default_remedies
 from .simulation import Simulation, sweep_simulation, validate_simulation
 
@@ -96,6 +96,14 @@ class DrivetrainExperiment:
     simulation: Simulation = field(default_factory=_drivetrain_simulation)
 
 
+#: The experiment's values that are drivetrain values, with the drivetrain's bounds (:data:`BOUNDS`).
+_BOUNDED = {"viscous_friction_Nm_s_per_rad": "viscous_friction_Nm_s_per_rad",
+            "coulomb_friction_Nm": "coulomb_friction_Nm", "stiction_velocity_rad_per_s": "stiction_velocity_rad_per_s",
+            "mesh_stiffness_Nm_per_rad": "joint_stiffness_Nm_per_rad",
+            "joint_stiffness_Nm_per_rad": "joint_stiffness_Nm_per_rad",
+            "coulomb_sweep_Nm": "coulomb_friction_Nm", "stiffness_sweep_Nm_per_rad": "joint_stiffness_Nm_per_rad",
+            "current_limit_sweep_A": "current_limit_A"}
+
 #: The most values a drivetrain sweep may have (each one run per design and step).
 MAX_SWEEP_VALUES = 16
 #: The most remedy designs (each one runs every case).
@@ -115,6 +123,8 @@ def validate_drivetrain_experiment(e: DrivetrainExperiment, p: str = "drivetrain
         v = check_finite(getattr(e, name), f"{p}.{name}")
         if v < lo or (strict and v == lo):
             raise ConfigError(f"{p}.{name}: expected a value {'>' if strict else '>='} {lo:g} {unit}, got {v}")
+        if name in _BOUNDED:
+            check_drivetrain_value(_BOUNDED[name], v, f"{p}.{name}")
     if e.backlash_rad >= math.pi:
         raise ConfigError(f"{p}.backlash_rad: expected a play < pi rad, got {e.backlash_rad}")
     validate_drivetrain(Drivetrain(motor=e.motor), [1.0] * NUM_JOINTS, p)
@@ -149,6 +159,8 @@ def validate_drivetrain_experiment(e: DrivetrainExperiment, p: str = "drivetrain
             if v <= 0 or (name == "backlash_sweep_rad" and v >= math.pi):
                 raise ConfigError(f"{p}.{name}[{i}]: expected a value > 0{' and < pi' if 'backlash' in name else ''}, "
                                   f"got {v}")
+            if name in _BOUNDED:
+                check_drivetrain_value(_BOUNDED[name], v, f"{p}.{name}[{i}]")
     validate_simulation(e.simulation, f"{p}.simulation")
 
 

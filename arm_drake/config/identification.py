@@ -5,7 +5,7 @@
 from dataclasses import dataclass, field
 
 from ..errors import ConfigError
-from .checks import check_finite, check_list
+from .checks import check_finite, check_list, check_run_count
 from .constants import NUM_JOINTS
 from .controllers import CONTROLLER_SCHEMAS
 
@@ -24,9 +24,9 @@ class Identification:
     duration_s : float
         The log's length [s] (> 0, at most 600).
     sample_period_s : float
-        The log's sample period [s] (> 0, at most duration / 100).
+        The log's sample period [s] (> 0, at most duration / 100, at most a million samples).
     base_frequency_hz : float
-        f0 [Hz] (> 0).
+        f0 [Hz] (> 0; the fastest harmonic, ``harmonics`` x f0, at most 10 Hz and 20 samples a period).
     harmonics : int
         Terms per joint (1 to 10).
     amplitude_rad : list of 3 float
@@ -37,10 +37,10 @@ class Identification:
         The registered controller kind that tracks the motion (computed torque by default: it follows it
         closely over the whole workspace it visits).
     measurement_noise_std_rad : float
-        White noise on each logged angle [rad] (>= 0; 0 turns it off); the logged velocities get the noise
+        White noise on each logged angle [rad] (0 to 0.1; 0 turns it off); the logged velocities get the noise
         differencing the angles would add, this std / sample_period_s * sqrt(2) [rad/s].
     torque_noise_std_Nm : float
-        White noise on each logged torque [N m] (>= 0).
+        White noise on each logged torque [N m] (0 to 100).
     seed : int
         The motion's and the noise's seed (0 <= seed < 2^32).
     filter_window_s : float
@@ -66,6 +66,14 @@ class Identification:
 
 #: The longest log a run writes [s].
 MAX_DURATION_S = 600.0
+#: The fastest harmonic an exciting motion may have [Hz]: the arm's loops are about 1 Hz, and a motion of
+#: 10 Hz at the 0.05 rad it moves in a step already needs hundreds of rad/s^2.
+MAX_EXCITATION_HZ = 10.0
+#: The fewest samples per period of the fastest harmonic (the fit differentiates the log twice).
+MIN_SAMPLES_PER_PERIOD = 20
+#: The largest noise a log may be given: an angle's [rad] (coarser than any encoder on the arm) and a
+#: torque's [N m] (ten times the torque that holds the arm).
+MAX_ANGLE_NOISE_RAD, MAX_TORQUE_NOISE_NM = 0.1, 100.0
 
 
 def validate_identification(ident: Identification, p: str = "identification") -> None:
@@ -79,10 +87,17 @@ def validate_identification(ident: Identification, p: str = "identification") ->
     if not 0 < ident.sample_period_s <= ident.duration_s / 100:
         raise ConfigError(f"{p}.sample_period_s: expected > 0 and at most duration_s / 100 = "
                           f"{ident.duration_s / 100:g} s (a log of 100 samples at least), got {ident.sample_period_s}")
+    check_run_count(ident.duration_s / ident.sample_period_s, f"{p}.sample_period_s", "logged samples")
     if ident.base_frequency_hz <= 0:
         raise ConfigError(f"{p}.base_frequency_hz: expected a frequency > 0 Hz, got {ident.base_frequency_hz}")
     if not 1 <= ident.harmonics <= 10:
         raise ConfigError(f"{p}.harmonics: expected 1 to 10 terms, got {ident.harmonics}")
+    fastest = ident.harmonics * ident.base_frequency_hz
+    top = min(MAX_EXCITATION_HZ, 1.0 / (MIN_SAMPLES_PER_PERIOD * ident.sample_period_s))
+    if fastest > top:
+        raise ConfigError(f"{p}.base_frequency_hz: its {ident.harmonics} harmonics reach {fastest:g} Hz; expected "
+                          f"the fastest at most {top:g} Hz ({MAX_EXCITATION_HZ:g} Hz, and "
+                          f"{MIN_SAMPLES_PER_PERIOD} samples a period), got {ident.base_frequency_hz}")
     for i, a in enumerate(check_list(ident.amplitude_rad, NUM_JOINTS, f"{p}.amplitude_rad")):
         if not 0 < a <= 3.141592653589793:
             raise ConfigError(f"{p}.amplitude_rad[{i}]: expected an excursion > 0 and at most pi rad, got {a}")
@@ -90,10 +105,11 @@ def validate_identification(ident: Identification, p: str = "identification") ->
         raise ConfigError(f"{p}.candidates: expected 1 to 1000 coefficient sets, got {ident.candidates}")
     if ident.design not in CONTROLLER_SCHEMAS:
         raise ConfigError(f"{p}.design: expected one of {', '.join(CONTROLLER_SCHEMAS)}, got {ident.design!r}")
-    for name in ("measurement_noise_std_rad", "torque_noise_std_Nm"):
-        if getattr(ident, name) < 0:
-            raise ConfigError(f"{p}.{name}: expected a standard deviation >= 0 (0: no noise), got "
-                              f"{getattr(ident, name)}")
+    for name, top, unit in (("measurement_noise_std_rad", MAX_ANGLE_NOISE_RAD, "rad"),
+                            ("torque_noise_std_Nm", MAX_TORQUE_NOISE_NM, "N m")):
+        if not 0 <= getattr(ident, name) <= top:
+            raise ConfigError(f"{p}.{name}: expected a standard deviation >= 0 (0: no noise) and at most "
+                              f"{top:g} {unit}, got {getattr(ident, name)}")
     if not 0 <= ident.seed < 2**32:
         raise ConfigError(f"{p}.seed: expected an integer 0 <= seed < 2^32, got {ident.seed}")
     if ident.filter_window_s < 3 * ident.sample_period_s:

@@ -24,6 +24,8 @@ from typing import Any, Mapping, Sequence
 
 import yaml
 
+from ..fileio import read_regular_file
+
 from ..errors import ConfigError
 from .design import known_tags, load_registered_kinds
 from .schema import Scenario, normalize
@@ -352,17 +354,13 @@ def _fresh(schema: Any) -> Any:
 
 
 def _read(path: Path) -> str:
+    # bounded, a regular file only: /dev/zero, a FIFO with no writer or a huge file is refused, not read
+    raw = read_regular_file(path, MAX_CONFIG_BYTES, str(path), "a YAML configuration of a few kilobytes",
+                            show_path=False)
     try:
-        with open(path, "rb") as fh:
-            raw = fh.read(MAX_CONFIG_BYTES + 1)  # bounded: /dev/zero or a huge file is refused, not read
-        if len(raw) > MAX_CONFIG_BYTES:
-            raise ConfigError(f"{path}: larger than {MAX_CONFIG_BYTES} bytes; expected a YAML configuration "
-                              "of a few kilobytes")
         return raw.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise ConfigError(f"{path}: not a UTF-8 text file (byte {exc.start}); expected a YAML configuration") from None
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read configuration ({exc.strerror})") from None
 
 
 def scenarios_text() -> str:

@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Optional
 
 from ..errors import ConfigError
+from ..fileio import read_regular_file
 from .checks import check_finite, check_list, check_positive
 from .constants import NUM_JOINTS
 from .drivetrain import DEFAULT_STICTION_VELOCITY
@@ -124,17 +125,7 @@ def identified_friction(filename: str, name: str) -> tuple[list[float], list[flo
     ConfigError
         Naming ``name`` for a file that cannot be read or is not ``identify``'s output.
     """
-    path = Path(filename)
-    try:
-        if not path.is_file():
-            raise ConfigError(f"{name}: {filename!r} is not a file; expected the output of identify --json")
-        with open(path, "rb") as fh:
-            raw = fh.read(MAX_IDENTIFICATION_BYTES + 1)
-    except OSError as exc:
-        raise ConfigError(f"{name}: cannot read {filename!r} ({exc.strerror})") from None
-    if len(raw) > MAX_IDENTIFICATION_BYTES:
-        raise ConfigError(f"{name}: {filename!r} is larger than {MAX_IDENTIFICATION_BYTES} bytes; expected the "
-                          "output of identify --json")
+    raw = read_regular_file(Path(filename), MAX_IDENTIFICATION_BYTES, name, "the output of identify --json")
     try:
         data = json.loads(raw.decode("utf-8"))
         rows = data["friction"]

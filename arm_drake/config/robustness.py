@@ -86,6 +86,11 @@ class Robustness:
     simulation: Simulation = field(default_factory=lambda: sweep_simulation())
 
 
+#: The largest relative spread: beyond it a sample is not a perturbation of this arm (a spread of 1e300 made
+#: infinite parameters, whose runs' NaN were counted as diverged arms).
+MAX_SPREAD = 10.0
+
+
 def validate_robustness(rb: Robustness) -> None:
     """Check the ``robustness`` section."""
     check_sweep_samples(rb.samples, "robustness.samples")
@@ -96,8 +101,9 @@ def validate_robustness(rb: Robustness) -> None:
     for name in UNCERTAIN_PARAMETERS:
         v = getattr(rb.uncertainty, name)
         check_finite(v, f"robustness.uncertainty.{name}")
-        if v < 0:
-            raise ConfigError(f"robustness.uncertainty.{name}: expected a relative spread >= 0, got {v}")
+        if not 0 <= v <= MAX_SPREAD:
+            raise ConfigError(f"robustness.uncertainty.{name}: expected a relative spread >= 0 and at most "
+                              f"{MAX_SPREAD:g} (a sample up to {MAX_SPREAD + 1:g} times the nominal value), got {v}")
     if rb.uncertainty.distribution not in UNCERTAINTY_DISTRIBUTIONS:
         raise ConfigError(f"robustness.uncertainty.distribution: expected one of "
                           f"{', '.join(UNCERTAINTY_DISTRIBUTIONS)}, got {rb.uncertainty.distribution!r}")

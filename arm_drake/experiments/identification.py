@@ -29,6 +29,7 @@ import numpy as np
 from ..config.drivetrain import DEFAULT_STICTION_VELOCITY
 from ..config.schema import Scenario, validate_arm
 from ..errors import ConfigError, DesignError, SimulationError, one_line
+from ..fileio import read_regular_file
 from ..model.linearize import linear_model
 from ..model.regressor import arm_regressor, base_columns
 from ..systems.diagrams import MakeClosedLoopDiagram
@@ -240,14 +241,14 @@ def read_log(path, name: str = "--data") -> ExcitationLog:
         increasing, or a joint that does not move (nothing to identify from).
     """
     path = Path(path)
+    # read bounded, a regular file only: a log of hours at 1 kHz is under a gigabyte; /dev/zero or a FIFO
+    # with no writer is refused at once
+    raw = read_regular_file(path, MAX_LOG_BYTES, name, "a CSV log from arm-drake excite")
     try:
-        size = path.stat().st_size
-        if size > MAX_LOG_BYTES:  # read bounded: a log of hours at 1 kHz is under a gigabyte
-            raise ConfigError(f"{name}: {path} is {size} bytes; expected a log of at most {MAX_LOG_BYTES} bytes")
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"{name}: cannot read {path} ({one_line(exc)}); expected a CSV log from arm-drake "
-                          "excite") from None
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{name}: {path} is not UTF-8 text (byte {exc.start}); expected a CSV log from "
+                          "arm-drake excite") from None
     lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
     if not lines:
         raise ConfigError(f"{name}: {path} holds no header; expected the columns {', '.join(COLUMNS)}")

@@ -298,12 +298,16 @@ def run_reference(cd, r, t_final: float = 6.0, *, estimation_error=None, x_initi
             root, np.zeros(3) if disturbance is None else np.asarray(disturbance, float))
     loop.set_initial_state(root, x_initial_offset, estimation_error)
     z0 = root.get_continuous_state_vector().CopyToVector()
+    if not np.all(np.abs(z0) <= divergence_bound):  # an absurd start is no run, whatever it does next
+        raise SimulationError(f"{cd.name}: the run starts at a state beyond simulation.divergence_bound = "
+                              f"{divergence_bound:g} (largest |state| {np.max(np.abs(z0)):.3g}); expected an arm "
+                              "that holds its start")
 
     def diverged(context) -> bool:
-        # stop at once when the response runs away: an unstable loop would
-        # otherwise take minutes and end in numbers that look like a result
+        # stop at once when the response runs away: an unstable loop would otherwise take minutes and end
+        # in numbers that look like a result; relative to the start and absolute, so no start hides it
         z = context.get_continuous_state_vector().CopyToVector()
-        return not np.all(np.abs(z - z0) <= divergence_bound)
+        return not (np.all(np.abs(z - z0) <= divergence_bound) and np.all(np.abs(z) <= 2.0 * divergence_bound))
 
     def monitor(context):
         raise_if_stopped()  # Ctrl-C or SIGTERM within a step, even if a library swallowed its exception

@@ -162,7 +162,7 @@ def test_top_level_not_mapping(tmp_path):
 
 
 def test_missing_file(tmp_path):
-    with pytest.raises(ConfigError, match=r"cannot read configuration"):
+    with pytest.raises(ConfigError, match=r"cannot read \(No such file"):
         load_config(tmp_path / "nope.yaml")
 
 
@@ -265,7 +265,7 @@ def test_a_configuration_file_is_read_bounded(tmp_path):
     with pytest.raises(ConfigError, match=r"big\.yaml: larger than 1048576 bytes; expected a YAML configuration"):
         load_config(big)
     if os.path.exists("/dev/zero"):
-        with pytest.raises(ConfigError, match=r"/dev/zero: larger than 1048576 bytes"):
+        with pytest.raises(ConfigError, match=r"/dev/zero: not a regular file \(a device, a pipe or a socket\)"):
             load_config("/dev/zero")
     # legacy keys alone still load, into their new places
     assert load_config(text="design: {alpha: [5, 7.5, 7.3]}").design.controller.alpha == [5, 7.5, 7.3]

@@ -127,7 +127,7 @@ def test_a_log_larger_than_the_bound_is_refused_before_it_is_read(tmp_path, monk
 
     path = _write(tmp_path, _rows())
     monkeypatch.setattr(ident, "MAX_LOG_BYTES", 100)
-    with pytest.raises(ad.ConfigError, match=r"^--data: .* bytes; expected a log of at most 100 bytes"):
+    with pytest.raises(ad.ConfigError, match=r"^--data: .* is larger than 100 bytes; expected a CSV log"):
         read_log(path)
 
 

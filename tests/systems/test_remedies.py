@@ -97,7 +97,7 @@ def test_the_model_comes_from_an_identification(tmp_path, cfg):
     ("{coulomb_Nm: [1, 1, 1]}", r"design\.friction_compensation\.coulomb_Nm: the model's viscous and Coulomb"),
     ("{coulomb_Nm: [1, 1, -1], viscous_Nm_s_per_rad: [0, 0, 0]}",
      r"design\.friction_compensation\.coulomb_Nm\[2\]: expected a friction >= 0"),
-    ("{identification: /nonexistent/fit.json}", r"design\.friction_compensation\.identification: .* is not a file"),
+    ("{identification: /nonexistent/fit.json}", r"design\.friction_compensation\.identification: cannot read"),
 ])
 def test_bad_friction_compensation_is_refused_naming_the_field(text, message):
     with pytest.raises(ad.ConfigError, match=message):
@@ -109,7 +109,7 @@ def test_a_file_that_is_not_identifys_output_is_refused(tmp_path):
     bad.write_text('{"base_parameters": []}')
     with pytest.raises(ad.ConfigError, match=r"identification: .* is not the output of identify --json"):
         ad.load_scenario(text=f"design: {{friction_compensation: {{identification: '{bad}'}}}}")
-    with pytest.raises(ad.ConfigError, match=r"identification: .* is not a file"):
+    with pytest.raises(ad.ConfigError, match=r"identification: .* is a folder; expected the output of identify"):
         ad.load_scenario(text=f"design: {{friction_compensation: {{identification: '{tmp_path}'}}}}")
 
 
