@@ -340,8 +340,9 @@ def _polled(pool, fn, job, units):
                     raise BrokenExecutor("a worker process died") from None
 
 
-#: Seconds to reach a Dask scheduler before giving up (the whole check stays well under 10 s).
-SCHEDULER_TIMEOUT_S = 5.0
+#: Seconds to reach a Dask scheduler before giving up: room for a loaded machine (5 s was too little for a
+#: real scheduler on two busy cores), below distributed's own 30 s.
+SCHEDULER_TIMEOUT_S = 20.0
 
 
 class DaskExecutor:
