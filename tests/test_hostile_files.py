@@ -6,6 +6,7 @@ import os
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 import arm_drake as ad
@@ -71,3 +72,34 @@ def test_the_python_api_refuses_them_too(fifo, tmp_path):
 def test_the_identification_section_is_bounded_by_work_and_physics(text, message):
     with pytest.raises(ad.ConfigError, match=message):
         ad.load_scenario(text=f"identification: {text}")
+
+
+def _log():
+    import numpy as np
+
+    t = np.arange(0.0, 2.0, 0.002)
+    w = np.array([[1.0], [1.3], [1.7]])
+    q = 0.3 * np.sin(w * t)
+    return ad.ExcitationLog(t=t, q=q, qdot=0.3 * w * np.cos(w * t), u=2.0 + np.cos(2 * w * t))
+
+
+@pytest.mark.parametrize("mutate, message", [
+    (lambda g: setattr(g, "t", np.concatenate([g.t[:5], g.t[4:-1]])), r"^--data sample 5: time 0\.008 s after 0\.008 s"),
+    (lambda g: setattr(g, "t", g.t[:-1]), r"^--data: q has shape \(3, 1000\); expected \(3, 999\)"),
+    (lambda g: setattr(g, "u", np.zeros_like(g.u)), r"^--data: torque u1 does not change"),
+    (lambda g: setattr(g, "t", 1000.0 * g.t), r"^--data: the logged velocities are 1e\+03 times the angles' rate"),
+    (lambda g: g.u.__setitem__((1, 7), 1e300), r"^--data: a torque of 1e\+300 N m; expected torques of at most"),
+])
+def test_identify_checks_a_log_as_read_log_does(mutate, message):
+    """``ad.identify`` took a duplicated time stamp, a time shorter than the angles, all-zero torques (a zero
+    mass matrix with zero standard errors, exit 0), time in milliseconds, a torque of 1e300 (warnings, then a
+    traceback) without a word; it now checks the log as the command line's reader does."""
+    log = _log()
+    mutate(log)
+    with pytest.raises(ad.ConfigError, match=message):
+        ad.identify(log, ad.default_scenario())
+
+
+def test_identify_refuses_what_is_not_a_log():
+    with pytest.raises(ad.ConfigError, match=r"^identify\(log\): expected an ExcitationLog"):
+        ad.identify({"t": [0, 1]}, ad.default_scenario())

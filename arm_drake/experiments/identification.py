@@ -63,6 +63,11 @@ class ExcitationLog:
     condition_number: float | None = None
 
 
+#: The worst-conditioned regressor a fit accepts: beyond it the estimate is rounding (a log at 1e9 Hz had
+#: 3.5e20 and ended in a LinAlgError).
+MAX_CONDITION_NUMBER = 1e8
+
+
 def check_identifiable_arm(arm, where: str) -> None:
     """A ConfigError for an arm whose log the rigid model cannot fit: elastic joints or backlash."""
     d = arm.drivetrain
@@ -271,21 +276,63 @@ def read_log(path, name: str = "--data") -> ExcitationLog:
         raise ConfigError(f"{name}: {path} has {len(rows)} rows; expected at least {MIN_ROWS} (a log too short "
                           "to fit)")
     data = np.array(rows)
-    t = data[:, 0]
+    log = ExcitationLog(t=data[:, 0], q=data[:, 1:4].T, qdot=data[:, 4:7].T, u=data[:, 7:10].T)
+    check_log(log, f"{name}: {path}", rows_from=2)
+    return log
+
+
+#: The largest torque a log may hold [N m] (a thousand times the torque that holds the arm): beyond it the
+#: least squares lose every digit of the rest.
+MAX_LOG_TORQUE_NM = 1e4
+
+
+def check_log(log: ExcitationLog, name: str, *, rows_from: int | None = None) -> None:
+    """A ConfigError ``"<name>: ..."`` for a log that cannot identify the arm, whoever made it (``read_log``
+    and :func:`identify` both check): shapes and finite values, at least ``MIN_ROWS`` samples, time
+    increasing and evenly sampled, in seconds (the logged velocities are the angles' rate of change, not a
+    thousand times it), every joint moving and every torque changing, torques of a physical size.
+    ``rows_from``: the file's row of the first sample, for the messages (None: sample indices)."""
+    where = (lambda k: f" row {k + rows_from}") if rows_from is not None else (lambda k: f" sample {k}")
+    t = np.asarray(log.t, dtype=float)
+    arrays = {"q": log.q, "qdot": log.qdot, "u": log.u}
+    if t.ndim != 1:
+        raise ConfigError(f"{name}: expected the times as one row of samples, got shape {t.shape}")
+    for key, a in arrays.items():
+        a = np.asarray(a, dtype=float)
+        if a.shape != (N, t.size):
+            raise ConfigError(f"{name}: {key} has shape {a.shape}; expected ({N}, {t.size}), one row a joint and "
+                              "one column a time")
+        if not np.all(np.isfinite(a)):
+            raise ConfigError(f"{name}: {key} is not finite everywhere; expected finite numbers")
+    if t.size < MIN_ROWS:
+        raise ConfigError(f"{name}: {t.size} samples; expected at least {MIN_ROWS} (a log too short to fit)")
+    if not np.all(np.isfinite(t)):
+        raise ConfigError(f"{name}: time is not finite everywhere; expected finite numbers")
     dt = np.diff(t)
     if np.any(dt <= 0):
-        k = int(np.argmax(dt <= 0)) + 3  # the row (1-based, after the header) where time stops increasing
-        raise ConfigError(f"{name}: {path} row {k}: time {t[k - 2]:g} s after {t[k - 3]:g} s; expected time "
-                          "increasing")
+        k = int(np.argmax(dt <= 0)) + 1  # the sample where time stops increasing
+        raise ConfigError(f"{name}{where(k)}: time {t[k]:g} s after {t[k - 1]:g} s; expected time increasing")
     if np.ptp(dt) > 1e-6 * np.mean(dt) + 1e-12:
-        raise ConfigError(f"{name}: {path}: samples {np.min(dt):g} to {np.max(dt):g} s apart; expected evenly "
-                          "sampled time (the filter differentiates over a fixed step)")
-    q, qdot, u = data[:, 1:4].T, data[:, 4:7].T, data[:, 7:10].T
+        raise ConfigError(f"{name}: samples {np.min(dt):g} to {np.max(dt):g} s apart; expected evenly sampled "
+                          "time (the filter differentiates over a fixed step)")
+    q, qdot, u = (np.asarray(a, dtype=float) for a in (log.q, log.qdot, log.u))
     for j in range(N):
         if np.ptp(q[j]) < 1e-6:
-            raise ConfigError(f"{name}: {path}: joint {j + 1} does not move (q{j + 1} spans {np.ptp(q[j]):.2g} "
-                              "rad); expected an excited joint (its parameters cannot be identified)")
-    return ExcitationLog(t=t, q=q, qdot=qdot, u=u)
+            raise ConfigError(f"{name}: joint {j + 1} does not move (q{j + 1} spans {np.ptp(q[j]):.2g} rad); "
+                              "expected an excited joint (its parameters cannot be identified)")
+        if np.ptp(u[j]) < 1e-9:
+            raise ConfigError(f"{name}: torque u{j + 1} does not change (it spans {np.ptp(u[j]):.2g} N m); "
+                              "expected the torques that moved the arm (nothing to fit its dynamics to)")
+    if np.max(np.abs(u)) > MAX_LOG_TORQUE_NM:
+        raise ConfigError(f"{name}: a torque of {np.max(np.abs(u)):.3g} N m; expected torques of at most "
+                          f"{MAX_LOG_TORQUE_NM:g} N m (a log of this arm)")
+    # time in seconds: the logged velocities agree with the angles' own rate of change (a log with time in
+    # milliseconds has them a thousand times that)
+    rate = np.gradient(q, t, axis=1)
+    scale = float(np.linalg.norm(qdot) / max(np.linalg.norm(rate), 1e-300))
+    if not 0.5 <= scale <= 2.0:
+        raise ConfigError(f"{name}: the logged velocities are {scale:.3g} times the angles' rate of change; "
+                          "expected time in seconds and velocities in rad/s")
 
 
 def _smoothed(log: ExcitationLog, window_s: float):
@@ -317,6 +364,10 @@ def identify(log: ExcitationLog, scenario: Scenario) -> dict:
         For an arm the rigid model cannot fit, or a log too short for the filter and the held-out part.
     """
     check_identifiable_arm(scenario.arm, "identify")
+    if not isinstance(log, ExcitationLog):
+        raise ConfigError(f"identify(log): expected an ExcitationLog (arm_drake.read_log or run_excitation), got "
+                          f"{type(log).__name__}")
+    check_log(log, "--data")
     ident = scenario.identification
     arm = scenario.arm
     reg = arm_regressor(arm)
@@ -361,6 +412,13 @@ def identify(log: ExcitationLog, scenario: Scenario) -> dict:
     M0 = np.column_stack([reg.matrix(q0, zero, e)[:, base] @ beta - g0 for e in np.eye(N)])
     Pv, yv = rows(split, T - edge)
     rv = (yv - Pv @ theta).reshape(-1, N)
+    cond = float(np.linalg.cond(Phi))
+    if not (math.isfinite(cond) and cond <= MAX_CONDITION_NUMBER):
+        raise ConfigError(f"--data: the log's regressor has condition number {cond:.3g}; expected at most "
+                          f"{MAX_CONDITION_NUMBER:g} (a motion that excites every base parameter)")
+    numbers = np.concatenate([theta, se, g0, M0.ravel(), rv.ravel(), [sigma2]])
+    if not np.all(np.isfinite(numbers)):
+        raise ConfigError("--data: the fit is not finite; expected a log that identifies the arm")
     names = base_parameter_names(arm)
     return {
         "base_parameters": [{"name": n, "estimate": float(b), "std_error": float(s)}
@@ -372,7 +430,7 @@ def identify(log: ExcitationLog, scenario: Scenario) -> dict:
         "gravity_at_q0_Nm": g0.tolist(),
         "q0_rad": q0.tolist(),
         "validation": {"torque_rms_error_Nm": np.sqrt(np.mean(rv ** 2, axis=0)).tolist(), "samples": int(rv.shape[0])},
-        "fit": {"rows": int(y.size), "filter_window_samples": int(window), "condition_number": float(np.linalg.cond(Phi)),
+        "fit": {"rows": int(y.size), "filter_window_samples": int(window), "condition_number": cond,
                 "residual_std_Nm": math.sqrt(sigma2)},
     }
 
@@ -458,6 +516,6 @@ def arm_yaml(arm) -> str:
     return yaml.safe_dump({"arm": dataclasses.asdict(arm)}, sort_keys=False)
 
 
-__all__ = ["COLUMNS", "ExcitationLog", "UNITS_LINE", "base_of", "base_parameter_names", "check_identifiable_arm",
+__all__ = ["check_log", "COLUMNS", "ExcitationLog", "UNITS_LINE", "base_of", "base_parameter_names", "check_identifiable_arm",
            "excitation_motion", "excitation_trajectory", "friction_columns", "identify", "log_text", "read_log",
            "run_excitation", "true_base_parameters", "with_noise", "identified_arm", "arm_yaml"]
