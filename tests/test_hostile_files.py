@@ -103,3 +103,40 @@ def test_identify_checks_a_log_as_read_log_does(mutate, message):
 def test_identify_refuses_what_is_not_a_log():
     with pytest.raises(ad.ConfigError, match=r"^identify\(log\): expected an ExcitationLog"):
         ad.identify({"t": [0, 1]}, ad.default_scenario())
+
+
+@pytest.mark.slow  # excite runs the arm (a short log)
+def test_excite_and_identify_write_only_what_they_own(tmp_path):
+    """``--write-scenario mine.yaml`` replaced the user's file, ``--data self.csv --write-scenario self.csv``
+    overwrote the log with YAML, ``excite --out userdir`` replaced a user's excitation.csv, ``excite --out
+    x.csv`` made a folder named x.csv. Each is refused in one line before any work; what they wrote they
+    replace."""
+    cfg = tmp_path / "s.yaml"
+    cfg.write_text("identification: {duration_s: 6.0, candidates: 5}\n")
+    user = tmp_path / "userdir"
+    user.mkdir()
+    (user / "excitation.csv").write_text("my own measurements\n")
+    done = _cli("excite", "--config", str(cfg), "--out", str(user))
+    assert done.returncode == 2 and "--out: " in done.stderr and "arm-drake did not write" in done.stderr
+    assert (user / "excitation.csv").read_text() == "my own measurements\n"
+    done = _cli("excite", "--config", str(cfg), "--out", str(tmp_path / "x.csv"))
+    assert done.returncode == 2 and "names a file (.csv); expected a folder" in done.stderr
+    assert not (tmp_path / "x.csv").exists()
+    ours = tmp_path / "log"
+    for _ in range(2):  # written, then replaced: it is ours
+        done = _cli("excite", "--config", str(cfg), "--out", str(ours))
+        assert done.returncode == 0, done.stderr
+    log = ours / "excitation.csv"
+    mine = tmp_path / "mine.yaml"
+    mine.write_text("arm: {gravity: 9.81}\n")
+    done = _cli("identify", "--config", str(cfg), "--data", str(log), "--write-scenario", str(mine))
+    assert done.returncode == 2 and "--write-scenario: " in done.stderr and "arm-drake did not write" in done.stderr
+    assert mine.read_text() == "arm: {gravity: 9.81}\n"
+    before = log.read_bytes()
+    done = _cli("identify", "--config", str(cfg), "--data", str(log), "--write-scenario", str(log))
+    assert done.returncode == 2 and "is the log --data reads" in done.stderr and log.read_bytes() == before
+    written = tmp_path / "identified.yaml"
+    for _ in range(2):
+        done = _cli("identify", "--config", str(cfg), "--data", str(log), "--write-scenario", str(written))
+        assert done.returncode == 0, done.stderr
+    assert ad.load_scenario(written).arm.link_masses  # the scenario it wrote reads

@@ -42,6 +42,8 @@ N = 3
 COLUMNS = ("t", "q1", "q2", "q3", "qdot1", "qdot2", "qdot3", "u1", "u2", "u3")
 #: Its first line: the units.
 UNITS_LINE = "# t [s]; q1..q3 joint angles [rad]; qdot1..qdot3 joint velocities [rad/s]; u1..u3 absolute joint torques [N m]"
+#: The log's first line: what says a file is one excite wrote (``excite --out`` replaces only such a file).
+LOG_SIGNATURE = "# written by arm-drake excite (excite --out replaces it)"
 #: The largest log read [bytes].
 MAX_LOG_BYTES = 1 << 30
 #: The fewest rows a log must have to be fitted.
@@ -232,7 +234,7 @@ def with_noise(log: ExcitationLog, identification, seed: int) -> ExcitationLog:
 def log_text(log: ExcitationLog) -> str:
     """The log as CSV text: the units line, the header, one row per sample (17 significant digits)."""
     rows = np.vstack([log.t[None], log.q, log.qdot, log.u]).T
-    lines = [UNITS_LINE, ",".join(COLUMNS)] + [",".join(f"{v:.17g}" for v in row) for row in rows]
+    lines = [LOG_SIGNATURE, UNITS_LINE, ",".join(COLUMNS)] + [",".join(f"{v:.17g}" for v in row) for row in rows]
     return "\n".join(lines) + "\n"
 
 
@@ -516,6 +518,6 @@ def arm_yaml(arm) -> str:
     return yaml.safe_dump({"arm": dataclasses.asdict(arm)}, sort_keys=False)
 
 
-__all__ = ["check_log", "COLUMNS", "ExcitationLog", "UNITS_LINE", "base_of", "base_parameter_names", "check_identifiable_arm",
+__all__ = ["check_log", "COLUMNS", "LOG_SIGNATURE", "ExcitationLog", "UNITS_LINE", "base_of", "base_parameter_names", "check_identifiable_arm",
            "excitation_motion", "excitation_trajectory", "friction_columns", "identify", "log_text", "read_log",
            "run_excitation", "true_base_parameters", "with_noise", "identified_arm", "arm_yaml"]

@@ -10,6 +10,7 @@ import pytest
 import arm_drake as ad
 from arm_drake.experiments.identification import (
     COLUMNS,
+    LOG_SIGNATURE,
     UNITS_LINE,
     identify,
     log_text,
@@ -85,7 +86,7 @@ def test_the_log_round_trips_through_its_csv(truth, tmp_path):
     path = tmp_path / "excitation.csv"
     path.write_text(log_text(log))
     lines = path.read_text().splitlines()
-    assert lines[0] == UNITS_LINE and lines[1] == ",".join(COLUMNS)
+    assert lines[0] == LOG_SIGNATURE and lines[1] == UNITS_LINE and lines[2] == ",".join(COLUMNS)
     back = read_log(path)
     for name in ("t", "q", "qdot", "u"):
         np.testing.assert_array_equal(getattr(back, name), getattr(log, name))
