@@ -59,7 +59,7 @@ _API = {
     "export_graphviz": "systems.graphviz",
     **dict.fromkeys(("MakeSampledController", "AddBackwardDifference", "EncoderQuantizer"), "systems.sampled"),
     **dict.fromkeys(("MakeFrictionCompensated", "MakeDisturbanceObserver", "MakeDisturbanceCancelling",
-                     "AddDisturbanceCancellation"), "systems.remedies"),
+                     "AddDisturbanceCancellation", "AddWithoutFeedforward"), "systems.remedies"),
     **dict.fromkeys(("drivetrain_linear_model", "drivetrain_design", "MakeDrivetrainModelDiagram"),
                     "systems.drivetrain_model"),
     # experiments

@@ -32,11 +32,11 @@ from typing import TYPE_CHECKING, Callable, Sequence
 
 import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import Adder, MatrixGain
+from pydrake.systems.primitives import MatrixGain
 
 from ..errors import ModelError
 from .plants import AddPlant, operating_point
-from .remedies import AddDisturbanceCancellation
+from .remedies import AddDisturbanceCancellation, AddWithoutFeedforward
 from .sources import AddTorqueSaturation
 
 if TYPE_CHECKING:  # the annotations' types only (the module does not need them at run time)
@@ -177,21 +177,6 @@ def _find_subsystem(diagram, name: str):
     return None
 
 
-def _without_feedforward(builder: DiagramBuilder, controller: Diagram, applied):
-    """What an estimator on the frictionless model is to see of the ``applied`` torque: less the controller's
-    friction feedforward (``friction_feedforward``), which the drivetrain's friction takes; else ``applied``.
-    Fed the whole torque, a disturbance observer would take that friction for a disturbance to cancel and
-    cancel it twice."""
-    if not controller.HasOutputPort("friction_feedforward"):
-        return applied
-    negate = builder.AddNamedSystem("minus_friction_feedforward", MatrixGain(-np.eye(3)))
-    net = builder.AddNamedSystem("estimator_actuation", Adder(2, 3))
-    builder.Connect(controller.GetOutputPort("friction_feedforward"), negate.get_input_port())
-    builder.Connect(applied, net.get_input_port(0))
-    builder.Connect(negate.get_output_port(), net.get_input_port(1))
-    return net.get_output_port()
-
-
 def AddClosedLoop(builder: DiagramBuilder, controller: Diagram, *, plant: str, model, arm=None,
                   inserts: Sequence[Callable] = (), torque_limits=None, estimator: Diagram | None = None,
                   measurement_inserts: Sequence[Callable] = (), with_scene_graph: bool = False,
@@ -296,7 +281,7 @@ def AddClosedLoop(builder: DiagramBuilder, controller: Diagram, *, plant: str, m
     if ports.applied_torque is not None:  # the motors' torque-speed limits act inside the plant
         port = ports.applied_torque
     if estimator is not None:
-        builder.Connect(_without_feedforward(builder, controller, port), estimator.GetInputPort("actuation"))
+        builder.Connect(AddWithoutFeedforward(builder, controller, port), estimator.GetInputPort("actuation"))
     x_hat = next((d.GetOutputPort("estimated_deviation") for d in (estimator, controller)
                   if d is not None and d.HasOutputPort("estimated_deviation")), None)
     return ClosedLoop(plant=ports.plant, plant_kind=plant, controller=controller,

@@ -180,15 +180,32 @@ def MakeDisturbanceObserver(L, model, x0, u0, *, name: str = "disturbance_observ
     return diagram
 
 
+def _difference(builder: DiagramBuilder, a, b, name: str, negated: str):
+    """``a - b`` (3) through a named ``MatrixGain`` (-I) and ``Adder``; the output port."""
+    negate = builder.AddNamedSystem(negated, MatrixGain(-np.eye(N)))
+    total = builder.AddNamedSystem(name, Adder(2, N))
+    builder.Connect(b, negate.get_input_port())
+    builder.Connect(a, total.get_input_port(0))
+    builder.Connect(negate.get_output_port(), total.get_input_port(1))
+    return total.get_output_port()
+
+
 def AddDisturbanceCancellation(builder: DiagramBuilder, actuation, disturbance_estimate):
     """``actuation - disturbance_estimate`` [N m] (a named ``Adder`` and ``MatrixGain``): the law's command
     less the disturbance it cancels. Returns the output port."""
-    negate = builder.AddNamedSystem("minus_disturbance_estimate", MatrixGain(-np.eye(N)))
-    total = builder.AddNamedSystem("disturbance_cancelled_actuation", Adder(2, N))
-    builder.Connect(disturbance_estimate, negate.get_input_port())
-    builder.Connect(actuation, total.get_input_port(0))
-    builder.Connect(negate.get_output_port(), total.get_input_port(1))
-    return total.get_output_port()
+    return _difference(builder, actuation, disturbance_estimate, "disturbance_cancelled_actuation",
+                       "minus_disturbance_estimate")
+
+
+def AddWithoutFeedforward(builder: DiagramBuilder, controller: Diagram, actuation):
+    """What an estimator on the frictionless model is to see of ``actuation`` [N m]: less the controller's
+    friction feedforward (its ``friction_feedforward`` output), which the drivetrain's friction takes; else
+    ``actuation`` itself. Fed the whole torque, a disturbance observer would take that friction for a
+    disturbance and cancel it a second time. Returns the port."""
+    if not controller.HasOutputPort("friction_feedforward"):
+        return actuation
+    return _difference(builder, actuation, controller.GetOutputPort("friction_feedforward"), "estimator_actuation",
+                       "minus_friction_feedforward")
 
 
 def MakeDisturbanceCancelling(controller: Diagram, observer: Diagram, *, name: str | None = None) -> Diagram:
@@ -207,15 +224,7 @@ def MakeDisturbanceCancelling(controller: Diagram, observer: Diagram, *, name: s
     builder.Connect(observer.GetOutputPort("estimated_state"), controller.GetInputPort("estimated_state"))
     u = AddDisturbanceCancellation(builder, controller.GetOutputPort("actuation"),
                                    observer.GetOutputPort("disturbance_estimate"))
-    if controller.HasOutputPort("friction_feedforward"):  # the friction takes it: the observer's model has none
-        negate = builder.AddNamedSystem("minus_friction_feedforward", MatrixGain(-np.eye(N)))
-        net = builder.AddNamedSystem("observer_actuation", Adder(2, N))
-        builder.Connect(controller.GetOutputPort("friction_feedforward"), negate.get_input_port())
-        builder.Connect(u, net.get_input_port(0))
-        builder.Connect(negate.get_output_port(), net.get_input_port(1))
-        builder.Connect(net.get_output_port(), observer.GetInputPort("actuation"))
-    else:
-        builder.Connect(u, observer.GetInputPort("actuation"))
+    builder.Connect(AddWithoutFeedforward(builder, controller, u), observer.GetInputPort("actuation"))
     builder.ExportInput(controller.GetInputPort("reference"), "reference")
     builder.ExportInput(observer.GetInputPort("measured_output"), "measured_output")
     if controller.HasInputPort("reference_derivatives"):
@@ -228,5 +237,5 @@ def MakeDisturbanceCancelling(controller: Diagram, observer: Diagram, *, name: s
     return diagram
 
 
-__all__ = ["AddDisturbanceCancellation", "MakeDisturbanceCancelling", "MakeDisturbanceObserver",
+__all__ = ["AddDisturbanceCancellation", "AddWithoutFeedforward", "MakeDisturbanceCancelling", "MakeDisturbanceObserver",
            "MakeFrictionCompensated", "friction_feedforward_system"]
