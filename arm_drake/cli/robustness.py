@@ -78,7 +78,7 @@ def run(args) -> int:
         rb.seed = args.seed
     job = make_job(cfg)
     if args.sample is not None:  # one sample alone, as the sweep computed it (sample k depends on (seed, k) only)
-        payload = sample_payload(job, args.sample, rb.seed)
+        payload = sample_payload(job, args.sample, rb.seed, max_final_error_pct=cfg.search.max_final_error_pct)
         return print_result(args, payload, lambda: sample_text(payload))
     note(said)
     if context is None:

@@ -50,7 +50,7 @@ from ..systems.diagrams import MakeClosedLoopDiagram
 from ..systems.kinds import design_state_feedback_of, spec_for
 from .disturbance import disturbance_metrics
 from .integrator import simulator_config_of, simulator_fields
-from .metrics import PAIRS
+from .metrics import DEFAULT_MAX_FINAL_ERROR_PCT, PAIRS, settling_verdict
 from .parallel import map_units
 from .sections import check_sections
 from .simulate import run_step, simulate_all
@@ -185,10 +185,12 @@ def _setup_for(cd, arm):
     return setup
 
 
-def sample_payload(job: SweepJob, k: int, seed: int) -> dict:
+def sample_payload(job: SweepJob, k: int, seed: int, *,
+                   max_final_error_pct: float = DEFAULT_MAX_FINAL_ERROR_PCT) -> dict:
     """Sample ``k`` alone, as the sweep computes it (it depends on (seed, k) only), as one JSON object: its
     parameters over the nominal ones and, per design, the pairs' metrics (None where a pair has no number:
-    unsettled, diverged or invalid) and the peak torques."""
+    unsettled, diverged or invalid), each with its verdict (``settling``: off target beyond
+    ``max_final_error_pct`` % of the step), and the peak torques."""
     import math
 
     rec = evaluate_sample(job, k)
@@ -196,13 +198,20 @@ def sample_payload(job: SweepJob, k: int, seed: int) -> dict:
     def finite(v):  # an unsettled pair (inf) or a diverged or invalid run (inf, nan) has no number
         return float(v) if math.isfinite(v) else None
 
+    def verdict(d, p):  # the steps' one wording (sse is per unit step)
+        sse = rec["sse"][d, p]
+        return settling_verdict(bool(math.isfinite(rec["settling"][d, p])), 100.0 * sse if math.isfinite(sse)
+                                else math.inf, max_final_error_pct)
+
     return {"k": k, "seed": seed, "valid": bool(rec["valid"]), "reason": rec["reason"],
             "parameters": dict(zip(parameter_names(), rec["factors"].ravel().tolist())),
             "designs": [{"name": name, "diverged": bool(rec["diverged"][d]),
                          "pairs": [{"input": i, "output": j, "overshoot_pct": finite(rec["overshoot"][d, p]),
                                     "settled": bool(math.isfinite(rec["settling"][d, p])),
                                     "settling_time_s": finite(rec["settling"][d, p]),
-                                    "steady_state_error": finite(rec["sse"][d, p])}
+                                    "steady_state_error": finite(rec["sse"][d, p]),
+                                    "final_error_pct": finite(100.0 * rec["sse"][d, p]),
+                                    "settling": verdict(d, p)}
                                    for p, (i, j) in enumerate(PAIRS)],
                          "peak_torque_Nm": rec["peak_u"][d].tolist()}
                         for d, (name, _) in enumerate(job.designs)]}

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..experiments.metrics import NOT_SETTLED, settling_cell
+from ..experiments.metrics import settling_cell
 from .tables import format_table
 
 #: Said once above a table of input-output pairs.
@@ -65,7 +65,7 @@ def sample_text(payload: dict) -> str:
         lines += [f"{des['name']}:",
                   format_table(["pair", "overshoot %", "settling s", "ss error"],
                                [[f"{p['input']}-{p['output']}", "-" if p["overshoot_pct"] is None else p["overshoot_pct"],
-                                 p["settling_time_s"] if p["settled"] else NOT_SETTLED,
+                                 settling_cell(p),
                                  "-" if p["steady_state_error"] is None else p["steady_state_error"]]
                                 for p in des["pairs"]])]
     return "\n".join(lines)

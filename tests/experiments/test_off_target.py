@@ -61,3 +61,15 @@ def test_a_wider_target_band_takes_the_verdict_back(rough):
 def test_a_bad_target_band_is_refused():
     with pytest.raises(ad.ConfigError, match=r"search\.max_final_error_pct: expected"):
         ad.load_scenario(text="search: {max_final_error_pct: 0}")
+
+
+def test_a_robustness_sample_says_it_in_the_same_words(capsys):
+    """``robustness --sample K``: a perturbed arm settles off its target (the report's spec does not count it)."""
+    assert main(["robustness", "--sample", "3", "--json"]) == 0
+    pairs = json.loads(capsys.readouterr().out)["designs"][0]["pairs"]
+    for p in pairs:
+        assert p["final_error_pct"] == pytest.approx(100 * p["steady_state_error"])
+        assert p["settling"] == settling_verdict(p["settled"], p["final_error_pct"], 2.0)
+    assert any(p["settling"] == OFF_TARGET for p in pairs)
+    assert main(["robustness", "--sample", "3"]) == 0
+    assert capsys.readouterr().out.count(OFF_TARGET) == sum(p["settling"] == OFF_TARGET for p in pairs)
