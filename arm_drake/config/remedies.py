@@ -107,7 +107,7 @@ class FrictionCompensation:
         if self.sign_width_rad_per_s is not None:
             widths = [float(self.sign_width_rad_per_s)] * NUM_JOINTS
         else:
-            widths = ([float(v) for v in drivetrain.stiction_velocity_rad_per_s] if own
+            widths = ([float(v) for v in drivetrain.stiction_velocity_rad_per_s] if own and drivetrain is not None
                       else [DEFAULT_STICTION_VELOCITY] * NUM_JOINTS)
         if self.coulomb_Nm is not None:
             return [float(v) for v in self.viscous_Nm_s_per_rad], [float(v) for v in self.coulomb_Nm], widths

@@ -35,6 +35,7 @@ from .controllers import (
 from .kinds import MakeControllerFor, controller_kind
 from .linearized import linear_equivalent
 from .plants import operating_point
+from .drivetrain import ENCODERS
 from .remedies import MakeDisturbanceCancelling, MakeDisturbanceObserver, MakeFrictionCompensated
 from .sampled import MakeSampledController
 from .sources import (
@@ -154,9 +155,10 @@ def check_loop_options(kind, *, L=None, sampled: bool = False) -> None:
 def check_remedies(kind, *, plant: str, L=None, sampled: bool = False, friction_compensation=None,
                    disturbance_observer=None) -> None:
     """A one-line ModelError for remedies that do not compose with the loop: friction compensation on the
-    linear plant (it has no friction to cancel) or with a kind that gets no state; a disturbance observer
-    beside another observer, in a sampled controller (it estimates its velocities itself) or in front of a
-    kind that does not accept an estimate."""
+    linear plant (it has no friction to cancel; a controller that gets no velocity is refused where it is
+    wrapped, :func:`~arm_drake.systems.remedies.MakeFrictionCompensated`); a disturbance observer beside
+    another observer, in a sampled controller (it estimates its velocities itself) or in front of a kind that
+    does not accept an estimate."""
     name = kind.name if kind is not None else None
     if friction_compensation is not None and plant == "linear":
         raise ModelError("design.friction_compensation: the linear plant is the frictionless design model, with "
@@ -265,7 +267,10 @@ def MakeLoopController(model, design, *, plant: str, arm=None, L=None, observer_
         law, affine = MakeControllerFor(design, C=model.C, x0=x0, u0=u0, torque_limits=torque_limits, arm=arm,
                                         trajectory=trajectory)
     if friction_compensation is not None:
-        viscous, coulomb, widths = friction_compensation.model(arm.drivetrain)
+        if arm is None and friction_compensation.coulomb_Nm is None and friction_compensation.identification is None:
+            raise ModelError("design.friction_compensation: its model is the arm's drivetrain; expected the arm "
+                             "(arm=) or a model of its own (viscous_Nm_s_per_rad, coulomb_Nm)")
+        viscous, coulomb, widths = friction_compensation.model(arm.drivetrain if arm is not None else None)
         law = MakeFrictionCompensated(law, viscous, coulomb, sign_width=widths,
                                       scale=friction_compensation.scale, velocity=friction_compensation.velocity)
         affine = False
@@ -445,6 +450,8 @@ def MakeClosedLoopDiagram(model, design, *, plant: str, arm=None, L=None, observ
     sampled = implementation is not None and implementation.sample_period_s is not None
     if encoders is None:
         encoders = implementation.encoders if implementation is not None else "motor"
+    if encoders not in ENCODERS:
+        raise ModelError(f"encoders: expected one of {', '.join(ENCODERS)}, got {encoders!r}")
     made = MakeLoopController(model, design, plant=plant, arm=arm if controller_arm is None else controller_arm,
                               L=L, observer_form=observer_form, torque_limits=torque_limits, trajectory=trajectory,
                               sampled=sampled, friction_compensation=friction_compensation,

@@ -287,3 +287,8 @@ def test_a_command_that_does_not_run_a_remedy_refuses_it(text, section):
     ad.check_sections(s, "simulate", "nonlinear")
     with pytest.raises(ad.ConfigError, match=f"^{section.replace('.', r'[.]')}: experiment disturbance does not apply it"):
         ad.check_sections(s, "experiment disturbance")
+
+
+def test_an_unknown_encoder_side_from_the_api_is_one_line(cfg, model, sf):
+    with pytest.raises(ad.ModelError, match=r"^encoders: expected one of motor, link, both, got 'shaft'"):
+        ad.MakeClosedLoopDiagram(model, sf, plant="nonlinear", arm=cfg.arm, encoders="shaft")
