@@ -6,7 +6,7 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Optional, Union
 
-from ..errors import ConfigError
+from ..errors import ConfigError, one_line
 from .checks import check_list, check_positive
 from .constants import NUM_JOINTS
 from .controllers import BUILTIN_SCHEMAS, CONTROLLER_SCHEMAS, PolePlacement, controller_kind_name
@@ -185,7 +185,13 @@ for _name, _schema in BUILTIN_SCHEMAS.items():  # every scenario's kinds, before
 def validate_design(d: Design) -> None:
     """Check the ``design`` section: a registered controller kind checking its own values, an observer."""
     controller_kind_name(d.controller)  # a kind that is registered ...
-    d.controller.validate("design.controller")  # ... checks its own values
+    try:
+        d.controller.validate("design.controller")  # ... checks its own values
+    except ConfigError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - a user's kind: its bug is one line naming it, not a traceback
+        raise ConfigError(f"design.controller: its validate raised {type(exc).__name__} ({one_line(exc)}); "
+                          "expected a ConfigError naming the field") from None
     if type(d.observer) not in (Luenberger, Kalman):
         raise ConfigError(f"design.observer: unknown kind {type(d.observer).__name__}; "
                           "expected !Luenberger or !Kalman")

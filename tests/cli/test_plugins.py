@@ -95,3 +95,78 @@ def test_a_broken_entry_point_is_one_line(tmp_path, value):
     r = _run(SIMULATE, tmp_path)
     assert r.returncode == 2 and r.stderr.count("\n") == 1
     assert r.stderr.startswith("arm-drake: error: plugin 'broken'")
+
+
+HOSTILE = textwrap.dedent('''
+    """A user's kind whose design breaks the kind contract in the way MODE says."""
+    from dataclasses import dataclass
+
+    import numpy as np
+
+    import arm_drake as ad
+
+    print("hello from the plugin")  # at import: it must not reach stdout, which is --json's
+
+
+    @dataclass
+    class Hostile:
+        scale: float = 1.0
+
+        def validate(self, path):
+            if MODE == "validate":
+                raise ValueError("the plugin's own bug")
+
+
+    def design(model, spec):
+        sf = ad.controller_kind("pole_placement").design(model, ad.PolePlacement())
+        if MODE == "shape":
+            return ad.StateFeedbackDesign(K=sf.K, G=np.eye(2), poles=sf.poles)
+        if MODE == "list_K":
+            return ad.StateFeedbackDesign(K=None, G=sf.G, poles=sf.poles)
+        if MODE == "nan":
+            return ad.StateFeedbackDesign(K=sf.K, G=np.full((3, 3), np.nan), poles=sf.poles)
+        if MODE == "poles":
+            return ad.StateFeedbackDesign(K=sf.K, G=sf.G, poles="not poles")
+        if MODE == "raises":
+            raise ValueError("the plugin's own bug")
+        if MODE == "multiline":
+            raise ad.DesignError("first line\\nsecond line")
+        return sf
+
+
+    ad.register_controller_kind(ad.ControllerKind(name="hostile", schema=Hostile, design=design))
+''')
+
+
+@pytest.mark.parametrize("mode, message", [
+    ("shape", r"hostile: its design's G has shape \(2, 2\); expected \(3, 3\)"),
+    ("list_K", r"hostile: its design's K has shape \(\); expected \(3, 6\)"),
+    ("nan", r"hostile: its design's G is not finite; expected finite gains"),
+    ("poles", r"hostile: its design's poles are str; expected numbers"),
+    ("raises", r"hostile: its design raised ValueError \(the plugin's own bug\)"),
+    ("multiline", r"first line second line"),
+    ("validate", r"design\.controller: its validate raised ValueError \(the plugin's own bug\)"),
+])
+def test_a_plugin_kind_that_breaks_the_contract_is_one_line_and_stdout_stays_json(tmp_path, mode, message):
+    """A wrong-shaped G ended in Drake's "Mismatched vector sizes", K as None and a raising design in
+    tracebacks, a NaN G in "Times must be at least 2.2e-16 apart", "not poles" was accepted, a DesignError
+    with a newline printed two lines, and a print at import broke --json. Now the kind's result is checked
+    against the contract at the boundary, in one line; what the plugin prints goes to stderr."""
+    import re
+
+    (tmp_path / "hostile_kind.py").write_text(HOSTILE.replace("MODE", repr(mode)))
+    r = _run(["--plugin", "hostile_kind", "simulate", "--json", "--set", "design: {controller: !Hostile {}}"],
+             tmp_path)
+    assert r.returncode == 2, (r.stdout, r.stderr)
+    assert r.stdout == ""
+    errors = [ln for ln in r.stderr.splitlines() if ln.startswith("arm-drake")]
+    assert len(errors) == 1 and re.search(message, errors[0]), r.stderr
+    assert r.stderr.splitlines() == ["hello from the plugin", errors[0]]
+
+
+def test_a_plugin_that_prints_at_import_keeps_json_on_stdout(tmp_path):
+    (tmp_path / "hostile_kind.py").write_text(HOSTILE.replace("MODE", repr("fine")))
+    r = _run(["--plugin", "hostile_kind", "simulate", "--json", "--set", "design: {controller: !Hostile {}}"],
+             tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["pairs"] and "hello from the plugin" in r.stderr

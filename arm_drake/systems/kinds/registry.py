@@ -21,7 +21,7 @@ from ...config.schema import Design, Scenario
 from ...design.controller import Compensator, observer_gain
 from ...design.discrete import discrete_design
 from ...design.placement import StateFeedbackDesign
-from ...errors import ArmDrakeError, ConfigError, DesignError, ModelError
+from ...errors import ArmDrakeError, ConfigError, DesignError, ModelError, one_line
 from ...model.linearize import LinearModel
 from ..controllers import MakeStateFeedbackController
 
@@ -218,10 +218,14 @@ def load_plugins(modules=(), *, entry_points: bool = True) -> list[str]:
     import types
     from importlib.metadata import entry_points as installed
 
+    import contextlib
+    import sys
+
     loaded = []
     for name in modules:
         try:
-            importlib.import_module(name)
+            with contextlib.redirect_stdout(sys.stderr):  # stdout is the results' (--json): a plugin's prints go aside
+                importlib.import_module(name)
         except ArmDrakeError:
             raise
         except Exception as exc:  # noqa: BLE001 - a user's module: whatever it raises is one line
@@ -230,7 +234,8 @@ def load_plugins(modules=(), *, entry_points: bool = True) -> list[str]:
         loaded.append(name)
     for ep in (installed(group=PLUGIN_GROUP) if entry_points else ()):
         try:
-            obj = ep.load()
+            with contextlib.redirect_stdout(sys.stderr):
+                obj = ep.load()
         except Exception as exc:  # noqa: BLE001 - an installed package's code
             raise ConfigError(f"plugin {ep.name!r} ({ep.value}): cannot load it ({type(exc).__name__}: {exc})") \
                 from None
@@ -340,11 +345,46 @@ def design_state_feedback_of(model, spec, *, name_errors: bool = False) -> State
     k = controller_kind(spec)
     try:
         sf = k.design(model, spec)
-    except ArmDrakeError as exc:
-        if not name_errors:
-            raise
-        raise type(exc)(f"{k.name}: {exc}") from None
-    return dataclasses.replace(sf, kind=k.name)
+    except ArmDrakeError as exc:  # one line, whatever the kind put in its message
+        raise type(exc)(f"{k.name}: {one_line(exc)}" if name_errors else one_line(exc)) from None
+    except Exception as exc:  # noqa: BLE001 - a user's kind: its bug is one line naming it, not a traceback
+        raise DesignError(f"{k.name}: its design raised {type(exc).__name__} ({one_line(exc)}); expected a "
+                          "StateFeedbackDesign or a DesignError") from None
+    return dataclasses.replace(checked_design(sf, model, k.name), kind=k.name)
+
+
+def checked_design(sf, model, name: str) -> StateFeedbackDesign:
+    """``sf`` as the kind contract has it (a StateFeedbackDesign whose K is (inputs, states), G (inputs,
+    outputs), Ki (inputs, outputs) or None, all finite, and poles numbers), its arrays as float arrays; a
+    one-line DesignError naming the kind ``name`` otherwise. A plugin's wrong shape used to end in Drake's
+    "Mismatched vector sizes", a NaN G in "Times must be at least 2.2e-16 apart"."""
+    import numpy as np
+
+    if not isinstance(sf, StateFeedbackDesign):
+        raise DesignError(f"{name}: its design returned {type(sf).__name__}; expected a StateFeedbackDesign")
+    n, m, p = model.A.shape[0], model.B.shape[1], model.C.shape[0]
+    arrays = {}
+    for key, shape in (("K", (m, n)), ("G", (m, p)), ("Ki", (m, p))):
+        value = getattr(sf, key)
+        if value is None and key == "Ki":
+            continue
+        try:
+            a = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise DesignError(f"{name}: its design's {key} is {type(value).__name__}; expected a {shape} array of "
+                              "numbers") from None
+        if a.shape != shape:
+            raise DesignError(f"{name}: its design's {key} has shape {a.shape}; expected {shape}")
+        if not np.all(np.isfinite(a)):
+            raise DesignError(f"{name}: its design's {key} is not finite; expected finite gains")
+        arrays[key] = a
+    try:
+        poles = np.asarray(sf.poles, dtype=complex)
+    except (TypeError, ValueError):
+        raise DesignError(f"{name}: its design's poles are {type(sf.poles).__name__}; expected numbers") from None
+    if poles.ndim != 1 or not np.all(np.isfinite(poles)):
+        raise DesignError(f"{name}: its design's poles have shape {poles.shape}; expected a list of finite numbers")
+    return dataclasses.replace(sf, **arrays)
 
 
 def design_controller(model, design, *, alpha=None, noise=None) -> Compensator:
