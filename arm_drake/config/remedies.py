@@ -14,7 +14,7 @@ from ..errors import ConfigError
 from ..fileio import read_regular_file
 from .checks import check_finite, check_list, check_positive
 from .constants import NUM_JOINTS
-from .drivetrain import DEFAULT_STICTION_VELOCITY
+from .drivetrain import DEFAULT_STICTION_VELOCITY, check_drivetrain_value
 
 #: What drives a friction compensation's velocity (``velocity``).
 FRICTION_VELOCITIES = ("measured", "reference", "blend")
@@ -82,17 +82,19 @@ class FrictionCompensation:
             if self.identification is not None:
                 raise ConfigError(f"{path}.identification: the model is the fields or an identification, not "
                                   "both; expected identification: null")
-            for name in ("viscous_Nm_s_per_rad", "coulomb_Nm"):
+            for name, bound in (("viscous_Nm_s_per_rad", "viscous_friction_Nm_s_per_rad"),
+                                ("coulomb_Nm", "coulomb_friction_Nm")):
                 for i, v in enumerate(check_list(getattr(self, name), NUM_JOINTS, f"{path}.{name}")):
                     if v < 0:
                         raise ConfigError(f"{path}.{name}[{i}]: expected a friction >= 0, got {v}")
+                    check_drivetrain_value(bound, v, f"{path}.{name}[{i}]")  # the drivetrain's own bounds
         if self.identification is not None:
             identified_friction(self.identification, f"{path}.identification")
         if self.sign_width_rad_per_s is not None:
             w = check_finite(self.sign_width_rad_per_s, f"{path}.sign_width_rad_per_s")
-            if not w >= MIN_SIGN_WIDTH:
-                raise ConfigError(f"{path}.sign_width_rad_per_s: expected a width >= {MIN_SIGN_WIDTH:g} rad/s "
-                                  f"(or null: the drivetrain's own), got {w}")
+            if not MIN_SIGN_WIDTH <= w <= 10.0:
+                raise ConfigError(f"{path}.sign_width_rad_per_s: expected a width >= {MIN_SIGN_WIDTH:g} and <= 10 "
+                                  f"rad/s (or null: the drivetrain's own), got {w}")
         s = check_finite(self.scale, f"{path}.scale")
         if not 0.0 <= s <= MAX_FRICTION_SCALE:
             raise ConfigError(f"{path}.scale: expected a factor from 0 to {MAX_FRICTION_SCALE:g}, got {s}")
@@ -135,9 +137,9 @@ def identified_friction(filename: str, name: str) -> tuple[list[float], list[flo
         raise ConfigError(f"{name}: {filename!r} is not the output of identify --json (expected a 'friction' list "
                           "with viscous_Nm_s_per_rad and coulomb_Nm of joints 1 to 3)") from None
     for j, (b, fc) in enumerate(values):
-        if not (math.isfinite(b) and math.isfinite(fc)):
-            raise ConfigError(f"{name}: joint {j + 1}'s friction in {filename!r} is not finite; expected a fit "
-                              "identify wrote")
+        if not (math.isfinite(b) and math.isfinite(fc)) or max(abs(b), abs(fc)) > 1e3:
+            raise ConfigError(f"{name}: joint {j + 1}'s friction in {filename!r} is not finite or beyond 1000; "
+                              "expected a fit identify wrote")
     return [max(0.0, b) for b, _ in values], [max(0.0, fc) for _, fc in values]
 
 

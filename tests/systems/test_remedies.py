@@ -94,6 +94,8 @@ def test_the_model_comes_from_an_identification(tmp_path, cfg):
     ("{scale: .nan}", r"design\.friction_compensation\.scale: expected a finite number"),
     ("{scale: -1}", r"design\.friction_compensation\.scale: expected a factor from 0 to 10"),
     ("{velocity: fast}", r"design\.friction_compensation\.velocity: expected one of measured, reference, blend"),
+    ("{coulomb_Nm: [1.0e300, 1, 1], viscous_Nm_s_per_rad: [0, 0, 0]}",
+     r"design\.friction_compensation\.coulomb_Nm\[0\]: expected a gearbox's friction of at most 1000 N m"),
     ("{coulomb_Nm: [1, 1, 1]}", r"design\.friction_compensation\.coulomb_Nm: the model's viscous and Coulomb"),
     ("{coulomb_Nm: [1, 1, -1], viscous_Nm_s_per_rad: [0, 0, 0]}",
      r"design\.friction_compensation\.coulomb_Nm\[2\]: expected a friction >= 0"),
