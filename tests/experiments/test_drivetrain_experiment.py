@@ -204,14 +204,18 @@ def _remedy_unit(job, case, design):
 @pytest.mark.slow
 def test_the_remedies_meet_the_spec_where_the_reports_design_does_not():
     """The issue's targets at the cases' typical values: 9/9 with the friction, with the elasticity, with the
-    play on link-side (dual) encoders, and at least 7/9 with everything at once, where the report's pole
-    placement meets 0/9, 3/9, 0/9 and 0/9 (each count from the runs' own pairs)."""
+    play on link-side (dual) encoders, and at least 7/9 with everything at once (9/9 measured), where the
+    report's pole placement meets 0/9, 3/9, 0/9 and 0/9 (each count from the runs' own pairs)."""
     s = ad.load_scenario(text="drivetrain_experiment: {designs: [pole_placement], sweep_designs: [pole_placement]}")
     job = make_drivetrain_job(s)
+    both = "pole_placement+friction_compensation+dual_encoders"
     for case, design, least in (("friction", "pole_placement+friction_compensation", 9),
                                 ("elasticity", "pole_placement+dual_encoders", 9),
                                 ("backlash", "pole_placement+dual_encoders", 9),
-                                ("all", "pole_placement+friction_compensation+dual_encoders", 7)):
+                                # the issue asks 7/9 with everything; the README says the two together meet
+                                # 9/9 with each effect and with all of them
+                                ("friction", both, 9), ("elasticity", both, 9), ("backlash", both, 9),
+                                ("all", both, 9)):
         entry, runs = evaluate_unit(job, _remedy_unit(job, case, design))
         report, _ = evaluate_unit(job, _remedy_unit(job, case, "pole_placement"))
         assert entry["pairs_meeting_spec"] >= least > report["pairs_meeting_spec"], (case, design)
