@@ -119,15 +119,38 @@ class FrictionCompensation:
                 [float(v) for v in drivetrain.coulomb_friction_Nm], widths)
 
 
+#: Files already read, by (path, modification time, size): validation and every loop built read the model,
+#: so a drivetrain experiment's units need not read and parse the file again each.
+_IDENTIFIED: dict = {}
+
+
 def identified_friction(filename: str, name: str) -> tuple[list[float], list[float]]:
-    """(viscous, Coulomb) per joint from an ``identify --json`` file, negative estimates as 0.
+    """(viscous, Coulomb) per joint from an ``identify --json`` file, negative estimates as 0 (read once per
+    version of the file in a process).
 
     Raises
     ------
     ConfigError
         Naming ``name`` for a file that cannot be read or is not ``identify``'s output.
     """
-    raw = read_regular_file(Path(filename), MAX_IDENTIFICATION_BYTES, name, "the output of identify --json")
+    path = Path(filename)
+    try:
+        info = path.stat()
+        key = (str(path.resolve()), info.st_mtime_ns, info.st_size)
+    except OSError:
+        key = None  # read_regular_file says what is wrong
+    if key in _IDENTIFIED:
+        viscous, coulomb = _IDENTIFIED[key]
+        return list(viscous), list(coulomb)
+    out = _read_identified_friction(path, name)
+    if key is not None:
+        _IDENTIFIED[key] = out
+    return list(out[0]), list(out[1])
+
+
+def _read_identified_friction(path: Path, name: str) -> tuple[list[float], list[float]]:
+    filename = str(path)
+    raw = read_regular_file(path, MAX_IDENTIFICATION_BYTES, name, "the output of identify --json")
     try:
         data = json.loads(raw.decode("utf-8"))
         rows = data["friction"]
